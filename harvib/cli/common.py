@@ -1,0 +1,75 @@
+"""Helpers shared by the CLI command modules: JSON/human output and option parsing."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from harvib.errors import HarvibError
+
+
+def add_json_flag(parser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object (SI units) on stdout")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
+
+
+def emit(args, payload: dict, human: str) -> None:
+    """Print ``payload`` as JSON when ``--json`` was given, else the human-readable text."""
+    if getattr(args, "json", False):
+        json.dump(_jsonable(payload), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(human)
+
+
+def parse_assignments(items: list[str] | None, option: str) -> dict[str, float]:
+    """Parse ``NAME=VALUE`` pairs (``--set k4=3000``); a malformed one names the option."""
+    out: dict[str, float] = {}
+    for item in items or []:
+        for part in item.split(","):
+            if not part:
+                continue
+            name, sep, value = part.partition("=")
+            try:
+                if not sep:
+                    raise ValueError
+                out[name.strip()] = float(value)
+            except ValueError:
+                raise HarvibError(f"{option} {part!r}: expected NAME=NUMBER, e.g. k4=3000") from None
+    return out
+
+
+def format_table(rows: list[list[Any]], header: list[str]) -> str:
+    """A plain fixed-width text table (numbers with 4 significant digits)."""
+
+    def cell(v: Any) -> str:
+        if isinstance(v, (float, np.floating)):
+            return f"{v:.4g}"
+        return str(v)
+
+    text = [[cell(v) for v in row] for row in rows]
+    widths = [max(len(h), *(len(r[i]) for r in text)) if text else len(h) for i, h in enumerate(header)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in text]
+    return "\n".join(lines)

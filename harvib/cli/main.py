@@ -1,0 +1,52 @@
+"""The ``harvib`` command line: a thin layer that parses options, calls the API and prints.
+
+Each command group lives in its own module with a ``register(subparsers)`` function; this
+module only assembles them and maps ``HarvibError`` to exit code 2 (DESIGN.md, CLI contract).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from harvib import __version__
+from harvib.errors import HarvibError
+
+# One module per command group; each defines register(subparsers).
+COMMAND_MODULES = [
+    "harvib.cli.model_cmds",  # modes, simulate, expected-rms
+    "harvib.cli.ingest_cmds",  # ingest, list
+    "harvib.cli.signal_cmds",  # stats, spectrum, fit-sines, compare
+    "harvib.cli.optimize_cmds",  # optimize
+    "harvib.cli.report_cmds",  # report
+    "harvib.cli.dashboard_cmds",  # dashboard
+    "harvib.cli.demo_cmds",  # demo
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="harvib", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"harvib {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except HarvibError as exc:
+        print(f"harvib {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"harvib {args.command}: interrupted; nothing half-written was kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
