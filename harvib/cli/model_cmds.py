@@ -1,5 +1,113 @@
-"""CLI command group (not yet implemented)."""
+"""``harvib modes``, ``harvib simulate`` and ``harvib expected-rms``."""
+
+from __future__ import annotations
+
+from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
+from harvib.errors import HarvibError
+from toolkit.excitation import NoExcitation, PulseExcitation, RoadExcitation
+from toolkit.model import load_model
+from toolkit.modes import modal_analysis
+from toolkit.simulate import save_simulation, simulate
+from toolkit.stationary import expected_rms
 
 
-def register(sub) -> None:  # pragma: no cover - placeholder until the group lands
-    return None
+def register(sub) -> None:
+    p = sub.add_parser("modes", help="natural frequencies, damping ratios, dominant DOFs, rigid-body modes")
+    p.add_argument("model", help="model file (TOML)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("simulate", help="simulate the model under road/pulse excitation and internal sources")
+    p.add_argument("model")
+    p.add_argument("--excitation", choices=["road", "pulse", "none"], default="road")
+    _road_options(p)
+    p.add_argument("--duration", type=float, default=None, help="seconds (default 30 road, 10 pulse)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-internal", action="store_true", help="switch the internal sine sources off")
+    p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same")
+    p.add_argument("--track-correlation", type=float, default=0.0)
+    p.add_argument("--road-method", choices=["filtered_white_noise", "harmonic"], default="filtered_white_noise")
+    p.add_argument("--out", help="write the run (with all inputs) to this HDF5 file")
+    p.add_argument("--name", help="name of the run in --out (default from excitation and seed)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("expected-rms", help="exact stationary RMS under the random road (no Monte Carlo)")
+    p.add_argument("model")
+    _road_options(p)
+    p.add_argument("--internal", action="store_true", help="add the internal sources' steady-state response")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_expected_rms)
+
+
+def _road_options(p) -> None:
+    p.add_argument("--road-class", default="D", help="ISO 8608 class A..H (geometric mean G_q(n0))")
+    p.add_argument("--gq-n0", type=float, default=None, help="roughness coefficient G_q(n0) in m^3 (overrides class)")
+    p.add_argument("--speed", type=float, default=0.58, help="forward speed, m/s (paper: 0.58)")
+    p.add_argument("--fs", type=float, default=1000.0, help="sample rate, Hz (the RMS depends on it)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter, e.g. k4=3949")
+
+
+def _model(args):
+    model = load_model(args.model)
+    return model.with_params(parse_assignments(args.set, "--set"))
+
+
+def _road(args, **extra) -> RoadExcitation:
+    return RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed, **extra)
+
+
+def cmd_modes(args) -> int:
+    ma = modal_analysis(_model(args))
+    rows = [[i, r.frequency_hz, r.damped_frequency_hz, r.damping_ratio, r.dominant_dof]
+            for i, r in ma.modes.iterrows()]
+    text = format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
+    for rb in ma.rigid_body_modes:
+        text += f"\nrigid-body mode (0 Hz): {rb['description']}"
+    if ma.hint:
+        text += f"\nhint: {ma.hint}"
+    emit(args, ma.to_dict(), text)
+    return 0
+
+
+def _rms_text(rms, title: str) -> str:
+    unit = {"alpha": "rad/s²", "beta": "rad/s²", "gamma": "rad/s²", "delta": "rad/s²"}
+    rows = [[d, float(v), unit.get(d, "m/s²")] for d, v in rms.items()]
+    return title + "\n" + format_table(rows, ["DOF", "RMS acceleration", "unit"])
+
+
+def cmd_simulate(args) -> int:
+    model = _model(args)
+    if args.excitation == "road":
+        exc = _road(args, tracks=args.tracks, track_correlation=args.track_correlation, method=args.road_method)
+    elif args.excitation == "pulse":
+        exc = PulseExcitation()
+    else:
+        exc = NoExcitation()
+    duration = args.duration if args.duration is not None else (10.0 if args.excitation == "pulse" else 30.0)
+    result = simulate(model, exc, duration_s=duration, fs=args.fs, seed=args.seed,
+                      internal_sources=not args.no_internal)
+    payload = {"rms": result.rms_acceleration.to_dict(), "excitation": exc.to_dict(), "fs": args.fs,
+               "duration": duration, "seed": args.seed, "internal_sources": not args.no_internal}
+    title = f"{model.name}: {exc.kind} excitation, {duration:g} s at {args.fs:g} Hz, seed {args.seed}"
+    if args.out:
+        name = save_simulation(result, args.out, args.name)
+        payload["out"], payload["name"] = args.out, name
+        title += f"\nwritten to {args.out} as simulations/{name}"
+    emit(args, payload, _rms_text(result.rms_acceleration, title))
+    return 0
+
+
+def cmd_expected_rms(args) -> int:
+    model = _model(args)
+    road = _road(args)
+    if args.fs <= 0:
+        raise HarvibError(f"--fs {args.fs}: expected a positive sample rate")
+    rms = expected_rms(model, road, fs=args.fs, internal_sources=args.internal)
+    payload = {"rms": rms.to_dict(), "excitation": road.to_dict(), "fs": args.fs, "duration": None,
+               "internal_sources": args.internal}
+    title = (f"{model.name}: stationary RMS, ISO 8608 class {road.road_class} (G_q(n0) = {road.gq_n0:.3g} m³), "
+             f"{road.speed_m_s:g} m/s, records sampled at {args.fs:g} Hz")
+    emit(args, payload, _rms_text(rms, title))
+    return 0

@@ -1,0 +1,208 @@
+"""Time-domain simulation of a model under road/pulse excitation and its internal sources.
+
+Inputs are sampled at ``fs`` and held first-order between samples; the response at the samples
+is then exact (``toolkit.lti``). The wheel damping sees q', taken as the slope of the hold
+ending at each sample (what a fixed-step derivative block reports), so the frame acceleration
+includes c q'/m and its RMS is defined only for a stated sample rate (DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from harvib import __version__
+from harvib.errors import HarvibError
+from toolkit import lti
+from toolkit.excitation import (
+    Excitation,
+    NoExcitation,
+    PulseExcitation,
+    RoadExcitation,
+    excitation_from_dict,
+)
+from toolkit.model import Attachment, Model, load_model_text
+
+__all__ = [
+    "RoadExcitation", "PulseExcitation", "NoExcitation", "SimulationResult", "simulate",
+    "system_inputs", "save_simulation", "load_simulation", "list_simulations",
+]
+
+
+def rms(x, axis=0):
+    """Root mean square (paper eq. for RMS): sqrt(mean(x^2))."""
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulationResult:
+    """Displacements (m, rad), velocities and accelerations (m/s^2, rad/s^2) of every DOF.
+
+    Frames are indexed by ``time (s)`` with one column per DOF (paper symbols); ``road`` holds
+    the left/right track elevations (m) and ``forces`` the internal sources (N).
+    """
+
+    model: Model
+    excitation: Excitation
+    fs: float
+    duration_s: float
+    seed: int | None
+    internal_sources: bool
+    displacement: pd.DataFrame
+    velocity: pd.DataFrame
+    acceleration: pd.DataFrame
+    road: pd.DataFrame
+    forces: pd.DataFrame
+    name: str = field(default="")
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.acceleration.index.to_numpy()
+
+    @property
+    def rms_acceleration(self) -> pd.Series:
+        """RMS acceleration per DOF (m/s^2 for heave, rad/s^2 for pitch/roll)."""
+        return pd.Series(rms(self.acceleration.to_numpy()), index=self.acceleration.columns,
+                         name="rms acceleration")
+
+    def point_acceleration(self, body: str, longitudinal_m: float = 0.0, lateral_m: float = 0.0) -> np.ndarray:
+        """Vertical acceleration (m/s^2) of a point of a body: heave + l * pitch'' + t * roll''."""
+        g = self.model.point_gradient(Attachment(body=body, longitudinal_m=longitudinal_m, lateral_m=lateral_m))
+        cols = list(self.model.dofs)
+        return self.acceleration[cols].to_numpy() @ g
+
+    def settings(self) -> dict:
+        return {"excitation": self.excitation.to_dict(), "fs": self.fs, "duration": self.duration_s,
+                "seed": self.seed, "internal_sources": self.internal_sources,
+                "model_name": self.model.name, "model_sha256": self.model.sha256,
+                "overrides": dict(self.model.overrides)}
+
+
+def system_inputs(model: Model):
+    """M, C, K and the input matrices B0 (for u = [q_left, q_right, forces]) and B1 (for u')."""
+    mats = model.matrices()
+    B0 = np.hstack([mats.B_k, mats.B_f])
+    B1 = np.hstack([mats.B_c, np.zeros_like(mats.B_f)])
+    return mats, B0, B1
+
+
+def _check_rate(fs: float, duration_s: float) -> int:
+    if not (fs > 0 and np.isfinite(fs)):
+        raise HarvibError(f"fs {fs} Hz: expected a positive sample rate")
+    if not (duration_s > 0 and np.isfinite(duration_s)):
+        raise HarvibError(f"duration {duration_s} s: expected a positive duration")
+    n = int(round(duration_s * fs))
+    if n < 2:
+        raise HarvibError(f"duration {duration_s} s at {fs} Hz gives fewer than 2 samples")
+    return n
+
+
+def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: float = 30.0,
+             fs: float = 1000.0, internal_sources: bool = True, seed: int | None = 0,
+             solver: str = "modal") -> SimulationResult:
+    """Simulate ``model``; deterministic given ``seed``. ``solver="lsim"`` uses scipy as a reference."""
+    excitation = excitation if excitation is not None else RoadExcitation()
+    n = _check_rate(fs, duration_s)
+    n_warm = int(round(excitation.warmup_s * fs))
+    rng = np.random.default_rng(seed)
+    q = excitation.sample(n + n_warm, fs, rng)
+    t_all = (np.arange(n + n_warm) - n_warm) / fs
+    mats, B0, B1 = system_inputs(model)
+    if internal_sources and model.sources:
+        forces = np.column_stack([s.force(t_all) for s in model.sources])
+    else:
+        forces = np.zeros((n + n_warm, len(model.sources)))
+    u = np.hstack([q, forces])
+    h = 1.0 / fs
+    if solver == "modal":
+        x, v, a = lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h)
+    elif solver == "lsim":
+        x, v, a = lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u, h)
+    else:
+        raise HarvibError(f"solver {solver!r}: expected modal or lsim")
+    keep = slice(n_warm, None)
+    index = pd.Index(t_all[keep], name="time (s)")
+
+    def frame(arr, cols):
+        return pd.DataFrame(arr[keep], index=index, columns=list(cols))
+
+    return SimulationResult(
+        model=model, excitation=excitation, fs=float(fs), duration_s=float(duration_s), seed=seed,
+        internal_sources=internal_sources,
+        displacement=frame(x, mats.dofs), velocity=frame(v, mats.dofs), acceleration=frame(a, mats.dofs),
+        road=frame(q, mats.ground_inputs), forces=frame(forces, mats.source_names),
+    )
+
+
+# --------------------------------------------------------------------------- storage
+def save_simulation(result: SimulationResult, path, name: str | None = None, *, overwrite: bool = False) -> str:
+    """Write the run with its full inputs to ``/simulations/<name>/`` of an HDF5 store."""
+    from ingest import Store
+
+    name = name or result.name or f"{result.excitation.kind}_seed{result.seed}"
+    arrays = {
+        "time_s": result.t,
+        "displacement": result.displacement.to_numpy(),
+        "velocity": result.velocity.to_numpy(),
+        "acceleration": result.acceleration.to_numpy(),
+        "road_m": result.road.to_numpy(),
+        "forces_n": result.forces.to_numpy(),
+    }
+    s = result.settings()
+    attrs = {
+        "dofs": ",".join(result.acceleration.columns),
+        "ground_inputs": ",".join(result.road.columns),
+        "source_names": ",".join(result.forces.columns),
+        "model_text": result.model.text,
+        "model_source": result.model.source_path,
+        "model_name": result.model.name,
+        "model_sha256": result.model.sha256,
+        "overrides_json": json.dumps(s["overrides"]),
+        "excitation_json": json.dumps(s["excitation"]),
+        "fs": result.fs,
+        "duration_s": result.duration_s,
+        "seed": -1 if result.seed is None else int(result.seed),
+        "internal_sources": bool(result.internal_sources),
+        "harvib_version": __version__,
+    }
+    return Store(path).write_run("simulations", name, arrays, attrs, overwrite=overwrite)
+
+
+def list_simulations(path) -> list[str]:
+    from ingest import Store
+
+    return Store(path, create=False).list_runs("simulations")
+
+
+def load_simulation(path, name: str | None = None) -> SimulationResult:
+    """Read a stored run back (the model is rebuilt from the stored file text and overrides)."""
+    from ingest import Store
+
+    store = Store(path, create=False)
+    if name is None:
+        names = store.list_runs("simulations")
+        if len(names) != 1:
+            raise HarvibError(f"{path}: holds simulations {names}; name one")
+        name = names[0]
+    arrays, attrs = store.read_run("simulations", name)
+    model = load_model_text(str(attrs["model_text"]), source=str(attrs.get("model_source", path)))
+    model = model.with_params(json.loads(attrs["overrides_json"]))
+    index = pd.Index(np.asarray(arrays["time_s"]), name="time (s)")
+
+    def frame(key, cols_attr):
+        cols = [c for c in str(attrs[cols_attr]).split(",") if c]
+        data = np.asarray(arrays[key]).reshape(len(index), len(cols))
+        return pd.DataFrame(data, index=index, columns=cols)
+
+    seed = int(attrs["seed"])
+    return SimulationResult(
+        model=model, excitation=excitation_from_dict(json.loads(attrs["excitation_json"])),
+        fs=float(attrs["fs"]), duration_s=float(attrs["duration_s"]), seed=None if seed < 0 else seed,
+        internal_sources=bool(attrs["internal_sources"]),
+        displacement=frame("displacement", "dofs"), velocity=frame("velocity", "dofs"),
+        acceleration=frame("acceleration", "dofs"), road=frame("road_m", "ground_inputs"),
+        forces=frame("forces_n", "source_names"), name=name,
+    )
