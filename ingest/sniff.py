@@ -1,0 +1,84 @@
+"""Format sniffing from a file's content (the extension only breaks ties) and the one ``read_file`` entry."""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings as pywarnings
+
+from ingest.dasylab_asc import read_dasylab_asc
+from ingest.dhdas_mat import read_dhdas_mat
+from ingest.dhdas_txt import read_dhdas_txt
+from ingest.errors import IngestError, IngestWarning
+from ingest.plain_csv import read_csv
+from ingest.recording import SOURCE_FORMATS, Recording
+from ingest.uff58 import read_uff58
+
+READERS = {
+    "dhdas-txt": read_dhdas_txt,
+    "dasylab-asc": read_dasylab_asc,
+    "dhdas-mat": read_dhdas_mat,
+    "uff58": read_uff58,
+    "csv": read_csv,
+}
+_DHDAS_LABELS = re.compile(r"(采样时间|采样频率|测点描述|Sample time|Fs|Description)\s*[：:]|time\[")
+
+
+def sniff_format(path: str | os.PathLike) -> str:
+    """One of ``SOURCE_FORMATS``, decided from the first 4 KiB of the file."""
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except IsADirectoryError:
+        raise IngestError(path, None, "is a folder, not an export file") from None
+    except OSError as exc:
+        raise IngestError(path, None, f"cannot open ({exc.strerror})") from None
+    if head.startswith(b"MATLAB 5.0 MAT-file") or head[:128].startswith(b"MATLAB 7.3 MAT-file"):
+        return "dhdas-mat"
+    if head.startswith(b"\x89HDF"):
+        raise IngestError(path, None, "is an HDF5 file (a store?), not an export")
+    lines = [ln.strip() for ln in head.splitlines() if ln.strip()]
+    if len(lines) >= 2 and lines[0] == b"-1" and re.match(rb"^\d+b?(\s|$)", lines[1]):
+        return "uff58"
+    text = head.decode("utf-8", errors="ignore").lstrip("\ufeff")
+    if text.startswith("DASYLab") or re.search(r"^Delta\s*:", text, re.MULTILINE):
+        return "dasylab-asc"
+    if _DHDAS_LABELS.search(text) or _DHDAS_LABELS.search(head.decode("gb18030", errors="ignore")):
+        return "dhdas-txt"
+    if b"\x00" in head:
+        raise IngestError(path, None, "binary content of an unknown format (expected TXT, ASC, MAT, UFF or CSV)")
+    ext = os.path.splitext(path)[1].lower()
+    return {".csv": "csv", ".uff": "uff58", ".unv": "uff58", ".asc": "dasylab-asc", ".mat": "dhdas-mat"}.get(
+        ext, "dhdas-txt"
+    )
+
+
+def _channel_list(channels) -> list[str] | None:
+    if channels is None:
+        return None
+    if isinstance(channels, str):
+        channels = channels.split(",")
+    names = [c.strip() for c in channels]
+    if not all(names):
+        raise IngestError(None, None, f"channel names {channels!r}: expected a comma-separated list like X,Y,Z")
+    return names
+
+
+def read_file(
+    path: str | os.PathLike, *, fs: float | None = None, channels=None, fmt: str | None = None
+) -> Recording:
+    """Read any supported export into a ``Recording``; each accepted oddity is also issued as ``IngestWarning``."""
+    path = os.fspath(path)
+    if fmt is not None and fmt not in SOURCE_FORMATS:
+        raise IngestError(path, None, f"unknown format {fmt!r}; expected one of {', '.join(SOURCE_FORMATS)}")
+    if fs is not None and not (fs > 0):
+        raise IngestError(path, None, f"fs must be a positive number of Hz, got {fs!r}")
+    fmt = fmt or sniff_format(path)
+    try:
+        rec = READERS[fmt](path, fs=fs, channels=_channel_list(channels))
+    except UnicodeError as exc:  # keep the promise: bad input gives IngestError
+        raise IngestError(path, None, f"cannot read as {fmt} ({type(exc).__name__}: {exc})") from None
+    for text in rec.warnings:
+        pywarnings.warn(f"{os.path.basename(path)}: {text}", IngestWarning, stacklevel=2)
+    return rec

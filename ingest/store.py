@@ -1,0 +1,364 @@
+"""The campaign store: one HDF5 file per campaign, layout of DESIGN.md, readable with plain h5py.
+
+Every change is copy-on-write: the store is copied to a hidden temporary file next to it, the
+change is written and flushed there, and ``os.replace`` swaps it in. A crash, Ctrl-C or kill -9
+at any moment leaves either the old or the new store, never a half-written one. A lock file
+(``<store>.lock``) keeps a second writer out with a clear message.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import glob
+import json
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from datetime import datetime
+
+import h5py
+import numpy as np
+from filelock import FileLock, Timeout
+
+import harvib
+from harvib.errors import HarvibError
+from ingest.recording import Channel, Recording
+
+LAYOUT_VERSION = 1
+RUN_KINDS = {"simulations": "simulations", "simulation": "simulations", "optimizations": "optimizations",
+             "optimization": "optimizations"}
+_STR = h5py.string_dtype("utf-8")
+
+
+@dataclass(frozen=True)
+class WriteResult:
+    """What a write did: the store name used, whether it was skipped (same SHA-256 already there)."""
+
+    name: str
+    skipped: bool
+    message: str
+
+
+@dataclass(frozen=True)
+class RecordingInfo:
+    """One line of ``harvib list``: a recording's name, fs (Hz), sample count, start, channels, source."""
+
+    name: str
+    fs: float
+    n: int
+    start: str
+    channels: list[str]
+    source: str
+    sha256: str
+    source_format: str
+    position: str = ""
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "fs": self.fs, "n": self.n, "start": self.start, "channels": self.channels,
+                "source": self.source, "sha256": self.sha256, "source_format": self.source_format,
+                "position": self.position}
+
+
+def _clean_name(name: str) -> str:
+    """An HDF5 link name: no '/', not '.' or empty, no leading dot (hidden temp names start with '.')."""
+    name = name.replace("/", "_").replace("\\", "_").strip()
+    name = re.sub(r"^\.+", "_", name)
+    return name or "recording"
+
+
+def _attr(value):
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+class Store:
+    """A campaign HDF5 store at ``path`` (created empty when missing and ``create``)."""
+
+    def __init__(self, path, *, create: bool = True, lock_timeout_s: float = 1.0):
+        self.path = os.path.abspath(os.fspath(path))
+        self.lock_path = self.path + ".lock"
+        self.lock_timeout_s = lock_timeout_s
+        if not os.path.exists(self.path):
+            if not create:
+                raise HarvibError(f"{self.path}: no such store (create it with harvib ingest ... --store)")
+            with self._locked():
+                if not os.path.exists(self.path):
+                    self._create_empty()
+        self._check_readable()
+
+    # -- plumbing -------------------------------------------------------------------------------
+    def _check_readable(self) -> None:
+        try:
+            with h5py.File(self.path, "r") as f:
+                if "recordings" not in f:
+                    raise HarvibError(f"{self.path}: an HDF5 file but not a harvib store (no /recordings group)")
+        except OSError as exc:
+            raise HarvibError(f"{self.path}: not a readable HDF5 store ({exc})") from None
+
+    @contextlib.contextmanager
+    def _locked(self) -> Iterator[None]:
+        lock = FileLock(self.lock_path, timeout=self.lock_timeout_s)
+        try:
+            lock.acquire()
+        except Timeout:
+            raise HarvibError(
+                f"{self.path}: another process is writing this store (lock {self.lock_path} is held); "
+                "wait for it to finish and try again"
+            ) from None
+        try:
+            self._remove_stale_temps()
+            yield
+        finally:
+            lock.release()
+
+    def _temp_pattern(self) -> str:
+        d, base = os.path.split(self.path)
+        return os.path.join(d, f".{base}.tmp-*")
+
+    def _remove_stale_temps(self) -> None:
+        """Temporary files of a writer that died (we hold the lock, so nobody else owns them)."""
+        for stale in glob.glob(self._temp_pattern()):
+            with contextlib.suppress(OSError):
+                os.remove(stale)
+
+    def _create_empty(self) -> None:
+        with self._transaction(copy=False) as f:
+            for group in ("recordings", "simulations", "optimizations"):
+                f.create_group(group, track_order=True)
+            f.attrs["harvib_version"] = harvib.__version__
+            f.attrs["harvib_store_layout"] = LAYOUT_VERSION
+
+    @contextlib.contextmanager
+    def _transaction(self, copy: bool = True) -> Iterator[h5py.File]:
+        """Open a private copy for writing; on success fsync and swap it in, on any failure drop it."""
+        d, base = os.path.split(self.path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{base}.tmp-", dir=d)
+        os.close(fd)
+        try:
+            if copy:
+                shutil.copyfile(self.path, tmp)
+            with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
+                yield f
+                f.flush()
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.path)
+            with contextlib.suppress(OSError):
+                dir_fd = os.open(d or ".", os.O_RDONLY)
+                try:
+                    os.fsync(dir_fd)
+                finally:
+                    os.close(dir_fd)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.remove(tmp)
+            raise
+
+    def _read(self) -> h5py.File:
+        return h5py.File(self.path, "r")
+
+    # -- recordings -----------------------------------------------------------------------------
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
+        """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)."""
+        base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
+        with self._locked():
+            with self._read() as f:
+                for existing, group in f["recordings"].items():
+                    if _attr(group.attrs.get("source_sha256", "")) == rec.sha256:
+                        return WriteResult(
+                            existing, True,
+                            f"{os.path.basename(rec.source_path)}: already in the store as {existing!r} "
+                            "(same SHA-256); nothing written",
+                        )
+                taken = set(f["recordings"].keys())
+            final = base
+            k = 2
+            while final in taken:
+                final = f"{base}_{k}"
+                k += 1
+            with self._transaction() as f:
+                _write_recording_group(f["recordings"], final, rec, position)
+        note = f" (name {base!r} was taken)" if final != base else ""
+        return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+
+    def list_recordings(self) -> list[RecordingInfo]:
+        out = []
+        with self._read() as f:
+            for name, g in f["recordings"].items():
+                order = json.loads(_attr(g.attrs.get("channel_order", "[]"))) or list(g.keys())
+                first = g[order[0]] if order else None
+                out.append(
+                    RecordingInfo(
+                        name=name,
+                        fs=float(g.attrs["fs"]),
+                        n=int(first.shape[0]) if first is not None else 0,
+                        start=_attr(g.attrs.get("start_time", "")),
+                        channels=[_attr(g[d].attrs.get("name", d)) for d in order],
+                        source=_attr(g.attrs.get("source_file", "")),
+                        sha256=_attr(g.attrs.get("source_sha256", "")),
+                        source_format=_attr(g.attrs.get("source_format", "")),
+                        position=_attr(g.attrs.get("position", "")),
+                    )
+                )
+        return out
+
+    def read_recording(self, name: str) -> Recording:
+        """The stored recording, bit-exact as it was written."""
+        with self._read() as f:
+            if name not in f["recordings"]:
+                names = ", ".join(f["recordings"].keys()) or "none"
+                raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
+            g = f["recordings"][name]
+            order = json.loads(_attr(g.attrs["channel_order"]))
+            channels = []
+            for key in order:
+                ds = g[key]
+                channels.append(
+                    Channel(
+                        name=_attr(ds.attrs.get("name", key)),
+                        unit=_attr(ds.attrs.get("unit", "")),
+                        axis=_attr(ds.attrs.get("axis", "")),
+                        description=_attr(ds.attrs.get("description", "")),
+                        data=ds[()],
+                    )
+                )
+            start = _attr(g.attrs.get("start_time", ""))
+            return Recording(
+                fs=float(g.attrs["fs"]),
+                start_time=datetime.fromisoformat(start) if start else None,
+                channels=tuple(channels),
+                raw_header=_attr(g.attrs.get("raw_header", "")),
+                source_path=_attr(g.attrs.get("source_file", "")),
+                sha256=_attr(g.attrs.get("source_sha256", "")),
+                source_format=_attr(g.attrs.get("source_format", "")),
+                warnings=tuple(json.loads(_attr(g.attrs.get("warnings", "[]")))),
+            )
+
+    def delete_recording(self, name: str) -> None:
+        """Remove a recording; the store is rewritten compactly (HDF5 does not shrink in place)."""
+        with self._locked():
+            with self._read() as f:
+                if name not in f["recordings"]:
+                    raise HarvibError(f"{self.path}: no recording {name!r} to delete")
+            with self._repacked(skip=("recordings", name)):
+                pass
+
+    @contextlib.contextmanager
+    def _repacked(self, skip: tuple[str, str]) -> Iterator[h5py.File]:
+        with self._transaction(copy=False) as new, self._read() as old:
+            for key, value in old.attrs.items():
+                new.attrs[key] = value
+            for top in old:
+                group = new.create_group(top, track_order=True)
+                for key, value in old[top].attrs.items():
+                    group.attrs[key] = value
+                for child in old[top]:
+                    if (top, child) != skip:
+                        old.copy(old[top][child], group, name=child)
+            yield new
+
+    # -- simulation and optimisation runs --------------------------------------------------------
+    def write_run(
+        self, kind: str, name: str, arrays: dict[str, np.ndarray], attrs: dict[str, str | float | int | bool],
+        *, overwrite: bool = False,
+    ) -> str:
+        """Store a run under ``/<kind>/<name>/`` (arrays as datasets, inputs as attributes); returns the name used."""
+        group_name = _run_kind(kind)
+        base = _clean_name(name)
+        with self._locked():
+            with self._read() as f:
+                taken = set(f[group_name].keys()) if group_name in f else set()
+            final = base
+            if not overwrite:
+                k = 2
+                while final in taken:
+                    final = f"{base}_{k}"
+                    k += 1
+            with self._transaction() as f:
+                parent = f.require_group(group_name)
+                if final in parent:
+                    del parent[final]
+                g = parent.create_group(final, track_order=True)
+                for key, value in attrs.items():
+                    if not isinstance(value, (str, float, int, bool, np.generic)):
+                        raise HarvibError(f"run attribute {key!r}: expected str, float, int or bool, got {type(value).__name__}")
+                    g.attrs[key] = value
+                g.attrs["harvib_version"] = harvib.__version__
+                for key, arr in arrays.items():
+                    arr = np.asarray(arr)
+                    kwargs = {}
+                    if arr.size >= 1024 and arr.dtype.kind in "fiub":
+                        kwargs = {"chunks": True, "compression": "gzip", "compression_opts": 4, "shuffle": True}
+                    if arr.dtype.kind == "U":
+                        arr = arr.astype(object)
+                        kwargs["dtype"] = _STR
+                    g.create_dataset(_clean_name(key), data=arr, **kwargs)
+        return final
+
+    def read_run(self, kind: str, name: str) -> tuple[dict[str, np.ndarray], dict]:
+        group_name = _run_kind(kind)
+        with self._read() as f:
+            if group_name not in f or name not in f[group_name]:
+                have = ", ".join(f[group_name].keys()) if group_name in f else ""
+                raise HarvibError(f"{self.path}: no {group_name[:-1]} run {name!r} (runs: {have or 'none'})")
+            g = f[group_name][name]
+            arrays = {}
+            for key, ds in g.items():
+                value = ds[()]
+                if ds.dtype.kind == "O":
+                    value = np.array([v.decode() if isinstance(v, bytes) else v for v in np.ravel(value)]).reshape(
+                        ds.shape
+                    )
+                arrays[key] = value
+            return arrays, {k: _attr(v) for k, v in g.attrs.items()}
+
+    def list_runs(self, kind: str) -> list[str]:
+        group_name = _run_kind(kind)
+        with self._read() as f:
+            return list(f[group_name].keys()) if group_name in f else []
+
+
+def _run_kind(kind: str) -> str:
+    try:
+        return RUN_KINDS[kind]
+    except KeyError:
+        raise HarvibError(f"run kind {kind!r}: expected 'simulations' or 'optimizations'") from None
+
+
+def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, position: str | None) -> None:
+    """``/recordings/<name>/<channel>`` datasets (chunked, gzip) with fs/unit/axis/description attributes."""
+    g = parent.create_group(name, track_order=True)
+    g.attrs["fs"] = rec.fs
+    g.attrs["start_time"] = rec.start_time.isoformat() if rec.start_time is not None else ""
+    g.attrs["source_file"] = rec.source_path
+    g.attrs["source_sha256"] = rec.sha256
+    g.attrs["source_format"] = rec.source_format
+    g.attrs["raw_header"] = rec.raw_header
+    g.attrs["harvib_version"] = harvib.__version__
+    g.attrs["warnings"] = json.dumps(list(rec.warnings), ensure_ascii=False)
+    g.attrs["position"] = position or ""
+    keys = []
+    for ch in rec.channels:
+        key = _clean_name(ch.name)
+        while key in keys:
+            key += "_"
+        keys.append(key)
+        n = ch.data.size
+        ds = g.create_dataset(
+            key, data=ch.data, dtype=np.float64, chunks=(min(n, 1 << 16),) if n else None,
+            compression="gzip" if n else None, compression_opts=4 if n else None, shuffle=bool(n),
+        )
+        ds.attrs["fs"] = rec.fs
+        ds.attrs["unit"] = ch.unit
+        ds.attrs["axis"] = ch.axis
+        ds.attrs["description"] = ch.description
+        ds.attrs["name"] = ch.name
+    g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)

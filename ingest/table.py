@@ -1,0 +1,345 @@
+"""Delimited numeric tables (the data rows of TXT, ASC and CSV exports), streamed with pandas' C parser.
+
+Rows are parsed in chunks, so memory stays near twice the float64 data. The fast path never
+loops in Python; when it fails, a line-by-line scan finds the first bad line for the error.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from dataclasses import dataclass, field
+from datetime import datetime
+
+import numpy as np
+import pandas as pd
+
+from ingest.errors import IngestError
+
+_NUMBER = r"[+-]?(?:\d+(?:{d}\d*)?|{d}\d+)(?:[eE][+-]?\d+)?"
+NUMBER_DOT = re.compile(r"^" + _NUMBER.format(d=r"\.") + r"$")
+NUMBER_COMMA = re.compile(r"^" + _NUMBER.format(d=",") + r"$")
+NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$", re.IGNORECASE)
+DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
+CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
+DELIMITERS = ("\t", ";", ",", " ")
+CHUNK_ROWS = 1 << 19
+
+
+@dataclass(frozen=True)
+class Layout:
+    """How data rows are written: delimiter, decimal mark, fields per row, time column kind."""
+
+    delimiter: str
+    decimal: str
+    n_fields: int
+    trailing: bool  # every row ends with the delimiter (DHDAS)
+    time_kind: str = "none"  # "none" | "relative" | "absolute" | "clock"; the time column is field 0
+
+
+@dataclass
+class Table:
+    """Parsed data rows: value columns (float64) and the time column in seconds when there is one."""
+
+    columns: list[np.ndarray]
+    time: np.ndarray | None
+    time_start: datetime | None
+    time_decimals: int | None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def n_rows(self) -> int:
+        return int(self.columns[0].size) if self.columns else 0
+
+
+def split_fields(line: str, delimiter: str) -> tuple[list[str], bool]:
+    """Fields of one line and whether it ended with the delimiter (the empty trailing field is dropped)."""
+    line = line.rstrip("\r\n")
+    if delimiter == " ":
+        parts = line.split()
+        if len(parts) >= 2 and re.match(r"^\d{4}[-/]\d", parts[0]) and CLOCK.match(parts[1]):
+            parts = [parts[0] + " " + parts[1], *parts[2:]]
+        return parts, line.endswith((" ", "\t"))
+    parts = line.split(delimiter)
+    trailing = len(parts) > 1 and parts[-1].strip() == ""
+    if trailing:
+        parts = parts[:-1]
+    return [p.strip() for p in parts], trailing
+
+
+def is_number(text: str, decimal: str) -> bool:
+    return bool((NUMBER_DOT if decimal == "." else NUMBER_COMMA).match(text)) or bool(NONFINITE.match(text))
+
+
+def _time_kind(text: str) -> str | None:
+    if DATETIME.match(text):
+        return "absolute"
+    if CLOCK.match(text):
+        return "clock"
+    return None
+
+
+def _layout_of(line: str, delimiter: str, decimal: str) -> Layout | None:
+    fields, trailing = split_fields(line, delimiter)
+    if not fields or any(f == "" for f in fields):
+        return None
+    kind = _time_kind(fields[0])
+    rest = fields[1:] if kind else fields
+    if (kind is None and not rest) or not all(is_number(f, decimal) for f in rest):
+        return None
+    if rest and all(NONFINITE.match(f) for f in rest):
+        return None
+    return Layout(delimiter, decimal, len(fields), trailing, kind or "none")
+
+
+def sniff_layout(lines: list[str]) -> Layout | None:
+    """The delimiter/decimal under which the first line is a row of numbers and most others agree.
+
+    The first field may be a date-time (``2025-09-14 10:20:30.001``) or a clock time (``11:05:00.0``).
+    A bad row further down does not change the layout: the table parser reports it with its line.
+    """
+    lines = [ln for ln in lines if ln.strip()]
+    if not lines:
+        return None
+    best, best_score = None, 0
+    for delimiter in DELIMITERS:
+        for decimal in (".", ","):
+            if decimal == delimiter:
+                continue
+            layout = _layout_of(lines[0], delimiter, decimal)
+            if layout is None:
+                continue
+            score = sum(
+                1 for ln in lines if (other := _layout_of(ln, delimiter, decimal)) is not None
+                and (other.n_fields, other.time_kind) == (layout.n_fields, layout.time_kind)
+            )
+            if score > best_score:
+                best, best_score = layout, score
+    return best
+
+
+def decimals_of(text: str) -> int | None:
+    m = re.search(r"[.,](\d+)(?:[eE]|$)", text)
+    return len(m.group(1)) if m else 0
+
+
+def _parse_stamp(text: str) -> datetime:
+    text = text.replace("/", "-").replace("T", " ").replace(",", ".")
+    for fmt in ("%Y-%m-%d %H:%M:%S.%f", "%Y-%m-%d %H:%M:%S"):
+        try:
+            return datetime.strptime(text, fmt)
+        except ValueError:
+            continue
+    raise ValueError(text)
+
+
+def read_table(
+    path: str,
+    data_offset: int,
+    first_line: int,
+    layout: Layout,
+    *,
+    column_names: list[str] | None = None,
+    max_rows: int | None = None,
+) -> Table:
+    """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on."""
+    n_total = layout.n_fields + (1 if layout.trailing else 0)
+    has_time = layout.time_kind != "none"
+    text_time = layout.time_kind in ("absolute", "clock")
+    if layout.delimiter == " " and layout.time_kind == "absolute":
+        raise IngestError(path, first_line, "a date-time column with a space delimiter is not supported")
+    sep = r"\s+" if layout.delimiter == " " else layout.delimiter
+    if layout.delimiter == " ":
+        n_total = layout.n_fields
+    dtype = {i: np.float64 for i in range(n_total)}
+    if text_time:
+        dtype[0] = str
+    names = list(range(n_total))
+    chunks: list[list[np.ndarray]] = [[] for _ in range(layout.n_fields)]
+    rows_done = 0
+    warnings: list[str] = []
+    first_time_text = None
+    end, cut = _cut_last_row(path, data_offset, layout)
+    if cut:
+        warnings.append(cut)
+    with open(path, "rb") as raw_fh:
+        raw_fh.seek(data_offset)
+        fh = io.BufferedReader(_Bounded(raw_fh, end), buffer_size=1 << 20)
+        reader = pd.read_csv(
+            fh,
+            sep=sep,
+            header=None,
+            names=names,
+            index_col=False,
+            dtype=dtype,
+            decimal=layout.decimal,
+            engine="c",
+            chunksize=CHUNK_ROWS,
+            encoding="latin-1",
+            skip_blank_lines=True,
+            keep_default_na=False,
+            na_values=[""],
+            nrows=max_rows,
+        )
+        try:
+            for chunk in reader:
+                _check_chunk(path, data_offset, first_line, layout, chunk, rows_done, n_total)
+                for i in range(layout.n_fields):
+                    col = chunk[i]
+                    if i == 0 and text_time:
+                        if first_time_text is None:
+                            first_time_text = str(col.iloc[0])
+                        chunks[i].append(_time_seconds(path, data_offset, first_line, layout, col, rows_done))
+                    else:
+                        chunks[i].append(np.array(col.to_numpy(dtype=np.float64), copy=True))
+                rows_done += len(chunk)
+                del chunk
+        except IngestError:
+            raise
+        except (ValueError, pd.errors.ParserError) as exc:
+            raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
+    if rows_done == 0:
+        raise IngestError(path, first_line, "no data rows after the header")
+    columns = [np.concatenate(c) if len(c) > 1 else c[0] for c in chunks]
+    chunks.clear()
+    time = time_start = None
+    decimals = None
+    if has_time:
+        time = columns.pop(0)
+        if text_time:
+            decimals = decimals_of(first_time_text or "")
+            if layout.time_kind == "absolute":
+                time_start = _parse_stamp(first_time_text)
+        else:
+            decimals = _first_field_decimals(path, data_offset, layout)
+    return Table(columns, time, time_start, decimals, warnings)
+
+
+def _first_field_decimals(path: str, data_offset: int, layout: Layout) -> int | None:
+    with open(path, "rb") as fh:
+        fh.seek(data_offset)
+        for raw in fh:
+            line = raw.decode("latin-1")
+            if line.strip():
+                fields, _ = split_fields(line, layout.delimiter)
+                return decimals_of(fields[0])
+    return None
+
+
+def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_done: int) -> np.ndarray:
+    """Seconds of a text time column: date-time stamps, or clock times (wrapping at midnight)."""
+    text = col.str.replace(",", ".", regex=False)
+    try:
+        if layout.time_kind == "absolute":
+            text = text.str.replace("/", "-", regex=False)
+            stamps = pd.to_datetime(text, format="ISO8601")
+            ns = stamps.to_numpy(dtype="datetime64[ns]").astype(np.int64)
+        else:
+            ns = pd.to_timedelta(text).to_numpy(dtype="timedelta64[ns]").astype(np.int64)
+    except (ValueError, TypeError) as exc:
+        raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
+    return ns.astype(np.float64) * 1e-9
+
+
+def _check_chunk(path, data_offset, first_line, layout, chunk: pd.DataFrame, rows_done: int, n_total: int) -> None:
+    """Refuse empty/non-finite values and extra fields; the scan names the exact line."""
+    text_time = layout.time_kind in ("absolute", "clock")
+    values = [chunk[i].to_numpy(dtype=np.float64) for i in range(layout.n_fields) if i > 0 or not text_time]
+    if values:
+        block = np.column_stack(values) if len(values) > 1 else values[0][:, None]
+        bad_rows = np.flatnonzero(~np.isfinite(block).all(axis=1))
+    else:
+        bad_rows = np.array([], dtype=int)
+    if n_total > layout.n_fields:  # the empty field after the trailing delimiter must stay empty
+        extra = np.flatnonzero(chunk[n_total - 1].notna().to_numpy())
+        bad_rows = np.union1d(bad_rows, extra)
+    if text_time:
+        bad_rows = np.union1d(bad_rows, np.flatnonzero(chunk[0].isna().to_numpy()))
+    if bad_rows.size:
+        row = rows_done + int(bad_rows[0])
+        raise _diagnose(path, data_offset, first_line, layout, row, "non-finite or missing value")
+
+
+def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str]:
+    """End offset of the complete rows, and a warning when the file was cut off mid-row.
+
+    A last line that lacks the closing delimiter every DHDAS row has, or that is not a full row,
+    is dropped with a warning (a copy interrupted at the end); bad rows elsewhere are refused.
+    """
+    with open(path, "rb") as fh:
+        fh.seek(0, io.SEEK_END)
+        size = fh.tell()
+        start = max(data_offset, size - 65536)
+        fh.seek(start)
+        tail = fh.read()
+    stripped = tail.rstrip(b"\r\n \t" if layout.delimiter != "\t" else b"\r\n")
+    cut_at = stripped.rfind(b"\n") + 1
+    if cut_at == 0 and start > data_offset:
+        return size, ""
+    last = stripped[cut_at:].decode("latin-1")
+    if not last.strip():
+        return size, ""
+    cut = bool(describe_row(last, layout))
+    if layout.trailing and layout.delimiter != " " and not last.endswith(layout.delimiter):
+        cut = True
+    if not cut or start + cut_at <= data_offset:
+        return size, ""
+    return start + cut_at, f"file ends mid-row (last line {last[:40]!r} is incomplete): that row was dropped"
+
+
+class _Bounded(io.RawIOBase):
+    """A read-only view of a file from its current position up to byte ``end``."""
+
+    def __init__(self, fh, end: int):
+        self._fh, self._left = fh, end - fh.tell()
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        n = min(len(buffer), self._left)
+        if n <= 0:
+            return 0
+        data = self._fh.read(n)
+        buffer[: len(data)] = data
+        self._left -= len(data)
+        return len(data)
+
+
+def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> IngestError:
+    """Scan lines from data row ``start_row`` on and describe the first bad one."""
+    with open(path, "rb") as fh:
+        fh.seek(data_offset)
+        line_no = first_line - 1
+        row = -1
+        for raw in fh:
+            line_no += 1
+            line = raw.decode("latin-1")
+            if not line.strip():
+                continue
+            row += 1
+            if row < start_row:
+                continue
+            problem = describe_row(line, layout)
+            if problem:
+                return IngestError(path, line_no, problem)
+    return IngestError(path, None, f"could not parse the data rows ({detail})")
+
+
+def describe_row(line: str, layout: Layout) -> str:
+    """What is wrong with one data row, or '' when it is a good row."""
+    fields, _ = split_fields(line, layout.delimiter)
+    if len(fields) != layout.n_fields:
+        return f"expected {layout.n_fields} fields (as in the first data row), got {len(fields)}"
+    for k, text in enumerate(fields, start=1):
+        if k == 1 and layout.time_kind in ("absolute", "clock"):
+            if _time_kind(text) != layout.time_kind:
+                return f"field 1: expected a time stamp like the first row's, got {text!r}"
+            continue
+        if text == "":
+            return f"field {k} is empty"
+        if NONFINITE.match(text):
+            return f"field {k}: non-finite value {text!r} (NaN/inf are refused)"
+        if not is_number(text, layout.decimal):
+            return f"field {k}: expected a number, got {text!r}"
+    return ""

@@ -1,0 +1,272 @@
+"""Universal File Format dataset 58/58b time histories (``.uff``): one recording per shared time base.
+
+pyuff reads the file where it can; a small walker of the file's own structure reads the raw
+headers and, when pyuff fails or miscounts (DHDAS declares double precision but writes 13-wide
+values, parse them by whitespace), the values themselves. fs is snapped to the round rate the
+printed increment came from (``1.52588E-05`` -> 65 536 Hz).
+"""
+
+from __future__ import annotations
+
+import re
+import warnings as pywarnings
+from dataclasses import dataclass
+from datetime import datetime
+
+import numpy as np
+
+from ingest.checks import guess_axis, length_warnings, printed_digits, snap_rate, unit_warning
+from ingest.errors import IngestError
+from ingest.recording import Channel, Recording, file_sha256
+
+DHDAS_ID = "DongHua Testing"
+AXIS_OF_DIRECTION = {1: "X", 2: "Y", 3: "Z"}
+# Specific data types (record 9) for which the node direction is a sensor axis: unknown, general,
+# displacement, force, velocity, acceleration, excitation force. Pressure (21) etc. have no axis.
+DIRECTIONAL_TYPES = {0, 1, 8, 9, 11, 12, 13}
+
+
+@dataclass
+class Block:
+    """One dataset of the file as written: its type, first line number, header lines and value bytes."""
+
+    kind: str
+    line: int
+    header: list[str]
+    values: bytes
+    binary: bool
+    byte_order: str = "<"
+
+
+def walk_blocks(path: str, raw: bytes) -> list[Block]:
+    """Split a UFF file into its ``-1``-framed datasets (binary 58b payloads skipped by byte count)."""
+    blocks: list[Block] = []
+    pos, line_no, size = 0, 0, len(raw)
+
+    def next_line() -> tuple[bytes, int]:
+        nonlocal pos, line_no
+        end = raw.find(b"\n", pos)
+        end = size if end < 0 else end + 1
+        line, pos = raw[pos:end], end
+        line_no += 1
+        return line, line_no
+
+    while pos < size:
+        line, number = next_line()
+        if not line.strip():
+            continue
+        if line.strip() != b"-1":
+            raise IngestError(path, number, f"expected the dataset delimiter '    -1', got {line.strip()[:40]!r}")
+        if pos >= size:
+            break
+        type_line, type_no = next_line()
+        fields = type_line.split()
+        if not fields:
+            raise IngestError(path, type_no, "expected a dataset type after '-1'")
+        kind = fields[0].decode("latin-1")
+        if kind.lower() == "58b":
+            try:
+                order = "<" if int(fields[1]) == 1 else ">"
+                n_ascii, n_bytes = int(fields[3]), int(fields[4])
+            except (IndexError, ValueError):
+                raise IngestError(path, type_no, "58b line: expected byte order, format, line and byte counts") from None
+            header = [next_line()[0].decode("utf-8", errors="replace").rstrip("\r\n") for _ in range(n_ascii)]
+            payload = raw[pos : pos + n_bytes]
+            if len(payload) < n_bytes:
+                raise IngestError(path, type_no, f"binary dataset cut off: {len(payload)} of {n_bytes} bytes")
+            pos += n_bytes
+            line_no += payload.count(b"\n")
+            blocks.append(Block("58", type_no, header, payload, True, order))
+            while pos < size:  # the closing '-1' after the payload
+                line, number = next_line()
+                if line.strip():
+                    if line.strip() != b"-1":
+                        raise IngestError(path, number, f"expected '    -1' after the binary data, got {line[:20]!r}")
+                    break
+            continue
+        body: list[bytes] = []
+        while True:
+            if pos >= size:
+                raise IngestError(path, type_no, f"dataset {kind} is not closed by '    -1' (file cut off?)")
+            line, _ = next_line()
+            if line.strip() == b"-1":
+                break
+            body.append(line)
+        header = [b.decode("utf-8", errors="replace").rstrip("\r\n") for b in body[:11]]
+        blocks.append(Block(kind, type_no, header, b"".join(body[11:]), False))
+    return blocks
+
+
+def _int(text: str, default: int = 0) -> int:
+    text = text.strip()
+    return int(text) if re.fullmatch(r"[+-]?\d+", text) else default
+
+
+def _parse_header(path: str, block: Block) -> dict:
+    """The fields of records 1-12 of a dataset 58 header that a time history needs."""
+    h = block.header
+    if len(h) < 11:
+        raise IngestError(path, block.line, f"dataset 58 header has {len(h)} of 11 lines")
+    r6 = h[5]
+    r7 = h[6].split()
+    if len(r7) < 5:
+        raise IngestError(path, block.line + 7, f"record 7: expected 6 numbers, got {h[6].strip()!r}")
+    try:
+        inc = float(r7[4])
+        out = {
+            "id1": h[0].strip(), "id2": h[1].strip(), "id3": h[2].strip(), "id4": h[3].strip(), "id5": h[4].strip(),
+            "func_type": _int(r6[0:5]), "rsp_ent_name": r6[31:41].strip(), "rsp_node": _int(r6[41:51]),
+            "rsp_dir": _int(r6[51:55]),
+            "ord_data_type": int(r7[0]), "num_pts": int(r7[1]), "abscissa_spacing": int(r7[2]),
+            "abscissa_min": float(r7[3]), "abscissa_inc": inc, "inc_text": r7[4],
+            "abscissa_spec_data_type": _int(h[7][0:10]), "ordinate_spec_data_type": _int(h[8][0:10]),
+            "ordinate_axis_lab": h[8][25:46].strip(), "ordinate_axis_units_lab": h[8][46:67].strip(),
+        }
+    except ValueError:
+        raise IngestError(path, block.line + 7, f"record 7: expected numbers, got {h[6].strip()!r}") from None
+    return out
+
+
+def _values(path: str, block: Block, info: dict) -> np.ndarray:
+    """Values of one dataset: binary by byte count, ASCII by whitespace (any column width)."""
+    if block.binary:
+        dtype = np.dtype(block.byte_order + ("f8" if info["ord_data_type"] == 4 else "f4"))
+        n = len(block.values) // dtype.itemsize
+        return np.frombuffer(block.values[: n * dtype.itemsize], dtype=dtype).astype(np.float64)
+    text = block.values.decode("latin-1").replace("D", "E").replace("d", "e")
+    try:
+        return np.array(text.split(), dtype=np.float64)
+    except ValueError:
+        bad = next(t for t in text.split() if not _is_float(t))
+        raise IngestError(path, block.line + 12, f"dataset values: expected numbers, got {bad!r}") from None
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _pyuff_values(path: str) -> list[np.ndarray] | None:
+    """Values of every dataset 58 as pyuff reads them, or None when pyuff cannot read the file."""
+    try:
+        import pyuff
+
+        with pywarnings.catch_warnings():
+            pywarnings.simplefilter("ignore")
+            uff = pyuff.UFF(path)
+            types = list(uff.get_set_types())
+            sets = uff.read_sets() if types else []
+        if isinstance(sets, dict):
+            sets = [sets]
+        return [np.asarray(s["data"], dtype=np.float64) for s, t in zip(sets, types, strict=True) if int(t) == 58]
+    except Exception:  # noqa: BLE001 - any pyuff failure means: use our own parse
+        return None
+
+
+def _start_time(info: dict) -> datetime | None:
+    for fmt in ("%d-%b-%y %H:%M:%S", "%d-%b-%Y %H:%M:%S", "%Y-%m-%d %H:%M:%S"):
+        try:
+            return datetime.strptime(info["id3"], fmt)
+        except ValueError:
+            continue
+    return None
+
+
+def _names(infos: list[dict]) -> list[str]:
+    def usable(text: str) -> bool:
+        return bool(text) and text.upper() != "NONE"
+
+    first = [
+        i["rsp_ent_name"] if usable(i["rsp_ent_name"]) else i["ordinate_axis_lab"] if usable(i["ordinate_axis_lab"]) else ""
+        for i in infos
+    ]
+    if all(first) and len(set(first)) == len(first):
+        return first
+    ids = [i["id1"] for i in infos]
+    if all(usable(x) and not x.startswith(DHDAS_ID) for x in ids) and len(set(ids)) == len(ids):
+        return ids
+    return [f"{n or 'ch'}_{k + 1}" if n else f"ch{k + 1}" for k, n in enumerate(first)]
+
+
+def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None = None) -> Recording:
+    """Read the dataset-58 time histories of a UFF file as one recording (one channel per dataset)."""
+    path = str(path)
+    warnings: list[str] = []
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    blocks = walk_blocks(path, raw)
+    ours = [b for b in blocks if b.kind == "58"]
+    others = sorted({b.kind for b in blocks if b.kind != "58"})
+    if not ours:
+        raise IngestError(path, None, f"no dataset 58 (time history) in the file; dataset types: {others or 'none'}")
+    if others:
+        warnings.append(f"dataset types {', '.join(others)} ignored (only 58 time histories are read)")
+    infos = [_parse_header(path, b) for b in ours]
+    from_pyuff = _pyuff_values(path)
+    values = []
+    for k, (block, info) in enumerate(zip(ours, infos, strict=True)):
+        if info["func_type"] not in (0, 1):
+            raise IngestError(path, block.line, f"dataset {k + 1} is function type {info['func_type']}, not a time response")
+        if info["ord_data_type"] not in (2, 4) or info["abscissa_spacing"] != 1:
+            raise IngestError(
+                path, block.line + 7, f"dataset {k + 1}: only real, evenly spaced data is read (types 2 and 4)"
+            )
+        x = from_pyuff[k] if from_pyuff is not None and len(from_pyuff) == len(ours) else None
+        if x is None or x.size != info["num_pts"]:
+            x = _values(path, block, info)
+        if x.size != info["num_pts"]:
+            raise IngestError(
+                path, block.line, f"dataset {k + 1}: header says {info['num_pts']} values, found {x.size}"
+            )
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise IngestError(path, block.line, f"dataset {k + 1}: value {bad[0] + 1} is not finite (NaN/inf are refused)")
+        values.append(x)
+    bases = {(i["num_pts"], i["abscissa_inc"], i["abscissa_min"]) for i in infos}
+    if len(bases) > 1:
+        described = "; ".join(f"{n} values at {d:g} s from {m:g} s" for n, d, m in sorted(bases))
+        raise IngestError(path, None, f"datasets do not share one time base ({described}): split the file")
+    info0 = infos[0]
+    rate = snap_rate(info0["abscissa_inc"], printed_digits(info0["inc_text"]))
+    if fs is not None and abs(fs - rate) > 1e-6 * rate:
+        raise IngestError(path, ours[0].line + 7, f"increment gives fs={rate:g} Hz but fs={fs:g} Hz was given")
+    is_dhdas = info0["id1"].startswith(DHDAS_ID)
+    start = None if is_dhdas else _start_time(info0)
+    if is_dhdas:
+        warnings.append("DHDAS writes the export time into UFF ID line 3, not the record start: start time unknown")
+    names = list(channels) if channels else _names(infos)
+    if len(names) != len(values):
+        raise IngestError(path, None, f"{len(names)} channel names given for {len(values)} datasets")
+    out = []
+    for name, info, x in zip(names, infos, values, strict=True):
+        unit = info["ordinate_axis_units_lab"]
+        unit = "" if unit.upper() == "NONE" else unit
+        direction = info["rsp_dir"]
+        directional = info["ordinate_spec_data_type"] in DIRECTIONAL_TYPES
+        axis = (AXIS_OF_DIRECTION.get(abs(direction), "") if directional else "") or guess_axis(name)
+        desc_parts = [
+            p for p in (info["id1"], info["id2"]) if p and p.upper() != "NONE" and not p.startswith(DHDAS_ID)
+        ]
+        desc = " / ".join(desc_parts)
+        if direction < 0 and axis:
+            desc = f"{desc} (sensor points -{axis})".strip()
+            warnings.append(f"channel {name!r}: sensor points in -{axis}; data kept as written")
+        if (w := unit_warning(name, unit)) is not None:
+            warnings.append(w)
+        out.append(Channel(name=name, unit=unit, axis=axis if not channels else guess_axis(name) or axis,
+                           description=desc, data=x))
+    warnings += length_warnings(values[0].size, rate)
+    raw_header = "\n".join("\n".join(b.header) for b in ours)
+    return Recording(
+        fs=rate,
+        start_time=start,
+        channels=tuple(out),
+        raw_header=raw_header,
+        source_path=path,
+        sha256=file_sha256(path),
+        source_format="uff58",
+        warnings=tuple(warnings),
+    )
