@@ -25,16 +25,12 @@ from toolkit.excitation import (
     excitation_from_dict,
 )
 from toolkit.model import Attachment, Model, load_model_text
+from toolkit.signals import rms
 
 __all__ = [
     "RoadExcitation", "PulseExcitation", "NoExcitation", "SimulationResult", "simulate",
     "system_inputs", "save_simulation", "load_simulation", "list_simulations",
 ]
-
-
-def rms(x, axis=0):
-    """Root mean square (paper eq. for RMS): sqrt(mean(x^2))."""
-    return np.sqrt(np.mean(np.square(x), axis=axis))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,7 +61,7 @@ class SimulationResult:
     @property
     def rms_acceleration(self) -> pd.Series:
         """RMS acceleration per DOF (m/s^2 for heave, rad/s^2 for pitch/roll)."""
-        return pd.Series(rms(self.acceleration.to_numpy()), index=self.acceleration.columns,
+        return pd.Series(rms(self.acceleration.to_numpy(), axis=0), index=self.acceleration.columns,
                          name="rms acceleration")
 
     def point_acceleration(self, body: str, longitudinal_m: float = 0.0, lateral_m: float = 0.0) -> np.ndarray:

@@ -1,0 +1,109 @@
+"""The exact solver against closed forms (single-DOF, 2-DOF quarter car) and scipy's lsim."""
+
+import numpy as np
+import pytest
+from model_files import quarter_car, sdof
+
+from toolkit import lti
+from toolkit.excitation import PulseExcitation, RoadExcitation
+from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
+from toolkit.modes import modal_analysis
+from toolkit.simulate import simulate, system_inputs
+
+
+def _steady_amplitude_phase(t, x, f):
+    """Least-squares amplitude and phase of a sine of known frequency f in x(t)."""
+    A = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t), np.ones_like(t)])
+    a, b, _ = np.linalg.lstsq(A, x, rcond=None)[0]
+    return np.hypot(a, b), np.arctan2(b, a)
+
+
+@pytest.mark.parametrize("f", [0.5, 3.183, 10.0])
+def test_sdof_forced_response_matches_closed_form(f):
+    m, k, c, F = 100.0, 4.0e4, 200.0, 50.0
+    model = load_model_text(sdof(m, k, c, source_amp=F, source_f=f))
+    fs = 2000.0
+    res = simulate(model, PulseExcitation(amplitude_m=0.0), duration_s=20.0, fs=fs, internal_sources=True)
+    t = res.t
+    late = t > 10.0  # transients (zeta = 0.05, f_n = 3.18 Hz) gone: e^-(2*pi*3.18*0.05*10) ~ 5e-5
+    w = 2 * np.pi * f
+    H = 1.0 / (k - m * w**2 + 1j * c * w)
+    amp, ph = _steady_amplitude_phase(t[late], res.displacement["x"].to_numpy()[late], f)
+    assert amp == pytest.approx(abs(H) * F, rel=1e-4)
+    assert ph == pytest.approx(np.angle(H), abs=1e-3)
+    amp_a, _ = _steady_amplitude_phase(t[late], res.acceleration["x"].to_numpy()[late], f)
+    assert amp_a == pytest.approx(w**2 * abs(H) * F, rel=1e-4)
+
+
+def test_sdof_free_vibration_after_a_base_pulse():
+    """After the pulse ends the mass rings down at the damped frequency with decrement 2 pi zeta / sqrt(1-zeta^2)."""
+    m, k, c = 100.0, 4.0e4, 200.0
+    model = load_model_text(sdof(m, k, c))
+    res = simulate(model, PulseExcitation(amplitude_m=0.01, delay_s=0.1, width_s=0.2), duration_s=3.0, fs=5000.0)
+    wn = np.sqrt(k / m)
+    zeta = c / (2 * np.sqrt(k * m))
+    wd = wn * np.sqrt(1 - zeta**2)
+    t = res.t
+    x = res.displacement["x"].to_numpy()
+    free = t > 0.35
+    # Free vibration: x = e^{-zeta wn t}(A cos wd t + B sin wd t): fit A, B with the closed-form envelope.
+    tf = t[free] - t[free][0]
+    basis = np.column_stack([np.exp(-zeta * wn * tf) * np.cos(wd * tf), np.exp(-zeta * wn * tf) * np.sin(wd * tf)])
+    coef, *_ = np.linalg.lstsq(basis, x[free], rcond=None)
+    resid = x[free] - basis @ coef
+    assert np.max(np.abs(resid)) < 1e-6 * np.max(np.abs(x[free]))
+
+
+def test_quarter_car_matrices_frequencies_and_frf():
+    ms, mu, ks, cs, kt = 400.0, 40.0, 2.0e4, 1500.0, 2.0e5
+    model = load_model_text(quarter_car(ms, mu, ks, cs, kt))
+    mats = model.matrices()
+    np.testing.assert_allclose(mats.M, np.diag([ms, mu]))
+    np.testing.assert_allclose(mats.K, [[ks, -ks], [-ks, ks + kt]])
+    np.testing.assert_allclose(mats.C, [[cs, -cs], [-cs, cs]])
+    # undamped natural frequencies: roots of det(K - w^2 M) = 0
+    a, b, cc = ms * mu, -(ms * (ks + kt) + mu * ks), ks * kt
+    w2 = np.sort(np.roots([a, b, cc]).real)
+    ma = modal_analysis(model)
+    np.testing.assert_allclose(ma.modes["undamped_frequency_hz"], np.sqrt(w2) / (2 * np.pi), rtol=1e-10)
+    assert ma.rigid_body_modes == ()
+    # sprung-mass transmissibility under a sine road q = Q sin(w t), closed form
+    f, Q, fs = 1.5, 0.01, 2000.0
+    w = 2 * np.pi * f
+    Z = np.array([[ks - ms * w**2 + 1j * w * cs, -(ks + 1j * w * cs)],
+                  [-(ks + 1j * w * cs), ks + kt - mu * w**2 + 1j * w * cs]])
+    X = np.linalg.solve(Z, np.array([0.0, kt * Q]))
+    t = np.arange(int(30 * fs)) / fs
+    q = Q * np.sin(w * t)
+    mats, B0, B1 = system_inputs(model)
+    u = np.column_stack([q, np.zeros_like(q)])
+    x, v, acc = lti.solve(mats.M, mats.C, mats.K, B0, B1, u, 1 / fs)
+    late = t > 15
+    amp, ph = _steady_amplitude_phase(t[late], x[late, 0], f)
+    assert amp == pytest.approx(abs(X[0]), rel=1e-5)
+    assert ph == pytest.approx(np.angle(X[0]), abs=1e-4)
+
+
+@pytest.mark.parametrize("exc", [PulseExcitation(), RoadExcitation(warmup_s=0.0)])
+def test_modal_solver_matches_lsim_on_paper_model(exc):
+    m = load_model(PAPER_MODEL_PATH)
+    a = simulate(m, exc, duration_s=4.0, fs=1000.0, seed=3)
+    b = simulate(m, exc, duration_s=4.0, fs=1000.0, seed=3, solver="lsim")
+    for attr in ("velocity", "acceleration"):
+        A, B = getattr(a, attr).to_numpy(), getattr(b, attr).to_numpy()
+        assert np.max(np.abs(A - B)) <= 1e-9 * np.max(np.abs(B))
+    # displacement of the free pitch mode drifts; still agrees to 1e-8 of its range
+    A, B = a.displacement.to_numpy(), b.displacement.to_numpy()
+    assert np.max(np.abs(A - B)) <= 1e-8 * np.max(np.abs(B))
+
+
+def test_rigid_body_mode_integrated_exactly():
+    """A free mass under a constant-slope force: x = F t^3 / (6 m) for F = s t."""
+    M = np.array([[2.0]])
+    Z = np.zeros((1, 1))
+    t = np.arange(101) * 0.01
+    u = (3.0 * t)[:, None]
+    x, v, a = lti.solve(M, Z, Z, np.ones((1, 1)), Z, u, 0.01)
+    np.testing.assert_allclose(x[:, 0], 3.0 * t**3 / 12, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(v[:, 0], 3.0 * t**2 / 4, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a[:, 0], 3.0 * t / 2, rtol=1e-12)
