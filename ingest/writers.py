@@ -112,10 +112,11 @@ def write_dasylab_asc(path, channels: Sequence[Channel], fs: float, start: datet
         f"Number of channels : {len(channels)}",
         "Measurement time[hh:mm:ss];" + "".join(f"{c.name} [{c.unit}];" for c in channels),
     ]
-    t = pd.Timestamp(start) + pd.to_timedelta(np.arange(n) / fs, unit="s")
-    clock = t.strftime("%H:%M:%S.%f").tolist()
+    day = start.hour * 3600 + start.minute * 60 + start.second + np.arange(n) / fs
+    day = np.round(day % 86400.0, 7)
+    clock = [f"{int(s // 3600):02d}:{int(s % 3600 // 60):02d}:{s % 60:010.7f}" for s in day]
     frame = pd.DataFrame({c.name: np.asarray(c.data) for c in channels})
-    frame.insert(0, "t", [c + "0" for c in clock])
+    frame.insert(0, "t", clock)
     body = frame.to_csv(sep=";", header=False, index=False, float_format="%.6g", lineterminator=";\r\n")
     with open(path, "wb") as fh:
         fh.write(("\r\n".join(head) + "\r\n" + body).encode("utf-8"))
