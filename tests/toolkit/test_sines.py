@@ -1,0 +1,190 @@
+"""Sine-sum fitting: Cramér–Rao bound, the paper's F5–F8, resolvability, the paper's method as baseline."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from toolkit.signals import SignalError, SignalWarning
+from toolkit.sines import (
+    SineFit,
+    cramer_rao_single_sine,
+    fit_sines,
+    peak_interval_fit,
+    source_toml,
+)
+
+FS = 1000.0
+N = 30_000  # the paper's record: 30 s at 1 kHz
+T = np.arange(N) / FS
+
+# Meng et al. 2025, §2.1: internal sources as (amplitude, frequency Hz), zero phase.
+PAPER_SOURCES = {
+    "F5": [(4.89, 15.362), (0.59, 0.039), (0.62, 0.024)],
+    "F6": [(1.29, 0.003), (0.33, 0.009)],
+    "F7": [(3.42, 0.003), (1.22, 0.002)],
+    "F8": [(0.43, 0.099), (0.41, 0.003), (0.40, 0.281)],
+}
+
+
+def quiet_fit(*args, **kwargs) -> SineFit:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SignalWarning)
+        return fit_sines(*args, **kwargs)
+
+
+@pytest.mark.parametrize("snr_db", [0.0, 10.0, 20.0])
+def test_single_sine_errors_within_cramer_rao(snr_db):
+    """Over 50 noise draws the RMS errors stay within 1.5x the CRB and the reported SEs match it."""
+    a, f, ph = 1.0, 15.362, 0.7
+    sigma = a / math.sqrt(2 * 10 ** (snr_db / 10))
+    crb = cramer_rao_single_sine(a, sigma, N, FS)
+    rng = np.random.default_rng(int(snr_db) + 11)
+    errs = {"amplitude": [], "frequency_hz": [], "phase_rad": []}
+    ses = []
+    clean = a * np.sin(2 * np.pi * f * T + ph)
+    for _ in range(50):
+        fit = quiet_fit(clean + sigma * rng.standard_normal(N), FS, n_sines=1)
+        (c,) = fit.components
+        errs["amplitude"].append(c.amplitude - a)
+        errs["frequency_hz"].append(c.frequency_hz - f)
+        errs["phase_rad"].append(math.remainder(c.phase_rad - ph, 2 * math.pi))
+        ses.append(c.frequency_se_hz)
+    for key, e in errs.items():
+        rms_err = math.sqrt(np.mean(np.square(e)))
+        assert rms_err < 1.5 * crb[key], (key, rms_err, crb[key])
+        assert rms_err > 0.5 * crb[key], (key, rms_err, crb[key])  # the bound is not beaten by a lot
+    assert np.median(ses) == pytest.approx(crb["frequency_hz"], rel=0.1)
+
+
+def test_three_tones_each_near_its_bound():
+    """Well-separated tones decouple: each frequency error stays within 1.5x its single-tone CRB."""
+    tones = [(3.0, 15.362, 0.3), (1.2, 47.1, -1.0), (0.5, 3.3, 2.0)]
+    sigma = 0.5
+    clean = 0.2 + sum(a * np.sin(2 * np.pi * f * T + p) for a, f, p in tones)
+    rng = np.random.default_rng(21)
+    errs = np.zeros((30, 3))
+    for i in range(30):
+        fit = quiet_fit(clean + sigma * rng.standard_normal(N), FS, n_sines=3)
+        got = sorted(fit.components, key=lambda c: -c.amplitude)
+        errs[i] = [c.frequency_hz - f for c, (_, f, _) in zip(got, tones, strict=True)]
+    for k, (a, _, _) in enumerate(tones):
+        bound = cramer_rao_single_sine(a, sigma, N, FS)["frequency_hz"]
+        assert math.sqrt(np.mean(errs[:, k] ** 2)) < 1.5 * bound
+
+
+def test_auto_count_finds_three_tones_and_nothing_in_noise():
+    rng = np.random.default_rng(2)
+    x = 3 * np.sin(2 * np.pi * 15.362 * T + 0.3) + 1.2 * np.sin(2 * np.pi * 47.1 * T - 1)
+    x += 0.5 * np.sin(2 * np.pi * 3.3 * T + 2) + 0.2 + 0.5 * rng.standard_normal(N)
+    fit = quiet_fit(x, FS)
+    assert len(fit.components) == 3
+    freqs = sorted(c.frequency_hz for c in fit.components)
+    np.testing.assert_allclose(freqs, [3.3, 15.362, 47.1], atol=2e-3)
+    assert fit.offset == pytest.approx(0.2, abs=0.01)
+    assert fit.residual_rms == pytest.approx(0.5, rel=0.02)
+    for seed in range(5):
+        noise = np.random.default_rng(100 + seed).standard_normal(N)
+        assert quiet_fit(noise, FS).components == ()
+
+
+def test_noise_free_fit_is_exact_and_not_padded_with_spurious_terms():
+    x = 2.0 * np.sin(2 * np.pi * 12.5 * T + 1.0) + 0.3 * np.sin(2 * np.pi * 80.0 * T - 0.5) + 1.5
+    fit = quiet_fit(x, FS)
+    assert len(fit.components) == 2
+    assert fit.residual_rms < 1e-8
+    np.testing.assert_allclose(fit.evaluate(T), x, atol=1e-7)
+
+
+def test_fmin_fmax_restrict_the_search():
+    x = np.sin(2 * np.pi * 5 * T) + np.sin(2 * np.pi * 50 * T)
+    fit = quiet_fit(x, FS, fmin_hz=20, fmax_hz=100)
+    assert [round(c.frequency_hz, 3) for c in fit.components] == [50.0]
+    with pytest.raises(SignalError):
+        fit_sines(x, FS, fmin_hz=100, fmax_hz=20)
+
+
+def test_long_period_is_flagged_not_reported_as_known():
+    # 0.02 Hz in 30 s is 0.6 cycles: the fit keeps the trend but says it is not resolvable.
+    x = 1.0 * np.sin(2 * np.pi * 0.02 * T) + 0.01 * np.random.default_rng(3).standard_normal(N)
+    with pytest.warns(SignalWarning, match="not shorter than the record"):
+        fit = fit_sines(x, FS)
+    assert len(fit.components) >= 1
+    assert not any(c.resolvable for c in fit.components)
+    assert any("period" in w for w in fit.warnings)
+    # 0.05 Hz is 1.5 cycles: resolvable and recovered.
+    y = 1.0 * np.sin(2 * np.pi * 0.05 * T + 0.4) + 0.01 * np.random.default_rng(4).standard_normal(N)
+    (c,) = quiet_fit(y, FS).components
+    assert c.resolvable and c.frequency_hz == pytest.approx(0.05, abs=1e-4)
+
+
+def _paper_signal(terms, seed):
+    clean = sum(a * np.sin(2 * np.pi * f * T) for a, f in terms)
+    return clean + 0.05 * np.random.default_rng(seed).standard_normal(N)
+
+
+def test_paper_sources_fitted_back():
+    """F5–F8 regenerated (30 s, 1 kHz, noise 0.05): resolvable terms recovered, slow terms flagged."""
+    fits = {name: quiet_fit(_paper_signal(terms, i), FS) for i, (name, terms) in enumerate(PAPER_SOURCES.items())}
+    # Every term with a period of at least 30 s (0.002-0.024 Hz) cannot be resolvable: all F6, F7 terms.
+    for name in ("F6", "F7"):
+        assert fits[name].components and not any(c.resolvable for c in fits[name].components)
+    for name, terms in PAPER_SOURCES.items():
+        for c in fits[name].components:
+            if c.resolvable:
+                truth = min(terms, key=lambda af, c=c: abs(af[1] - c.frequency_hz))
+                assert c.frequency_hz == pytest.approx(truth[1], abs=5 * max(c.frequency_se_hz, 1e-6))
+                assert c.amplitude == pytest.approx(truth[0], rel=0.02)
+                assert abs(math.remainder(c.phase_rad, 2 * math.pi)) < 0.02
+    f5 = {round(c.frequency_hz, 2): c for c in fits["F5"].components}
+    assert f5[15.36].resolvable and f5[15.36].amplitude == pytest.approx(4.89, rel=1e-3)
+    # 0.039 Hz and 0.024 Hz are 0.015 Hz apart, under 1/T = 0.033 Hz: flagged as inseparable.
+    assert sum(not c.resolvable for c in fits["F5"].components) >= 1
+    resolved8 = sorted(round(c.frequency_hz, 3) for c in fits["F8"].components if c.resolvable)
+    assert resolved8 == [0.099, 0.281]
+
+
+def test_paper_method_fails_on_two_tones_where_the_joint_fit_does_not():
+    """Side by side on 1.0 sin(2π·5t) + 0.8 sin(2π·7.3t + 1): peaks/intervals miss a tone and bias the other."""
+    x = 1.0 * np.sin(2 * np.pi * 5.0 * T) + 0.8 * np.sin(2 * np.pi * 7.3 * T + 1.0)
+    x = x + 0.05 * np.random.default_rng(5).standard_normal(N)
+    ours = quiet_fit(x, FS)
+    paper = peak_interval_fit(x, FS)
+    assert len(paper.components) == 1
+    got = sorted((c.frequency_hz, c.amplitude) for c in ours.components)
+    np.testing.assert_allclose(got, [(5.0, 1.0), (7.3, 0.8)], atol=2e-3)
+    assert ours.residual_rms == pytest.approx(0.05, rel=0.05)
+    # The paper's method reports one tone at neither frequency with the wrong amplitude.
+    (p,) = paper.components
+    assert min(abs(p.frequency_hz - 5.0), abs(p.frequency_hz - 7.3)) > 0.1 or abs(p.amplitude - 1.0) > 0.2
+    assert paper.residual_rms > 10 * ours.residual_rms
+
+
+def test_paper_method_on_one_tone_is_fine():
+    x = 2.0 * np.sin(2 * np.pi * 4.0 * T)
+    (p,) = peak_interval_fit(x, FS).components
+    assert p.frequency_hz == pytest.approx(4.0, rel=1e-3) and p.amplitude == pytest.approx(2.0, rel=1e-3)
+
+
+def test_to_dict_matches_design_keys():
+    d = quiet_fit(np.sin(2 * np.pi * 10 * T), FS).to_dict()
+    assert {"sines", "offset", "residual_rms", "warnings"} <= set(d)
+    assert set(d["sines"][0]) == {
+        "amplitude", "frequency_hz", "period_s", "phase_rad",
+        "amplitude_se", "frequency_se_hz", "phase_se_rad", "resolvable",
+    }  # fmt: skip
+
+
+def test_source_toml_text():
+    fit = quiet_fit(_paper_signal(PAPER_SOURCES["F5"], 0), FS)
+    text = source_toml(fit, body="storage_bin", name="F5_fit", dof="x5")
+    assert "[[sources]]" in text and 'name = "F5_fit"' in text and 'body = "storage_bin"' in text
+    assert "# not resolvable from the record" in text
+    import tomllib
+
+    parsed = tomllib.loads(text)
+    terms = parsed["sources"][0]["terms"]
+    assert terms[0]["frequency_hz"] == pytest.approx(15.362, abs=1e-3)
+    only = tomllib.loads(source_toml(fit, body="storage_bin", name="F5_fit", resolvable_only=True))
+    assert len(only["sources"][0]["terms"]) == sum(c.resolvable for c in fit.components)

@@ -1,0 +1,480 @@
+"""Sine-sum fitting of a record: x(t) = c + Σ A_k sin(2π f_k t + φ_k), t = 0 at the first sample.
+
+:func:`fit_sines` finds the components one at a time in the Hann-windowed spectrum of the residual
+(a peak is kept when it stands out of the local noise floor at a 0.1 % false-alarm level and its
+term removes more residual power than such a noise peak would), starts
+each frequency from a parabola through the log-magnitude peak (Grandke 1983), the amplitudes and
+phases from linear least squares at those frequencies, and refines all parameters jointly by
+nonlinear least squares with the analytic Jacobian. Standard errors are sqrt(diag(σ² (JᵀJ)⁻¹)).
+A component whose period is not shorter than the record, or two components closer than the
+Rayleigh limit 1/T, cannot be identified from the record: it is kept (it describes the data) but
+flagged ``resolvable=False`` with the reason in ``warnings``.
+
+:func:`peak_interval_fit` is the reference paper's method (Meng et al. 2025, §2.1: amplitude from
+the peaks, period from the interval between adjacent peaks, zero phase), kept as a baseline.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import scipy.fft
+import scipy.ndimage
+import scipy.optimize
+import scipy.signal
+
+from toolkit.signals import SignalError, SignalWarning, as_signal, rms
+
+FALSE_ALARM = 1e-3  # probability that a noise-only spectrum yields one spurious component
+MAX_SINES = 12
+NUMERICAL_FLOOR = 1e-7  # components weaker than this fraction of the strongest one are numerical noise
+COMPONENT_COLUMNS = (
+    "amplitude", "frequency_hz", "period_s", "phase_rad",
+    "amplitude_se", "frequency_se_hz", "phase_se_rad", "resolvable",
+)  # fmt: skip
+
+
+@dataclass(frozen=True, kw_only=True)
+class SineComponent:
+    """One term A sin(2π f t + φ) with its standard errors (A in signal units, f in Hz, φ in rad)."""
+
+    amplitude: float
+    frequency_hz: float
+    phase_rad: float
+    amplitude_se: float = math.nan
+    frequency_se_hz: float = math.nan
+    phase_se_rad: float = math.nan
+    resolvable: bool = True
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.frequency_hz if self.frequency_hz > 0 else math.inf
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in COMPONENT_COLUMNS}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SineFit:
+    """A fitted sine sum: components, offset, residual RMS, the record it came from, and its caveats."""
+
+    components: tuple[SineComponent, ...]
+    offset: float
+    residual_rms: float
+    fs: float
+    n: int
+    method: str = "nls"
+    offset_se: float = math.nan
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def duration_s(self) -> float:
+        return self.n / self.fs
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """Components as a DataFrame (one row per term, the DESIGN.md fit-sines columns)."""
+        return pd.DataFrame([c.to_dict() for c in self.components], columns=list(COMPONENT_COLUMNS))
+
+    def evaluate(self, t) -> np.ndarray:
+        """The fitted sum at times t (s from the first sample of the fitted record)."""
+        t = np.asarray(t, dtype=np.float64)
+        out = np.full(t.shape, self.offset)
+        for c in self.components:
+            out += c.amplitude * np.sin(2 * np.pi * c.frequency_hz * t + c.phase_rad)
+        return out
+
+    def to_dict(self) -> dict:
+        """The DESIGN.md ``fit-sines`` JSON (plus fs, n, duration_s, method)."""
+        return {
+            "sines": [c.to_dict() for c in self.components],
+            "offset": self.offset,
+            "residual_rms": self.residual_rms,
+            "warnings": list(self.warnings),
+            "fs": self.fs,
+            "n": self.n,
+            "duration_s": self.duration_s,
+            "method": self.method,
+        }
+
+
+# ----------------------------------------------------------------------------------------------
+# Model and Jacobian. Parameter vector p = [c, A_1, f_1, φ_1, A_2, f_2, φ_2, ...].
+
+
+class _SumOfSines:
+    """Residual and analytic Jacobian of c + Σ A sin(2π f t + φ) − x, sharing sin/cos between the two."""
+
+    def __init__(self, x: np.ndarray, t: np.ndarray):
+        self.x = x
+        self.t = t
+        self._p = None
+        self._sc = None
+
+    def _sincos(self, p: np.ndarray):
+        if self._p is None or not np.array_equal(p, self._p):
+            theta = np.outer(self.t, 2 * np.pi * p[2::3]) + p[3::3]
+            self._sc = (np.sin(theta), np.cos(theta))
+            self._p = p.copy()
+        return self._sc
+
+    def model(self, p: np.ndarray) -> np.ndarray:
+        s, _ = self._sincos(p)
+        return p[0] + s @ p[1::3]
+
+    def residual(self, p: np.ndarray) -> np.ndarray:
+        return self.model(p) - self.x
+
+    def jacobian(self, p: np.ndarray) -> np.ndarray:
+        """∂model/∂p: 1 for c; sin θ, 2πA t cos θ, A cos θ for (A, f, φ) with θ = 2π f t + φ."""
+        s, c = self._sincos(p)
+        jac = np.empty((self.t.size, p.size))
+        jac[:, 0] = 1.0
+        jac[:, 1::3] = s
+        ac = c * p[1::3]
+        jac[:, 2::3] = ac * (2 * np.pi * self.t)[:, None]
+        jac[:, 3::3] = ac
+        return jac
+
+
+def _model(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return _SumOfSines(np.zeros_like(t), t).model(p)
+
+
+def _linear_amplitudes(x: np.ndarray, t: np.ndarray, freqs: list[float]) -> tuple[float, list[tuple[float, float]]]:
+    """Offset and (A, φ) per frequency by linear least squares on [1, sin, cos] columns."""
+    cols = [np.ones_like(t)]
+    for f in freqs:
+        w = 2 * np.pi * f * t
+        cols += [np.sin(w), np.cos(w)]
+    design = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(design, x, rcond=None)
+    pairs = [(math.hypot(b, c), math.atan2(c, b)) for b, c in coef[1:].reshape(-1, 2)]
+    return float(coef[0]), pairs
+
+
+def _refine(x, t, p0, f_lo, f_hi):
+    """Joint nonlinear least squares of all parameters with the analytic Jacobian.
+
+    Levenberg–Marquardt (MINPACK) first, as it is fast; if a frequency leaves [f_lo, f_hi] (a slow,
+    unresolved term drifting towards 0 Hz), redo the fit with bounds (trust-region reflective).
+    """
+    k = (p0.size - 1) // 3
+    prob = _SumOfSines(x, t)
+    common = dict(jac=prob.jacobian, x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 + 50 * k)
+    p0 = p0.copy()
+    p0[2::3] = np.clip(p0[2::3], f_lo * (1 + 1e-9), f_hi * (1 - 1e-9))
+    res = scipy.optimize.least_squares(prob.residual, p0, method="lm", **common)
+    p = _fold_negative_frequencies(res.x)
+    if np.all((p[2::3] >= f_lo) & (p[2::3] <= f_hi)):
+        return p
+    lo = np.full(p0.size, -np.inf)
+    hi = np.full(p0.size, np.inf)
+    lo[2::3] = f_lo
+    hi[2::3] = f_hi
+    res = scipy.optimize.least_squares(prob.residual, p0, bounds=(lo, hi), method="trf", **common)
+    return res.x
+
+
+def _fold_negative_frequencies(p: np.ndarray) -> np.ndarray:
+    """A sin(−2π f t + φ) = (−A) sin(2π f t − φ): make every frequency non-negative."""
+    p = p.copy()
+    for i in range(2, p.size, 3):
+        if p[i] < 0:
+            p[i] = -p[i]
+            p[i - 1] = -p[i - 1]
+            p[i + 1] = -p[i + 1]
+    return p
+
+
+def _standard_errors(x, t, p) -> tuple[np.ndarray, float]:
+    """sqrt(diag(σ² (JᵀJ)⁻¹)) with σ² = RSS/(N − P) (Gauss–Newton covariance at the optimum)."""
+    prob = _SumOfSines(x, t)
+    r = prob.residual(p)
+    sigma2 = float(np.dot(r, r)) / max(t.size - p.size, 1)
+    jac = prob.jacobian(p)
+    gram = jac.T @ jac
+    scale = np.sqrt(np.diag(gram))
+    scale[scale == 0] = 1.0
+    evals, evecs = np.linalg.eigh(gram / np.outer(scale, scale))
+    evals = np.maximum(evals, evals[-1] * 1e-15)  # a degenerate direction gives a huge, not a NaN, error
+    cov_diag = (evecs**2 / evals).sum(axis=1) / scale**2
+    return np.sqrt(sigma2 * cov_diag), math.sqrt(sigma2)
+
+
+def _normalise(p: np.ndarray) -> np.ndarray:
+    """A >= 0 and φ in (−π, π]."""
+    p = p.copy()
+    for k in range(1, p.size, 3):
+        if p[k] < 0:
+            p[k] = -p[k]
+            p[k + 2] += math.pi
+        p[k + 2] = math.pi - ((math.pi - p[k + 2]) % (2 * math.pi))
+    return p
+
+
+# ----------------------------------------------------------------------------------------------
+# Peak search.
+
+
+def _spectrum(resid: np.ndarray, fs: float):
+    w = scipy.signal.get_window("hann", resid.size)
+    power = np.abs(scipy.fft.rfft(resid * w)) ** 2
+    freqs = scipy.fft.rfftfreq(resid.size, 1.0 / fs)
+    amp = np.sqrt(power) * 2 / w.sum()
+    return freqs, power, amp
+
+
+def _noise_floor(power: np.ndarray) -> np.ndarray:
+    """Mean noise power per bin from a running median (median of an exponential = ln 2 × mean)."""
+    size = int(min(power.size, max(65, power.size // 100)) | 1)
+    # Mirror at both ends: the spectrum is even about DC, and padding with the (mean-removed, near-zero)
+    # DC bin would bias the floor low near 0 Hz.
+    return scipy.ndimage.median_filter(power, size=size, mode="mirror") / math.log(2)
+
+
+def _strongest_peak(resid, fs, f_lo, f_hi):
+    """(frequency start, amplitude, significance) of the most significant local maximum in [f_lo, f_hi]."""
+    freqs, power, amp = _spectrum(resid, fs)
+    floor = np.maximum(_noise_floor(power), np.finfo(float).tiny)
+    ratio = power / floor
+    band = (freqs >= max(f_lo, 0.0)) & (freqs <= f_hi)
+    # Local maxima (DC counts when it exceeds bin 1: a slow, unresolved term shows there).
+    left = np.concatenate(([-np.inf], power[:-1]))
+    right = np.concatenate((power[1:], [-np.inf]))
+    cand = np.flatnonzero(band & (power >= left) & (power >= right))
+    if cand.size == 0:
+        return None
+    k = int(cand[np.argmax(ratio[cand])])
+    # Parabola through the log magnitudes at k-1, k, k+1 (Grandke 1983); mirror at DC.
+    lm = np.log(np.maximum(amp, np.finfo(float).tiny))
+    a, b, c = lm[abs(k - 1)], lm[k], lm[min(k + 1, lm.size - 1)]
+    denom = a - 2 * b + c
+    delta = 0.5 * (a - c) / denom if denom < 0 else 0.0
+    f0 = (k + float(np.clip(delta, -0.5, 0.5))) * fs / resid.size
+    return f0, float(amp[k]), float(ratio[k])
+
+
+def _detection_threshold(n_bins: int) -> float:
+    """Power ratio a noise bin exceeds with probability FALSE_ALARM/n_bins (exponential tail)."""
+    return math.log(n_bins / FALSE_ALARM)
+
+
+def _check_resolvability(comps: list[SineComponent], duration: float) -> tuple[list[SineComponent], list[str]]:
+    notes: list[str] = []
+    out = []
+    rayleigh = 1.0 / duration
+    for i, c in enumerate(comps):
+        reasons = []
+        if c.period_s >= duration:
+            reasons.append(
+                f"component {i + 1} ({c.frequency_hz:.4g} Hz): period {c.period_s:.4g} s is not shorter than the "
+                f"record ({duration:.4g} s, {c.frequency_hz * duration:.2f} cycles); its amplitude and frequency "
+                "are not separately identifiable, it only describes a slow trend"
+            )
+        for j, other in enumerate(comps):
+            if j != i and abs(other.frequency_hz - c.frequency_hz) < rayleigh:
+                reasons.append(
+                    f"component {i + 1} ({c.frequency_hz:.4g} Hz) is closer than 1/T = {rayleigh:.4g} Hz to "
+                    f"component {j + 1} ({other.frequency_hz:.4g} Hz): the record cannot separate them"
+                )
+        if reasons:
+            notes.extend(reasons)
+            c = SineComponent(**{**c.__dict__, "resolvable": False})
+        out.append(c)
+    return out, notes
+
+
+def fit_sines(
+    x,
+    fs: float,
+    *,
+    n_sines: int | None = None,
+    fmin_hz: float | None = None,
+    fmax_hz: float | None = None,
+    max_sines: int = MAX_SINES,
+) -> SineFit:
+    """Fit c + Σ A_k sin(2π f_k t + φ_k) by greedy spectral peak search and joint nonlinear least squares."""
+    arr, fs = as_signal(x, fs, name="fit_sines", min_n=16)
+    n = arr.size
+    t = np.arange(n) / fs
+    duration = n / fs
+    nyq = fs / 2
+    f_lo = 0.0 if fmin_hz is None else float(fmin_hz)
+    f_hi = nyq if fmax_hz is None else min(float(fmax_hz), nyq)
+    if not (0 <= f_lo < f_hi):
+        raise SignalError(f"--fmin {f_lo:g} / --fmax {f_hi:g}: expected 0 <= fmin < fmax <= fs/2 = {nyq:g} Hz")
+    if n_sines is not None and not (0 <= int(n_sines) <= n // 4):
+        raise SignalError(f"--n-sines {n_sines}: expected a count between 0 and {n // 4}")
+    # Frequencies are bounded away from 0 (where A and f trade off without limit) and from Nyquist.
+    bound_lo = max(f_lo, 0.02 / duration)
+    bound_hi = f_hi if f_hi < nyq else nyq * (1 - 1e-9)
+    threshold = _detection_threshold(n // 2 + 1)
+    target = max_sines if n_sines is None else int(n_sines)
+    notes: list[str] = []
+
+    offset = float(np.mean(arr))
+    p = np.array([offset])
+    resid = arr - offset
+    while (p.size - 1) // 3 < target:
+        peak = _strongest_peak(resid, fs, f_lo, f_hi)
+        if peak is None:
+            notes.append(f"no spectral peak left between {f_lo:g} and {f_hi:g} Hz")
+            break
+        f0, a_peak, ratio = peak
+        strongest = max([abs(a) for a in p[1::3]], default=0.0)
+        if n_sines is None and (ratio < threshold or a_peak < NUMERICAL_FLOOR * strongest):
+            break
+        if n_sines is not None and ratio < threshold:
+            notes.append(
+                f"component {(p.size - 1) // 3 + 1} near {f0:.4g} Hz does not stand out of the noise "
+                f"({10 * math.log10(max(ratio, 1e-300)):.1f} dB above the floor, detection needs "
+                f"{10 * math.log10(threshold):.1f} dB): it may be fitted noise"
+            )
+        freqs = [*p[2::3], f0]
+        c0, pairs = _linear_amplitudes(arr, t, freqs)
+        p0 = np.concatenate(([c0], *[(a, f, ph) for (a, ph), f in zip(pairs, freqs, strict=True)]))
+        p_new = _normalise(_refine(arr, t, p0, bound_lo, bound_hi))
+        resid_new = arr - _model(p_new, t)
+        rss_new = float(np.dot(resid_new, resid_new))
+        if n_sines is None and p.size > 1:
+            # Global check (an F-test in spirit): the new term must remove more residual power than a
+            # noise peak would, judged against the whole residual, not only the local spectral floor.
+            rss_old = float(np.dot(resid, resid))
+            gain = (rss_old - rss_new) / max(rss_new / max(n - p_new.size, 1), np.finfo(float).tiny)
+            if gain < threshold:
+                break
+        p, resid = p_new, resid_new
+
+    se, _ = _standard_errors(arr, t, p) if p.size > 1 else (np.array([np.std(arr) / math.sqrt(n)]), 0.0)
+    order = np.argsort(-p[1::3]) if p.size > 1 else np.array([], dtype=int)
+    comps = []
+    for k in order:
+        i = 1 + 3 * int(k)
+        comps.append(
+            SineComponent(
+                amplitude=float(p[i]),
+                frequency_hz=float(p[i + 1]),
+                phase_rad=float(p[i + 2]),
+                amplitude_se=float(se[i]),
+                frequency_se_hz=float(se[i + 1]),
+                phase_se_rad=float(se[i + 2]),
+            )
+        )
+    for c in comps:
+        if c.frequency_hz <= bound_lo * (1 + 1e-6) or c.frequency_hz >= bound_hi * (1 - 1e-6):
+            notes.append(
+                f"component at {c.frequency_hz:.4g} Hz ran to the frequency bound "
+                f"[{bound_lo:.4g}, {bound_hi:.4g}] Hz: the record does not determine it"
+            )
+    comps, res_notes = _check_resolvability(comps, duration)
+    notes = res_notes + notes
+    for note in notes:
+        warnings.warn(note, SignalWarning, stacklevel=2)
+    return SineFit(
+        components=tuple(comps),
+        offset=float(p[0]),
+        offset_se=float(se[0]),
+        residual_rms=rms(arr - _model(p, t)),
+        fs=fs,
+        n=n,
+        method="nls",
+        warnings=tuple(notes),
+    )
+
+
+def peak_interval_fit(x, fs: float, *, prominence: float | None = None) -> SineFit:
+    """The paper's method (Meng et al. 2025 §2.1): one sine, A = mean peak height, T = median peak interval, φ = 0."""
+    arr, fs = as_signal(x, fs, name="peak_interval_fit", min_n=16)
+    offset = float(np.mean(arr))
+    dev = arr - offset
+    prom = 0.5 * float(np.std(dev)) if prominence is None else float(prominence)
+    peaks, _ = scipy.signal.find_peaks(dev, prominence=prom)
+    notes = ["paper's method: one component, amplitude from the peaks, period from adjacent peaks, zero phase; "
+             "no standard errors"]  # fmt: skip
+    if peaks.size < 2:
+        raise SignalError(f"peak_interval_fit: found {peaks.size} peak(s); need two adjacent peaks for a period")
+    amplitude = float(np.mean(dev[peaks]))
+    period = float(np.median(np.diff(peaks))) / fs
+    comps, res_notes = _check_resolvability(
+        [SineComponent(amplitude=amplitude, frequency_hz=1.0 / period, phase_rad=0.0)], arr.size / fs
+    )
+    fit = SineFit(components=tuple(comps), offset=offset, residual_rms=0.0, fs=fs, n=arr.size,
+                  method="peak_interval", warnings=tuple(res_notes + notes))  # fmt: skip
+    t = np.arange(arr.size) / fs
+    return SineFit(**{**fit.__dict__, "residual_rms": rms(arr - fit.evaluate(t))})
+
+
+# ----------------------------------------------------------------------------------------------
+# Cramér–Rao bounds for one sine in white Gaussian noise (Rife & Boorstyn 1974; Kay 1993, eq. 3.41).
+
+
+def cramer_rao_single_sine(amplitude: float, noise_std: float, n: int, fs: float) -> dict[str, float]:
+    """CRB standard deviations of A, f (Hz), φ (rad, origin at the first sample) for A sin(2πft+φ) + N(0, σ²)."""
+    snr = amplitude**2 / (2 * noise_std**2)
+    var_a = 2 * noise_std**2 / n
+    var_f = 12 / ((2 * np.pi) ** 2 * snr * n * (n**2 - 1)) * fs**2
+    var_ph = 2 * (2 * n - 1) / (snr * n * (n + 1))
+    return {"amplitude": math.sqrt(var_a), "frequency_hz": math.sqrt(var_f), "phase_rad": math.sqrt(var_ph)}
+
+
+# ----------------------------------------------------------------------------------------------
+# Saving a fit as an internal excitation source of a model file.
+
+
+def source_toml(fit: SineFit, *, body: str, name: str, dof: str | None = None, resolvable_only: bool = False) -> str:
+    """A ``[[sources]]`` TOML table for the fit (terms A sin(2π f t + φ)); unresolvable terms are commented."""
+    lines = [
+        "",
+        f"# Fitted by harvib fit-sines from a {fit.duration_s:g} s record at {fit.fs:g} Hz "
+        f"(residual RMS {fit.residual_rms:.4g}).",
+    ]
+    for w in fit.warnings:
+        lines.append(f"# warning: {w}")
+    lines += ["[[sources]]", f'name = "{name}"', f'body = "{body}"']
+    if dof is not None:
+        lines.append(f'dof = "{dof}"')
+    terms = [c for c in fit.components if c.resolvable or not resolvable_only]
+    if not terms:
+        raise SignalError(f"source {name!r}: the fit has no {'resolvable ' if resolvable_only else ''}components")
+    lines.append("terms = [")
+    for c in terms:
+        note = "" if c.resolvable else "  # not resolvable from the record"
+        lines.append(
+            f"  {{ amplitude = {c.amplitude!r}, frequency_hz = {c.frequency_hz!r}, phase_rad = {c.phase_rad!r} }},{note}"
+        )
+    lines.append("]")
+    return "\n".join(lines) + "\n"
+
+
+def save_fit_as_source(
+    fit: SineFit,
+    model_toml_path,
+    *,
+    body: str,
+    name: str,
+    out_path,
+    dof: str | None = None,
+    resolvable_only: bool = False,
+) -> Path:
+    """Copy a model file with the fit appended as an internal source, and check the result loads."""
+    src = Path(model_toml_path)
+    out = Path(out_path)
+    text = src.read_text(encoding="utf-8")
+    new_text = text.rstrip("\n") + "\n" + source_toml(fit, body=body, name=name, dof=dof, resolvable_only=resolvable_only)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(new_text, encoding="utf-8")
+    try:
+        from toolkit.model import load_model
+
+        load_model(tmp)
+    except Exception:
+        tmp.unlink(missing_ok=True)
+        raise
+    tmp.replace(out)
+    return out
