@@ -427,29 +427,48 @@ def cramer_rao_single_sine(amplitude: float, noise_std: float, n: int, fs: float
 # Saving a fit as an internal excitation source of a model file.
 
 
-def source_toml(fit: SineFit, *, body: str, name: str, dof: str | None = None, resolvable_only: bool = False) -> str:
-    """A ``[[sources]]`` TOML table for the fit (terms A sin(2π f t + φ)); unresolvable terms are commented."""
-    lines = [
-        "",
-        f"# Fitted by harvib fit-sines from a {fit.duration_s:g} s record at {fit.fs:g} Hz "
-        f"(residual RMS {fit.residual_rms:.4g}).",
-    ]
-    for w in fit.warnings:
-        lines.append(f"# warning: {w}")
-    lines += ["[[sources]]", f'name = "{name}"', f'body = "{body}"']
-    if dof is not None:
-        lines.append(f'dof = "{dof}"')
+def source_toml(
+    fit: SineFit,
+    *,
+    body: str,
+    name: str,
+    force_per_unit: float = 1.0,
+    resolvable_only: bool = False,
+    description: str | None = None,
+) -> str:
+    """A ``[[sources]]`` table of the model file (toolkit.model): terms A sin(2π f t + φ) in N.
+
+    Amplitudes are multiplied by ``force_per_unit`` (1 reproduces the paper, which used the measured
+    amplitude as the force; a body mass in kg turns an acceleration fit into an inertial force).
+    Terms the record cannot resolve are kept with a comment unless ``resolvable_only``.
+    """
     terms = [c for c in fit.components if c.resolvable or not resolvable_only]
     if not terms:
         raise SignalError(f"source {name!r}: the fit has no {'resolvable ' if resolvable_only else ''}components")
-    lines.append("terms = [")
+    if not (math.isfinite(force_per_unit) and force_per_unit != 0):
+        raise SignalError(f"force_per_unit={force_per_unit!r}: expected a finite, non-zero factor")
+    desc = description or (
+        f"fitted by harvib fit-sines from a {fit.duration_s:g} s record at {fit.fs:g} Hz "
+        f"(residual RMS {fit.residual_rms:.4g}, x {force_per_unit:g} N per signal unit)"
+    )
+    lines = ["", f"# {desc}"] + [f"# warning: {w}" for w in fit.warnings]
+    lines += ["[[sources]]", f"name = {_toml_string(name)}", f"body = {_toml_string(body)}", 'unit = "N"',
+              f"description = {_toml_string(desc)}", "terms = ["]  # fmt: skip
     for c in terms:
         note = "" if c.resolvable else "  # not resolvable from the record"
         lines.append(
-            f"  {{ amplitude = {c.amplitude!r}, frequency_hz = {c.frequency_hz!r}, phase_rad = {c.phase_rad!r} }},{note}"
+            f"  {{ amplitude = {c.amplitude * force_per_unit!r}, frequency_hz = {c.frequency_hz!r}, "
+            f"phase_rad = {c.phase_rad!r} }},{note}"
         )
     lines.append("]")
     return "\n".join(lines) + "\n"
+
+
+def _toml_string(value: str) -> str:
+    """A TOML basic string (JSON string escapes are valid TOML escapes)."""
+    import json
+
+    return json.dumps(str(value), ensure_ascii=False)
 
 
 def save_fit_as_source(
@@ -459,22 +478,24 @@ def save_fit_as_source(
     body: str,
     name: str,
     out_path,
-    dof: str | None = None,
+    force_per_unit: float = 1.0,
     resolvable_only: bool = False,
 ) -> Path:
-    """Copy a model file with the fit appended as an internal source, and check the result loads."""
+    """Write a copy of a model file with the fit appended as a ``[[sources]]`` table; check it loads first."""
+    from toolkit.model import load_model_text
+
     src = Path(model_toml_path)
     out = Path(out_path)
-    text = src.read_text(encoding="utf-8")
-    new_text = text.rstrip("\n") + "\n" + source_toml(fit, body=body, name=name, dof=dof, resolvable_only=resolvable_only)
+    try:
+        text = src.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SignalError(f"{src}: cannot read the model file ({exc.strerror})") from None
+    table = source_toml(fit, body=body, name=name, force_per_unit=force_per_unit, resolvable_only=resolvable_only)
+    new_text = text.rstrip("\n") + "\n" + table
+    model = load_model_text(new_text, source=str(out))  # raises ModelFileError (unknown body, bad number, ...)
+    if sum(s.name == name for s in model.sources) > 1:
+        raise SignalError(f"{src}: already has a source named {name!r}; choose another --name")
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(new_text, encoding="utf-8")
-    try:
-        from toolkit.model import load_model
-
-        load_model(tmp)
-    except Exception:
-        tmp.unlink(missing_ok=True)
-        raise
     tmp.replace(out)
     return out

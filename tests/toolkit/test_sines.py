@@ -1,21 +1,26 @@
 """Sine-sum fitting: Cramér–Rao bound, the paper's F5–F8, resolvability, the paper's method as baseline."""
 
 import math
+import tomllib
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from harvib.errors import HarvibError
 from toolkit.signals import SignalError, SignalWarning
 from toolkit.sines import (
     SineFit,
     cramer_rao_single_sine,
     fit_sines,
     peak_interval_fit,
+    save_fit_as_source,
     source_toml,
 )
 
 FS = 1000.0
+PAPER_MODEL = Path(__file__).resolve().parents[2] / "sample_data" / "harvester_paper.toml"
 N = 30_000  # the paper's record: 30 s at 1 kHz
 T = np.arange(N) / FS
 
@@ -178,13 +183,29 @@ def test_to_dict_matches_design_keys():
 
 def test_source_toml_text():
     fit = quiet_fit(_paper_signal(PAPER_SOURCES["F5"], 0), FS)
-    text = source_toml(fit, body="storage_bin", name="F5_fit", dof="x5")
-    assert "[[sources]]" in text and 'name = "F5_fit"' in text and 'body = "storage_bin"' in text
+    text = source_toml(fit, body="potato_storage_bin", name="F5_fit")
+    assert "[[sources]]" in text and 'name = "F5_fit"' in text and 'unit = "N"' in text
     assert "# not resolvable from the record" in text
-    import tomllib
-
     parsed = tomllib.loads(text)
     terms = parsed["sources"][0]["terms"]
     assert terms[0]["frequency_hz"] == pytest.approx(15.362, abs=1e-3)
-    only = tomllib.loads(source_toml(fit, body="storage_bin", name="F5_fit", resolvable_only=True))
+    only = tomllib.loads(source_toml(fit, body="b", name="F5_fit", resolvable_only=True, force_per_unit=892.0))
     assert len(only["sources"][0]["terms"]) == sum(c.resolvable for c in fit.components)
+    assert only["sources"][0]["terms"][0]["amplitude"] == pytest.approx(892.0 * 4.89, rel=1e-3)
+
+
+def test_save_fit_as_source_loads_with_the_model(tmp_path):
+    from toolkit.model import load_model
+
+    fit = quiet_fit(_paper_signal(PAPER_SOURCES["F8"], 3), FS)
+    out = save_fit_as_source(fit, PAPER_MODEL, body="seedling_removal_device", name="F8_refit",
+                             out_path=tmp_path / "refit.toml")
+    model = load_model(out)
+    src = {s.name: s for s in model.sources}["F8_refit"]
+    assert src.body == "seedling_removal_device"
+    np.testing.assert_allclose(src.force(T), fit.evaluate(T) - fit.offset, atol=1e-9)
+    with pytest.raises(SignalError, match="already has a source"):
+        save_fit_as_source(fit, out, body="seedling_removal_device", name="F8_refit", out_path=tmp_path / "x.toml")
+    with pytest.raises(HarvibError, match="body"):
+        save_fit_as_source(fit, PAPER_MODEL, body="no_such_body", name="G", out_path=tmp_path / "y.toml")
+    assert not (tmp_path / "y.toml").exists()
