@@ -98,57 +98,90 @@ def backward_difference(u: np.ndarray, h: float) -> np.ndarray:
     return du
 
 
-def solve(M, C, K, B0, B1, u: np.ndarray, h: float, *, split: SplitSystem | None = None):
+class ModalSolver:
+    """A system prepared once (split, eigen-decomposition, FOH gains, output maps) for step ``h``.
+
+    ``run(u)`` returns displacement, velocity and acceleration at the samples, each
+    (n_samples, n_dof), from rest. Only one mode of each complex-conjugate pair is filtered.
+    """
+
+    def __init__(self, M, C, K, B0, B1, h: float):
+        sp = split_system(M, C, K, B0, B1)
+        self.split, self.h = sp, float(h)
+        lam, V = np.linalg.eig(sp.A)
+        keep = lam.imag >= -1e-12 * np.maximum(np.abs(lam), 1.0)
+        # drop the lower member of each conjugate pair; a real pole keeps weight 1
+        pair = np.abs(lam.imag) > 1e-12 * np.maximum(np.abs(lam), 1.0)
+        Bm = np.linalg.solve(V, sp.B.astype(complex))
+        self.lam = lam[keep]
+        weight = np.where(pair[keep], 2.0, 1.0)
+        self.Bm = Bm[keep]
+        e, g0, g1 = foh_gains(self.lam, h)
+        self.e, self.b0, self.b1 = e, g1 / h, g0 - g1 / h
+        f = sp.P.shape[1]
+        Vy, Vw = V[:f, keep] * weight, V[f:, keep] * weight
+        n, m, r = M.shape[0], sp.B.shape[1], sp.n_rigid
+        # One output map for W = [Re z; Im z; u; u'; rho; rho'; rho''] (Re(O z) = [Re O, -Im O] [Re z; Im z]).
+        Ox, Ov = sp.P @ Vy, sp.P @ Vw
+        Oa = sp.P @ (-sp.Mf_inv_K @ Vy - sp.Mf_inv_C @ Vw)
+        Dv = sp.P @ sp.D1
+        Da = sp.P @ (sp.Mf_inv_B0 - sp.Mf_inv_C @ sp.D1)
+        Zm, Zr = np.zeros((n, m)), np.zeros((n, r))
+        self.O = np.block([
+            [Ox.real, -Ox.imag, Zm, Zm, sp.N, Zr, Zr],
+            [Ov.real, -Ov.imag, Dv, Zm, Zr, sp.N, Zr],
+            [Oa.real, -Oa.imag, Da, Dv, Zr, Zr, sp.N],
+        ])
+        self.Bstack = np.vstack([self.Bm.real, self.Bm.imag])
+        self.n, self.m, self.r = n, m, r
+
+    def run(self, u: np.ndarray):
+        u = np.asarray(u, dtype=float)
+        if u.ndim == 1:
+            u = u[:, None]
+        h, n, m, r, k = self.h, self.n, self.m, self.r, self.lam.size
+        n_t = u.shape[0]
+        W = np.empty((2 * k + 2 * m + 3 * r, n_t))
+        U = W[2 * k:2 * k + m]
+        U[:] = u.T
+        dU = W[2 * k + m:2 * k + 2 * m]
+        dU[:, 0] = 0.0
+        np.subtract(U[:, 1:], U[:, :-1], out=dU[:, 1:])
+        dU[:, 1:] /= h
+        R = self.Bstack @ U  # modal inputs, real and imaginary parts
+        for i in range(k):
+            um = R[i] + 1j * R[k + i]
+            zi = np.array([-self.b0[i] * um[0]])  # makes z[0] = 0 (rest)
+            z, _ = signal.lfilter([self.b0[i], self.b1[i]], [1.0, -self.e[i]], um, zi=zi)
+            W[i], W[k + i] = z.real, z.imag
+        if r:
+            self._rigid(U, W[2 * k + 2 * m:])
+        out = self.O @ W  # (3 n, n_t)
+        return out[:n].T, out[n:2 * n].T, out[2 * n:].T
+
+    def _rigid(self, U, out):
+        """rho'' = Mr^-1 (N^T B0 u + N^T B1 u'): exact double integral of a piecewise-linear force.
+
+        Fills ``out`` = [rho; rho'; rho''] (3 r rows)."""
+        sp, h, r = self.split, self.h, self.r
+        pos, vel, acc = out[:r], out[r:2 * r], out[2 * r:]
+        acc[:] = sp.Mr_inv_B0 @ U  # linear between samples
+        jump = sp.Mr_inv_B1 @ U  # velocity from the u' term (zero for the paper's road)
+        vel[:, 0] = 0.0
+        np.cumsum(h * 0.5 * (acc[:, 1:] + acc[:, :-1]), axis=1, out=vel[:, 1:])
+        pos[:, 0] = 0.0
+        dpos = h * vel[:, :-1] + h**2 * (2 * acc[:, :-1] + acc[:, 1:]) / 6 + h * 0.5 * (jump[:, 1:] + jump[:, :-1])
+        np.cumsum(dpos, axis=1, out=pos[:, 1:])
+        vel += jump
+        acc[:, 1:] += sp.Mr_inv_B1 @ np.diff(U, axis=1) / h
+
+
+def solve(M, C, K, B0, B1, u: np.ndarray, h: float):
     """Displacement, velocity, acceleration (each (n_samples, n_dof)) from rest.
 
     ``u`` is (n_samples, m), sampled at step ``h``; see the module docstring for the hold.
     """
-    u = np.asarray(u, dtype=float)
-    if u.ndim == 1:
-        u = u[:, None]
-    sp = split if split is not None else split_system(M, C, K, B0, B1)
-    n_t = u.shape[0]
-    du = backward_difference(u, h)
-
-    # Flexible part in complex modal coordinates.
-    lam, V = np.linalg.eig(sp.A)
-    Bm = np.linalg.solve(V, sp.B.astype(complex))
-    um = u @ Bm.T  # (n_t, 2f) modal inputs
-    e, g0, g1 = foh_gains(lam, h)
-    b0 = g1 / h
-    b1 = g0 - g1 / h
-    zm = np.empty_like(um)
-    zm[0] = 0.0
-    for i in range(lam.size):
-        if n_t > 1:
-            zi = np.array([b1[i] * um[0, i]])
-            zm[1:, i], _ = signal.lfilter([b0[i], b1[i]], [1.0, -e[i]], um[1:, i], zi=zi)
-    s = (zm @ V.T).real
-    f = sp.P.shape[1]
-    y, w = s[:, :f], s[:, f:]
-    yd = w + u @ sp.D1.T
-    ydd = -y @ sp.Mf_inv_K.T - yd @ sp.Mf_inv_C.T + u @ sp.Mf_inv_B0.T + du @ sp.D1.T
-    x = y @ sp.P.T
-    v = yd @ sp.P.T
-    a = ydd @ sp.P.T
-
-    if sp.n_rigid:
-        # rho'' = Mr^-1 (N^T B0 u + N^T B1 u'): exact double integral of a piecewise-linear force.
-        acc_r = u @ sp.Mr_inv_B0.T  # (n_t, r) at samples, linear in between
-        jump = u @ sp.Mr_inv_B1.T  # velocity part from the u' term
-        dvel = np.zeros_like(acc_r)
-        dvel[1:] = h * 0.5 * (acc_r[1:] + acc_r[:-1])
-        vel_r = np.cumsum(dvel, axis=0) + jump
-        dpos = np.zeros_like(acc_r)
-        # position increment over [t_k, t_k+1]: h v_k + h^2 (2 a_k + a_k+1) / 6 (+ h * jump slope)
-        dpos[1:] = h * (vel_r[:-1] - jump[:-1]) + h**2 * (2 * acc_r[:-1] + acc_r[1:]) / 6
-        dpos[1:] += h * 0.5 * (jump[1:] + jump[:-1])
-        pos_r = np.cumsum(dpos, axis=0)
-        acc_full = acc_r + du @ sp.Mr_inv_B1.T
-        x = x + pos_r @ sp.N.T
-        v = v + vel_r @ sp.N.T
-        a = a + acc_full @ sp.N.T
-    return x, v, a
+    return ModalSolver(M, C, K, B0, B1, h).run(u)
 
 
 def solve_lsim(M, C, K, B0, B1, u: np.ndarray, h: float):

@@ -7,10 +7,9 @@ import pytest
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.modes import modal_analysis
+from toolkit.paper import PAPER_OPTIMUM, reproduction_table
 from toolkit.simulate import simulate
 from toolkit.stationary import expected_rms
-
-PAPER_OPTIMUM = {"k4": 3949.0, "c4": 1997.0, "k6": 29395.0, "c6": 3495.0}
 
 
 @pytest.fixture(scope="module")
@@ -73,3 +72,11 @@ damping = 2000.0
 
     ma = modal_analysis(load_model_text(text))
     assert ma.rigid_body_modes == () and ma.hint == ""
+
+
+def test_reproduction_table_is_the_readme_table(model):
+    t = reproduction_table(model)
+    assert len(t) == 12
+    assert t.loc[("pulse", "before", "x4"), "difference_percent"] == pytest.approx(2.96, abs=0.05)
+    assert t.loc[("road D", "before", "x1"), "harvib_at_200_hz"] == pytest.approx(3.234, abs=0.002)
+    assert t.loc[("pulse", "after", "x6"), "paper"] == 38.16

@@ -1,0 +1,117 @@
+"""Benchmark: harvib's exact modal solver against scipy.signal.lsim on the same system and input.
+
+Run: ``python benchmarks/bench_simulate.py [--json] [--repeat 5]``. Times are the best of
+``--repeat`` runs, measured in the same process; the ratio is what matters, not the seconds.
+Also reports how the cost grows for 10x and 100x longer records, for a batch of 100 parameter
+sets (new matrices each time), and the exact expected RMS (discrete Lyapunov).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from toolkit import lti  # noqa: E402
+from toolkit.excitation import RoadExcitation  # noqa: E402
+from toolkit.model import PAPER_MODEL_PATH, load_model  # noqa: E402
+from toolkit.simulate import simulate, system_inputs  # noqa: E402
+from toolkit.stationary import expected_rms  # noqa: E402
+
+
+def best_time(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def inputs(model, duration_s: float, fs: float, seed: int = 0) -> np.ndarray:
+    n = int(round(duration_s * fs))
+    q = RoadExcitation().sample(n, fs, np.random.default_rng(seed))
+    t = np.arange(n) / fs
+    forces = np.column_stack([s.force(t) for s in model.sources])
+    return np.hstack([q, forces])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="skip the 100x record and use a batch of 20")
+    args = ap.parse_args(argv)
+
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    fs, h = 1000.0, 1e-3
+    u = inputs(model, 30.0, fs)
+
+    def ours():
+        return lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h)
+
+    def baseline():
+        return lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u, h)
+
+    t_ours = best_time(ours, args.repeat)
+    t_lsim = best_time(baseline, max(2, args.repeat // 2))
+    x1, v1, a1 = ours()
+    x2, v2, a2 = baseline()
+    rel = {name: float(np.max(np.abs(p - q)) / np.max(np.abs(q)))
+           for name, p, q in (("acceleration", a1, a2), ("velocity", v1, v2), ("displacement", x1, x2))}
+    t_full = best_time(lambda: simulate(model, RoadExcitation(), duration_s=30.0, fs=fs), args.repeat)
+
+    scaling = {}
+    for factor in ([10] if args.quick else [10, 100]):
+        u_long = np.tile(u, (factor, 1))
+        scaling[f"{factor}x"] = {
+            "harvib_s": best_time(lambda u_long=u_long: lti.solve(mats.M, mats.C, mats.K, B0, B1, u_long, h), 1),
+            "lsim_s": best_time(lambda u_long=u_long: lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u_long, h), 1)
+            if factor <= 10 else None,
+        }
+    n_batch = 20 if args.quick else 100
+    rng = np.random.default_rng(1)
+    sets = [{"k4": rng.uniform(2000, 4000), "c4": rng.uniform(150, 2000), "k6": rng.uniform(15000, 30000),
+             "c6": rng.uniform(1000, 3500)} for _ in range(n_batch)]
+
+    def batch(solver):
+        for p in sets:
+            mm, b0, b1 = system_inputs(model.with_params(p))
+            solver(mm.M, mm.C, mm.K, b0, b1, u, h)
+
+    t_batch = best_time(lambda: batch(lti.solve), 1)
+    t_batch_lsim = best_time(lambda: batch(lti.solve_lsim), 1) if args.quick else None
+    t_erms = best_time(lambda: expected_rms(model, RoadExcitation(), fs=fs), 20)
+
+    result = {
+        "harvib_s": t_ours, "lsim_s": t_lsim, "speedup": t_lsim / t_ours, "max_rel_diff": rel["acceleration"],
+        "max_rel_diff_by_output": rel, "simulate_total_s": t_full,
+        "scaling": scaling, "batch": {"n": n_batch, "harvib_s": t_batch, "per_set_s": t_batch / n_batch,
+                                      "lsim_s": t_batch_lsim},
+        "expected_rms_s": t_erms,
+        "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS", "default"),
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"30 s at 1 kHz, paper model, road + internal sources (best of {args.repeat}):")
+        print(f"  harvib modal solver {t_ours * 1e3:8.1f} ms   scipy lsim {t_lsim * 1e3:8.1f} ms   "
+              f"speedup {t_lsim / t_ours:5.1f}x   max rel diff (acceleration) {rel['acceleration']:.1e}")
+        print(f"  full simulate() incl. road generation and frames: {t_full * 1e3:.1f} ms")
+        for k, v in scaling.items():
+            lsim_txt = f"lsim {v['lsim_s']:.3f} s" if v["lsim_s"] else "lsim not run"
+            print(f"  {k} longer record: harvib {v['harvib_s']:.3f} s, {lsim_txt}")
+        print(f"  batch of {n_batch} parameter sets: {t_batch:.2f} s ({t_batch / n_batch * 1e3:.1f} ms each)")
+        print(f"  expected RMS (exact, discrete Lyapunov): {t_erms * 1e3:.2f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
