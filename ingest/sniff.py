@@ -12,6 +12,7 @@ from ingest.dhdas_txt import read_dhdas_txt
 from ingest.errors import IngestError, IngestWarning
 from ingest.plain_csv import read_csv
 from ingest.recording import SOURCE_FORMATS, Recording
+from ingest.table import sniff_layout
 from ingest.uff58 import read_uff58
 
 READERS = {
@@ -25,7 +26,27 @@ _DHDAS_LABELS = re.compile(r"(采样时间|采样频率|测点描述|Sample time
 
 
 def sniff_format(path: str | os.PathLike) -> str:
-    """One of ``SOURCE_FORMATS``, decided from the first 4 KiB of the file."""
+    """One of ``SOURCE_FORMATS``, decided from the first 4 KiB of the file (the extension breaks ties)."""
+    return _sniff(path)[0]
+
+
+def looks_like_export(path: str | os.PathLike) -> bool:
+    """True when the content says export (DHDAS labels, UFF, MAT, ASC) or the head holds a row of numbers.
+
+    Used to pick the exports out of a copied folder (a README or licence next to them is skipped).
+    """
+    try:
+        fmt, definite = _sniff(path)
+    except IngestError:
+        return False
+    if definite:
+        return True
+    with open(path, "rb") as fh:
+        head = fh.read(65536).decode("latin-1").splitlines()[:200]
+    return any(sniff_layout([line]) is not None for line in head if line.strip())
+
+
+def _sniff(path: str | os.PathLike) -> tuple[str, bool]:
     path = os.fspath(path)
     try:
         with open(path, "rb") as fh:
@@ -35,23 +56,22 @@ def sniff_format(path: str | os.PathLike) -> str:
     except OSError as exc:
         raise IngestError(path, None, f"cannot open ({exc.strerror})") from None
     if head.startswith(b"MATLAB 5.0 MAT-file") or head[:128].startswith(b"MATLAB 7.3 MAT-file"):
-        return "dhdas-mat"
+        return "dhdas-mat", True
     if head.startswith(b"\x89HDF"):
         raise IngestError(path, None, "is an HDF5 file (a store?), not an export")
     lines = [ln.strip() for ln in head.splitlines() if ln.strip()]
     if len(lines) >= 2 and lines[0] == b"-1" and re.match(rb"^\d+b?(\s|$)", lines[1]):
-        return "uff58"
+        return "uff58", True
     text = head.decode("utf-8", errors="ignore").lstrip("\ufeff")
     if text.startswith("DASYLab") or re.search(r"^Delta\s*:", text, re.MULTILINE):
-        return "dasylab-asc"
+        return "dasylab-asc", True
     if _DHDAS_LABELS.search(text) or _DHDAS_LABELS.search(head.decode("gb18030", errors="ignore")):
-        return "dhdas-txt"
+        return "dhdas-txt", True
     if b"\x00" in head:
         raise IngestError(path, None, "binary content of an unknown format (expected TXT, ASC, MAT, UFF or CSV)")
     ext = os.path.splitext(path)[1].lower()
-    return {".csv": "csv", ".uff": "uff58", ".unv": "uff58", ".asc": "dasylab-asc", ".mat": "dhdas-mat"}.get(
-        ext, "dhdas-txt"
-    )
+    by_ext = {".csv": "csv", ".uff": "uff58", ".unv": "uff58", ".asc": "dasylab-asc", ".mat": "dhdas-mat"}
+    return by_ext.get(ext, "dhdas-txt"), False
 
 
 def _channel_list(channels) -> list[str] | None:

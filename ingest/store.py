@@ -143,6 +143,7 @@ class Store:
         fd, tmp = tempfile.mkstemp(prefix=f".{base}.tmp-", dir=d)
         os.close(fd)
         try:
+            os.chmod(tmp, _store_mode(self.path))
             if copy:
                 shutil.copyfile(self.path, tmp)
             with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
@@ -168,26 +169,19 @@ class Store:
     # -- recordings -----------------------------------------------------------------------------
     def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
         """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)."""
-        base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
         with self._locked():
             with self._read() as f:
-                for existing, group in f["recordings"].items():
-                    if _attr(group.attrs.get("source_sha256", "")) == rec.sha256:
-                        return WriteResult(
-                            existing, True,
-                            f"{os.path.basename(rec.source_path)}: already in the store as {existing!r} "
-                            "(same SHA-256); nothing written",
-                        )
-                taken = set(f["recordings"].keys())
-            final = base
-            k = 2
-            while final in taken:
-                final = f"{base}_{k}"
-                k += 1
+                existing = _find_sha(f, rec.sha256)
+            if existing is not None:
+                return _skipped(rec, existing)
             with self._transaction() as f:
-                _write_recording_group(f["recordings"], final, rec, position)
-        note = f" (name {base!r} was taken)" if final != base else ""
-        return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+                return _add_recording(f, rec, name, position)
+
+    @contextlib.contextmanager
+    def batch(self) -> Iterator[Batch]:
+        """Several writes committed together: all of them, or (on any error or kill) none of them."""
+        with self._locked(), self._transaction() as f:
+            yield Batch(f)
 
     def list_recordings(self) -> list[RecordingInfo]:
         out = []
@@ -324,6 +318,55 @@ class Store:
         group_name = _run_kind(kind)
         with self._read() as f:
             return list(f[group_name].keys()) if group_name in f else []
+
+
+def _store_mode(path: str) -> int:
+    """Permissions to give the new file: the old store's, or what open() would give (0666 & ~umask)."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+class Batch:
+    """Writes inside ``Store.batch()``: same rules as ``Store.write_recording``, one commit at the end."""
+
+    def __init__(self, f: h5py.File):
+        self._f = f
+
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
+        existing = _find_sha(self._f, rec.sha256)
+        if existing is not None:
+            return _skipped(rec, existing)
+        return _add_recording(self._f, rec, name, position)
+
+
+def _find_sha(f: h5py.File, sha256: str) -> str | None:
+    for existing, group in f["recordings"].items():
+        if _attr(group.attrs.get("source_sha256", "")) == sha256:
+            return existing
+    return None
+
+
+def _skipped(rec: Recording, existing: str) -> WriteResult:
+    return WriteResult(
+        existing, True,
+        f"{os.path.basename(rec.source_path)}: already in the store as {existing!r} (same SHA-256); nothing written",
+    )
+
+
+def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None) -> WriteResult:
+    base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
+    taken = set(f["recordings"].keys())
+    final, k = base, 2
+    while final in taken:
+        final = f"{base}_{k}"
+        k += 1
+    _write_recording_group(f["recordings"], final, rec, position)
+    note = f" (name {base!r} was taken)" if final != base else ""
+    return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
 
 
 def _run_kind(kind: str) -> str:

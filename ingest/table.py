@@ -279,9 +279,16 @@ def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str
     last = stripped[cut_at:].decode("latin-1")
     if not last.strip():
         return size, ""
-    cut = bool(describe_row(last, layout))
-    if layout.trailing and layout.delimiter != " " and not last.endswith(layout.delimiter):
-        cut = True
+    fields, trailing = split_fields(last, layout.delimiter)
+    complete = fields[:-1]
+    prefix_ok = all(is_number(f, layout.decimal) or _time_kind(f) for f in complete)
+    if layout.trailing and layout.delimiter != " ":
+        cut = not trailing and len(fields) <= layout.n_fields
+    else:
+        cut = len(fields) < layout.n_fields or (
+            len(fields) == layout.n_fields and not is_number(fields[-1], layout.decimal)
+        )
+    cut = cut and prefix_ok and len(fields) <= layout.n_fields
     if not cut or start + cut_at <= data_offset:
         return size, ""
     return start + cut_at, f"file ends mid-row (last line {last[:40]!r} is incomplete): that row was dropped"
