@@ -1,0 +1,115 @@
+"""Road roughness G_q(n0) from a measured RMS acceleration, by the linearity of the model.
+
+The road enters the model linearly and its PSD is proportional to G_q(n0) (ISO 8608 eq. 1), so the
+road part of the response variance is proportional to G_q(n0): with one evaluation at a reference
+roughness, G_q = G_ref (rms_meas² − ms_sines) / rms_ref², where ms_sines is the mean square the
+internal sources add (uncorrelated with the road). The RMS is that of records sampled at ``fs``
+(the frame acceleration's variance depends on the bandwidth; DESIGN.md): pass the recording's fs.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass
+
+from toolkit.excitation import NoExcitation, RoadExcitation
+from toolkit.model import Model
+from toolkit.road import ISO8608_CLASSES, iso8608_class, road_coefficient
+from toolkit.signals import SignalError, SignalWarning, rms
+from toolkit.simulate import simulate
+from toolkit.stationary import expected_rms
+
+REFERENCE_CLASS = "D"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RoadEstimate:
+    """G_q(n0) (m³) making the model's RMS at the sensor equal the measured one, and its ISO 8608 class."""
+
+    gq_n0_m3: float
+    iso_class: str
+    class_range_m3: tuple[float, float] | None
+    measured_rms: float
+    road_rms_at_reference: float
+    reference_gq_n0_m3: float
+    internal_sources_rms: float
+    speed_m_s: float
+    fs: float
+    response: str
+    method: str
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _point_rms(model: Model, excitation, point, *, fs: float, duration_s: float, seed: int, internal: bool) -> float:
+    body, longitudinal_m, lateral_m = point
+    res = simulate(model, excitation, duration_s=duration_s, fs=fs, internal_sources=internal, seed=seed)
+    return rms(res.point_acceleration(body=body, longitudinal_m=longitudinal_m, lateral_m=lateral_m))
+
+
+def road_coefficient_from_rms(
+    model: Model,
+    measured_rms: float,
+    *,
+    speed_m_s: float,
+    fs: float,
+    dof: str = "x1",
+    point: tuple[str, float, float] | None = None,
+    internal_sources: bool = True,
+    simulation_duration_s: float = 600.0,
+    seed: int = 0,
+) -> RoadEstimate:
+    """Invert rms² = (G_q/G_ref)·rms_ref² + ms_sines for G_q(n0) (model linear in the road amplitude).
+
+    ``dof`` uses the exact stationary RMS (toolkit.stationary.expected_rms). ``point=(body,
+    longitudinal_m, lateral_m)`` takes the vertical acceleration of a point instead (heave, pitch and
+    roll combined); its RMS comes from one long simulation, a Monte Carlo estimate.
+    """
+    measured_rms = float(measured_rms)
+    if not (measured_rms > 0 and math.isfinite(measured_rms)):
+        raise SignalError(f"measured RMS {measured_rms!r}: expected a positive acceleration in m/s²")
+    g_ref = road_coefficient(REFERENCE_CLASS)
+    road = RoadExcitation(speed_m_s=float(speed_m_s), gq_n0_m3=g_ref)
+    if point is None:
+        if dof not in model.dofs:
+            raise SignalError(f"--dof {dof!r}: expected one of {', '.join(model.dofs)}")
+        road_only = float(expected_rms(model, road, fs=fs, internal_sources=False)[dof])
+        total = float(expected_rms(model, road, fs=fs, internal_sources=True)[dof]) if internal_sources else road_only
+        sines_ms = max(total**2 - road_only**2, 0.0)
+        response, method = f"dof {dof}", "stationary (Lyapunov)"
+    else:
+        body, lon, lat = point
+        model.body(body)  # validates the body name
+        road_only = _point_rms(model, road, point, fs=fs, duration_s=simulation_duration_s, seed=seed, internal=False)
+        sines_ms = 0.0
+        if internal_sources and model.sources:
+            sines_ms = _point_rms(model, NoExcitation(), point, fs=fs, duration_s=simulation_duration_s, seed=seed,
+                                  internal=True) ** 2  # fmt: skip
+        response = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m"
+        method = f"simulation ({simulation_duration_s:g} s, seed {seed})"
+    road_ms = measured_rms**2 - sines_ms
+    if road_ms <= 0:
+        raise SignalError(
+            f"measured RMS {measured_rms:.4g} m/s² is below what the internal sources alone give "
+            f"({math.sqrt(sines_ms):.4g} m/s²); no road roughness explains it"
+        )
+    gq = g_ref * road_ms / road_only**2
+    cls = iso8608_class(gq)
+    if cls.startswith(("<", ">")):
+        warnings.warn(f"G_q(n0) = {gq:.3g} m³ lies outside the ISO 8608 classes A-H", SignalWarning, stacklevel=2)
+    lo_hi = (ISO8608_CLASSES[cls][0], ISO8608_CLASSES[cls][2]) if cls in ISO8608_CLASSES else None
+    return RoadEstimate(
+        gq_n0_m3=gq,
+        iso_class=cls,
+        class_range_m3=lo_hi,
+        measured_rms=measured_rms,
+        road_rms_at_reference=road_only,
+        reference_gq_n0_m3=g_ref,
+        internal_sources_rms=math.sqrt(sines_ms),
+        speed_m_s=float(speed_m_s),
+        fs=float(fs),
+        response=response,
+        method=method,
+    )
