@@ -16,7 +16,7 @@ import scipy.linalg as sla
 
 from toolkit import lti
 from toolkit.excitation import RoadExcitation
-from toolkit.model import Model
+from toolkit.model import Attachment, Model
 from toolkit.road import filtered_white_noise_coefficients
 from toolkit.simulate import system_inputs
 
@@ -36,8 +36,8 @@ def foh_discretisation(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarr
     return Phi, (G0 - G1 / h) @ B, (G1 / h) @ B
 
 
-def road_acceleration_variance(model: Model, road: RoadExcitation, fs: float) -> np.ndarray:
-    """Stationary variance of every DOF's sampled acceleration under the random road alone."""
+def road_acceleration_covariance(model: Model, road: RoadExcitation, fs: float) -> np.ndarray:
+    """Stationary covariance (n_dof x n_dof) of the sampled DOF accelerations under the road alone."""
     if road.method != "filtered_white_noise":
         raise NotImplementedError("the exact stationary RMS is defined for the filtered-white-noise road")
     mats, B0, B1 = system_inputs(model)
@@ -65,11 +65,11 @@ def road_acceleration_variance(model: Model, road: RoadExcitation, fs: float) ->
     H[:, ns:ns + p] = (-sp.Mf_inv_C @ sp.D1 + sp.Mf_inv_B0 + sp.D1 / h) @ L
     H[:, ns + p:] = -(sp.D1 / h) @ L
     Hx = sp.P @ H  # to physical DOFs
-    return np.einsum("ij,jk,ik->i", Hx, Pcov, Hx)
+    return Hx @ Pcov @ Hx.T
 
 
-def sine_acceleration_mean_square(model: Model) -> np.ndarray:
-    """Steady-state mean square acceleration of every DOF from the internal sine sources."""
+def sine_acceleration_covariance(model: Model) -> np.ndarray:
+    """Steady-state covariance (n_dof x n_dof) of the DOF accelerations from the internal sine sources."""
     mats = model.matrices()
     by_freq: dict[float, np.ndarray] = {}
     for j, src in enumerate(model.sources):
@@ -78,23 +78,36 @@ def sine_acceleration_mean_square(model: Model) -> np.ndarray:
                 continue
             amp = term.amplitude * np.exp(1j * (term.phase_rad - np.pi / 2))  # sin -> complex phasor
             by_freq[term.frequency_hz] = by_freq.get(term.frequency_hz, 0) + amp * mats.B_f[:, j]
-    ms = np.zeros(len(mats.dofs))
+    cov = np.zeros((len(mats.dofs), len(mats.dofs)))
     for freq, force in by_freq.items():
         w = 2 * np.pi * freq
-        X = np.linalg.solve(mats.K - w**2 * mats.M + 1j * w * mats.C, force)
-        ms += np.abs(w**2 * X) ** 2 / 2
-    return ms
+        acc = -(w**2) * np.linalg.solve(mats.K - w**2 * mats.M + 1j * w * mats.C, force)
+        cov += np.real(np.outer(acc, acc.conj())) / 2
+    return cov
+
+
+def sine_acceleration_mean_square(model: Model) -> np.ndarray:
+    """Steady-state mean square acceleration of every DOF from the internal sine sources."""
+    return np.diag(sine_acceleration_covariance(model)).copy()
 
 
 def expected_rms(model: Model, road: RoadExcitation | None = None, *, fs: float = 1000.0,
-                 internal_sources: bool = False) -> pd.Series:
+                 internal_sources: bool = False,
+                 points: dict[str, tuple[str, float, float]] | None = None) -> pd.Series:
     """Exact stationary RMS acceleration per DOF (m/s^2, rad/s^2) of records sampled at ``fs``.
 
     ``internal_sources=True`` adds the sources' steady-state sine response (uncorrelated with
-    the road); their sub-0.04 Hz terms are not stationary over a 30 s record.
+    the road); their sub-0.04 Hz terms are not stationary over a 30 s record. ``points`` adds
+    the vertical acceleration of named body points, ``{"sensor": ("frame", 3.5, 0.0)}``
+    (body, longitudinal_m, lateral_m).
     """
     road = road if road is not None else RoadExcitation()
-    var = road_acceleration_variance(model, road, fs)
+    cov = road_acceleration_covariance(model, road, fs)
     if internal_sources:
-        var = var + sine_acceleration_mean_square(model)
-    return pd.Series(np.sqrt(np.maximum(var, 0.0)), index=list(model.dofs), name="expected rms acceleration")
+        cov = cov + sine_acceleration_covariance(model)
+    names, var = list(model.dofs), list(np.diag(cov))
+    for label, (body, lon, lat) in (points or {}).items():
+        g = model.point_gradient(Attachment(body=body, longitudinal_m=lon, lateral_m=lat))
+        names.append(label)
+        var.append(g @ cov @ g)
+    return pd.Series(np.sqrt(np.maximum(var, 0.0)), index=names, name="expected rms acceleration")

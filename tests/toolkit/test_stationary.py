@@ -59,3 +59,24 @@ def test_sine_sources_mean_square_matches_simulation():
     a5 = sim.acceleration["x5"].to_numpy()[late]
     # steady state of the 15.362 Hz storage-bin force dominates x5; slow terms add < 1e-4 m/s^2
     assert np.sqrt(np.mean(a5**2)) == pytest.approx(np.sqrt(ms[i5]), rel=0.01)
+
+
+def test_point_rms_matches_simulated_point():
+    model = load_model(PAPER_MODEL_PATH)
+    road = RoadExcitation()
+    exp = expected_rms(model, road, fs=250.0, points={"sensor": ("frame", 3.5, 0.0)})
+    assert list(exp.index[-1:]) == ["sensor"]
+    ms = [np.mean(simulate(model, road, duration_s=30.0, fs=250.0, seed=s, internal_sources=False)
+                  .point_acceleration("frame", 3.5, 0.0) ** 2) for s in range(12)]
+    assert np.mean(ms) == pytest.approx(exp["sensor"] ** 2, rel=0.06)
+    # the front of the frame also sees the pitch: its RMS differs from the centre's
+    assert abs(exp["sensor"] - exp["x1"]) > 0.05 * exp["x1"]
+
+
+def test_source_force_is_the_sine_sum():
+    model = load_model(PAPER_MODEL_PATH)
+    f5 = model.sources[0]
+    t = np.linspace(0, 3, 301)
+    expected = (4.89 * np.sin(2 * np.pi * 15.362 * t) + 0.59 * np.sin(2 * np.pi * 0.039 * t)
+                + 0.62 * np.sin(2 * np.pi * 0.024 * t))
+    np.testing.assert_allclose(f5.force(t), expected, rtol=1e-12, atol=1e-12)
