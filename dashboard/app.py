@@ -1,0 +1,65 @@
+"""harvib dashboard: ``streamlit run dashboard/app.py [-- --store STORE.h5]`` (or ``harvib dashboard``).
+
+Six pages, one module each under ``dashboard/views/``; the sidebar (store path, uploads) is shared.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from pathlib import Path
+
+# `streamlit run dashboard/app.py` puts dashboard/ on sys.path, not the repository: add it.
+_ROOT = str(Path(__file__).resolve().parent.parent)
+if _ROOT not in sys.path:
+    sys.path.insert(0, _ROOT)
+
+import streamlit as st  # noqa: E402
+
+from dashboard import sidebar  # noqa: E402
+
+# (module under dashboard.views, url path, icon)
+PAGES = [
+    ("recordings", "recordings", ":material/table_chart:"),
+    ("spectra", "spectra", ":material/graphic_eq:"),
+    ("model", "model", ":material/precision_manufacturing:"),
+    ("excitation", "excitation", ":material/waves:"),
+    ("optimisation", "optimisation", ":material/tune:"),
+    ("report", "report", ":material/picture_as_pdf:"),
+]
+
+
+def _page_module(name: str):
+    return importlib.import_module(f"dashboard.views.{name}")
+
+
+def _guarded(render):
+    """Run a page; an unexpected error becomes a message on the page, not a traceback."""
+
+    def run() -> None:
+        try:
+            render()
+        except Exception as exc:  # noqa: BLE001 - the page must never show a traceback
+            st.error(f"This page hit an unexpected error: {type(exc).__name__}: {exc}")
+
+    return run
+
+
+def main(page: str | None = None) -> None:
+    """Draw the app; ``page`` runs one page directly (used by the AppTest tests)."""
+    st.set_page_config(page_title="harvib", page_icon=":material/agriculture:", layout="wide")
+    sidebar.render()
+    if page is not None:
+        _guarded(_page_module(page).render)()
+        return
+    pages = []
+    for i, (module, url, icon) in enumerate(PAGES):
+        mod = _page_module(module)
+        fn = _guarded(mod.render)
+        fn.__name__ = f"page_{module}"  # st.Page derives identity from the callable's name
+        pages.append(st.Page(fn, title=mod.TITLE, url_path=url, icon=icon, default=i == 0))
+    st.navigation(pages).run()
+
+
+if __name__ == "__main__":
+    main()

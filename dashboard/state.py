@@ -1,0 +1,219 @@
+"""Dashboard state: which store is open, uploads ingested into it, cached reads, error display.
+
+The store path comes, in this order, from the sidebar text box (kept in ``st.session_state``),
+the command line (``streamlit run dashboard/app.py -- --store PATH``), or the ``HARVIB_STORE``
+environment variable (set by ``harvib dashboard``). Uploaded DHDAS exports are ingested into the
+open store, or into a store in a temporary folder when none is open.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import streamlit as st
+
+from harvib.errors import HarvibError
+
+STORE_KEY = "store_path"
+RECORDING_KEY = "recording"
+CHANNEL_KEY = "channel"
+ENV_STORE = "HARVIB_STORE"
+
+
+def store_path_from_argv(argv: Sequence[str] | None = None) -> str | None:
+    """The ``--store PATH`` given after ``--`` to ``streamlit run``, if any."""
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--store", default=None)
+    ns, _ = parser.parse_known_args(list(sys.argv[1:] if argv is None else argv))
+    return ns.store
+
+
+def initial_store_path() -> str:
+    """Store path before the user typed one: command line, then ``HARVIB_STORE``, else empty."""
+    return store_path_from_argv() or os.environ.get(ENV_STORE, "") or ""
+
+
+def current_store() -> str | None:
+    """The store path the user chose (may not exist yet: pages check it)."""
+    if STORE_KEY not in st.session_state:
+        st.session_state[STORE_KEY] = initial_store_path()
+    path = (st.session_state.get(STORE_KEY) or "").strip()
+    return path or None
+
+
+# -------------------------------------------------------------------------------- errors
+@contextlib.contextmanager
+def shown_errors(what: str = "") -> Iterator[None]:
+    """Show any error raised inside as an ``st.error`` message instead of a traceback."""
+    try:
+        yield
+    except HarvibError as exc:
+        st.error(f"{what + ': ' if what else ''}{exc}")
+    except (ValueError, OSError, KeyError, TypeError, RuntimeError, ArithmeticError) as exc:
+        st.error(f"{what + ': ' if what else ''}{type(exc).__name__}: {exc}")
+
+
+# -------------------------------------------------------------------------------- uploads
+@dataclass(frozen=True)
+class IngestOutcome:
+    """What happened to one uploaded file: the store name it got, or the error message."""
+
+    filename: str
+    ok: bool
+    message: str
+    name: str | None = None
+    warnings: tuple[str, ...] = ()
+
+
+def ingest_bytes(
+    files: Sequence[tuple[str, bytes]], store_path: str | os.PathLike, *, fs: float | None = None
+) -> list[IngestOutcome]:
+    """Ingest uploaded exports (filename, content) into the store; each bad file gives a message, not an exception.
+
+    Files are written under their own name in a temporary folder (format sniffing reads the
+    name and the content) and read with ``ingest.read_file``; the recording is named after the
+    uploaded file's stem.
+    """
+    import ingest
+
+    out: list[IngestOutcome] = []
+    store = ingest.Store(store_path)
+    with tempfile.TemporaryDirectory(prefix="harvib-upload-") as tmp:
+        for filename, content in files:
+            safe = os.path.basename(filename) or "upload"
+            path = Path(tmp) / safe
+            path.write_bytes(content)
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    rec = ingest.read_file(path, fs=fs)
+                    result = store.write_recording(rec, name=Path(safe).stem)
+            except HarvibError as exc:
+                out.append(IngestOutcome(safe, False, str(exc).replace(str(tmp) + os.sep, "")))
+                continue
+            except Exception as exc:  # noqa: BLE001 - any unreadable upload becomes a message, not a traceback
+                out.append(IngestOutcome(safe, False, f"{safe}: cannot be read ({type(exc).__name__}: {exc})"))
+                continue
+            notes = tuple(str(w.message) for w in caught)
+            out.append(IngestOutcome(safe, True, result.message, result.name, notes))
+    list_recordings.clear()
+    return out
+
+
+def upload_store_path() -> str:
+    """A store in a temporary folder for uploads made while no store is open (one per session)."""
+    key = "_upload_store"
+    if key not in st.session_state:
+        st.session_state[key] = str(Path(tempfile.mkdtemp(prefix="harvib-dashboard-")) / "uploads.h5")
+    return st.session_state[key]
+
+
+# -------------------------------------------------------------------------------- cached reads
+def _mtime(path: str) -> float:
+    try:
+        return os.stat(path).st_mtime_ns
+    except OSError:
+        return -1
+
+
+@st.cache_data(show_spinner=False, max_entries=16)
+def _list_recordings(path: str, mtime: float) -> list[dict]:
+    import ingest
+
+    return [info.to_json() for info in ingest.Store(path, create=False).list_recordings()]
+
+
+def list_recordings(path: str) -> list[dict]:
+    """Recordings of a store as the ``harvib list --json`` rows (cached until the file changes)."""
+    return _list_recordings(path, _mtime(path))
+
+
+list_recordings.clear = _list_recordings.clear  # type: ignore[attr-defined]
+
+
+@st.cache_resource(show_spinner=False, max_entries=8)
+def _read_recording(path: str, name: str, mtime: float):
+    import ingest
+
+    return ingest.Store(path, create=False).read_recording(name)
+
+
+def read_recording(path: str, name: str):
+    """A stored ``Recording`` (shared, read-only arrays; cached until the store file changes)."""
+    return _read_recording(path, name, _mtime(path))
+
+
+@st.cache_data(show_spinner=False, max_entries=16)
+def _list_runs(path: str, kind: str, mtime: float) -> list[str]:
+    import ingest
+
+    return ingest.Store(path, create=False).list_runs(kind)
+
+
+def list_runs(path: str, kind: str) -> list[str]:
+    """Names of stored simulation/optimisation runs."""
+    return _list_runs(path, kind, _mtime(path))
+
+
+# -------------------------------------------------------------------------------- selections shared by pages
+def open_store() -> str | None:
+    """The open store if it exists and is readable, else None after saying why on the page."""
+    path = current_store()
+    if path is None:
+        st.info("No store open. Type a store path in the sidebar, or upload DHDAS exports there.")
+        return None
+    if not os.path.exists(path):
+        st.error(f"{path}: no such store file. Check the path in the sidebar, or upload exports to create it.")
+        return None
+    try:
+        list_recordings(path)
+    except HarvibError as exc:
+        st.error(str(exc))
+        return None
+    return path
+
+
+def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] | None:
+    """Recording picker shared by all pages (the choice is remembered across pages)."""
+    rows = list_recordings(store)
+    if not rows:
+        st.warning(f"{store}: the store holds no recordings yet; upload exports in the sidebar.")
+        return None
+    names = [r["name"] for r in rows]
+    current = st.session_state.get(RECORDING_KEY)
+    index = names.index(current) if current in names else 0
+    name = st.selectbox("Recording", names, index=index, key=f"recording_select{key_suffix}")
+    st.session_state[RECORDING_KEY] = name
+    return name, read_recording(store, name)
+
+
+def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") -> str:
+    """Channel picker (default: the remembered channel, else the Z axis, else the first)."""
+    names = list(rec.channel_names)
+    current = st.session_state.get(CHANNEL_KEY)
+    if current not in names:
+        z = [c.name for c in rec.channels if c.axis == "Z"]
+        current = z[0] if z else names[0]
+    choice = st.selectbox(label, names, index=names.index(current), key=key)
+    st.session_state[CHANNEL_KEY] = choice
+    return choice
+
+
+def window_key(store: str, name: str) -> str:
+    return f"window::{store}::{name}"
+
+
+def selected_window(store: str, name: str, duration_s: float) -> tuple[float, float]:
+    """The analysis window chosen on the Recordings page (the whole record by default)."""
+    w = st.session_state.get(window_key(store, name))
+    if not w:
+        return 0.0, float(duration_s)
+    return float(w[0]), float(w[1])

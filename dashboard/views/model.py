@@ -1,0 +1,211 @@
+"""Model vs measurement page: pick a model and an excitation, simulate, compare with a measured channel."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import tempfile
+from pathlib import Path
+
+import streamlit as st
+
+from dashboard import figures, state
+from harvib.errors import HarvibError
+from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
+
+TITLE = "Model vs measurement"
+ROAD_CLASSES = list("ABCDEFGH")
+SIM_KEY = "model_simulation"
+
+
+def optional_module(name: str):
+    """Import a module that may not have landed yet; None when it is missing."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None
+
+
+@st.cache_resource(show_spinner=False, max_entries=8)
+def _load_model_file(path: str, mtime: float):
+    return load_model(path)
+
+
+def model_picker(key: str = "model") -> object | None:
+    """Model file from a path (default: the paper's model) or an uploaded TOML; errors shown on the page."""
+    c1, c2 = st.columns([3, 2])
+    path = c1.text_input("Model file (TOML)", value=str(PAPER_MODEL_PATH), key=f"{key}_path")
+    upload = c2.file_uploader("…or upload a model file", type=["toml"], key=f"{key}_upload")
+    try:
+        if upload is not None:
+            return load_model_text(upload.getvalue().decode("utf-8"), source=upload.name)
+        if not os.path.exists(path):
+            st.error(f"{path}: no such model file")
+            return None
+        return _load_model_file(path, os.stat(path).st_mtime_ns)
+    except HarvibError as exc:
+        st.error(str(exc))
+    except UnicodeDecodeError as exc:
+        st.error(f"{upload.name}: not a UTF-8 text file ({exc})")
+    return None
+
+
+def excitation_picker(key: str, *, allow_none: bool = True):
+    """Road (ISO 8608 class, speed) / pulse / none; returns the toolkit excitation object."""
+    from toolkit.excitation import NoExcitation, PulseExcitation, RoadExcitation
+
+    kinds = ["road", "pulse"] + (["none"] if allow_none else [])
+    kind = st.radio("Excitation", kinds, horizontal=True, key=f"{key}_excitation")
+    if kind == "road":
+        c1, c2 = st.columns(2)
+        road_class = c1.selectbox("ISO 8608 road class", ROAD_CLASSES, index=3, key=f"{key}_road_class")
+        speed = c2.number_input("Speed (m/s)", min_value=0.01, value=0.58, step=0.05, key=f"{key}_speed")
+        return RoadExcitation(road_class=road_class, speed_m_s=float(speed))
+    if kind == "pulse":
+        return PulseExcitation()
+    return NoExcitation()
+
+
+def _simulated_signal(result, target: str, longitudinal: float, lateral: float):
+    if target == "frame point":
+        return result.point_acceleration("frame", longitudinal, lateral)
+    return result.acceleration[target].to_numpy()
+
+
+def render() -> None:
+    st.title(TITLE)
+    model = model_picker("model")
+    if model is None:
+        return
+    st.caption(f"{model.name}: {len(model.bodies)} bodies, {len(model.dofs)} DOF, {len(model.connections)} "
+               f"connections, {len(model.sources)} internal sources — `{model.source_path}`")
+    with st.expander("Modes of the model"), state.shown_errors("modes"):
+        from toolkit.modes import modal_analysis
+
+        modal = modal_analysis(model)
+        st.dataframe(modal.modes, width="stretch")
+        for rb in modal.rigid_body_modes:
+            st.info(f"Rigid-body mode: {rb['description']}")
+
+    exc = None
+    with state.shown_errors("excitation"):
+        exc = excitation_picker("model")
+    c1, c2, c3, c4 = st.columns(4)
+    store = state.current_store()
+    rec = None
+    name = None
+    if store and os.path.exists(store):
+        with state.shown_errors("store"):
+            picked = state.select_recording(store)
+            if picked:
+                name, rec = picked
+    default_fs = float(rec.fs) if rec is not None else 200.0
+    default_duration = float(min(rec.duration_s, 60.0)) if rec is not None else 30.0
+    duration = c1.number_input("Duration (s)", min_value=1.0, max_value=600.0, value=default_duration,
+                               key="model_duration")
+    fs = c2.number_input("Sample rate (Hz)", min_value=10.0, max_value=5000.0, value=default_fs, key="model_fs")
+    seed = c3.number_input("Seed", min_value=0, value=0, step=1, key="model_seed")
+    internal = c4.checkbox("Internal sources", value=True, key="model_internal")
+    d1, d2, d3, d4 = st.columns(4)
+    channel = None
+    if rec is not None:
+        with d1:
+            channel = state.select_channel(rec, label="Measured channel", key="model_channel")
+    target = d2.selectbox("Simulated quantity", ["frame point", *model.dofs], key="model_target")
+    longitudinal = d3.number_input("Sensor longitudinal offset (m)", value=0.0, key="model_long",
+                                   disabled=target != "frame point")
+    lateral = d4.number_input("Sensor lateral offset (m)", value=0.0, key="model_lat",
+                              disabled=target != "frame point")
+    tolerance = st.slider("Tolerance (%) for agreement", 1.0, 50.0, 5.0, 1.0, key="model_tolerance")
+
+    if exc is not None and st.button("Simulate", type="primary", key="model_run"):
+        from toolkit.simulate import simulate
+
+        bar = st.progress(0.0, text="Simulating…")
+        with state.shown_errors("simulation"):
+            result = simulate(model, exc, duration_s=float(duration), fs=float(fs), seed=int(seed),
+                              internal_sources=bool(internal))
+            st.session_state[SIM_KEY] = result
+        bar.progress(1.0, text="Simulation done")
+
+    result = st.session_state.get(SIM_KEY)
+    if result is None:
+        st.info("Set the model and excitation, then press Simulate.")
+        return
+    st.subheader("Simulated RMS acceleration")
+    st.dataframe(result.rms_acceleration.to_frame().T, width="stretch")
+    sim = _simulated_signal(result, target, longitudinal, lateral)
+    label = target if target != "frame point" else f"frame point ({longitudinal:g}, {lateral:g}) m"
+    _save_controls(result, store)
+    if rec is None or channel is None:
+        st.plotly_chart(figures.overlay_figure({f"simulated {label}": (result.t, sim)}, unit="m/s²"),
+                        width="stretch", key="model_overlay_sim")
+        st.info("Open a store with a recording to compare the simulation with a measured channel.")
+        return
+    ch = rec.channel(channel)
+    t0, t1 = state.selected_window(store, name, rec.duration_s)
+    meas = ch.data[int(round(t0 * rec.fs)):int(round(t1 * rec.fs))]
+    _comparison(meas, rec.fs, sim, result, f"{name}:{channel}", label, ch.unit, tolerance)
+
+
+def _comparison(meas, fs_meas, sim, result, label_meas, label_sim, unit, tolerance) -> None:
+    compare = optional_module("toolkit.compare")
+    if compare is None:
+        st.warning("Table 6 comparison is not available yet (toolkit.compare has not landed).")
+        return
+    with state.shown_errors("comparison"):
+        source = f"{result.model.name}, {result.excitation.kind} excitation, seed {result.seed}"
+        cmp = compare.compare_signals(meas, fs_meas, sim, result.fs, label_measured=f"measured {label_meas}",
+                                      label_simulated=f"simulated {label_sim}", simulated_source=source)
+        sig = cmp.signals()
+        st.plotly_chart(
+            figures.overlay_figure({c: (sig.index.to_numpy(), sig[c].to_numpy()) for c in sig.columns}, unit=unit,
+                                   title=f"Measured vs simulated at {cmp.fs:g} Hz (common time base)"),
+            width="stretch", key="model_overlay",
+        )
+        st.subheader("Table 6: measured vs simulated")
+        c1, c2, c3 = st.columns(3)
+        err = cmp.rms_error_percent
+        c1.metric("RMS measured", f"{cmp.measured.rms:.4g} {unit}")
+        c2.metric("RMS simulated", f"{cmp.simulated.rms:.4g} {unit}")
+        c3.metric("RMS error", f"{err:.2f} %", delta=f"{'within' if err <= tolerance else 'outside'} {tolerance:g} %",
+                  delta_color="normal" if err <= tolerance else "inverse")
+        st.dataframe(cmp.table(), width="stretch")
+        st.caption(f"Both signals at {cmp.fs:g} Hz over {cmp.duration_s:.2f} s; the error is relative to the "
+                   f"measured RMS ({cmp.rms_error_percent_of_simulated:.2f} % relative to the simulated one).")
+        st.download_button("Download comparison (JSON)", _json(cmp.to_dict()), file_name="comparison.json",
+                           mime="application/json", key="model_cmp_json")
+        spectra_df = cmp.spectra()
+        st.plotly_chart(figures.spectra_overlay_figure(spectra_df, unit=unit), width="stretch", key="model_psd")
+        ratio = cmp.by_band()
+        st.plotly_chart(figures.ratio_figure(ratio, column="rms_ratio"), width="stretch", key="model_ratio")
+        st.dataframe(ratio, width="stretch")
+
+
+def _json(payload: dict) -> bytes:
+    import json
+
+    from harvib.cli.common import _jsonable
+
+    return json.dumps(_jsonable(payload), indent=2).encode()
+
+
+def _save_controls(result, store: str | None) -> None:
+    from toolkit.simulate import save_simulation
+
+    with st.expander("Save or download this simulation"):
+        run_name = st.text_input("Run name", value=f"{result.excitation.kind}_seed{result.seed}", key="model_run_name")
+        c1, c2 = st.columns(2)
+        if store and c1.button("Save to the open store", key="model_save"):
+            with state.shown_errors("save"):
+                used = save_simulation(result, store, run_name)
+                st.success(f"Saved as /simulations/{used} in {store}")
+        if c2.button("Prepare HDF5 download", key="model_prepare"):
+            with state.shown_errors("download"):
+                tmp = Path(tempfile.mkdtemp(prefix="harvib-sim-")) / f"{run_name}.h5"
+                save_simulation(result, tmp, run_name)
+                st.session_state["_sim_download"] = (tmp.name, tmp.read_bytes())
+        if "_sim_download" in st.session_state:
+            fname, data = st.session_state["_sim_download"]
+            st.download_button("Download simulation (HDF5)", data, file_name=fname,
+                               mime="application/x-hdf5", key="model_download")

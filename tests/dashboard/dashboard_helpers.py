@@ -1,0 +1,39 @@
+"""Helpers for the dashboard tests: a small campaign store built through the real ingest path."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+import numpy as np
+
+FS = 200.0
+DURATION_S = 20.0
+# Known content of the Z channel: a 2 Hz sine of amplitude 1.5 m/s² plus a 7.5 Hz sine of 0.4 m/s².
+Z_SINES = ((1.5, 2.0), (0.4, 7.5))
+
+
+def write_export(path, *, fs: float = FS, duration_s: float = DURATION_S, seed: int = 1) -> None:
+    """A DHDAS text export with X/Y/Z channels of known sines plus a little noise."""
+    from ingest.recording import Channel
+    from ingest.writers import write_dhdas_txt
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration_s * fs)) / fs
+    z = sum(a * np.sin(2 * np.pi * f * t) for a, f in Z_SINES) + 0.02 * rng.standard_normal(t.size)
+    x = 0.3 * np.sin(2 * np.pi * 1.2 * t) + 0.02 * rng.standard_normal(t.size)
+    y = 0.2 * np.sin(2 * np.pi * 3.1 * t) + 0.02 * rng.standard_normal(t.size)
+    channels = [
+        Channel(name=n, unit="m/s²", axis=n, description=f"frame {n}", data=d) for n, d in (("X", x), ("Y", y), ("Z", z))
+    ]
+    write_dhdas_txt(path, channels, fs, datetime(2026, 9, 14, 10, 30, 0), decimals=6)
+
+
+def build_store(d) -> str:
+    """A store in folder ``d`` with one recording ``field_run`` (X/Y/Z at 200 Hz, 20 s)."""
+    import ingest
+
+    export = d / "field_run.txt"
+    write_export(export)
+    store = d / "campaign.h5"
+    ingest.Store(store).write_recording(ingest.read_file(export))
+    return str(store)

@@ -1,0 +1,22 @@
+"""``harvib dashboard``: the streamlit command it builds, and a missing store is a clear exit-2 error."""
+
+from harvib.cli import dashboard_cmds
+from harvib.cli.main import main
+
+
+def test_command_binds_localhost_and_passes_the_store(tmp_path):
+    store = tmp_path / "c.h5"
+    cmd = dashboard_cmds.streamlit_command(str(store), port=8765)
+    assert cmd[1:4] == ["-m", "streamlit", "run"]
+    assert cmd[4].endswith("dashboard/app.py") and dashboard_cmds.APP_PATH.exists()
+    assert cmd[cmd.index("--server.address") + 1] == "127.0.0.1"
+    assert cmd[cmd.index("--server.port") + 1] == "8765"
+    assert cmd[-3:] == ["--", "--store", str(store)]
+    assert "--" not in dashboard_cmds.streamlit_command(None)
+
+
+def test_missing_store_exits_2_with_the_path(tmp_path, capsys):
+    missing = tmp_path / "none.h5"
+    assert main(["dashboard", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert str(missing) in err and "no such store" in err
