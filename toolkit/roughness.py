@@ -13,11 +13,10 @@ import math
 import warnings
 from dataclasses import asdict, dataclass
 
-from toolkit.excitation import NoExcitation, RoadExcitation
+from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
 from toolkit.road import ISO8608_CLASSES, iso8608_class, road_coefficient
-from toolkit.signals import SignalError, SignalWarning, rms
-from toolkit.simulate import simulate
+from toolkit.signals import SignalError, SignalWarning
 from toolkit.stationary import expected_rms
 
 REFERENCE_CLASS = "D"
@@ -43,12 +42,6 @@ class RoadEstimate:
         return asdict(self)
 
 
-def _point_rms(model: Model, excitation, point, *, fs: float, duration_s: float, seed: int, internal: bool) -> float:
-    body, longitudinal_m, lateral_m = point
-    res = simulate(model, excitation, duration_s=duration_s, fs=fs, internal_sources=internal, seed=seed)
-    return rms(res.point_acceleration(body=body, longitudinal_m=longitudinal_m, lateral_m=lateral_m))
-
-
 def road_coefficient_from_rms(
     model: Model,
     measured_rms: float,
@@ -58,14 +51,12 @@ def road_coefficient_from_rms(
     dof: str = "x1",
     point: tuple[str, float, float] | None = None,
     internal_sources: bool = True,
-    simulation_duration_s: float = 600.0,
-    seed: int = 0,
 ) -> RoadEstimate:
     """Invert rms² = (G_q/G_ref)·rms_ref² + ms_sines for G_q(n0) (model linear in the road amplitude).
 
-    ``dof`` uses the exact stationary RMS (toolkit.stationary.expected_rms). ``point=(body,
-    longitudinal_m, lateral_m)`` takes the vertical acceleration of a point instead (heave, pitch and
-    roll combined); its RMS comes from one long simulation, a Monte Carlo estimate.
+    The model response is a DOF (``dof``) or the vertical acceleration of a point of a body
+    (``point=(body, longitudinal_m, lateral_m)``, heave + pitch + roll), both from the exact
+    stationary RMS of toolkit.stationary.expected_rms.
     """
     measured_rms = float(measured_rms)
     if not (measured_rms > 0 and math.isfinite(measured_rms)):
@@ -75,20 +66,18 @@ def road_coefficient_from_rms(
     if point is None:
         if dof not in model.dofs:
             raise SignalError(f"--dof {dof!r}: expected one of {', '.join(model.dofs)}")
-        road_only = float(expected_rms(model, road, fs=fs, internal_sources=False)[dof])
-        total = float(expected_rms(model, road, fs=fs, internal_sources=True)[dof]) if internal_sources else road_only
-        sines_ms = max(total**2 - road_only**2, 0.0)
-        response, method = f"dof {dof}", "stationary (Lyapunov)"
+        key, points, response = dof, None, f"dof {dof}"
     else:
         body, lon, lat = point
         model.body(body)  # validates the body name
-        road_only = _point_rms(model, road, point, fs=fs, duration_s=simulation_duration_s, seed=seed, internal=False)
-        sines_ms = 0.0
-        if internal_sources and model.sources:
-            sines_ms = _point_rms(model, NoExcitation(), point, fs=fs, duration_s=simulation_duration_s, seed=seed,
-                                  internal=True) ** 2  # fmt: skip
-        response = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m"
-        method = f"simulation ({simulation_duration_s:g} s, seed {seed})"
+        key, points = "sensor", {"sensor": (body, float(lon), float(lat))}
+        response = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m (heave + pitch + roll)"
+    road_only = float(expected_rms(model, road, fs=fs, internal_sources=False, points=points)[key])
+    total = road_only
+    if internal_sources:
+        total = float(expected_rms(model, road, fs=fs, internal_sources=True, points=points)[key])
+    sines_ms = max(total**2 - road_only**2, 0.0)
+    method = "stationary (Lyapunov)"
     road_ms = measured_rms**2 - sines_ms
     if road_ms <= 0:
         raise SignalError(

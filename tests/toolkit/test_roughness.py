@@ -37,10 +37,18 @@ def test_monte_carlo_record_gives_back_its_roughness():
 
 def test_point_at_the_centre_of_mass_matches_the_dof():
     by_dof = road_coefficient_from_rms(MODEL, 3.22, speed_m_s=SPEED, fs=FS)
-    by_point = road_coefficient_from_rms(MODEL, 3.22, speed_m_s=SPEED, fs=FS, point=("frame", 0.0, 0.0),
-                                         simulation_duration_s=300.0)  # fmt: skip
-    assert by_point.gq_n0_m3 == pytest.approx(by_dof.gq_n0_m3, rel=0.08)
+    by_point = road_coefficient_from_rms(MODEL, 3.22, speed_m_s=SPEED, fs=FS, point=("frame", 0.0, 0.0))
+    assert by_point.gq_n0_m3 == pytest.approx(by_dof.gq_n0_m3, rel=1e-9)
     assert "point on frame" in by_point.response
+
+
+def test_point_estimate_agrees_with_a_simulated_sensor():
+    """A sensor 3 m ahead of the frame's centre: Monte Carlo record of that point gives its G_q back."""
+    gq, point = 1e-3, ("frame", 3.0, 0.5)
+    res = simulate(MODEL, RoadExcitation(speed_m_s=SPEED, gq_n0_m3=gq), duration_s=300.0, fs=FS, seed=5)
+    measured = rms(res.point_acceleration(body="frame", longitudinal_m=3.0, lateral_m=0.5))
+    est = road_coefficient_from_rms(MODEL, measured, speed_m_s=SPEED, fs=FS, point=point)
+    assert est.gq_n0_m3 == pytest.approx(gq, rel=0.1)
 
 
 def test_paper_measured_rms_is_class_d():
