@@ -1,5 +1,332 @@
-"""CLI command group (not yet implemented)."""
+"""``harvib stats``, ``spectrum``, ``fit-sines``, ``compare`` and ``road-class`` (thin: toolkit does the work)."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+import warnings
+
+import numpy as np
+
+from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
+from harvib.errors import HarvibError, HarvibWarning
 
 
-def register(sub) -> None:  # pragma: no cover - placeholder until the group lands
-    return None
+def register(sub) -> None:
+    p = sub.add_parser("stats", help="time-domain statistics of a recording's channels (Table 6 set and more)")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording", nargs="?", default=None, help="recording name (default: the only one)")
+    p.add_argument("--channel", default=None, metavar="CH", help="channel name or axis X/Y/Z (default: all)")
+    _window_options(p)
+    add_json_flag(p)
+    p.set_defaults(func=cmd_stats)
+
+    p = sub.add_parser("spectrum", help="Welch PSD (with confidence bounds) or FFT amplitude spectrum of a channel")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording")
+    p.add_argument("--channel", required=True, metavar="CH")
+    p.add_argument("--method", choices=["welch", "fft"], default="welch")
+    p.add_argument("--resolution", type=float, default=0.5, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
+    p.add_argument("--window", default="hann", help="window name (scipy.signal.get_window), default hann")
+    p.add_argument("--confidence", type=float, default=0.95, help="Welch confidence level (default 0.95)")
+    p.add_argument("--csv", default=None, metavar="OUT", help="write the spectrum to this CSV file")
+    _window_options(p)
+    add_json_flag(p)
+    p.set_defaults(func=cmd_spectrum)
+
+    p = sub.add_parser("fit-sines", help="fit a sum of sines (amplitude, frequency, phase with standard errors)")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording")
+    p.add_argument("--channel", required=True, metavar="CH")
+    p.add_argument("--n-sines", type=int, default=None, metavar="K", help="number of sines (default: automatic)")
+    p.add_argument("--fmin", type=float, default=None, metavar="HZ")
+    p.add_argument("--fmax", type=float, default=None, metavar="HZ")
+    p.add_argument("--method", choices=["nls", "peak-interval"], default="nls",
+                   help="nls (default) or the paper's peak-interval method (baseline)")  # fmt: skip
+    _window_options(p)
+    g = p.add_argument_group("save the fit as an internal source of a model file")
+    g.add_argument("--save-source", default=None, metavar="MODEL.toml", help="model file to extend")
+    g.add_argument("--body", default=None, help="body the source acts on (a body name of the model)")
+    g.add_argument("--source-name", default=None, help="name of the new source")
+    g.add_argument("--model-out", default=None, metavar="OUT.toml", help="where to write the extended model")
+    g.add_argument("--force-per-unit", type=float, default=1.0,
+                   help="N per signal unit (1 = the paper's convention; a mass in kg for F = m a)")  # fmt: skip
+    g.add_argument("--resolvable-only", action="store_true", help="leave out terms the record cannot resolve")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_fit_sines)
+
+    p = sub.add_parser("compare", help="measured vs simulated: Table 6 statistics, RMS error, per-band ratio")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording")
+    p.add_argument("--channel", required=True, metavar="CH")
+    p.add_argument("--sim", required=True, metavar="SIM.h5", help="file holding the simulated run")
+    p.add_argument("--sim-name", default=None, help="run name in SIM.h5 (default: the only one)")
+    side = p.add_mutually_exclusive_group()
+    side.add_argument("--dof", default=None, help="simulated DOF (default x1, the frame heave)")
+    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
+                      help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
+    p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
+    _window_options(p)
+    add_json_flag(p)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("road-class", help="road roughness G_q(n0) and ISO 8608 class matching a measured RMS")
+    p.add_argument("model", metavar="MODEL.toml")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--rms", type=float, default=None, metavar="M_S2", help="measured RMS acceleration, m/s²")
+    src.add_argument("--store", default=None, metavar="STORE.h5", help="take the RMS of --recording/--channel")
+    p.add_argument("--recording", default=None)
+    p.add_argument("--channel", default=None, metavar="CH")
+    p.add_argument("--speed", type=float, default=2.1 / 3.6, metavar="M_S", help="speed, m/s (paper: 2.1 km/h)")
+    p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate of the RMS (default: the recording's, else 1000)")
+    side = p.add_mutually_exclusive_group()
+    side.add_argument("--dof", default="x1")
+    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M")
+    p.add_argument("--no-internal", action="store_true", help="ignore the internal sources' contribution")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
+    _window_options(p)
+    add_json_flag(p)
+    p.set_defaults(func=cmd_road_class)
+
+
+def _window_options(p) -> None:
+    p.add_argument("--start", type=float, default=None, metavar="S", help="window start, s from the record start")
+    p.add_argument("--end", type=float, default=None, metavar="S", help="window end, s")
+    p.add_argument("--detrend", choices=["none", "constant", "linear"], default="none")
+    p.add_argument("--highpass", type=float, default=None, metavar="HZ", help="zero-phase Butterworth high-pass")
+
+
+def _conditioning(args) -> dict:
+    return {"start_s": args.start, "end_s": args.end, "detrend": None if args.detrend == "none" else args.detrend,
+            "highpass_hz": args.highpass}  # fmt: skip
+
+
+@contextlib.contextmanager
+def _collected_warnings(out: list[str]):
+    """Collect harvib warnings as text (printed on stderr in human mode, returned in JSON)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HarvibWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, HarvibWarning):
+            out.append(str(w.message))
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
+def _print_warnings(args, notes: list[str]) -> None:
+    if not getattr(args, "json", False):
+        for note in notes:
+            print(f"warning: {note}", file=sys.stderr)
+
+
+def _store(path: str):
+    from ingest import Store
+
+    return Store(path, create=False)
+
+
+def _recording(store, name: str | None):
+    if name is None:
+        names = [r.name for r in store.list_recordings()]
+        if len(names) != 1:
+            raise HarvibError(f"{store.path}: holds {len(names)} recordings ({', '.join(names) or 'none'}); name one")
+        name = names[0]
+    return name, store.read_recording(name)
+
+
+def cmd_stats(args) -> int:
+    from toolkit.signals import time_stats
+
+    name, rec = _recording(_store(args.store), args.recording)
+    channels = [rec.channel(args.channel)] if args.channel else list(rec.channels)
+    out = {}
+    notes: list[str] = []
+    with _collected_warnings(notes):
+        for ch in channels:
+            out[ch.name] = time_stats(ch.data, rec.fs, unit=ch.unit, **_conditioning(args)).to_dict()
+    rows = [[c, s["max"], s["min"], s["mean"], s["median"], s["peak_to_peak"], s["rms"], s["std"],
+             s["crest_factor"], s["kurtosis"], s["skewness"], s["unit"]] for c, s in out.items()]  # fmt: skip
+    first = next(iter(out.values()))
+    text = (f"{name}: {first['n']} samples at {rec.fs:g} Hz, window {first['start_s']:g}-{first['end_s']:g} s "
+            "(kurtosis: Pearson, normal = 3)\n")  # fmt: skip
+    text += format_table(rows, ["channel", "max", "min", "mean", "median", "peak-to-peak", "RMS", "std",
+                                "crest", "kurtosis", "skewness", "unit"])  # fmt: skip
+    _print_warnings(args, notes)
+    emit(args, {"recording": name, "channels": out, "warnings": notes}, text)
+    return 0
+
+
+def _channel_segment(args):
+    from toolkit.signals import condition
+
+    name, rec = _recording(_store(args.store), args.recording)
+    ch = rec.channel(args.channel)
+    c = _conditioning(args)
+    seg, i0 = condition(ch.data, rec.fs, start_s=c["start_s"], end_s=c["end_s"], detrend_kind=c["detrend"],
+                        highpass_hz=c["highpass_hz"])  # fmt: skip
+    return name, rec, ch, seg, i0
+
+
+def cmd_spectrum(args) -> int:
+    from toolkit.signals import rms
+    from toolkit.spectra import amplitude_spectrum, welch_psd
+
+    notes: list[str] = []
+    with _collected_warnings(notes):
+        name, rec, ch, seg, _ = _channel_segment(args)
+        if args.method == "welch":
+            spec = welch_psd(seg, rec.fs, resolution_hz=args.resolution, window=args.window,
+                             confidence=args.confidence, unit=ch.unit)  # fmt: skip
+            values = spec["psd"]
+        else:
+            spec = amplitude_spectrum(seg, rec.fs, window=args.window, unit=ch.unit).to_frame()
+            values = spec["amplitude"]
+    freqs = spec.index.to_numpy()
+    top = np.argsort(values.to_numpy()[1:])[::-1][:5] + 1
+    payload = {"recording": name, "channel": ch.name, "unit": ch.unit, "method": args.method,
+               **{k: v for k, v in spec.attrs.items()}, "frequency_hz": freqs,
+               **{col: spec[col].to_numpy() for col in spec.columns}, "warnings": notes}  # fmt: skip
+    what = "PSD" if args.method == "welch" else "amplitude"
+    text = f"{name} / {ch.name}: {what} spectrum, {spec.attrs['resolution_hz']:.4g} Hz resolution"
+    if args.method == "welch":
+        total = math.sqrt(values.sum() * spec.attrs["resolution_hz"])
+        text += (f", {spec.attrs['n_segments']} segments, {spec.attrs['dof']:.1f} dof, "
+                 f"{100 * args.confidence:g} % bounds; RMS from PSD {total:.4g} (time domain {rms(seg - seg.mean()):.4g})")  # fmt: skip
+    unit = spec.attrs.get("psd_unit", ch.unit) if args.method == "welch" else ch.unit
+    rows = [[freqs[i], values.iloc[i]] for i in top]
+    text += "\nstrongest bins:\n" + format_table(rows, ["frequency (Hz)", f"{what} ({unit})"])
+    if args.csv:
+        spec.to_csv(args.csv)
+        payload["csv"] = args.csv
+        text += f"\nwritten to {args.csv}"
+    _print_warnings(args, notes)
+    emit(args, payload, text)
+    return 0
+
+
+def cmd_fit_sines(args) -> int:
+    from toolkit.sines import fit_sines, peak_interval_fit, save_fit_as_source
+
+    notes: list[str] = []
+    with _collected_warnings(notes):
+        name, rec, ch, seg, i0 = _channel_segment(args)
+        if args.method == "nls":
+            fit = fit_sines(seg, rec.fs, n_sines=args.n_sines, fmin_hz=args.fmin, fmax_hz=args.fmax)
+        else:
+            fit = peak_interval_fit(seg, rec.fs)
+    var = float(np.var(seg))
+    explained = 100 * (1 - fit.residual_rms**2 / var) if var > 0 else math.nan
+    payload = {**fit.to_dict(), "recording": name, "channel": ch.name, "unit": ch.unit, "t0_s": i0 / rec.fs,
+               "explained_variance_percent": explained}  # fmt: skip
+    rows = [[c.amplitude, c.amplitude_se, c.frequency_hz, c.frequency_se_hz, c.period_s, c.phase_rad,
+             c.phase_se_rad, "yes" if c.resolvable else "NO"] for c in fit.components]  # fmt: skip
+    text = (f"{name} / {ch.name}: {len(fit.components)} sine(s) by {fit.method}, record {fit.duration_s:g} s at "
+            f"{fit.fs:g} Hz (phase at t = {i0 / rec.fs:g} s); offset {fit.offset:.4g}, residual RMS "
+            f"{fit.residual_rms:.4g} {ch.unit} (the sines explain {explained:.1f} % of the variance)\n")  # fmt: skip
+    text += format_table(rows, ["amplitude", "± se", "frequency (Hz)", "± se", "period (s)", "phase (rad)",
+                                "± se", "resolvable"])  # fmt: skip
+    text += "".join(f"\nnote: {w}" for w in fit.warnings)
+    if args.save_source:
+        missing = [o for o, v in (("--body", args.body), ("--source-name", args.source_name),
+                                  ("--model-out", args.model_out)) if not v]  # fmt: skip
+        if missing:
+            raise HarvibError(f"--save-source needs {', '.join(missing)}")
+        out = save_fit_as_source(fit, args.save_source, body=args.body, name=args.source_name,
+                                 out_path=args.model_out, force_per_unit=args.force_per_unit,
+                                 resolvable_only=args.resolvable_only)  # fmt: skip
+        payload["model_out"] = str(out)
+        text += f"\nsource {args.source_name!r} on {args.body!r} written with the model to {out}"
+    _print_warnings(args, [n for n in notes if n not in fit.warnings])
+    emit(args, payload, text)
+    return 0
+
+
+def parse_point(text: str) -> tuple[str, float, float]:
+    """BODY:LONG_M:LAT_M -> (body, longitudinal_m, lateral_m)."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 3 or not parts[0]:
+            raise ValueError
+        return parts[0], float(parts[1]), float(parts[2])
+    except ValueError:
+        raise HarvibError(f"--point {text!r}: expected BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.0:0.0") from None
+
+
+def cmd_compare(args) -> int:
+    from toolkit.compare import compare_signals
+    from toolkit.simulate import load_simulation
+
+    name, rec = _recording(_store(args.store), args.recording)
+    ch = rec.channel(args.channel)
+    sim = load_simulation(args.sim, args.sim_name)
+    if args.point:
+        body, lon, lat = parse_point(args.point)
+        sim.model.body(body)
+        simulated = sim.point_acceleration(body=body, longitudinal_m=lon, lateral_m=lat)
+        source = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m (heave + pitch + roll)"
+    else:
+        dof = args.dof or "x1"
+        if dof not in sim.acceleration.columns:
+            raise HarvibError(f"--dof {dof!r}: the run has {', '.join(sim.acceleration.columns)}")
+        simulated = sim.acceleration[dof].to_numpy()
+        source = f"dof {dof} acceleration"
+    notes: list[str] = []
+    with _collected_warnings(notes):
+        cmp = compare_signals(ch.data, rec.fs, simulated, sim.fs, label_measured=f"{name}/{ch.name}",
+                              label_simulated=f"{args.sim_name or 'simulation'} {source}",
+                              simulated_source=source, **_conditioning(args))  # fmt: skip
+        bands = cmp.by_band(resolution_hz=args.resolution)
+    payload = cmp.to_dict()
+    payload["bands"] = bands.reset_index().to_dict(orient="records")
+    payload["warnings"] = notes
+    t6 = cmp.table()
+    text = (f"measured {name}/{ch.name} ({rec.fs:g} Hz) vs simulated {source} ({sim.fs:g} Hz); common "
+            f"{cmp.fs:g} Hz, {cmp.duration_s:g} s\n")  # fmt: skip
+    text += format_table([[r, *t6.loc[r].to_list()] for r in t6.index],
+                         ["parameter", f"measured ({ch.unit or 'unit'})", "simulated", "difference"])  # fmt: skip
+    text += (f"\nRMS error {cmp.rms_error_percent:.2f} % of measured "
+             f"({cmp.rms_error_percent_of_simulated:.2f} % of simulated, the paper's convention)\n\nby band:\n")  # fmt: skip
+    text += format_table([[b, r.measured_rms, r.simulated_rms, r.ratio_db, 100 * r.share_of_measured_power, r.coherence]
+                          for b, r in bands.iterrows()],
+                         ["band", "measured RMS", "simulated RMS", "sim/meas (dB)", "% of measured power",
+                          "coherence"])  # fmt: skip
+    _print_warnings(args, notes)
+    emit(args, payload, text)
+    return 0
+
+
+def cmd_road_class(args) -> int:
+    from toolkit.model import load_model
+    from toolkit.roughness import road_coefficient_from_rms
+    from toolkit.signals import time_stats
+
+    model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
+    notes: list[str] = []
+    with _collected_warnings(notes):
+        if args.store:
+            if not args.channel:
+                raise HarvibError("--store needs --channel (and --recording when the store holds several)")
+            name, rec = _recording(_store(args.store), args.recording)
+            measured = time_stats(rec.channel(args.channel).data, rec.fs, **_conditioning(args)).rms
+            fs = args.fs or rec.fs
+            if args.fs and args.fs != rec.fs:
+                raise HarvibError(f"--fs {args.fs:g} differs from the recording's {rec.fs:g} Hz; the RMS is for the recording's")
+            origin = f"{name}/{args.channel}"
+        else:
+            measured, fs, origin = args.rms, args.fs or 1000.0, "--rms"
+        point = parse_point(args.point) if args.point else None
+        est = road_coefficient_from_rms(model, measured, speed_m_s=args.speed, fs=fs, dof=args.dof, point=point,
+                                        internal_sources=not args.no_internal)  # fmt: skip
+    payload = {**est.to_dict(), "measured_from": origin, "warnings": notes}
+    rng = est.class_range_m3
+    text = (f"measured RMS {est.measured_rms:.4g} m/s² ({origin}, {fs:g} Hz) at {est.speed_m_s:.4g} m/s, "
+            f"model response: {est.response} [{est.method}]\n"
+            f"G_q(n0) = {est.gq_n0_m3:.3g} m³ (n0 = 0.1 /m) -> ISO 8608 class {est.iso_class}"
+            + (f" [{rng[0]:.3g}, {rng[1]:.3g}) m³" if rng else "")
+            + f"\n(road-only RMS {est.road_rms_at_reference:.4g} m/s² at G_q = {est.reference_gq_n0_m3:.3g} m³; "
+            f"internal sources add {est.internal_sources_rms:.3g} m/s² RMS)")  # fmt: skip
+    _print_warnings(args, notes)
+    emit(args, payload, text)
+    return 0

@@ -1,0 +1,134 @@
+"""The signal commands of the CLI (stats, spectrum, fit-sines, compare, road-class): JSON keys, exit codes."""
+
+import json
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from harvib.cli.main import main
+from ingest import Channel, Recording, Store
+from toolkit.excitation import RoadExcitation
+from toolkit.model import PAPER_MODEL_PATH, load_model
+from toolkit.simulate import save_simulation, simulate
+
+FS = 1000.0
+STATS_KEYS = {"max", "min", "mean", "median", "peak_to_peak", "rms", "std", "crest_factor", "kurtosis",
+              "skewness", "n", "fs"}  # fmt: skip
+
+
+def run_json(capsys, *argv):
+    assert main([*argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """A store with one 'field' recording (frame Z from a simulation + noise + a 15.362 Hz tone) and a sim file."""
+    d = tmp_path_factory.mktemp("campaign")
+    model = load_model(PAPER_MODEL_PATH)
+    truth = simulate(model, RoadExcitation(speed_m_s=0.58), duration_s=30.0, fs=FS, seed=1)
+    other = simulate(model, RoadExcitation(speed_m_s=0.58), duration_s=30.0, fs=FS, seed=2)
+    rng = np.random.default_rng(0)
+    t = np.arange(30_000) / FS
+    z = truth.acceleration["x1"].to_numpy() + 0.05 * rng.standard_normal(t.size)
+    x = 2.0 * np.sin(2 * np.pi * 15.362 * t + 0.4) + 0.3 + 0.05 * rng.standard_normal(t.size)
+    rec = Recording(fs=FS, start_time=None, raw_header="", source_path="field.csv", sha256="0" * 64,
+                    source_format="csv",
+                    channels=(Channel(name="CH1", unit="m/s²", axis="X", description="", data=x),
+                              Channel(name="CH3", unit="m/s²", axis="Z", description="", data=z)))  # fmt: skip
+    store = d / "campaign.h5"
+    Store(store).write_recording(rec, "field")
+    sim = d / "sim.h5"
+    save_simulation(other, sim, "road_seed2")
+    return store, sim
+
+
+def test_stats_json_keys_and_window(capsys, campaign):
+    store, _ = campaign
+    out = run_json(capsys, "stats", str(store))  # the only recording, all channels
+    assert out["recording"] == "field" and set(out["channels"]) == {"CH1", "CH3"}
+    s = out["channels"]["CH1"]
+    assert STATS_KEYS <= set(s)
+    assert s["rms"] == pytest.approx(math.sqrt(0.3**2 + 2.0**2 / 2 + 0.05**2), rel=1e-3)
+    win = run_json(capsys, "stats", str(store), "field", "--channel", "X", "--start", "10", "--end", "20",
+                   "--detrend", "constant")  # fmt: skip
+    assert list(win["channels"]) == ["CH1"] and win["channels"]["CH1"]["n"] == 10_000
+    assert win["channels"]["CH1"]["mean"] == pytest.approx(0.0, abs=1e-12)
+    assert main(["stats", str(store)]) == 0
+    assert "kurtosis" in capsys.readouterr().out
+
+
+def test_spectrum_json_and_csv(capsys, campaign, tmp_path):
+    store, _ = campaign
+    csv = tmp_path / "psd.csv"
+    out = run_json(capsys, "spectrum", str(store), "field", "--channel", "CH1", "--resolution", "0.25",
+                   "--csv", str(csv))  # fmt: skip
+    assert out["resolution_hz"] == 0.25 and out["dof"] > 10
+    f = np.array(out["frequency_hz"])
+    psd = np.array(out["psd"])
+    assert abs(f[np.argmax(psd)] - 15.362) < 0.25
+    assert np.all(np.array(out["psd_lower"]) <= psd) and np.all(psd <= np.array(out["psd_upper"]))
+    assert csv.read_text().splitlines()[0].startswith("frequency (Hz),psd")
+    amp = run_json(capsys, "spectrum", str(store), "field", "--channel", "CH1", "--method", "fft",
+                   "--window", "flattop")  # fmt: skip
+    assert max(amp["amplitude"]) == pytest.approx(2.0, rel=0.01)
+
+
+def test_fit_sines_json_and_save_source(capsys, campaign, tmp_path):
+    store, _ = campaign
+    out = run_json(capsys, "fit-sines", str(store), "field", "--channel", "CH1")
+    assert {"sines", "offset", "residual_rms", "warnings"} <= set(out)
+    (s,) = out["sines"]
+    assert s["frequency_hz"] == pytest.approx(15.362, abs=1e-4) and s["amplitude"] == pytest.approx(2.0, rel=1e-3)
+    assert s["resolvable"] is True and out["offset"] == pytest.approx(0.3, abs=1e-3)
+    model_out = tmp_path / "with_source.toml"
+    run_json(capsys, "fit-sines", str(store), "field", "--channel", "CH1", "--save-source", str(PAPER_MODEL_PATH),
+             "--body", "potato_storage_bin", "--source-name", "F5_measured", "--model-out", str(model_out))  # fmt: skip
+    sources = tomllib.loads(model_out.read_text())["sources"]
+    assert sources[-1]["name"] == "F5_measured"
+    assert main(["fit-sines", str(store), "field", "--channel", "CH1", "--save-source", str(PAPER_MODEL_PATH)]) == 2
+    assert "--body" in capsys.readouterr().err
+    paper = run_json(capsys, "fit-sines", str(store), "field", "--channel", "CH1", "--method", "peak-interval")
+    assert len(paper["sines"]) == 1 and paper["sines"][0]["phase_rad"] == 0.0
+
+
+def test_compare_prints_table6(capsys, campaign):
+    store, sim = campaign
+    out = run_json(capsys, "compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--dof", "x1")
+    assert {"measured", "simulated", "difference", "rms_error_percent"} <= set(out)
+    assert STATS_KEYS <= set(out["measured"])
+    # Two road realisations of the same model: RMS within ~15 %, and every band is reported.
+    assert out["rms_error_percent"] < 15
+    assert out["bands"] and {"band", "rms_ratio", "coherence"} <= set(out["bands"][0])
+    assert main(["compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--point", "frame:3.0:0.0"]) == 0
+    text = capsys.readouterr().out
+    assert "peak-to-peak" in text and "RMS error" in text and "point on frame" in text
+
+
+def test_road_class(capsys, campaign):
+    out = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--rms", "3.22")
+    assert out["iso_class"] == "D" and out["gq_n0_m3"] == pytest.approx(7.42e-4, rel=0.01)
+    store, _ = campaign
+    rec = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z",
+                   "--speed", "0.58")  # fmt: skip
+    assert rec["iso_class"] == "D"  # the recording was simulated on a class D (mean) road
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["stats", "/nonexistent.h5"], "no such store"),
+    (["stats", "{store}", "nope"], "no recording 'nope'"),
+    (["stats", "{store}", "field", "--channel", "Q"], "no channel 'Q'"),
+    (["stats", "{store}", "field", "--start", "40"], "--start"),
+    (["spectrum", "{store}", "field", "--channel", "X", "--resolution", "-1"], "resolution"),
+    (["fit-sines", "{store}", "field", "--channel", "X", "--fmin", "50", "--fmax", "10"], "--fmin"),
+    (["compare", "{store}", "field", "--channel", "Z", "--sim", "{sim}", "--dof", "x99"], "--dof 'x99'"),
+    (["compare", "{store}", "field", "--channel", "Z", "--sim", "{sim}", "--point", "frame:3"], "--point"),
+    (["road-class", str(PAPER_MODEL_PATH), "--rms", "-2"], "measured RMS"),
+])  # fmt: skip
+def test_bad_input_exits_2(capsys, campaign, argv, needle):
+    store, sim = campaign
+    argv = [a.format(store=store, sim=sim) for a in argv]
+    assert main(argv) == 2
+    assert needle in capsys.readouterr().err
