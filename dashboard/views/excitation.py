@@ -1,10 +1,103 @@
-"""Excitation fitting page (being built)."""
+"""Excitation fitting page: fit K sines to a channel, see fit and residual, uncertainties, save as a source."""
 
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
 import streamlit as st
 
+from dashboard import figures, state
+from dashboard.views.model import model_picker
+from toolkit.sines import fit_sines, save_fit_as_source, source_toml
+
 TITLE = "Excitation fitting"
+FIT_KEY = "excitation_fit"
+
+
+def component_table(fit) -> pd.DataFrame:
+    """The fit's components with their standard errors and resolvability, one row per sine."""
+    table = fit.table.copy()
+    table.index = pd.RangeIndex(1, len(table) + 1, name="sine")
+    return table
 
 
 def render() -> None:
     st.title(TITLE)
-    st.info("This page is not available yet.")
+    store = state.open_store()
+    if store is None:
+        return
+    picked = state.select_recording(store)
+    if picked is None:
+        return
+    name, rec = picked
+    channel = state.select_channel(rec)
+    ch = rec.channel(channel)
+    t0, t1 = state.selected_window(store, name, rec.duration_s)
+    nyq = rec.fs / 2
+    c1, c2, c3 = st.columns(3)
+    n_sines = c1.number_input("Number of sines (0 = as many as stand out of the noise)", min_value=0, max_value=12,
+                              value=0, step=1, key="excitation_n")
+    fmin = c2.number_input("Lowest frequency (Hz)", min_value=0.0, max_value=float(nyq), value=0.0,
+                           key="excitation_fmin")
+    fmax = c3.number_input("Highest frequency (Hz)", min_value=0.0, max_value=float(nyq), value=float(min(nyq, 50.0)),
+                           key="excitation_fmax")
+    st.caption(f"Fitting {channel} [{ch.unit}] over {t0:.3f}–{t1:.3f} s (the Recordings page window), "
+               f"{rec.fs:g} Hz. A record of T = {t1 - t0:.3g} s cannot identify frequencies below about "
+               f"1/T = {1 / max(t1 - t0, 1e-9):.3g} Hz: such terms are flagged as not resolvable.")
+    if st.button("Fit sines", type="primary", key="excitation_run"):
+        x = np.asarray(ch.data[int(round(t0 * rec.fs)):int(round(t1 * rec.fs))])
+        with st.spinner("Fitting…"), state.shown_errors("fit"):
+            fit = fit_sines(x, rec.fs, n_sines=int(n_sines) or None, fmin_hz=fmin or None, fmax_hz=fmax or None)
+            st.session_state[FIT_KEY] = {"fit": fit, "x": x, "label": f"{name}:{channel}", "unit": ch.unit,
+                                         "t0": t0}
+    done = st.session_state.get(FIT_KEY)
+    if not done:
+        st.info("Choose the channel and the frequency range, then press Fit sines.")
+        return
+    fit, x, unit = done["fit"], done["x"], done["unit"]
+    st.subheader(f"Fit of {done['label']}: {len(fit.components)} sine(s)")
+    m1, m2, m3 = st.columns(3)
+    m1.metric("Residual RMS", f"{fit.residual_rms:.4g} {unit}")
+    m2.metric("Offset", f"{fit.offset:.4g} {unit}")
+    m3.metric("Resolvable terms", f"{sum(c.resolvable for c in fit.components)} of {len(fit.components)}")
+    t = np.arange(x.size) / fit.fs
+    st.plotly_chart(figures.sine_fit_figure(done["t0"] + t, x, fit.evaluate(t), unit=unit), width="stretch",
+                    key="excitation_fig")
+    st.dataframe(component_table(fit), width="stretch")
+    for w in fit.warnings:
+        st.warning(w)
+    for c in fit.components:
+        if not c.resolvable:
+            st.warning(f"{c.frequency_hz:.4g} Hz: not resolvable from a {fit.duration_s:.3g} s record.")
+    _save_controls(fit, unit)
+
+
+def _save_controls(fit, unit: str) -> None:
+    st.subheader("Save the fit as an internal source of a model file")
+    model = model_picker("excitation_model")
+    if model is None:
+        return
+    c1, c2, c3 = st.columns(3)
+    body = c1.selectbox("Body", [b.name for b in model.bodies], key="excitation_body")
+    source_name = c2.text_input("Source name", value="F_fit", key="excitation_source_name")
+    resolvable_only = c3.checkbox("Resolvable terms only", value=True, key="excitation_resolvable_only")
+    st.caption(f"Amplitudes are written as fitted, in {unit or 'the channel unit'}; a model source is a force in N.")
+    with state.shown_errors("source"):
+        text = source_toml(fit, body=body, name=source_name, resolvable_only=resolvable_only)
+        st.code(text, language="toml")
+        st.download_button("Download model file with this source", (model.text.rstrip("\n") + "\n" + text).encode(),
+                           file_name=f"{Path(model.source_path).stem}_{source_name}.toml", mime="application/toml",
+                           key="excitation_download")
+    default_out = str(Path(tempfile.gettempdir()) / f"{Path(model.source_path).stem}_{source_name}.toml")
+    out = st.text_input("Write model file to", value=default_out, key="excitation_out")
+    if st.button("Save model file", key="excitation_save"):
+        with state.shown_errors("save"):
+            if not os.path.exists(model.source_path):
+                raise ValueError(f"{model.source_path}: the model was uploaded; download it instead, or give a path")
+            path = save_fit_as_source(fit, model.source_path, body=body, name=source_name, out_path=out,
+                                      resolvable_only=resolvable_only)
+            st.success(f"Wrote {path} (checked: it loads as a model).")

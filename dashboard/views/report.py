@@ -1,10 +1,101 @@
-"""Report page (being built)."""
+"""Report page: build the PDF validation report for the current selection and download it."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
 
 import streamlit as st
 
+from dashboard import state
+from dashboard.views.model import SIM_KEY, optional_module
+from dashboard.views.optimisation import RESULT_KEY as OPT_KEY
+
 TITLE = "Report"
+REPORT_KEY = "report_pdf"
+NONE = "none"
+CURRENT_SIM = "the simulation on the Model page"
+CURRENT_OPT = "the run on the Optimisation page"
+
+
+def _run_choice(label: str, store: str, kind: str, current_label: str, current, key: str):
+    options = [NONE]
+    if current is not None:
+        options.append(current_label)
+    options += [f"stored: {n}" for n in state.list_runs(store, kind)]
+    default = 1 if len(options) > 1 else 0
+    return st.selectbox(label, options, index=default, key=key)
+
+
+def _resolve(choice: str, store: str, current, save, tmp: Path, stem: str):
+    """(path, name) of the run to put in the report: a stored one, or the current one saved to a temp file."""
+    if choice == NONE:
+        return None, None
+    if choice.startswith("stored: "):
+        return store, choice[len("stored: "):]
+    path = tmp / f"{stem}.h5"
+    name = save(current, path)
+    return str(path), name
 
 
 def render() -> None:
     st.title(TITLE)
-    st.info("This page is not available yet.")
+    reports = optional_module("reports")
+    if reports is None:
+        st.warning("The PDF report is not available yet (reports has not landed).")
+        return
+    store = state.open_store()
+    if store is None:
+        return
+    picked = state.select_recording(store)
+    if picked is None:
+        return
+    name, rec = picked
+    channel = state.select_channel(rec, label="Channel to validate")
+    sim_current = st.session_state.get(SIM_KEY)
+    opt_current = st.session_state.get(OPT_KEY)
+    c1, c2 = st.columns(2)
+    with c1:
+        sim_choice = _run_choice("Simulation", store, "simulations", CURRENT_SIM, sim_current, "report_sim")
+    with c2:
+        opt_choice = _run_choice("Optimisation run", store, "optimizations", CURRENT_OPT, opt_current, "report_opt")
+    d1, d2 = st.columns(2)
+    default_dof = st.session_state.get("model_target", "x1")
+    if default_dof == "frame point":
+        default_dof = f"frame:{st.session_state.get('model_long', 0.0):g}:{st.session_state.get('model_lat', 0.0):g}"
+    dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M)", value=default_dof,
+                        key="report_dof")
+    tolerance = d2.number_input("Tolerance (%)", min_value=0.1, value=float(st.session_state.get("model_tolerance", 5.0)),
+                                key="report_tolerance")
+    if st.button("Build PDF report", type="primary", key="report_build"):
+        bar = st.progress(0.0, text="Collecting the inputs…")
+        with state.shown_errors("report"):
+            from toolkit.optimize import save_optimization
+            from toolkit.simulate import save_simulation
+
+            tmp = Path(tempfile.mkdtemp(prefix="harvib-report-"))
+            sim_path, sim_name = _resolve(sim_choice, store, sim_current, save_simulation, tmp, "simulation")
+            bar.progress(0.2, text="Simulation ready")
+            bo_path, bo_name = _resolve(opt_choice, store, opt_current, save_optimization, tmp, "optimisation")
+            bar.progress(0.3, text="Laying out the report (statistics, spectra, fits, figures)…")
+            out = tmp / f"harvib_report_{name}_{channel}.pdf"
+            summary = reports.build_report(store, name, out_path=out, sim_path=sim_path, sim_name=sim_name,
+                                           bo_path=bo_path, bo_name=bo_name, channel=channel, dof=dof,
+                                           tolerance_percent=float(tolerance))
+            st.session_state[REPORT_KEY] = (out.name, out.read_bytes(), summary.to_dict())
+            bar.progress(1.0, text=f"Report ready: {summary.pages} pages")
+    done = st.session_state.get(REPORT_KEY)
+    if not done:
+        st.info("Choose what goes in the report, then press Build PDF report.")
+        return
+    fname, data, summary = done
+    m1, m2, m3 = st.columns(3)
+    m1.metric("Pages", summary["pages"])
+    m2.metric("Verdict", summary["verdict"] or "no simulation")
+    err = summary.get("rms_error_percent")
+    m3.metric("RMS error", f"{err:.2f} %" if err is not None else "—")
+    st.download_button("Download the PDF report", data, file_name=fname, mime="application/pdf", type="primary",
+                       key="report_download")
+    st.markdown("**Sections**\n" + "\n".join(f"- {s}" for s in summary["sections"]))
+    with st.expander(f"{len(summary['figures'])} figures, {len(summary['tables'])} tables"):
+        st.markdown("\n".join(f"- {c}" for c in [*summary["figures"], *summary["tables"]]))

@@ -170,3 +170,149 @@ def test_model_page_bad_model_file_is_an_error(small_store, tmp_path):
     at.text_input(key="model_path").input(str(tmp_path / "none.toml")).run()
     no_exception(at)
     assert any("no such model file" in e.value for e in at.error)
+
+
+# ---------------------------------------------------------------------------------- Excitation fitting
+def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp_path):
+    at = page_app("excitation", small_store)
+    at.run()
+    no_exception(at)
+    assert any("Fit sines" in i.value for i in at.info)
+    at.button(key="excitation_run").click().run()
+    no_exception(at)
+    assert not at.error, [e.value for e in at.error]
+    table = at.dataframe[0].value
+    assert len(table) == 2
+    assert table["frequency_hz"].tolist() == pytest.approx([2.0, 7.5], abs=1e-3)
+    assert table["amplitude"].tolist() == pytest.approx([1.5, 0.4], rel=0.01)
+    assert table["resolvable"].all()
+    assert (table["amplitude_se"] < 0.01).all()
+    fig = figure_json(at)
+    assert [tr["name"] for tr in fig["data"]] == ["data", "fit", "residual"]
+    residual = values(fig["data"][2]["y"])
+    assert np.abs(residual).max() < 0.15  # only the 0.02 m/s² noise is left
+    out = tmp_path / "with_fit.toml"
+    at.text_input(key="excitation_out").input(str(out)).run()
+    at.selectbox(key="excitation_body").set_value("frame")
+    at.button(key="excitation_save").click().run()
+    no_exception(at)
+    assert any(str(out) in s.value for s in at.success)
+    from toolkit.model import load_model
+
+    model = load_model(out)
+    src = next(s for s in model.sources if s.name == "F_fit")
+    assert src.body == "frame" and [round(term.frequency_hz, 2) for term in src.terms] == [2.0, 7.5]
+
+
+def test_excitation_bad_range_is_an_error(small_store):
+    at = page_app("excitation", small_store)
+    at.run()
+    at.number_input(key="excitation_fmin").set_value(30.0)
+    at.number_input(key="excitation_fmax").set_value(10.0)
+    at.button(key="excitation_run").click().run()
+    no_exception(at)
+    assert any("fmin" in e.value for e in at.error)
+
+
+# ---------------------------------------------------------------------------------- Optimisation
+def _short_run(at: AppTest, n_calls: int = 6) -> None:
+    at.number_input(key="opt_n_calls").set_value(n_calls)
+    at.number_input(key="opt_n_init").set_value(3)
+    at.number_input(key="opt_fs").set_value(100.0)
+
+
+def test_optimisation_page_runs_a_short_bo(small_store):
+    at = page_app("optimisation", small_store)
+    at.run()
+    no_exception(at)
+    assert at.text_area(key="opt_space").value.splitlines() == ["k4=2000:4000", "c4=150:2000", "k6=15000:30000",
+                                                               "c6=1000:3500"]
+    assert at.text_input(key="opt_weights").value == "x1=0.46, x4=-0.16, x6=-0.38"
+    _short_run(at)
+    at.button(key="opt_run").click().run()
+    no_exception(at)
+    assert not at.error, [e.value for e in at.error]
+    params = at.dataframe[0].value
+    assert list(params.index) == ["k4", "c4", "k6", "c6"]
+    assert ((params["best"] >= params["low"]) & (params["best"] <= params["high"])).all()
+    history = at.dataframe[-1].value
+    assert len(history) == 6
+    best = next(m for m in at.metric if m.label == "Best objective J")
+    assert float(best.value) == pytest.approx(history["objective"].min(), rel=1e-4)
+    # J recomputed from the stored RMS columns with the weights: the page shows the API's objective.
+    j = 0.46 * history["rms_x1"] - 0.16 * history["rms_x4"] - 0.38 * history["rms_x6"]
+    assert np.allclose(j, history["objective"], rtol=1e-9)
+    conv = next(f for f in (figure_json(at, i) for i in range(len(at.get("plotly_chart"))))
+                if f["layout"].get("title", {}).get("text", "").startswith("Convergence"))
+    assert len(values(conv["data"][0]["y"])) == 6
+    titles = [figure_json(at, i)["layout"]["title"]["text"] for i in range(len(at.get("plotly_chart")))]
+    assert any(t.startswith("Objective maps") for t in titles)
+    assert any(t.startswith("Before / after") for t in titles)
+
+
+def test_optimisation_stops_when_the_target_is_reached(small_store):
+    at = page_app("optimisation", small_store)
+    at.run()
+    _short_run(at, n_calls=20)
+    at.number_input(key="opt_target").set_value(1e9)  # any J reaches it: stop after the first evaluation
+    at.button(key="opt_run").click().run()
+    no_exception(at)
+    assert len(at.dataframe[-1].value) == 1
+    assert "stopped early" in at.subheader[0].value
+
+
+def test_optimisation_bad_settings_are_errors(small_store):
+    at = page_app("optimisation", small_store)
+    at.run()
+    at.text_area(key="opt_space").input("k4=4000:2000")
+    at.button(key="opt_run").click().run()
+    no_exception(at)
+    assert any("k4" in e.value and "low < high" in e.value for e in at.error)
+    at.text_area(key="opt_space").input("k4=2000:4000")
+    at.text_input(key="opt_weights").input("x1=0.46, nonsense")
+    at.button(key="opt_run").click().run()
+    no_exception(at)
+    assert any("nonsense" in e.value for e in at.error)
+
+
+# ---------------------------------------------------------------------------------- Report
+def _simulation(duration_s: float = 20.0, fs: float = 200.0):
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+    from toolkit.simulate import simulate
+
+    return simulate(load_model(PAPER_MODEL_PATH), RoadExcitation(road_class="D", speed_m_s=0.58),
+                    duration_s=duration_s, fs=fs, seed=0)
+
+
+def test_report_page_builds_a_pdf_with_the_current_simulation(small_store):
+    from pypdf import PdfReader
+
+    at = page_app("report", small_store)
+    at.session_state["model_simulation"] = _simulation()
+    at.run()
+    no_exception(at)
+    assert at.selectbox(key="report_sim").value == "the simulation on the Model page"
+    assert at.selectbox(key="report_opt").value == "none"
+    assert at.selectbox(key="channel_select").value == "Z"
+    at.button(key="report_build").click().run()
+    no_exception(at)
+    assert not at.error, [e.value for e in at.error]
+    pages = next(m for m in at.metric if m.label == "Pages")
+    verdict = next(m for m in at.metric if m.label == "Verdict")
+    assert int(pages.value) >= 2
+    assert verdict.value in ("pass", "fail")
+    fname, data, summary = at.session_state["report_pdf"]
+    assert fname.endswith(".pdf") and data[:5] == b"%PDF-"
+    assert len(PdfReader(__import__("io").BytesIO(data)).pages) == summary["pages"] == int(pages.value)
+    assert any("Model validation" in s for s in summary["sections"])
+
+
+def test_report_page_bad_dof_is_an_error(small_store):
+    at = page_app("report", small_store)
+    at.session_state["model_simulation"] = _simulation(duration_s=5.0)
+    at.run()
+    at.text_input(key="report_dof").input("frame:nonsense").run()
+    at.button(key="report_build").click().run()
+    no_exception(at)
+    assert any("frame:nonsense" in e.value for e in at.error)
