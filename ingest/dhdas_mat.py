@@ -1,12 +1,16 @@
-"""DHDAS MATLAB export (``.mat``, level 5): SampleFrequency, DataCount, LineCount, Data (DataCount × LineCount)."""
+"""DHDAS MATLAB export (``.mat``, level 5): SampleFrequency, DataCount, LineCount, Data (DataCount × LineCount).
+
+Read with our bounds-checked ``mat5`` reader (compressed or not), not scipy.io.loadmat, which can
+crash the interpreter on a damaged file.
+"""
 
 from __future__ import annotations
 
 import numpy as np
-import scipy.io
 
 from ingest.checks import guess_axis, length_warnings
 from ingest.errors import IngestError
+from ingest.mat5 import read_mat5
 from ingest.recording import Channel, Recording, file_sha256
 
 REQUIRED = ("SampleFrequency", "DataCount", "LineCount", "Data")
@@ -30,12 +34,12 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
     """Read a DHDAS MAT export; names and units are not stored, so ``channels`` names the columns."""
     path = str(path)
     warnings: list[str] = []
-    try:
-        mat = scipy.io.loadmat(path)
-    except NotImplementedError:
-        raise IngestError(path, None, "MAT v7.3 (HDF5) is not a DHDAS export format; save as level 5") from None
-    except (ValueError, TypeError, OSError, EOFError) as exc:
-        raise IngestError(path, None, f"not a readable MAT file ({exc})") from None
+    with open(path, "rb") as fh:
+        if fh.read(19) == b"MATLAB 7.3 MAT-file":
+            raise IngestError(path, None, "MAT v7.3 (HDF5) is not a DHDAS export format; save as level 5")
+    mat, skipped = read_mat5(path)
+    if skipped:
+        warnings.append(f"non-numeric or complex variables ignored: {', '.join(skipped)}")
     missing = [k for k in REQUIRED if k not in mat]
     if missing:
         found = sorted(k for k in mat if not k.startswith("__"))
@@ -47,7 +51,7 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
         raise IngestError(path, None, f"SampleFrequency is {rate:g} Hz but fs={fs:g} Hz was given")
     count, lines = int(_scalar(path, mat, "DataCount")), int(_scalar(path, mat, "LineCount"))
     data = np.asarray(mat["Data"])
-    if not np.issubdtype(data.dtype, np.number) or data.ndim != 2:
+    if data.ndim != 2:
         raise IngestError(path, None, f"variable 'Data': expected a 2-D numeric matrix, got {data.dtype} {data.shape}")
     data = data.astype(np.float64, copy=False)
     if data.shape != (count, lines):

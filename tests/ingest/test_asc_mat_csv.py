@@ -60,6 +60,16 @@ def test_mat_with_and_without_time_column(tmp_path):
     assert rec.channel_names == ("ch1", "ch2", "ch3") and any("no channel names" in w for w in rec.warnings)
 
 
+def test_mat_compressed_and_other_numeric_types(tmp_path):
+    data = np.arange(12, dtype=np.int16).reshape(6, 2)  # MATLAB may store doubles in a smaller type
+    scipy.io.savemat(tmp_path / "z.mat", {"SampleFrequency": 1280.0, "DataCount": 6.0, "LineCount": 2.0,
+                                          "Data": data, "Note": "from DHDAS"}, do_compression=True)
+    rec = read_file(tmp_path / "z.mat", channels="Y,Z")
+    assert rec.fs == 1280.0 and rec.channel_names == ("Y", "Z")
+    np.testing.assert_array_equal(rec.channel("Z").data, [1, 3, 5, 7, 9, 11])
+    assert any("variables ignored: Note" in w for w in rec.warnings)
+
+
 def test_mat_checks(tmp_path):
     base = {"SampleFrequency": 1000.0, "DataCount": 4.0, "LineCount": 2.0, "Data": np.ones((4, 2))}
     scipy.io.savemat(tmp_path / "ok.mat", base)

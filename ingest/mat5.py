@@ -1,0 +1,101 @@
+"""A small, bounds-checked reader of MATLAB level-5 MAT files (numeric real matrices only).
+
+scipy.io.loadmat can crash the interpreter on a damaged file; this reader checks every tag and
+size before it reads, so a damaged file is an ``IngestError`` (MAT-File Format, MathWorks, ch. 1).
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+from ingest.errors import IngestError
+
+MI_MATRIX, MI_COMPRESSED = 14, 15
+MI_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
+NUMERIC_CLASSES = set(range(6, 16))  # mxDOUBLE .. mxUINT64
+MAX_DECOMPRESSED = 1 << 34
+
+
+def read_mat5(path: str) -> tuple[dict[str, np.ndarray], list[str]]:
+    """Numeric real matrices of a level-5 MAT file by name, and the names of variables skipped."""
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    if len(raw) < 128 or not raw.startswith(b"MATLAB 5.0 MAT-file"):
+        raise IngestError(path, None, "not a MATLAB level-5 MAT file (no 'MATLAB 5.0 MAT-file' header)")
+    order = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
+    if order is None:
+        raise IngestError(path, None, f"MAT header: bad endian indicator {raw[126:128]!r}")
+    out: dict[str, np.ndarray] = {}
+    skipped: list[str] = []
+    pos = 128
+    while pos + 8 <= len(raw):
+        kind, body, pos = _element(path, raw, pos, order, top=True)
+        if kind == MI_COMPRESSED:
+            try:
+                z = zlib.decompressobj()
+                body = z.decompress(body, MAX_DECOMPRESSED)
+            except zlib.error as exc:
+                raise IngestError(path, None, f"damaged compressed variable ({exc})") from None
+            if len(body) < 8:
+                raise IngestError(path, None, "compressed variable holds no data element")
+            kind, body, _ = _element(path, body, 0, order, top=True)
+        if kind != MI_MATRIX:
+            continue
+        name, value = _matrix(path, body, order)
+        if value is None:
+            skipped.append(name)
+        else:
+            out[name] = value
+    return out, skipped
+
+
+def _element(path: str, buf: bytes, pos: int, order: str, top: bool = False) -> tuple[int, bytes, int]:
+    """(type, data, next position) of the data element at ``pos``; small elements are 4-byte packed."""
+    if pos + 8 > len(buf):
+        raise IngestError(path, None, f"MAT data element cut off at byte {pos}")
+    first, second = struct.unpack_from(order + "II", buf, pos)
+    if first >> 16 and not top:  # small data element format
+        kind, n = first & 0xFFFF, first >> 16
+        if n > 4:
+            raise IngestError(path, None, f"MAT small data element at byte {pos} claims {n} bytes")
+        return kind, buf[pos + 4 : pos + 4 + n], pos + 8
+    kind, n = first, second
+    start = pos + 8
+    if start + n > len(buf):
+        raise IngestError(path, None, f"MAT data element at byte {pos} claims {n} bytes, {len(buf) - start} remain")
+    end = start + n
+    if kind != MI_COMPRESSED:
+        end += (-n) % 8
+    return kind, buf[start : start + n], min(end, len(buf))
+
+
+def _matrix(path: str, body: bytes, order: str) -> tuple[str, np.ndarray | None]:
+    kind, flags, pos = _element(path, body, 0, order)
+    if kind != 6 or len(flags) < 8:
+        raise IngestError(path, None, "MAT matrix without array flags")
+    flag_word = struct.unpack_from(order + "I", flags, 0)[0]
+    mx_class, is_complex = flag_word & 0xFF, bool(flag_word & 0x0800)
+    kind, dims_raw, pos = _element(path, body, pos, order)
+    if kind != 5 or len(dims_raw) % 4 or not dims_raw:
+        raise IngestError(path, None, "MAT matrix without valid dimensions")
+    dims = struct.unpack(order + f"{len(dims_raw) // 4}i", dims_raw)
+    if any(d < 0 for d in dims):
+        raise IngestError(path, None, f"MAT matrix with negative dimensions {dims}")
+    kind, name_raw, pos = _element(path, body, pos, order)
+    name = name_raw.decode("latin-1")
+    if mx_class not in NUMERIC_CLASSES or is_complex:
+        return name, None
+    kind, data, pos = _element(path, body, pos, order)
+    if kind not in MI_TYPES:
+        raise IngestError(path, None, f"variable {name!r}: unsupported MAT data type {kind}")
+    dtype = np.dtype(order + MI_TYPES[kind])
+    count = int(np.prod(dims, dtype=np.int64))
+    if len(data) != count * dtype.itemsize:
+        raise IngestError(
+            path, None, f"variable {name!r}: {dims} needs {count} values, the file holds {len(data) // dtype.itemsize}"
+        )
+    values = np.frombuffer(data, dtype=dtype).astype(np.float64).reshape(dims, order="F")
+    return name, values
