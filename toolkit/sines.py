@@ -27,6 +27,7 @@ import scipy.fft
 import scipy.ndimage
 import scipy.optimize
 import scipy.signal
+import threadpoolctl
 
 from toolkit.signals import SignalError, SignalWarning, as_signal, rms
 
@@ -107,19 +108,36 @@ class SineFit:
 # Model and Jacobian. Parameter vector p = [c, A_1, f_1, φ_1, A_2, f_2, φ_2, ...].
 
 
-class _SumOfSines:
-    """Residual and analytic Jacobian of c + Σ A sin(2π f t + φ) − x, sharing sin/cos between the two."""
+def phasors(n: int, fs: float, freqs_hz: np.ndarray, phases_rad: np.ndarray) -> np.ndarray:
+    """exp(i(2π f k/fs + φ)) for k = 0..n-1, shape (n, K), as an outer product of a coarse and a fine grid.
 
-    def __init__(self, x: np.ndarray, t: np.ndarray):
+    k = a·B + b gives exp(iθ_k) = exp(i(2πf aB/fs + φ)) · exp(i 2πf b/fs): two short exponentials and one
+    complex multiply per sample instead of a sine and a cosine (exact to rounding, no error build-up).
+    """
+    freqs_hz = np.atleast_1d(np.asarray(freqs_hz, dtype=np.float64))
+    phases_rad = np.atleast_1d(np.asarray(phases_rad, dtype=np.float64))
+    block = max(1, math.isqrt(max(n - 1, 0)) + 1)
+    n_blocks = -(-n // block)
+    w = 2 * np.pi * freqs_hz / fs
+    coarse = np.exp(1j * (np.multiply.outer(np.arange(n_blocks) * block, w) + phases_rad))  # (A, K)
+    fine = np.exp(1j * np.multiply.outer(np.arange(block), w))  # (B, K)
+    return (coarse[:, None, :] * fine[None, :, :]).reshape(n_blocks * block, -1)[:n]
+
+
+class _SumOfSines:
+    """Residual and analytic Jacobian of c + Σ A sin(2π f t + φ) − x on t = k/fs, sharing sin/cos."""
+
+    def __init__(self, x: np.ndarray, fs: float):
         self.x = x
-        self.t = t
+        self.fs = fs
+        self.t = np.arange(x.size) / fs
         self._p = None
         self._sc = None
 
     def _sincos(self, p: np.ndarray):
         if self._p is None or not np.array_equal(p, self._p):
-            theta = np.outer(self.t, 2 * np.pi * p[2::3]) + p[3::3]
-            self._sc = (np.sin(theta), np.cos(theta))
+            z = phasors(self.x.size, self.fs, p[2::3], p[3::3])
+            self._sc = (z.imag, z.real)
             self._p = p.copy()
         return self._sc
 
@@ -133,7 +151,7 @@ class _SumOfSines:
     def jacobian(self, p: np.ndarray) -> np.ndarray:
         """∂model/∂p: 1 for c; sin θ, 2πA t cos θ, A cos θ for (A, f, φ) with θ = 2π f t + φ."""
         s, c = self._sincos(p)
-        jac = np.empty((self.t.size, p.size))
+        jac = np.empty((self.t.size, p.size), order="F")  # column-contiguous: each column is one write
         jac[:, 0] = 1.0
         jac[:, 1::3] = s
         ac = c * p[1::3]
@@ -142,30 +160,29 @@ class _SumOfSines:
         return jac
 
 
-def _model(p: np.ndarray, t: np.ndarray) -> np.ndarray:
-    return _SumOfSines(np.zeros_like(t), t).model(p)
+def _model(p: np.ndarray, n: int, fs: float) -> np.ndarray:
+    return _SumOfSines(np.zeros(n), fs).model(p)
 
 
-def _linear_amplitudes(x: np.ndarray, t: np.ndarray, freqs: list[float]) -> tuple[float, list[tuple[float, float]]]:
-    """Offset and (A, φ) per frequency by linear least squares on [1, sin, cos] columns."""
-    cols = [np.ones_like(t)]
-    for f in freqs:
-        w = 2 * np.pi * f * t
-        cols += [np.sin(w), np.cos(w)]
-    design = np.column_stack(cols)
-    coef, *_ = np.linalg.lstsq(design, x, rcond=None)
-    pairs = [(math.hypot(b, c), math.atan2(c, b)) for b, c in coef[1:].reshape(-1, 2)]
-    return float(coef[0]), pairs
+def _linear_start(resid: np.ndarray, t: np.ndarray, f: float) -> tuple[float, float, float]:
+    """(offset, A, φ) of the best c + A sin(2π f t + φ) at a fixed f, by linear least squares."""
+    w = 2 * np.pi * f * t
+    design = np.empty((t.size, 3))
+    design[:, 0] = 1.0
+    design[:, 1] = np.sin(w)
+    design[:, 2] = np.cos(w)
+    c0, b, c = np.linalg.solve(design.T @ design, design.T @ resid)
+    return float(c0), math.hypot(b, c), math.atan2(c, b)
 
 
-def _refine(x, t, p0, f_lo, f_hi):
+def _refine(x, fs, p0, f_lo, f_hi):
     """Joint nonlinear least squares of all parameters with the analytic Jacobian.
 
     Levenberg–Marquardt (MINPACK) first, as it is fast; if a frequency leaves [f_lo, f_hi] (a slow,
     unresolved term drifting towards 0 Hz), redo the fit with bounds (trust-region reflective).
     """
     k = (p0.size - 1) // 3
-    prob = _SumOfSines(x, t)
+    prob = _SumOfSines(x, fs)
     common = dict(jac=prob.jacobian, x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 + 50 * k)
     p0 = p0.copy()
     p0[2::3] = np.clip(p0[2::3], f_lo * (1 + 1e-9), f_hi * (1 - 1e-9))
@@ -192,11 +209,11 @@ def _fold_negative_frequencies(p: np.ndarray) -> np.ndarray:
     return p
 
 
-def _standard_errors(x, t, p) -> tuple[np.ndarray, float]:
+def _standard_errors(x, fs, p) -> tuple[np.ndarray, float]:
     """sqrt(diag(σ² (JᵀJ)⁻¹)) with σ² = RSS/(N − P) (Gauss–Newton covariance at the optimum)."""
-    prob = _SumOfSines(x, t)
+    prob = _SumOfSines(x, fs)
     r = prob.residual(p)
-    sigma2 = float(np.dot(r, r)) / max(t.size - p.size, 1)
+    sigma2 = float(np.dot(r, r)) / max(x.size - p.size, 1)
     jac = prob.jacobian(p)
     gram = jac.T @ jac
     scale = np.sqrt(np.diag(gram))
@@ -290,7 +307,17 @@ def _check_resolvability(comps: list[SineComponent], duration: float) -> tuple[l
     return out, notes
 
 
-def fit_sines(
+def fit_sines(*args, **kwargs) -> SineFit:
+    """Fit c + Σ A_k sin(2π f_k t + φ_k) by greedy spectral peak search and joint nonlinear least squares.
+
+    Arguments as :func:`_fit_sines`. BLAS runs single-threaded: the products are tall and thin
+    (N × 3K), where threads cost more than they save, especially on a busy machine.
+    """
+    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"):
+        return _fit_sines(*args, **kwargs)
+
+
+def _fit_sines(
     x,
     fs: float,
     *,
@@ -299,7 +326,7 @@ def fit_sines(
     fmax_hz: float | None = None,
     max_sines: int = MAX_SINES,
 ) -> SineFit:
-    """Fit c + Σ A_k sin(2π f_k t + φ_k) by greedy spectral peak search and joint nonlinear least squares."""
+    """x (samples), fs (Hz); n_sines (None: automatic, at most max_sines); fmin_hz/fmax_hz limit the search."""
     arr, fs = as_signal(x, fs, name="fit_sines", min_n=16)
     n = arr.size
     t = np.arange(n) / fs
@@ -336,11 +363,11 @@ def fit_sines(
                 f"({10 * math.log10(max(ratio, 1e-300)):.1f} dB above the floor, detection needs "
                 f"{10 * math.log10(threshold):.1f} dB): it may be fitted noise"
             )
-        freqs = [*p[2::3], f0]
-        c0, pairs = _linear_amplitudes(arr, t, freqs)
-        p0 = np.concatenate(([c0], *[(a, f, ph) for (a, ph), f in zip(pairs, freqs, strict=True)]))
-        p_new = _normalise(_refine(arr, t, p0, bound_lo, bound_hi))
-        resid_new = arr - _model(p_new, t)
+        c_new, a_new, ph_new = _linear_start(resid, t, min(max(f0, bound_lo), bound_hi))
+        p0 = np.concatenate((p, [a_new, min(max(f0, bound_lo), bound_hi), ph_new]))
+        p0[0] += c_new
+        p_new = _normalise(_refine(arr, fs, p0, bound_lo, bound_hi))
+        resid_new = arr - _model(p_new, n, fs)
         rss_new = float(np.dot(resid_new, resid_new))
         if n_sines is None and p.size > 1:
             # Global check (an F-test in spirit): the new term must remove more residual power than a
@@ -351,7 +378,7 @@ def fit_sines(
                 break
         p, resid = p_new, resid_new
 
-    se, _ = _standard_errors(arr, t, p) if p.size > 1 else (np.array([np.std(arr) / math.sqrt(n)]), 0.0)
+    se, _ = _standard_errors(arr, fs, p) if p.size > 1 else (np.array([np.std(arr) / math.sqrt(n)]), 0.0)
     order = np.argsort(-p[1::3]) if p.size > 1 else np.array([], dtype=int)
     comps = []
     for k in order:
@@ -380,7 +407,7 @@ def fit_sines(
         components=tuple(comps),
         offset=float(p[0]),
         offset_se=float(se[0]),
-        residual_rms=rms(arr - _model(p, t)),
+        residual_rms=rms(arr - _model(p, n, fs)),
         fs=fs,
         n=n,
         method="nls",
