@@ -1,5 +1,48 @@
-"""CLI command group (not yet implemented)."""
+"""``harvib report``: the PDF validation report of one recording (plus a simulation and a BO run)."""
+
+from __future__ import annotations
+
+from harvib.cli.common import add_json_flag, emit
 
 
-def register(sub) -> None:  # pragma: no cover - placeholder until the group lands
-    return None
+def register(sub) -> None:
+    p = sub.add_parser(
+        "report",
+        help="PDF validation report: measurement, model validation, excitation fits, optimisation",
+        description="Write a printable multi-page PDF for one recording. Every input is checked before "
+        "anything is written; the PDF appears complete or not at all.",
+    )
+    p.add_argument("store", help="campaign store (HDF5) written by harvib ingest")
+    p.add_argument("recording", help="recording name in the store (as harvib list shows it)")
+    p.add_argument("--out", required=True, help="the PDF to write (e.g. REPORT.pdf)")
+    p.add_argument("--channel", default="Z", help="channel name or axis X/Y/Z to analyse and validate (default Z)")
+    p.add_argument("--sim", help="simulation run file (harvib simulate --out SIM.h5) to validate against")
+    p.add_argument("--sim-name", help="run name inside --sim (needed when it holds several)")
+    p.add_argument("--dof", default="x1",
+                   help="simulated signal: a DOF (x1) or a point BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0")
+    p.add_argument("--tolerance", type=float, default=5.0, metavar="PERCENT",
+                   help="pass when the RMS error is at most this many percent (default 5)")
+    p.add_argument("--bo", help="optimisation run file (harvib optimize --out BO.h5)")
+    p.add_argument("--bo-name", help="run name inside --bo (needed when it holds several)")
+    p.add_argument("--model", help="model file (TOML) the report is about; --sim and --bo must be of this model")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_report)
+
+
+def cmd_report(args) -> int:
+    from reports import build_report
+
+    summary = build_report(
+        args.store, args.recording, out_path=args.out, channel=args.channel, sim_path=args.sim,
+        sim_name=args.sim_name, dof=args.dof, tolerance_percent=args.tolerance, bo_path=args.bo,
+        bo_name=args.bo_name, model_path=args.model,
+    )  # fmt: skip
+    lines = [f"wrote {summary.path}: {summary.pages} pages, {len(summary.figures)} figures, {len(summary.tables)} tables"]
+    lines += [f"  {s}" for s in summary.sections]
+    if summary.verdict is not None:
+        lines.append(
+            f"model validation: {summary.verdict.upper()} (RMS error {summary.rms_error_percent:.3g} % vs "
+            f"tolerance {summary.tolerance_percent:g} %)"
+        )
+    emit(args, summary.to_dict(), "\n".join(lines))
+    return 0

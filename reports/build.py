@@ -1,0 +1,156 @@
+"""``build_report``: one call from a campaign store (plus a simulation and a BO run) to a printable PDF."""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import warnings
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+from pypdf import PdfReader
+
+from harvib.errors import HarvibWarning
+from reports import sections
+from reports.inputs import load_inputs
+from reports.pdf import ReportDocument, ReportError, styles, write_atomically
+
+__all__ = ["ReportSummary", "build_report"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReportSummary:
+    """What a report holds: its file, page count, figure captions, verdict and the printed numbers (SI units)."""
+
+    path: str
+    pages: int
+    recording: str
+    channel: str
+    sections: tuple[str, ...]
+    figures: tuple[str, ...]
+    tables: tuple[str, ...]
+    measured: dict
+    verdict: str | None = None  # "pass" / "fail" when a simulation was given
+    tolerance_percent: float | None = None
+    rms_error_percent: float | None = None
+    comparison: dict | None = None
+    optimisation: dict | None = None
+    sine_fit: dict | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            "path": self.path, "pages": self.pages, "recording": self.recording, "channel": self.channel,
+            "sections": list(self.sections), "figures": list(self.figures), "tables": list(self.tables),
+            "verdict": self.verdict,
+            "tolerance_percent": self.tolerance_percent, "rms_error_percent": self.rms_error_percent,
+            "measured": self.measured, "comparison": self.comparison, "optimisation": self.optimisation,
+            "sine_fit": self.sine_fit,
+        }  # fmt: skip
+
+
+def _comparison(inp, psd_resolution_hz: float) -> dict:
+    """Table 6 numbers and band RMS ratios from toolkit.compare (measured vs simulated on the same samples)."""
+    from toolkit.compare import compare_signals
+
+    cmp = compare_signals(
+        inp.channel.data, inp.recording.fs, inp.simulated.data, inp.simulation.fs,
+        label_measured=f"measured {inp.channel.name}", label_simulated=f"simulated {inp.simulated.label}",
+        simulated_source=inp.simulated.description,
+    )  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HarvibWarning)  # a short record clamps the resolution; the table says so
+        bands = cmp.by_band(resolution_hz=psd_resolution_hz)
+    out = cmp.to_dict()
+    out["bands"] = bands.reset_index().to_dict(orient="records")
+    return {"table": cmp.table(), "rms_error_percent": float(cmp.rms_error_percent),
+            "rms_error_percent_of_simulated": float(cmp.rms_error_percent_of_simulated), "dict": out,
+            "bands": bands, "comparison": cmp}  # fmt: skip
+
+
+def build_report(
+    store_path,
+    recording: str,
+    *,
+    out_path,
+    sim_path=None,
+    sim_name: str | None = None,
+    bo_path=None,
+    bo_name: str | None = None,
+    model_path=None,
+    channel: str = "Z",
+    dof="x1",
+    tolerance_percent: float = 5.0,
+    psd_resolution_hz: float = 0.5,
+    spectrogram_resolution_hz: float = 1.0,
+    generated_at: datetime | None = None,
+) -> ReportSummary:
+    """Validate every input, compute the numbers, lay out and write the PDF atomically; return its summary."""
+    if not (isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0):
+        raise ReportError(f"--tolerance {tolerance_percent!r}: expected a positive percentage, e.g. 5")
+    out = Path(out_path)
+    if out.suffix.lower() != ".pdf":
+        raise ReportError(f"--out {out}: expected a file name ending in .pdf")
+    if out.is_dir():
+        raise ReportError(f"--out {out}: is a folder; expected a file name ending in .pdf")
+    if not out.parent.exists():
+        raise ReportError(f"--out {out}: folder {out.parent} does not exist")
+    inp = load_inputs(store_path, recording, channel=channel, sim_path=sim_path, sim_name=sim_name, dof=dof,
+                      bo_path=bo_path, bo_name=bo_name, model_path=model_path)  # fmt: skip
+
+    # Numbers first: any error here happens before layout, and nothing is written.
+    stats = sections.measured_stats(inp)
+    comparison = _comparison(inp, psd_resolution_hz) if inp.simulated is not None else None
+    opt_numbers = sections.optimisation_numbers(inp.optimization) if inp.optimization is not None else None
+    verdict = None
+    if comparison is not None:
+        verdict = "pass" if comparison["rms_error_percent"] <= tolerance_percent else "fail"
+
+    fit = sections.measured_sine_fit(inp)
+
+    numbers = iter(range(1, 10))
+    plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
+    if comparison is not None:
+        plan.append(("validation", next(numbers),
+                     f"Model validation: Table 6, overlays, PSD, verdict (tolerance {tolerance_percent:g} %)"))
+    plan.append(("excitation", next(numbers), "Excitation fits: sine components, internal sources of the model"))
+    if opt_numbers is not None:
+        plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
+    titles = [f"{n}. {text}" for _, n, text in plan]
+    number = {key: n for key, n, _ in plan}
+
+    st = styles()
+    doc = ReportDocument(
+        title=f"harvib report: {inp.campaign} / {inp.recording_name}",
+        footer=f"harvib {sections.harvib.__version__} · {inp.campaign} / {inp.recording_name} · "
+               f"source SHA-256 {inp.recording.sha256[:12]}",
+    )  # fmt: skip
+    summary_head = {"verdict": verdict, "tolerance_percent": tolerance_percent, "sections": titles,
+                    "rms_error_percent": comparison["rms_error_percent"] if comparison else None}  # fmt: skip
+    command = sections.command_line(inp, out_path=out_path, tolerance_percent=tolerance_percent, dof=dof,
+                                    sim_name=sim_name, bo_name=bo_name, model_path=model_path)  # fmt: skip
+    sections.title_section(doc, inp, st, summary=summary_head, command=command,
+                           generated_at=generated_at or sections.now_utc())  # fmt: skip
+    meas = sections.measurement_section(doc, inp, st, stats, number=number["measurement"],
+                                        psd_resolution_hz=psd_resolution_hz,
+                                        spectrogram_resolution_hz=spectrogram_resolution_hz)  # fmt: skip
+    if comparison is not None:
+        sections.validation_section(doc, inp, st, comparison, number=number["validation"],
+                                    tolerance_percent=tolerance_percent, measured_psd=meas["measured_psd"],
+                                    psd_resolution_hz=psd_resolution_hz)  # fmt: skip
+    sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
+    if opt_numbers is not None:
+        sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
+
+    pdf = doc.render()
+    pages = len(PdfReader(io.BytesIO(pdf)).pages)
+    write_atomically(pdf, out)
+    return ReportSummary(
+        path=os.fspath(out), pages=pages, recording=inp.recording_name, channel=inp.channel.name,
+        sections=tuple(titles), figures=tuple(doc.captions), tables=tuple(doc.tables), measured=stats,
+        verdict=verdict, sine_fit=fit.to_dict(),
+        tolerance_percent=tolerance_percent if comparison is not None else None,
+        rms_error_percent=comparison["rms_error_percent"] if comparison else None,
+        comparison=comparison["dict"] if comparison else None, optimisation=opt_numbers,
+    )  # fmt: skip

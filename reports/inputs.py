@@ -1,0 +1,215 @@
+"""Load and cross-check everything a report needs before a single byte of PDF is written.
+
+A report is only as good as the match between its inputs: the channel must be in the recording,
+the simulation must sample at the recording's rate and length, and the simulation and the
+optimisation run must be of the model the user says the report is about (same name and file
+hash). Every mismatch is a :class:`~reports.pdf.ReportError` naming the file, run or channel.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from harvib.errors import HarvibError
+from ingest import Recording, Store
+from ingest.recording import Channel
+from reports.pdf import ReportError
+
+MEASUREMENT_AXES = ("X", "Y", "Z")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulatedSignal:
+    """The model output compared with the measured channel: a DOF's acceleration or a point on a body."""
+
+    label: str  # "x1" or "frame @ 3.5 m, 0 m"
+    description: str
+    data: np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReportInputs:
+    store_path: str
+    campaign: str
+    recording_name: str
+    position: str
+    recording: Recording
+    channel: Channel
+    plot_channels: tuple[Channel, ...]
+    simulation: object | None = None  # toolkit.simulate.SimulationResult
+    sim_path: str | None = None
+    simulated: SimulatedSignal | None = None
+    optimization: object | None = None  # toolkit.optimize.OptimizationResult
+    bo_path: str | None = None
+    expected_model: object | None = None  # toolkit.model.Model the report is about
+
+
+def text_sha256(text: str) -> str:
+    """SHA-256 of a model file's text (without parameter overrides): identifies the model file."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def parse_dof(dof) -> str | tuple[str, float, float]:
+    """``"x1"`` (a DOF name) or a point ``"frame:3.5:0.0"`` / ``("frame", 3.5, 0.0)`` (body, longitudinal m, lateral m)."""
+    if isinstance(dof, tuple):
+        if len(dof) != 3:
+            raise ReportError(f"dof {dof!r}: expected (body, longitudinal_m, lateral_m)")
+        return str(dof[0]), float(dof[1]), float(dof[2])
+    text = str(dof).strip()
+    if ":" not in text:
+        return text
+    parts = text.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        return parts[0], float(parts[1]), float(parts[2])
+    except ValueError:
+        raise ReportError(f"--dof {text!r}: expected a DOF name (x1) or BODY:LONGITUDINAL_M:LATERAL_M, "
+                          "e.g. frame:3.5:0") from None  # fmt: skip
+
+
+def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
+    spec = parse_dof(dof)
+    if isinstance(spec, str):
+        if spec not in sim.acceleration.columns:
+            raise ReportError(
+                f"{sim_path}: simulation {sim.name!r} has no DOF {spec!r} (DOFs: {', '.join(sim.acceleration.columns)})"
+            )
+        return SimulatedSignal(label=spec, description=f"acceleration of DOF {spec}",
+                               data=sim.acceleration[spec].to_numpy())  # fmt: skip
+    body, lon, lat = spec
+    try:
+        data = sim.point_acceleration(body, lon, lat)
+    except HarvibError as exc:
+        raise ReportError(f"{sim_path}: --dof {body}:{lon:g}:{lat:g}: {exc}") from None
+    return SimulatedSignal(
+        label=f"{body} @ {lon:g} m, {lat:g} m",
+        description=f"vertical acceleration of {body} at {lon:g} m longitudinal, {lat:g} m lateral",
+        data=np.asarray(data),
+    )
+
+
+def _check_same_model(what: str, name: str, sha: str, expected_name: str, expected_sha: str, against: str) -> None:
+    if name != expected_name or sha != expected_sha:
+        raise ReportError(
+            f"{what} is of model {name!r} (file SHA-256 {sha[:12]}…), but the report is about model "
+            f"{expected_name!r} (SHA-256 {expected_sha[:12]}…, {against}); simulate/optimise that model or pass "
+            "the matching file"
+        )
+
+
+def _select_channel(rec: Recording, channel: str, store_path: str, name: str) -> Channel:
+    try:
+        return rec.channel(channel)
+    except HarvibError:
+        listing = ", ".join(f"{c.name} ({c.axis or 'no axis'})" for c in rec.channels)
+        raise ReportError(
+            f"{store_path}: recording {name!r} has no channel {channel!r} (channels: {listing})"
+        ) from None
+
+
+def load_inputs(
+    store_path,
+    recording: str,
+    *,
+    channel: str = "Z",
+    sim_path=None,
+    sim_name: str | None = None,
+    dof="x1",
+    bo_path=None,
+    bo_name: str | None = None,
+    model_path=None,
+) -> ReportInputs:
+    """Read the recording, simulation and optimisation run and check that they belong together."""
+    store_path = os.fspath(store_path)
+    if not os.path.exists(store_path):
+        raise ReportError(f"{store_path}: no such campaign store")
+    store = Store(store_path, create=False)
+    infos = {i.name: i for i in store.list_recordings()}
+    if recording not in infos:
+        raise ReportError(f"{store_path}: no recording {recording!r} (recordings: {', '.join(infos) or 'none'})")
+    rec = store.read_recording(recording)
+    ch = _select_channel(rec, channel, store_path, recording)
+    on_axes = [c for a in MEASUREMENT_AXES for c in rec.channels if c.axis == a]
+    plot_channels = tuple(on_axes) if on_axes else rec.channels
+
+    expected = None
+    expected_sha = None
+    if model_path is not None:
+        from toolkit.model import load_model
+
+        expected = load_model(model_path)
+        expected_sha = text_sha256(expected.text)
+
+    sim = simulated = None
+    if sim_path is not None:
+        from toolkit.simulate import load_simulation
+
+        sim_path = os.fspath(sim_path)
+        if not os.path.exists(sim_path):
+            raise ReportError(f"--sim {sim_path}: no such file")
+        sim = load_simulation(sim_path, sim_name)
+        if expected is not None:
+            _check_same_model(f"--sim {sim_path} run {sim.name!r}", sim.model.name, text_sha256(sim.model.text),
+                              expected.name, expected_sha, f"--model {model_path}")  # fmt: skip
+        if not math.isclose(sim.fs, rec.fs, rel_tol=1e-9):
+            raise ReportError(
+                f"--sim {sim_path} run {sim.name!r} is sampled at {sim.fs:g} Hz but recording {recording!r} at "
+                f"{rec.fs:g} Hz; simulate with --fs {rec.fs:g}"
+            )
+        simulated = _simulated_signal(sim, dof, sim_path)
+        if simulated.data.size != rec.n_samples:
+            raise ReportError(
+                f"--sim {sim_path} run {sim.name!r} has {simulated.data.size} samples ({simulated.data.size / sim.fs:g} s) "
+                f"but recording {recording!r} has {rec.n_samples} ({rec.duration_s:g} s); simulate with "
+                f"--duration {rec.duration_s:g} --fs {rec.fs:g}"
+            )
+
+    opt = None
+    if bo_path is not None:
+        from toolkit.optimize import load_optimization
+
+        bo_path = os.fspath(bo_path)
+        if not os.path.exists(bo_path):
+            raise ReportError(f"--bo {bo_path}: no such file")
+        opt = load_optimization(bo_path, bo_name)
+        bo_model_name, bo_sha = optimization_model_identity(opt)
+        if expected is not None:
+            _check_same_model(f"--bo {bo_path}", bo_model_name, bo_sha, expected.name, expected_sha,
+                              f"--model {model_path}")  # fmt: skip
+        elif sim is not None:
+            _check_same_model(f"--bo {bo_path}", bo_model_name, bo_sha, sim.model.name, text_sha256(sim.model.text),
+                              f"the model of --sim {sim_path}")  # fmt: skip
+
+    return ReportInputs(
+        store_path=store_path,
+        campaign=Path(store_path).stem,
+        recording_name=recording,
+        position=infos[recording].position,
+        recording=rec,
+        channel=ch,
+        plot_channels=plot_channels,
+        simulation=sim,
+        sim_path=sim_path,
+        simulated=simulated,
+        optimization=opt,
+        bo_path=bo_path,
+        expected_model=expected,
+    )
+
+
+def optimization_model_identity(opt) -> tuple[str, str]:
+    """(model name, SHA-256 of the model file text) of an optimisation run."""
+    model = getattr(opt, "model", None)
+    if model is not None:
+        return model.name, text_sha256(model.text)
+    settings = getattr(opt, "settings", {}) or {}
+    text = settings.get("model_text")
+    sha = text_sha256(text) if text else str(settings.get("model_sha256", ""))
+    return str(settings.get("model_name", "")), sha

@@ -1,0 +1,398 @@
+"""The report's sections as platypus flowables and figures; numbers come from the toolkit, never from here."""
+
+from __future__ import annotations
+
+import math
+import shlex
+import warnings
+from collections.abc import Mapping, Sequence
+from datetime import datetime, timezone
+from xml.sax.saxutils import escape
+
+import numpy as np
+import pandas as pd
+from reportlab.lib.units import mm
+from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
+
+import harvib
+from reports import figures
+from reports.inputs import ReportInputs, text_sha256
+from reports.pdf import TEXT_WIDTH, ReportDocument, spacer, table
+from toolkit.signals import time_stats
+from toolkit.spectra import amplitude_spectrum, spectrogram, welch_psd
+
+# Rows of the measured statistics table: (TimeStats field, label, has the channel's unit).
+STAT_ROWS = (
+    ("max", "maximum", True),
+    ("min", "minimum", True),
+    ("mean", "mean", True),
+    ("median", "median", True),
+    ("peak_to_peak", "peak-to-peak", True),
+    ("rms", "RMS", True),
+    ("std", "standard deviation", True),
+    ("crest_factor", "crest factor", False),
+    ("kurtosis", "kurtosis (Pearson)", False),
+    ("skewness", "skewness", False),
+    ("t_max_s", "time of maximum", "s"),
+    ("t_min_s", "time of minimum", "s"),
+)
+DOF_LABELS = {"x1": "frame (x1)", "x4": "soil-cutting disc (x4)", "x6": "lifting chain (x6)"}
+
+
+def fmt(value) -> str:
+    """How every number is printed: 4 significant digits, plain notation from 1e-4 to 1e6, ASCII minus, 'n/a' for NaN."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return str(int(value))
+    v = float(value)
+    if not math.isfinite(v):
+        return "n/a"
+    if v == 0:
+        return "0"
+    magnitude = math.floor(math.log10(abs(v)))
+    if -4 <= magnitude < 6:
+        text = f"{v:.{max(0, 3 - magnitude)}f}"
+    else:
+        text = f"{v:.3e}"
+    return "0" if text.lstrip("-").strip("0.") == "" else text
+
+
+def _p(text: str, st, style: str = "body") -> Paragraph:
+    return Paragraph(text, st[style])
+
+
+def _kv_table(rows: Sequence[tuple[str, str]], st) -> object:
+    data = [(k, Paragraph(escape(v), st["mono"] if _looks_like_hash(v) else st["cell"])) for k, v in rows]
+    t = table(["item", "value"], data, st, col_widths=[42 * mm, TEXT_WIDTH - 42 * mm], numeric_from=99)
+    return t
+
+
+def _looks_like_hash(v: str) -> bool:
+    return len(v) == 64 and all(c in "0123456789abcdef" for c in v)
+
+
+# ---------------------------------------------------------------------------------------- title page
+def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mapping, command: str,
+                  generated_at: datetime) -> None:  # fmt: skip
+    """Title block: everything needed to find the data and reproduce the numbers."""
+    rec = inp.recording
+    doc.add(_p("Vibration validation report", st, "title"))
+    doc.add(_p(escape(f"campaign {inp.campaign}, recording {inp.recording_name}"), st, "subtitle"))
+    start = rec.start_time.isoformat(sep=" ") if rec.start_time is not None else "not in the export"
+    rows = [
+        ("campaign (store)", f"{inp.campaign} ({inp.store_path})"),
+        ("recording", inp.recording_name + (f" (position {inp.position})" if inp.position else "")),
+        ("date and start time", start),
+        ("duration, sample rate", f"{rec.duration_s:g} s, {rec.fs:g} Hz ({rec.n_samples} samples)"),
+        ("channels", ", ".join(f"{c.name} [{c.unit or '-'}, axis {c.axis or '-'}]" for c in rec.channels)),
+        ("analysed channel", f"{inp.channel.name} ({inp.channel.description or 'no description'})"),
+        ("source file", rec.source_path or "unknown"),
+        ("source format", rec.source_format),
+        ("source SHA-256", rec.sha256 or "unknown"),
+        ("harvib version", harvib.__version__),
+        ("report generated", generated_at.astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")),
+    ]
+    model = inp.simulation.model if inp.simulation is not None else inp.expected_model
+    if model is not None:
+        rows += [
+            ("model", f"{model.name} ({model.source_path})"),
+            ("model file SHA-256", text_sha256(model.text)),
+        ]
+        if model.overrides:
+            rows.append(("parameter overrides", ", ".join(f"{k} = {fmt(v)}" for k, v in model.overrides.items())))
+    if inp.simulation is not None:
+        sim = inp.simulation
+        exc = sim.excitation.to_dict()
+        exc_text = ", ".join(f"{k} = {v}" for k, v in exc.items() if v is not None)
+        rows += [
+            ("simulation run", f"{sim.name} in {inp.sim_path}"),
+            ("simulation settings", f"{sim.fs:g} Hz, {sim.duration_s:g} s, seed {sim.seed}, internal sources "
+                                    f"{'on' if sim.internal_sources else 'off'}"),  # fmt: skip
+            ("excitation", exc_text),
+            ("compared signal", inp.simulated.description),
+        ]
+    if inp.optimization is not None:
+        rows.append(("optimisation run", f"{getattr(inp.optimization, 'name', '') or '(single run)'} in {inp.bo_path}"))
+    rows.append(("command", command))
+    doc.add(_kv_table(rows, st), spacer(4))
+
+    if summary.get("verdict") is not None:
+        verdict = summary["verdict"]
+        style = "verdict_pass" if verdict == "pass" else "verdict_fail"
+        doc.add(_p(
+            f"Model validation: {verdict.upper()}. RMS error {fmt(summary['rms_error_percent'])} % "
+            f"{'≤' if verdict == 'pass' else '>'} tolerance {summary['tolerance_percent']:g} % "
+            f"({escape(inp.channel.name)} measured vs {escape(inp.simulated.label)} simulated).", st, style))
+    else:
+        doc.add(_p("No simulation given: measurement only, no model verdict.", st))
+    if rec.warnings:
+        doc.add(_p("Warnings from ingest", st, "h2"))
+        for w in rec.warnings:
+            doc.add(_p("• " + escape(w), st, "small"))
+    doc.add(_p("Contents", st, "h2"))
+    for line in summary["sections"]:
+        doc.add(_p("• " + escape(line), st, "small"))
+
+
+# ---------------------------------------------------------------------------------------- measurement
+def measured_stats(inp: ReportInputs) -> dict[str, dict]:
+    """time_stats of every plotted channel (the numbers the statistics table prints)."""
+    fs = inp.recording.fs
+    chans = list(inp.plot_channels)
+    if inp.channel not in chans:
+        chans.append(inp.channel)
+    return {c.name: time_stats(c.data, fs, unit=c.unit).to_dict() for c in chans}
+
+
+def stats_table_rows(stats: Mapping[str, Mapping]) -> list[list[str]]:
+    """[label, unit, value per channel…] rows, values formatted with :func:`fmt`."""
+    names = list(stats)
+    units = {n: stats[n].get("unit", "") for n in names}
+    common_unit = units[names[0]] if len(set(units.values())) == 1 else None
+    rows = []
+    for key, label, has_unit in STAT_ROWS:
+        unit = has_unit if isinstance(has_unit, str) else ((common_unit or "see column") if has_unit else "-")
+        rows.append([label, unit or "-", *[fmt(stats[n][key]) for n in names]])
+    return rows
+
+
+def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mapping[str, Mapping],
+                        *, number: int, psd_resolution_hz: float, spectrogram_resolution_hz: float) -> dict:  # fmt: skip
+    rec, ch = inp.recording, inp.channel
+    doc.add(PageBreak(), _p(f"{number}. Measurement", st, "h1"))
+    doc.add(_p(
+        f"Recording {escape(inp.recording_name)}: {rec.n_samples} samples at {fmt(rec.fs)} Hz ({fmt(rec.duration_s)} s). "
+        "Statistics over the whole record, no detrending or filtering (toolkit.signals.time_stats: population "
+        "standard deviation, Pearson kurtosis, crest factor = peak |x| / RMS).", st))
+    names = list(stats)
+    header = ["statistic", "unit", *[f"{n} ({stats[n].get('unit') or '-'})" for n in names]]
+    widths = [38 * mm, 18 * mm] + [(TEXT_WIDTH - 56 * mm) / len(names)] * len(names)
+    doc.add(KeepTogether([doc.table_heading("Time-domain statistics per channel", st),
+                          table(header, stats_table_rows(stats), st, col_widths=widths, numeric_from=2)]))
+    doc.add(spacer(4))
+
+    frame = pd.DataFrame({c.name: c.data for c in inp.plot_channels}, index=pd.Index(rec.time(), name="time (s)"))
+    units = {c.name: c.unit for c in inp.plot_channels}
+    doc.add_figure("time", figures.time_signals_figure(frame, units, "Measured acceleration"),
+                   f"Time histories of {', '.join(frame.columns)} ({escape(inp.recording_name)}).", st)  # fmt: skip
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # short records clamp the resolution; the figure states what was used
+        amp = amplitude_spectrum(ch.data, rec.fs, unit=ch.unit)
+        psd = welch_psd(ch.data, rec.fs, resolution_hz=psd_resolution_hz, unit=ch.unit)
+        spec = spectrogram(ch.data, rec.fs, resolution_hz=spectrogram_resolution_hz)
+    doc.add(CondPageBreak(120 * mm))
+    doc.add_figure("spectra", figures.spectra_figure(amp, psd, ch.name, ch.unit, f"Spectra of {ch.name}"),
+                   f"Amplitude spectrum and Welch PSD of {escape(ch.name)} with its "
+                   f"{psd.attrs['confidence']:.0%} chi-square confidence band.", st)  # fmt: skip
+    doc.add_figure("spectrogram", figures.spectrogram_figure(spec, ch.name, ch.unit, f"Spectrogram of {ch.name}"),
+                   f"Spectrogram of {escape(ch.name)} ({spec.attrs['resolution_hz']:.3g} Hz bins, "
+                   f"{spec.shape[1]} segments).", st)  # fmt: skip
+    return {"psd_resolution_hz": psd.attrs["resolution_hz"], "psd_dof": psd.attrs["dof"], "measured_psd": psd}
+
+
+# ---------------------------------------------------------------------------------------- validation
+TABLE6_LABELS = {"peak-to-peak": "peak-to-peak value", "max": "maximum value", "min": "minimum value",
+                 "RMS": "RMS value of acceleration"}  # fmt: skip
+BAND_COLUMNS = (("lower_hz", "from (Hz)"), ("upper_hz", "to (Hz)"), ("measured_rms", "measured RMS ({u})"),
+                ("simulated_rms", "simulated RMS ({u})"), ("rms_ratio", "sim/meas (-)"), ("ratio_db", "ratio (dB)"),
+                ("coherence", "coherence (-)"))  # fmt: skip
+
+
+def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: Mapping, *,
+                       number: int, tolerance_percent: float, measured_psd: pd.DataFrame, psd_resolution_hz: float) -> None:  # fmt: skip
+    ch, sim = inp.channel, inp.simulated
+    cmp = comparison["comparison"]
+    unit = ch.unit or "-"
+    doc.add(PageBreak(), _p(f"{number}. Model validation", st, "h1"))
+    doc.add(_p(
+        f"Measured {escape(ch.name)} against the simulated {escape(sim.description)} (run "
+        f"{escape(inp.simulation.name)}), {cmp.measured.n} samples at {fmt(cmp.fs)} Hz (toolkit.compare). "
+        "Difference = |measured − simulated| as in the paper's Table 6. RMS error = |RMS(sim) − "
+        "RMS(meas)| / RMS(meas) × 100 %; the paper divides by the simulated RMS instead "
+        "(0.08/3.30 = 2.42 %), given here as the second figure.", st))
+    t6 = comparison["table"]
+    rows = [[TABLE6_LABELS.get(label, label), fmt(r["measured"]), fmt(r["simulated"]), fmt(r["difference"])]
+            for label, r in t6.iterrows()]  # fmt: skip
+    rows.append(["RMS error, of measured (%)", "", "", fmt(comparison["rms_error_percent"])])
+    rows.append(["RMS error, of simulated (%)", "", "", fmt(comparison["rms_error_percent_of_simulated"])])
+    doc.add(KeepTogether([
+        doc.table_heading("Time-domain characteristic parameters (paper Table 6 layout)", st),
+        table(["parameter", f"measured ({unit})", f"simulated ({unit})", f"difference ({unit})"], rows, st,
+              col_widths=[50 * mm] + [(TEXT_WIDTH - 50 * mm) / 3] * 3),
+    ]))  # fmt: skip
+    err = comparison["rms_error_percent"]
+    verdict = "pass" if err <= tolerance_percent else "fail"
+    doc.add(_p(
+        f"Verdict: {verdict.upper()}. RMS error {fmt(err)} % {'≤' if verdict == 'pass' else '>'} "
+        f"tolerance {tolerance_percent:g} %.", st, "verdict_pass" if verdict == "pass" else "verdict_fail"))
+
+    aligned = cmp.signals()
+    doc.add_figure(
+        "overlay",
+        figures.overlay_figure(aligned.index.to_numpy(), aligned.iloc[:, 0].to_numpy(), aligned.iloc[:, 1].to_numpy(),
+                               unit=ch.unit, labels=(cmp.label_measured, cmp.label_simulated),
+                               title="Measured and simulated signals"),
+        "Measured (solid) and simulated (dashed) signals, paper Figure 8 style.", st)  # fmt: skip
+    doc.add(CondPageBreak(90 * mm))
+    bars = t6.rename(index=TABLE6_LABELS)
+    doc.add_figure("bars", figures.parameter_bars_figure(bars, unit=ch.unit, title="Time-domain parameters"),
+                   "Measured (hatched) and simulated (grey) time-domain parameters, paper Figure 9 style.", st)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim_psd = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=ch.unit)
+    doc.add_figure("psd_overlay", figures.psd_overlay_figure(measured_psd, sim_psd, unit=ch.unit, title="PSD overlay"),
+                   "Welch PSDs of the measured (solid) and simulated (dashed) signals with confidence bands.", st)
+    bands = comparison.get("bands")
+    if bands is not None and len(bands):
+        header = ["band", *[h.format(u=unit) for _, h in BAND_COLUMNS]]
+        rows = [[str(label), *[fmt(r[c]) for c, _ in BAND_COLUMNS]] for label, r in bands.iterrows()]
+        doc.add(KeepTogether([
+            doc.table_heading("RMS per frequency band, measured vs simulated (toolkit.compare.psd_ratio_by_band)", st),
+            table(header, rows, st),
+            _p(f"From Welch PSDs at {fmt(bands.attrs.get('resolution_hz'))} Hz. Coherence means something only "
+               "when both records saw the same input at the same time; for an independent random-road realisation "
+               "it is near zero by construction, and the RMS ratio per band says where the model is off.", st,
+               "small"),
+        ]))  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------- excitation
+def measured_sine_fit(inp: ReportInputs):
+    """toolkit.sines.fit_sines of the analysed channel (default detection settings), with its caveats."""
+    from toolkit.sines import fit_sines
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the caveats are kept in fit.warnings and printed
+        return fit_sines(inp.channel.data, inp.recording.fs)
+
+
+def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, number: int) -> None:
+    """Sine components of the measured channel, and the internal sources (sine sums) of the model file."""
+    model = inp.simulation.model if inp.simulation is not None else inp.expected_model
+    duration = inp.recording.duration_s
+    ch = inp.channel
+    doc.add(CondPageBreak(90 * mm), _p(f"{number}. Excitation fits", st, "h1"))
+    doc.add(_p(
+        f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {escape(ch.name)} "
+        f"(toolkit.sines.fit_sines: spectral peaks that stand out of the local noise floor, joint least squares, "
+        f"standard errors from the Jacobian). Offset {fmt(fit.offset)} {escape(ch.unit)}, residual RMS "
+        f"{fmt(fit.residual_rms)} {escape(ch.unit)}. A term whose period is not shorter than the {fmt(duration)} s "
+        f"record (f < 1/T = {fmt(1 / duration)} Hz) cannot be identified from it.", st))
+    u = ch.unit or "-"
+    rows = [[str(i + 1), fmt(c.amplitude), fmt(c.amplitude_se), fmt(c.frequency_hz), fmt(c.frequency_se_hz),
+             fmt(c.period_s), fmt(c.phase_rad), "yes" if c.resolvable else "no"]
+            for i, c in enumerate(fit.components)]  # fmt: skip
+    if rows:
+        doc.add(KeepTogether([
+            doc.table_heading(f"Sine components of the measured {escape(ch.name)}", st),
+            table(["#", f"amplitude ({u})", f"± SE ({u})", "frequency (Hz)", "± SE (Hz)", "period (s)", "phase (rad)",
+                   "resolvable"], rows, st),
+        ]))  # fmt: skip
+    else:
+        doc.add(_p("No sine component stands out of the noise floor of the measured channel.", st))
+    for w in fit.warnings:
+        doc.add(_p("• " + escape(w), st, "small"))
+    if model is None or not model.sources:
+        return
+    rows = []
+    for s in model.sources:
+        for term in s.terms:
+            f = term.frequency_hz
+            rows.append([s.name, s.body, fmt(term.amplitude), fmt(f), fmt(1 / f) if f > 0 else "inf",
+                         fmt(term.phase_rad), "yes" if f * duration > 1 else "no"])  # fmt: skip
+    header = ["source", "body", f"amplitude ({model.sources[0].unit or 'N'})", "frequency (Hz)", "period (s)",
+              "phase (rad)", "resolvable"]  # fmt: skip
+    doc.add(spacer(3), KeepTogether([
+        doc.table_heading(f"Internal excitation sources of model {escape(model.name)} (paper §2.1.1)", st),
+        table(header, rows, st, numeric_from=2,
+              col_widths=[18 * mm, 46 * mm, 24 * mm, 24 * mm, 22 * mm, 20 * mm, TEXT_WIDTH - 154 * mm]),
+        _p(f"'resolvable': the term completes more than one period in the {fmt(duration)} s record, so a record "
+           "of this length could identify it.", st, "small"),
+    ]))  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------- optimisation
+def optimisation_numbers(opt) -> dict:
+    """Before/after parameters and RMS of the optimisation run (m/s²), changes absolute and in %."""
+    dofs = [d for d in ("x1", "x4", "x6") if d in opt.best_rms and d in opt.baseline_rms] or list(opt.best_rms)
+    rms_rows = {}
+    for d in dofs:
+        before, after = float(opt.baseline_rms[d]), float(opt.best_rms[d])
+        rms_rows[d] = {"before": before, "after": after, "change": after - before,
+                       "change_percent": 100 * (after - before) / before if before else math.nan}  # fmt: skip
+    ranges = {r["name"]: (float(r["low"]), float(r["high"])) for r in opt.settings.get("space", [])}
+    params = {}
+    for p, after in opt.best.items():
+        before = float(opt.baseline_params.get(p, math.nan))
+        low, high = ranges.get(p, (math.nan, math.nan))
+        params[p] = {"before": before, "after": float(after), "low": low, "high": high,
+                     "change_percent": 100 * (float(after) - before) / before if before else math.nan}  # fmt: skip
+    return {"params": params, "rms": rms_rows, "best_objective": float(opt.best_objective),
+            "baseline_objective": float(getattr(opt, "baseline_objective", math.nan)), "n_calls": int(opt.n_calls),
+            "objective": opt.spec.describe() if hasattr(opt, "spec") else ""}  # fmt: skip
+
+
+def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Mapping, *, number: int) -> None:
+    opt = inp.optimization
+    s = dict(getattr(opt, "settings", {}) or {})
+    doc.add(PageBreak(), _p(f"{number}. Optimisation", st, "h1"))
+    exc = s.get("excitation", {})
+    doc.add(_p(
+        f"Run {escape(str(s.get('method', '?')))} from {escape(inp.bo_path)}: minimise J = "
+        f"{escape(numbers['objective'])} (RMS in m/s²) over {len(numbers['params'])} parameters, "
+        f"{numbers['n_calls']} evaluations, seed {s.get('seed', '?')}, excitation {escape(str(exc.get('kind', '?')))}, "
+        f"{fmt(s.get('fs'))} Hz, engine {escape(str(s.get('engine', '?')))}. "
+        f"J baseline {fmt(numbers['baseline_objective'])}, best {fmt(numbers['best_objective'])}.", st))
+    units = _param_units(inp)
+    rows = [[p, units.get(p, "-"), f"{fmt(v['low'])} to {fmt(v['high'])}", fmt(v["before"]), fmt(v["after"]),
+             fmt(v["change_percent"])] for p, v in numbers["params"].items()]  # fmt: skip
+    doc.add(KeepTogether([doc.table_heading("Connection parameters before and after optimisation", st),
+                          table(["parameter", "unit", "search range", "baseline", "optimised", "change (%)"], rows, st,
+                                numeric_from=2)]))  # fmt: skip
+    rows = [[DOF_LABELS.get(d, d), fmt(v["before"]), fmt(v["after"]), fmt(v["change"]), fmt(v["change_percent"])]
+            for d, v in numbers["rms"].items()]  # fmt: skip
+    doc.add(KeepTogether([doc.table_heading("RMS acceleration before and after optimisation", st),
+                          table(["DOF", "baseline (m/s²)", "optimised (m/s²)", "change (m/s²)", "change (%)"], rows,
+                                st)]))  # fmt: skip
+    doc.add(spacer(3))
+    history = opt.history
+    if history is not None and len(history):
+        doc.add_figure("convergence",
+                       figures.convergence_figure(history, baseline=numbers["baseline_objective"], title="Convergence"),
+                       "Objective of each evaluation (circles), the best so far (line) and the baseline (dotted).",
+                       st)  # fmt: skip
+    before = {d: v["before"] for d, v in numbers["rms"].items()}
+    after = {d: v["after"] for d, v in numbers["rms"].items()}
+    doc.add_figure("rms_change", figures.rms_change_figure(before, after, DOF_LABELS, title="RMS changes"),
+                   "RMS acceleration of frame, soil-cutting disc and lifting chain: baseline (hatched) and "
+                   "optimised (grey).", st)  # fmt: skip
+
+
+def _param_units(inp: ReportInputs) -> dict[str, str]:
+    model = inp.simulation.model if inp.simulation is not None else inp.expected_model
+    model = model or getattr(inp.optimization, "model", None)
+    if model is None:
+        return {}
+    return {k: p.unit for k, p in model.parameters.items()}
+
+
+def command_line(inp: ReportInputs, *, out_path, tolerance_percent: float, dof, sim_name, bo_name,
+                 model_path) -> str:  # fmt: skip
+    """The ``harvib report`` command that rebuilds this report."""
+    parts = ["harvib", "report", inp.store_path, inp.recording_name, "--channel", inp.channel.name]
+    if inp.sim_path:
+        parts += ["--sim", inp.sim_path] + (["--sim-name", sim_name] if sim_name else [])
+        parts += ["--dof", dof if isinstance(dof, str) else ":".join(str(v) for v in dof)]
+        parts += ["--tolerance", f"{tolerance_percent:g}"]
+    if inp.bo_path:
+        parts += ["--bo", inp.bo_path] + (["--bo-name", bo_name] if bo_name else [])
+    if model_path:
+        parts += ["--model", str(model_path)]
+    parts += ["--out", str(out_path)]
+    return shlex.join(parts)
+
+
+def now_utc() -> datetime:
+    return datetime.now(timezone.utc)

@@ -1,0 +1,333 @@
+"""The PDF report read back with a PDF reader: pages, printed numbers, figures, rendering, and bad inputs."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from pypdf import PdfReader
+from report_fixtures import DURATION_S, FS, make_campaign, other_model, paper_model
+
+from harvib.cli.main import main
+from harvib.errors import HarvibError
+from ingest import Store
+from reports import ReportError, build_report
+from reports.pdf import write_atomically
+from reports.sections import STAT_ROWS, fmt
+from toolkit.compare import compare_signals
+from toolkit.model import PAPER_MODEL_PATH
+from toolkit.optimize import load_optimization, optimize, save_optimization
+from toolkit.signals import time_stats
+from toolkit.simulate import save_simulation, simulate
+
+# Caption start -> the figure's own (matplotlib) title: both must be on the same page.
+FIGURE_TITLES = {
+    "Time histories": "Measured acceleration",
+    "Amplitude spectrum and Welch PSD": "Spectra of Z",
+    "Spectrogram of Z": "Spectrogram of Z",
+    "Measured (solid) and simulated (dashed) signals": "Measured and simulated signals",
+    "Measured (hatched) and simulated (grey) time-domain": "Time-domain parameters",
+    "Welch PSDs of the measured": "PSD overlay",
+    "Objective of each evaluation": "Convergence",
+    "RMS acceleration of frame": "RMS changes",
+}
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("campaign")
+    files = make_campaign(folder)
+    out = folder / "report.pdf"
+    summary = build_report(files["store"], "run01", sim_path=files["sim"], bo_path=files["bo"], out_path=out,
+                           model_path=PAPER_MODEL_PATH, dof="x1")  # fmt: skip
+    return {**files, "folder": folder, "out": out, "summary": summary}
+
+
+def _pages_text(path) -> list[str]:
+    return [p.extract_text() for p in PdfReader(path).pages]
+
+
+def _leftovers(folder) -> list[str]:
+    return sorted(n for n in os.listdir(folder) if n.endswith(".tmp") or ".pdf." in n)
+
+
+def test_page_count_sections_and_every_figure(campaign):
+    s = campaign["summary"]
+    reader = PdfReader(campaign["out"])
+    assert len(reader.pages) == s.pages
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation.
+    assert s.pages == 7
+    assert len(s.figures) == len(FIGURE_TITLES) == 8
+    texts = _pages_text(campaign["out"])
+    for caption in s.figures:
+        start = caption.split(". ", 1)[1]
+        matches = [k for k in FIGURE_TITLES if start.startswith(k)]
+        assert len(matches) == 1, caption
+        pages = [i for i, t in enumerate(texts) if caption.split(" (")[0] in t.replace("\n", " ")]
+        assert pages, f"caption {caption!r} not in the PDF"
+        # The stamped vector figure carries its own title: on the caption's page.
+        assert FIGURE_TITLES[matches[0]] in texts[pages[0]], caption
+    for heading in s.tables:
+        assert any(heading in t.replace("\n", " ") for t in texts), heading
+    for i, t in enumerate(texts, start=1):
+        assert f"page {i} of {s.pages}" in t
+
+
+def test_title_block_names_everything_needed_to_reproduce(campaign):
+    first = _pages_text(campaign["out"])[0]
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    model = paper_model()
+    for needle in (
+        "run01", "2025-09-14 10:20:30", rec.source_path, rec.sha256, "0.1.0", model.name,
+        hashlib.sha256(model.text.encode()).hexdigest(), "road_D", "harvib report",
+    ):  # fmt: skip
+        assert needle in first.replace("\n", " "), needle
+
+
+def test_statistics_table_prints_the_computed_values(campaign):
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    text = _pages_text(campaign["out"])[1]
+    lines = [ln.strip() for ln in text.splitlines()]
+    start = lines.index("Table 1. Time-domain statistics per channel")
+    body = lines[start:]
+    for key, label, _ in STAT_ROWS:
+        i = body.index(label)
+        printed = body[i + 2 : i + 2 + len(rec.channels)]  # label, unit, one value per channel
+        expected = [fmt(time_stats(c.data, rec.fs).to_dict()[key]) for c in rec.channels]
+        assert printed == expected, label
+    # Independent check of the numbers behind the table: RMS and peak-to-peak straight from numpy.
+    z = rec.channel("Z").data
+    i = body.index("RMS")
+    assert math.isclose(float(body[i + 4]), math.sqrt(np.mean(z**2)), rel_tol=1e-3)
+    i = body.index("peak-to-peak")
+    assert math.isclose(float(body[i + 4]), np.ptp(z), rel_tol=1e-3)
+
+
+def test_table6_and_verdict_match_compare(campaign):
+    s = campaign["summary"]
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    from toolkit.simulate import load_simulation
+
+    sim = load_simulation(campaign["sim"])
+    cmp = compare_signals(rec.channel("Z").data, rec.fs, sim.acceleration["x1"].to_numpy(), sim.fs)
+    assert s.rms_error_percent == pytest.approx(cmp.rms_error_percent, rel=1e-12)
+    assert s.verdict == ("pass" if cmp.rms_error_percent <= 5.0 else "fail")
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert f"RMS value of acceleration {fmt(cmp.measured.rms)} {fmt(cmp.simulated.rms)}" in text
+    assert f"Verdict: {s.verdict.upper()}. RMS error {fmt(cmp.rms_error_percent)} %" in text
+
+
+def test_optimisation_numbers(campaign):
+    opt = load_optimization(campaign["bo"])
+    o = campaign["summary"].optimisation
+    assert set(o["rms"]) == {"x1", "x4", "x6"}
+    for d in ("x1", "x4", "x6"):
+        assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
+    text = _pages_text(campaign["out"])[-1].replace("\n", " ")
+    assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
+
+
+def _figure_forms(reader) -> list[tuple[int, object]]:
+    """(page index, form XObject) of every stamped figure."""
+    out = []
+    for i, page in enumerate(reader.pages):
+        for name, ref in (page["/Resources"].get("/XObject") or {}).items():
+            if name.startswith("/HarvibFig"):
+                out.append((i, ref.get_object()))
+    return out
+
+
+def _images_drawn(form) -> int:
+    """Raster images a form's content stream paints ('/Name Do' of an /Image XObject)."""
+    xobjects = form["/Resources"].get_object().get("/XObject") or {}
+    names = re.findall(rb"/([^\s/]+)\s+Do", form.get_data())
+    return sum(1 for n in names if xobjects[f"/{n.decode()}"].get_object().get("/Subtype") == "/Image")
+
+
+def test_figures_are_vector(campaign):
+    """Every figure is stamped as a vector form; only the spectrogram paints a raster image."""
+    reader = PdfReader(campaign["out"])
+    texts = _pages_text(campaign["out"])
+    forms = _figure_forms(reader)
+    assert len(forms) == len(campaign["summary"].figures)
+    spectro_page = next(i for i, t in enumerate(texts) if "Figure 3. Spectrogram" in t)
+    drawn = {}
+    for page, form in forms:
+        drawn[page] = drawn.get(page, 0) + _images_drawn(form)
+    assert drawn[spectro_page] >= 1
+    assert sum(drawn.values()) == drawn[spectro_page], drawn
+
+
+@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm (Debian poppler-utils) is not installed")
+def test_pdftoppm_renders_every_page(campaign, tmp_path):
+    from matplotlib.image import imread
+
+    proc = subprocess.run(["pdftoppm", "-r", "30", "-png", str(campaign["out"]), str(tmp_path / "page")],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "error" not in proc.stderr.lower(), proc.stderr
+    pngs = sorted(tmp_path.glob("page-*.png"))
+    assert len(pngs) == campaign["summary"].pages
+    for png in pngs:
+        img = imread(png)
+        assert img.shape[0] > img.shape[1] > 100  # A4 portrait
+        assert (img[..., :3] < 0.5).mean() > 0.002, f"{png.name} is blank"
+
+
+def test_measurement_only_report(campaign, tmp_path):
+    out = tmp_path / "meas.pdf"
+    s = build_report(campaign["store"], "run01", out_path=out, channel="Y")
+    assert s.verdict is None and s.comparison is None and s.optimisation is None
+    assert s.pages == len(PdfReader(out).pages)
+    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram"]
+    assert "No simulation given" in _pages_text(out)[0]
+
+
+def test_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path):
+    """--dof BODY:L:T compares the point's vertical acceleration; a tolerance below the error fails."""
+    from toolkit.simulate import load_simulation
+
+    sim = load_simulation(campaign["sim"])
+    z = Store(campaign["store"], create=False).read_recording("run01").channel("Z").data
+    expected = compare_signals(z, FS, sim.point_acceleration("frame", 3.5, 0.0), FS).rms_error_percent
+    assert expected != pytest.approx(campaign["summary"].rms_error_percent)  # the point is not x1
+    out = tmp_path / "point.pdf"
+    s = build_report(campaign["store"], "run01", sim_path=campaign["sim"], dof="frame:3.5:0", out_path=out,
+                     tolerance_percent=expected / 2)  # fmt: skip
+    assert s.rms_error_percent == pytest.approx(expected, rel=1e-12)
+    assert s.verdict == "fail"
+    text = " ".join(_pages_text(out)).replace("\n", " ")
+    assert "Verdict: FAIL" in text and "frame @ 3.5 m, 0 m" in text
+
+
+# ------------------------------------------------------------------------------------------ bad inputs
+def _expect_no_report(folder, out, fn, match):
+    with pytest.raises(HarvibError, match=match):
+        fn()
+    assert not out.exists()
+    assert _leftovers(folder) == []
+
+
+def test_channel_not_in_recording(campaign, tmp_path):
+    out = tmp_path / "r.pdf"
+    with pytest.raises(ReportError):
+        build_report(campaign["store"], "run01", channel="Q", out_path=out)
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", channel="Q", out_path=out),
+                      r"no channel 'Q' \(channels: X \(X\), Y \(Y\), Z \(Z\)\)")  # fmt: skip
+
+
+def test_missing_recording_and_store(campaign, tmp_path):
+    out = tmp_path / "r.pdf"
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run99", out_path=out),
+                      "no recording 'run99'")  # fmt: skip
+    _expect_no_report(tmp_path, out, lambda: build_report(tmp_path / "nope.h5", "run01", out_path=out),
+                      "no such campaign store")  # fmt: skip
+    assert not (tmp_path / "nope.h5").exists()  # a report never creates a store
+
+
+def test_simulation_of_another_model(campaign, tmp_path):
+    sim = tmp_path / "other_sim.h5"
+    save_simulation(simulate(other_model(), duration_s=DURATION_S, fs=FS, seed=2), sim, "other")
+    out = tmp_path / "r.pdf"
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=sim, out_path=out,
+                                                          model_path=PAPER_MODEL_PATH),
+                      "is of model 'beet-harvester-test'.*report is about model 'potato-harvester-12dof'")  # fmt: skip
+    # Without --model, a BO run of another model than the simulation's is refused as well.
+    bo = tmp_path / "other_bo.h5"
+    save_optimization(optimize(other_model(), n_calls=3, n_initial_points=2, seed=0), bo, "other")
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=campaign["sim"],
+                                                          bo_path=bo, out_path=out),
+                      "--bo .* is of model 'beet-harvester-test'")  # fmt: skip
+
+
+def test_simulation_rate_or_length_mismatch(campaign, tmp_path):
+    out = tmp_path / "r.pdf"
+    sim = tmp_path / "fast.h5"
+    save_simulation(simulate(paper_model(), duration_s=DURATION_S, fs=2 * FS, seed=2), sim, "fast")
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=sim, out_path=out),
+                      f"sampled at {2 * FS:g} Hz .* simulate with --fs {FS:g}")  # fmt: skip
+    short = tmp_path / "short.h5"
+    save_simulation(simulate(paper_model(), duration_s=DURATION_S / 2, fs=FS, seed=2), short, "short")
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=short, out_path=out),
+                      f"simulate with --duration {DURATION_S:g}")  # fmt: skip
+
+
+def test_bad_dof_and_options(campaign, tmp_path):
+    out = tmp_path / "r.pdf"
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=campaign["sim"],
+                                                          dof="x99", out_path=out), "no DOF 'x99'")  # fmt: skip
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=campaign["sim"],
+                                                          dof="chassis:1:0", out_path=out), "chassis")  # fmt: skip
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", tolerance_percent=-1,
+                                                          out_path=out), "--tolerance")  # fmt: skip
+    _expect_no_report(tmp_path, tmp_path / "r.txt", lambda: build_report(campaign["store"], "run01",
+                                                                         out_path=tmp_path / "r.txt"), ".pdf")  # fmt: skip
+
+
+def test_failure_while_writing_keeps_the_old_report(tmp_path, monkeypatch):
+    out = tmp_path / "r.pdf"
+    out.write_bytes(b"%PDF-1.4 previous report")
+
+    def broken_fsync(fd):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("reports.pdf.os.fsync", broken_fsync)
+    with pytest.raises(OSError, match="disk full"):
+        write_atomically(b"%PDF-1.7 new report", out)
+    assert out.read_bytes() == b"%PDF-1.4 previous report"
+    assert _leftovers(tmp_path) == []
+    monkeypatch.undo()
+    write_atomically(b"%PDF-1.7 new report", out)
+    assert out.read_bytes() == b"%PDF-1.7 new report" and _leftovers(tmp_path) == []
+
+
+def test_layout_failure_writes_nothing(campaign, tmp_path, monkeypatch):
+    out = tmp_path / "r.pdf"
+
+    def broken_render(self):
+        raise RuntimeError("layout failed")
+
+    monkeypatch.setattr("reports.pdf.ReportDocument.render", broken_render)
+    with pytest.raises(RuntimeError):
+        build_report(campaign["store"], "run01", out_path=out)
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+# ------------------------------------------------------------------------------------------ CLI
+def test_cli_json_and_exit_codes(campaign, tmp_path, capsys):
+    out = tmp_path / "cli.pdf"
+    rc = main(["report", str(campaign["store"]), "run01", "--sim", str(campaign["sim"]), "--tolerance", "50",
+               "--out", str(out), "--json"])  # fmt: skip
+    assert rc == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["verdict"] == "pass" and payload["pages"] == len(PdfReader(out).pages)
+    assert payload["measured"]["Z"]["rms"] == pytest.approx(
+        time_stats(Store(campaign["store"], create=False).read_recording("run01").channel("Z").data, FS).rms
+    )
+    rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "harvib report: error:" in err and "no channel 'Q'" in err
+    assert not (tmp_path / "bad.pdf").exists()
+
+
+def test_pdf_is_typeset_with_embedded_fonts(campaign):
+    """Every font is embedded (prints the same anywhere); reportlab text uses DejaVu like the figures."""
+    reader = PdfReader(campaign["out"])
+    names = set()
+    for page in reader.pages:
+        fonts = page["/Resources"].get("/Font", {})
+        for ref in fonts.values():
+            font = ref.get_object()
+            names.add(str(font.get("/BaseFont")))
+            desc = font.get("/FontDescriptor") or font["/DescendantFonts"][0].get_object().get("/FontDescriptor")
+            desc = desc.get_object()
+            assert any(k in desc for k in ("/FontFile", "/FontFile2", "/FontFile3")), font.get("/BaseFont")
+    assert any("DejaVuSans" in n for n in names)
