@@ -64,6 +64,23 @@ def figures_pdf_bytes(figs: Sequence[Figure]) -> bytes:
     return buf.getvalue()
 
 
+def envelope(x_axis: np.ndarray, y: np.ndarray, max_points: int = 6000) -> tuple[np.ndarray, np.ndarray]:
+    """Min/max per bucket, in time order, so a long record plots fast and keeps every peak (a display aid only)."""
+    n = y.size
+    if n <= max_points:
+        return x_axis, y
+    buckets = max_points // 2
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    xs, ys = [], []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        seg = y[lo:hi]
+        i, j = lo + int(np.argmin(seg)), lo + int(np.argmax(seg))
+        for k in sorted((i, j)):
+            xs.append(x_axis[k])
+            ys.append(y[k])
+    return np.asarray(xs), np.asarray(ys)
+
+
 def _positive_freq(obj):
     return obj[obj.index.to_numpy() > 0]
 
@@ -71,11 +88,11 @@ def _positive_freq(obj):
 def time_signals_figure(frame: pd.DataFrame, units: Mapping[str, str], title: str) -> Figure:
     """Stacked time histories, one axis per channel, shared time axis (s)."""
     with report_style():
-        fig = _figure(1.1 + 1.25 * frame.shape[1])
+        fig = _figure(min(9.0, 1.1 + 1.25 * frame.shape[1]))
         axes = fig.subplots(frame.shape[1], 1, sharex=True, squeeze=False)[:, 0]
         t = frame.index.to_numpy()
         for ax, name in zip(axes, frame.columns, strict=True):
-            ax.plot(t, frame[name].to_numpy(), **MEASURED_STYLE)
+            ax.plot(*envelope(t, frame[name].to_numpy()), **MEASURED_STYLE)
             ax.set_ylabel(f"{name} ({units.get(name, '') or '-'})")
             ax.set_xlim(t[0], t[-1])
         axes[-1].set_xlabel("time (s)")
@@ -89,7 +106,7 @@ def spectra_figure(amplitude: pd.Series, psd: pd.DataFrame, channel: str, unit: 
         fig = _figure(4.3)
         ax_a, ax_p = fig.subplots(2, 1, sharex=True)
         amp = _positive_freq(amplitude)
-        ax_a.plot(amp.index, amp.to_numpy(), **MEASURED_STYLE)
+        ax_a.plot(*envelope(amp.index.to_numpy(), amp.to_numpy(), 20000), **MEASURED_STYLE)
         ax_a.set_xscale("log")
         ax_a.set_ylabel(f"amplitude of {channel} ({unit or '-'})")
         ax_a.set_title(f"amplitude spectrum (Hann, {amplitude.attrs.get('resolution_hz', float('nan')):.3g} Hz bins)")
@@ -145,8 +162,8 @@ def overlay_figure(
         hi = min(float(t[-1]), lo + zoom_s)
         sel = (t >= lo) & (t <= hi)
         for ax, mask in ((ax_full, slice(None)), (ax_zoom, sel)):
-            ax.plot(t[mask], measured[mask], label=labels[0], **MEASURED_STYLE)
-            ax.plot(t[mask], simulated[mask], label=labels[1], **SIMULATED_STYLE)
+            ax.plot(*envelope(t[mask], measured[mask]), label=labels[0], **MEASURED_STYLE)
+            ax.plot(*envelope(t[mask], simulated[mask]), label=labels[1], **SIMULATED_STYLE)
             ax.set_xlabel("time (s)")
             ax.set_ylabel(f"acceleration ({unit or '-'})")
         ax_full.set_xlim(t[0], t[-1])

@@ -36,6 +36,7 @@ STAT_ROWS = (
     ("t_max_s", "time of maximum", "s"),
     ("t_min_s", "time of minimum", "s"),
 )
+STATS_COLUMNS_PER_TABLE = 4
 DOF_LABELS = {"x1": "frame (x1)", "x4": "soil-cutting disc (x4)", "x6": "lifting chain (x6)"}
 
 
@@ -162,14 +163,18 @@ def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mappi
     rec, ch = inp.recording, inp.channel
     doc.add(PageBreak(), _p(f"{number}. Measurement", st, "h1"))
     doc.add(_p(
-        f"Recording {escape(inp.recording_name)}: {rec.n_samples} samples at {fmt(rec.fs)} Hz ({fmt(rec.duration_s)} s). "
+        f"Recording {escape(inp.recording_name)}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:g} s). "
         "Statistics over the whole record, no detrending or filtering (toolkit.signals.time_stats: population "
         "standard deviation, Pearson kurtosis, crest factor = peak |x| / RMS).", st))
     names = list(stats)
-    header = ["statistic", "unit", *[f"{n} ({stats[n].get('unit') or '-'})" for n in names]]
-    widths = [38 * mm, 18 * mm] + [(TEXT_WIDTH - 56 * mm) / len(names)] * len(names)
-    doc.add(KeepTogether([doc.table_heading("Time-domain statistics per channel", st),
-                          table(header, stats_table_rows(stats), st, col_widths=widths, numeric_from=2)]))
+    for k in range(0, len(names), STATS_COLUMNS_PER_TABLE):
+        part = {n: stats[n] for n in names[k : k + STATS_COLUMNS_PER_TABLE]}
+        header = ["statistic", "unit", *[f"{n} ({stats[n].get('unit') or '-'})" for n in part]]
+        n_cols = len(part) if len(names) <= STATS_COLUMNS_PER_TABLE else STATS_COLUMNS_PER_TABLE
+        widths = [38 * mm, 18 * mm] + [(TEXT_WIDTH - 56 * mm) / n_cols] * len(part)
+        more = f" ({k // STATS_COLUMNS_PER_TABLE + 1})" if len(names) > STATS_COLUMNS_PER_TABLE else ""
+        doc.add(KeepTogether([doc.table_heading(f"Time-domain statistics per channel{more}", st),
+                              table(header, stats_table_rows(part), st, col_widths=widths, numeric_from=2)]))
     doc.add(spacer(4))
 
     frame = pd.DataFrame({c.name: c.data for c in inp.plot_channels}, index=pd.Index(rec.time(), name="time (s)"))
@@ -208,7 +213,7 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
     doc.add(PageBreak(), _p(f"{number}. Model validation", st, "h1"))
     doc.add(_p(
         f"Measured {escape(ch.name)} against the simulated {escape(sim.description)} (run "
-        f"{escape(inp.simulation.name)}), {cmp.measured.n} samples at {fmt(cmp.fs)} Hz (toolkit.compare). "
+        f"{escape(inp.simulation.name)}), {cmp.measured.n} samples at {cmp.fs:g} Hz (toolkit.compare). "
         "Difference = |measured − simulated| as in the paper's Table 6. RMS error = |RMS(sim) − "
         "RMS(meas)| / RMS(meas) × 100 %; the paper divides by the simulated RMS instead "
         "(0.08/3.30 = 2.42 %), given here as the second figure.", st))
@@ -278,7 +283,7 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
         f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {escape(ch.name)} "
         f"(toolkit.sines.fit_sines: spectral peaks that stand out of the local noise floor, joint least squares, "
         f"standard errors from the Jacobian). Offset {fmt(fit.offset)} {escape(ch.unit)}, residual RMS "
-        f"{fmt(fit.residual_rms)} {escape(ch.unit)}. A term whose period is not shorter than the {fmt(duration)} s "
+        f"{fmt(fit.residual_rms)} {escape(ch.unit)}. A term whose period is not shorter than the {duration:g} s "
         f"record (f < 1/T = {fmt(1 / duration)} Hz) cannot be identified from it.", st))
     u = ch.unit or "-"
     rows = [[str(i + 1), fmt(c.amplitude), fmt(c.amplitude_se), fmt(c.frequency_hz), fmt(c.frequency_se_hz),
@@ -308,7 +313,7 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
         doc.table_heading(f"Internal excitation sources of model {escape(model.name)} (paper §2.1.1)", st),
         table(header, rows, st, numeric_from=2,
               col_widths=[18 * mm, 46 * mm, 24 * mm, 24 * mm, 22 * mm, 20 * mm, TEXT_WIDTH - 154 * mm]),
-        _p(f"'resolvable': the term completes more than one period in the {fmt(duration)} s record, so a record "
+        _p(f"'resolvable': the term completes more than one period in the {duration:g} s record, so a record "
            "of this length could identify it.", st, "small"),
     ]))  # fmt: skip
 
