@@ -15,6 +15,7 @@ import plotly.graph_objects as go
 MAX_PLOT_POINTS = 4000  # per trace sent to the browser
 MAX_HEATMAP_CELLS = 250_000
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
+OVERLAY_COLOURS = ("#404040", "#d62728", "#1f77b4", "#2ca02c", "#9467bd")
 
 
 def envelope(t, x, max_points: int = MAX_PLOT_POINTS) -> tuple[np.ndarray, np.ndarray]:
@@ -144,9 +145,10 @@ def band_rms_figure(bands: pd.DataFrame, *, unit: str = "", title: str = "Band R
 def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit: str = "", title: str = "") -> go.Figure:
     """Several (t, x) traces on one time axis, each envelope-decimated (measured vs simulated)."""
     fig = go.Figure()
-    for name, (t, x) in traces.items():
+    for k, (name, (t, x)) in enumerate(traces.items()):
         te, xe = envelope(t, x)
-        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, line=dict(width=1)))
+        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, opacity=0.85,
+                                   line=dict(width=1, color=OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)])))
     fig.update_layout(title=title, xaxis_title="time (s)", yaxis_title=f"acceleration ({unit})" if unit else "value",
                       **_LAYOUT)
     return fig
@@ -158,8 +160,9 @@ def spectra_overlay_figure(psds: pd.DataFrame, *, unit: str = "", fmax_hz: float
     d = psds if fmax_hz is None else psds[psds.index <= fmax_hz]
     d = _thin(d, 2 * MAX_PLOT_POINTS)
     fig = go.Figure()
-    for c in d.columns:
-        fig.add_trace(go.Scatter(x=d.index.to_numpy(), y=d[c].to_numpy(), mode="lines", name=str(c)))
+    for k, c in enumerate(d.columns):
+        fig.add_trace(go.Scatter(x=d.index.to_numpy(), y=d[c].to_numpy(), mode="lines", name=str(c),
+                                 line=dict(width=1.5, color=OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)])))
     fig.update_layout(title=title, xaxis_title="frequency (Hz)",
                       yaxis_title=f"PSD ({unit})²/Hz" if unit else "PSD", **_LAYOUT)
     fig.update_yaxes(type="log")

@@ -81,13 +81,17 @@ def _save_controls(fit, unit: str) -> None:
     model = model_picker("excitation_model")
     if model is None:
         return
-    c1, c2, c3 = st.columns(3)
+    c1, c2, c3, c4 = st.columns(4)
     body = c1.selectbox("Body", [b.name for b in model.bodies], key="excitation_body")
     source_name = c2.text_input("Source name", value="F_fit", key="excitation_source_name")
-    resolvable_only = c3.checkbox("Resolvable terms only", value=True, key="excitation_resolvable_only")
-    st.caption(f"Amplitudes are written as fitted, in {unit or 'the channel unit'}; a model source is a force in N.")
+    force_per_unit = c3.number_input(f"Force per {unit or 'unit'} (N)", min_value=0.0, value=1.0,
+                                     key="excitation_force_per_unit",
+                                     help="1 uses the fitted amplitude as the force (the paper's choice); "
+                                          "a body mass in kg turns an acceleration fit into an inertial force.")
+    resolvable_only = c4.checkbox("Resolvable terms only", value=True, key="excitation_resolvable_only")
     with state.shown_errors("source"):
-        text = source_toml(fit, body=body, name=source_name, resolvable_only=resolvable_only)
+        text = source_toml(fit, body=body, name=source_name, force_per_unit=float(force_per_unit),
+                           resolvable_only=resolvable_only)
         st.code(text, language="toml")
         st.download_button("Download model file with this source", (model.text.rstrip("\n") + "\n" + text).encode(),
                            file_name=f"{Path(model.source_path).stem}_{source_name}.toml", mime="application/toml",
@@ -99,5 +103,5 @@ def _save_controls(fit, unit: str) -> None:
             if not os.path.exists(model.source_path):
                 raise ValueError(f"{model.source_path}: the model was uploaded; download it instead, or give a path")
             path = save_fit_as_source(fit, model.source_path, body=body, name=source_name, out_path=out,
-                                      resolvable_only=resolvable_only)
+                                      force_per_unit=float(force_per_unit), resolvable_only=resolvable_only)
             st.success(f"Wrote {path} (checked: it loads as a model).")

@@ -51,7 +51,7 @@ def _settings_form(model, opt):
         default_space = ""
     space_text = c1.text_area("Parameters and ranges (NAME=LOW:HIGH[:log], one per line)", value=default_space,
                               height=130, key="opt_space")
-    tunable = ", ".join(f"{p.name} ({p.unit})" for p in model.parameters.values()) or "none"
+    tunable = ", ".join(f"{p.name} ({p.unit.replace('*', '·')})" for p in model.parameters.values()) or "none"
     c1.caption(f"Model parameters: {tunable}")
     weights_text = c2.text_input("Objective weights (DOF=WEIGHT; J = Σ w·rms, minimised)", value=DEFAULT_WEIGHTS,
                                  key="opt_weights")
@@ -148,7 +148,9 @@ def _show_result(result, opt, fig_mod, store) -> None:
     m1.metric("Best objective J", f"{result.best_objective:.5g}",
               delta=f"{result.best_objective - result.baseline_objective:+.4g} vs model", delta_color="inverse")
     m2.metric("Model's own J", f"{result.baseline_objective:.5g}")
-    m3.metric("Objective", result.spec.describe())
+    m3.metric("Evaluations", result.n_calls)
+    st.caption(f"J = {result.spec.describe()} (minimised; RMS accelerations at {result.settings['fs']:g} Hz, "
+               f"{result.settings['excitation']['kind']} excitation, method {result.method}).")
     st.dataframe(_params_table(result), width="stretch")
     rms = pd.DataFrame({"model": result.baseline_rms, "best": result.best_rms})
     st.dataframe(rms.T, width="stretch")

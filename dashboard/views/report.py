@@ -96,6 +96,6 @@ def render() -> None:
     m3.metric("RMS error", f"{err:.2f} %" if err is not None else "—")
     st.download_button("Download the PDF report", data, file_name=fname, mime="application/pdf", type="primary",
                        key="report_download")
-    st.markdown("**Sections**\n" + "\n".join(f"- {s}" for s in summary["sections"]))
+    st.markdown("**Sections**  \n" + "  \n".join(summary["sections"]))
     with st.expander(f"{len(summary['figures'])} figures, {len(summary['tables'])} tables"):
         st.markdown("\n".join(f"- {c}" for c in [*summary["figures"], *summary["tables"]]))

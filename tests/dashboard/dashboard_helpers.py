@@ -37,3 +37,33 @@ def build_store(d) -> str:
     store = d / "campaign.h5"
     ingest.Store(store).write_recording(ingest.read_file(export))
     return str(store)
+
+
+def build_field_store(d, *, fs: float = 200.0, duration_s: float = 30.0, seed: int = 7) -> str:
+    """A measured-like store: the paper model on an ISO 8608 class D road at 0.58 m/s, sensed on the
+    frame at (1.0 m, 0.5 m) with 3 % sensor noise, exported as DHDAS TXT and ingested (recording ``field_run``)."""
+    import ingest
+    from ingest.recording import Channel
+    from ingest.writers import write_dhdas_txt
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+    from toolkit.simulate import simulate
+
+    sim = simulate(load_model(PAPER_MODEL_PATH), RoadExcitation(road_class="D", speed_m_s=0.58),
+                   duration_s=duration_s, fs=fs, seed=seed)
+    rng = np.random.default_rng(seed)
+    z = sim.point_acceleration("frame", 1.0, 0.5)
+    noise = 0.03 * float(np.std(z))
+    pitch = sim.acceleration["alpha"].to_numpy()
+    roll = sim.acceleration["beta"].to_numpy()
+    data = {
+        "X": 0.8 * pitch + noise * rng.standard_normal(z.size),  # fore-aft picks up pitch (sensor 0.8 m up)
+        "Y": 0.8 * roll + noise * rng.standard_normal(z.size),
+        "Z": z + noise * rng.standard_normal(z.size),
+    }
+    channels = [Channel(name=k, unit="m/s²", axis=k, description=f"frame sensor {k}", data=v) for k, v in data.items()]
+    export = d / "field_run.txt"
+    write_dhdas_txt(export, channels, fs, datetime(2026, 9, 14, 10, 30, 0), decimals=6)
+    store = d / "campaign.h5"
+    ingest.Store(store).write_recording(ingest.read_file(export))
+    return str(store)

@@ -194,6 +194,7 @@ def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp
     out = tmp_path / "with_fit.toml"
     at.text_input(key="excitation_out").input(str(out)).run()
     at.selectbox(key="excitation_body").set_value("frame")
+    at.number_input(key="excitation_force_per_unit").set_value(2.0)
     at.button(key="excitation_save").click().run()
     no_exception(at)
     assert any(str(out) in s.value for s in at.success)
@@ -202,6 +203,7 @@ def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp
     model = load_model(out)
     src = next(s for s in model.sources if s.name == "F_fit")
     assert src.body == "frame" and [round(term.frequency_hz, 2) for term in src.terms] == [2.0, 7.5]
+    assert [term.amplitude for term in src.terms] == pytest.approx([3.0, 0.8], rel=0.01)  # x 2 N per m/s²
 
 
 def test_excitation_bad_range_is_an_error(small_store):

@@ -1,0 +1,176 @@
+"""End-to-end: the dashboard in headless Chromium (Debian's /usr/bin/chromium driven by Playwright).
+
+Starts ``streamlit run dashboard/app.py`` on a free localhost port with a small measured-like store,
+opens every page through the sidebar navigation (one browser session, so the simulation and the
+optimisation carry over to the Report page), runs a simulation, a sine fit, a 6-evaluation
+optimisation and a report, fails on any Streamlit exception element, and saves a screenshot of each
+page to ``docs/screenshots/<page>.png`` (or ``$HARVIB_SCREENSHOTS``).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+from dashboard_helpers import build_field_store
+
+CHROMIUM = "/usr/bin/chromium"
+ROOT = Path(__file__).resolve().parents[2]
+APP = ROOT / "dashboard" / "app.py"
+SHOTS = Path(os.environ.get("HARVIB_SCREENSHOTS", ROOT / "docs" / "screenshots"))
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+RUNNING = '[data-testid="stStatusWidgetRunningIcon"]'
+STEP_TIMEOUT_MS = 60_000
+VIEWPORT = {"width": 1400, "height": 1000}
+MAX_SHOT_HEIGHT = 5000
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)"),
+]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"streamlit exited with code {proc.returncode}")
+        try:
+            with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as r:
+                if r.status == 200:
+                    return
+        except OSError:
+            time.sleep(0.2)
+    raise TimeoutError(f"{url}/_stcore/health did not answer within {timeout_s:g} s")
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    store = build_field_store(tmp_path_factory.mktemp("browser_store"))
+    port = _free_port()
+    log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
+           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_healthy(url, proc)
+        yield url
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _settle(page) -> None:
+    """Wait until the script run is over: no running icon for two checks in a row."""
+    deadline = time.monotonic() + STEP_TIMEOUT_MS / 1000
+    quiet = 0
+    while quiet < 2:
+        if time.monotonic() > deadline:
+            raise TimeoutError("the Streamlit script kept running")
+        time.sleep(0.4)
+        if page.locator(RUNNING).count() == 0:
+            quiet += 1
+        else:
+            quiet = 0
+            page.wait_for_selector(RUNNING, state="detached", timeout=STEP_TIMEOUT_MS)
+
+
+def _check(page, name: str, *, plots: bool = True) -> None:
+    _settle(page)
+    exceptions = page.locator('[data-testid="stException"]')
+    assert exceptions.count() == 0, exceptions.first.inner_text()
+    assert "unexpected error" not in page.inner_text("body")
+    if plots:
+        page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
+        time.sleep(0.8)  # let plotly finish drawing before the screenshot
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    # The app scrolls inside its main block, not the document: grow the viewport to the content.
+    height = page.evaluate("""() => Math.max(...['[data-testid="stMain"]', '[data-testid="stMainBlockContainer"]']
+        .map(sel => document.querySelector(sel)).filter(Boolean).map(el => el.scrollHeight), 1000)""")
+    page.set_viewport_size({"width": VIEWPORT["width"], "height": int(min(height + 40, MAX_SHOT_HEIGHT))})
+    time.sleep(0.8)
+    page.screenshot(path=str(SHOTS / f"{name}.png"))
+    page.set_viewport_size(VIEWPORT)
+
+
+def _open(page, title: str) -> None:
+    page.locator('[data-testid="stSidebarNav"]').get_by_text(title, exact=True).click()
+    page.wait_for_selector(f'h1:has-text("{title}")', timeout=STEP_TIMEOUT_MS)
+    _settle(page)
+
+
+def _set_number(page, label: str, value) -> None:
+    box = page.get_by_label(label, exact=True)
+    box.fill(str(value))
+    box.press("Enter")
+    _settle(page)
+
+
+def _click(page, label: str) -> None:
+    page.get_by_role("button", name=label, exact=True).click()
+    _settle(page)
+
+
+@pytest.mark.timeout(240)
+def test_every_page_in_a_real_browser(server):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport=VIEWPORT)
+            page.goto(server)
+            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
+            _check(page, "recordings")
+            assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
+            assert page.locator('[data-testid="stDataFrame"]').count() >= 3
+
+            _open(page, "Spectra")
+            _check(page, "spectra")
+
+            _open(page, "Model vs measurement")
+            _click(page, "Simulate")
+            _check(page, "model")
+            assert page.get_by_text("Table 6: measured vs simulated").count() == 1
+
+            _open(page, "Excitation fitting")
+            _set_number(page, "Number of sines (0 = as many as stand out of the noise)", 3)
+            _click(page, "Fit sines")
+            _check(page, "excitation")
+            assert page.get_by_text("Residual RMS", exact=True).count() == 1
+
+            _open(page, "Optimisation")
+            _set_number(page, "Evaluations", 6)
+            _set_number(page, "Initial points", 3)
+            _set_number(page, "Sample rate (Hz)", 100)
+            _click(page, "Run optimisation")
+            page.get_by_text("Best of 6 evaluations").wait_for(timeout=STEP_TIMEOUT_MS)
+            _check(page, "optimisation")
+
+            _open(page, "Report")
+            _click(page, "Build PDF report")
+            page.get_by_role("button", name="Download the PDF report").wait_for(timeout=STEP_TIMEOUT_MS)
+            _check(page, "report", plots=False)
+        finally:
+            browser.close()
