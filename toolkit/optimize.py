@@ -401,11 +401,19 @@ def _fitted_optimizer(space, X: np.ndarray, y: np.ndarray, *, seed: int, acq_fun
 
 
 def _propose_bo(space, X: np.ndarray, y: np.ndarray, size: int, *, seed: int, acq_func: str, noise) -> np.ndarray:
-    """The next ``size`` points by GP + acquisition (constant-liar batches), deterministic given ``seed``."""
+    """The next ``size`` points by GP + acquisition, deterministic given ``seed``.
+
+    A batch is built by the constant liar CL-min (Ginsbourger et al. 2010): each proposal is told
+    to the surrogate with the lowest objective seen so far before the next one is asked.
+    """
     opt = _fitted_optimizer(space, X, y, seed=seed, acq_func=acq_func, noise=noise)
+    pts = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pts = [opt.ask()] if size == 1 else opt.ask(n_points=size)
+        for k in range(size):
+            pts.append(opt.ask())
+            if k < size - 1:
+                opt.tell(pts[-1], float(np.min(opt.yi)))
     return np.asarray(pts, dtype=float)
 
 

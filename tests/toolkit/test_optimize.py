@@ -247,3 +247,16 @@ def test_surrogate_map_agrees_with_exact_objective(bo30):
     assert sur.objective[i, j] == pytest.approx(bo30.best_objective, rel=1e-3)
     rel = np.abs(sur.objective - exact.objective) / np.abs(exact.objective)
     assert np.median(rel) < 0.05
+
+
+def test_pareto_search_random_and_nsga2(model):
+    from toolkit.pareto import pareto_search
+
+    res = pareto_search(model, n_calls=12, seed=0, fs=FS_FAST)
+    assert len(res.samples) == 12 and 1 <= len(res.front) <= 12
+    assert res.to_dict()["front"][0]["rms"].keys() == {"x1", "x4", "x6"}
+    pytest.importorskip("optuna")  # optional: NSGA-II from Optuna, not a dependency
+    nsga = pareto_search(model, n_calls=12, seed=0, method="nsga2", fs=FS_FAST)
+    assert len(nsga.samples) == 12 and len(nsga.front) >= 1
+    both = pareto_front([nsga.samples, res.samples])
+    assert len(both) >= 1
