@@ -105,22 +105,29 @@ def length_warnings(n: int, fs: float, duration_s: float | None = None, tol_samp
 
 
 def time_column_warnings(t: np.ndarray, fs: float, decimals: int | None, first_line: int) -> tuple[list[str], int | None]:
-    """Compare a printed time column with i/fs; returns (warnings, line of a backward step or None).
+    """Compare a printed time column with t0 + i/fs; returns (warnings, line of a backward step or None).
 
     The time column is rounded (3-4 decimals at 1 kHz), so it is only checked within its rounding.
+    Works in blocks so a long record needs no full-length temporaries.
     """
     if t.size < 2:
         return [], None
-    back = np.flatnonzero(np.diff(t) < -(0.5 * 10.0 ** -(decimals or 9)) - 1e-12)
-    if back.size:
-        return [], first_line + int(back[0]) + 1
+    step_tol = 0.5 * 10.0 ** -(decimals or 9) + 1e-12
     tol = (0.5 * 10.0 ** -decimals if decimals is not None else 0.0) + 1e-9 * max(1.0, abs(float(t[-1])))
-    expected = t[0] + np.arange(t.size) / fs
-    dev = np.abs(t - expected)
-    worst = int(np.argmax(dev))
-    if dev[worst] > tol * 1.001 + 0.5 / fs * 1e-6:
+    worst_dev, worst_at = 0.0, 0
+    block = 1 << 20
+    for lo in range(0, t.size, block):
+        seg = t[lo : min(t.size, lo + block + 1)]
+        back = np.flatnonzero(np.diff(seg) < -step_tol)
+        if back.size:
+            return [], first_line + lo + int(back[0]) + 1
+        dev = np.abs(seg - (t[0] + np.arange(lo, lo + seg.size) / fs))
+        k = int(np.argmax(dev))
+        if dev[k] > worst_dev:
+            worst_dev, worst_at = float(dev[k]), lo + k
+    if worst_dev > tol * 1.001:
         return [
-            f"time column disagrees with fs={fs:g} Hz by up to {dev[worst]:.6g} s (line {first_line + worst}); "
+            f"time column disagrees with fs={fs:g} Hz by up to {worst_dev:.6g} s (line {first_line + worst_at}); "
             "the header's fs is used"
         ], None
     return [], None

@@ -8,6 +8,7 @@ columns, statistics lines in one-file-per-channel mode. fs comes from the header
 from __future__ import annotations
 
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -43,6 +44,7 @@ _BLANKS = re.compile(r"[\s\u3000]+")
 _COLUMN = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]*)\]\s*$")
 _TIME_NAMES = {"time", "时间", "t", "时间(s)", "time(s)"}
 MAX_HEADER_LINES = 5000
+_HASHER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ingest-sha256")
 
 
 @dataclass
@@ -225,6 +227,7 @@ def read_dhdas_txt(
     """Read a DHDAS text export (or a plain delimited file) into a ``Recording``."""
     path = str(path)
     warnings: list[str] = []
+    digest = _HASHER.submit(file_sha256, path)  # hashlib releases the GIL: hashing overlaps parsing
     head_lines, offset, first_line, sample = locate_data(path)
     layout = sniff_layout(sample)
     if layout is None:
@@ -233,7 +236,7 @@ def read_dhdas_txt(
     names_units, time_kind, column_start = _column_names(header, layout, path)
     if time_kind != layout.time_kind:
         layout = Layout(layout.delimiter, layout.decimal, layout.n_fields, layout.trailing, time_kind)
-    table = read_table(path, offset, first_line, layout)
+    table = read_table(path, offset, first_line, layout, row_bytes=sum(map(len, sample)) / len(sample))
     warnings += table.warnings
     n = table.n_rows
 
@@ -320,7 +323,7 @@ def read_dhdas_txt(
         channels=tuple(out),
         raw_header=header.text,
         source_path=path,
-        sha256=file_sha256(path),
+        sha256=digest.result(),
         source_format=source_format,
         warnings=tuple(warnings),
     )

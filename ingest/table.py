@@ -1,6 +1,7 @@
 """Delimited numeric tables (the data rows of TXT, ASC and CSV exports), streamed with pandas' C parser.
 
-Rows are parsed in chunks, so memory stays near twice the float64 data. The fast path never
+Rows are parsed in chunks into preallocated columns, so memory stays near the float64 data plus one
+chunk (well under twice the data). The fast path never
 loops in Python; when it fails, a line-by-line scan finds the first bad line for the error.
 """
 
@@ -23,7 +24,7 @@ NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$
 DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 DELIMITERS = ("\t", ";", ",", " ")
-CHUNK_ROWS = 1 << 19
+CHUNK_ROWS = 1 << 17
 
 
 @dataclass(frozen=True)
@@ -141,8 +142,12 @@ def read_table(
     *,
     column_names: list[str] | None = None,
     max_rows: int | None = None,
+    row_bytes: float | None = None,
 ) -> Table:
-    """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on."""
+    """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on.
+
+    ``row_bytes`` is the mean length of a sampled data row (sizes the output arrays).
+    """
     n_total = layout.n_fields + (1 if layout.trailing else 0)
     has_time = layout.time_kind != "none"
     text_time = layout.time_kind in ("absolute", "clock")
@@ -154,54 +159,65 @@ def read_table(
     dtype = {i: np.float64 for i in range(n_total)}
     if text_time:
         dtype[0] = str
-    names = list(range(n_total))
-    chunks: list[list[np.ndarray]] = [[] for _ in range(layout.n_fields)]
     rows_done = 0
     warnings: list[str] = []
     first_time_text = None
     end, cut = _cut_last_row(path, data_offset, layout)
     if cut:
         warnings.append(cut)
+    # One array per column, sized from the bytes left and the sampled row length (grown if short,
+    # trimmed if long): memory stays ~1x the float64 data plus one chunk.
+    capacity = int((end - data_offset) / max(0.97 * (row_bytes or 8.0), 2.0)) + 64
+    if max_rows is not None:
+        capacity = min(capacity, max_rows)
+    columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
     with open(path, "rb") as raw_fh:
-        raw_fh.seek(data_offset)
-        fh = io.BufferedReader(_Bounded(raw_fh, end), buffer_size=1 << 20)
-        reader = pd.read_csv(
-            fh,
-            sep=sep,
-            header=None,
-            names=names,
-            index_col=False,
-            dtype=dtype,
-            decimal=layout.decimal,
-            engine="c",
-            chunksize=CHUNK_ROWS,
-            encoding="latin-1",
-            skip_blank_lines=True,
-            keep_default_na=False,
-            na_values=[""],
-            nrows=max_rows,
-        )
+        if cut:  # rare: stop before the incomplete last row
+            raw_fh.seek(data_offset)
+            source, skip = io.BufferedReader(_Bounded(raw_fh, end), buffer_size=1 << 20), None
+        else:  # pandas reads a path fastest; the header lines are skipped by count
+            source, skip = path, first_line - 1
         try:
+            reader = pd.read_csv(
+                source,
+                sep=sep,
+                header=None,
+                skiprows=skip,
+                dtype=dtype,
+                decimal=layout.decimal,
+                engine="c",
+                chunksize=CHUNK_ROWS,
+                skip_blank_lines=True,
+                nrows=max_rows,
+            )
             for chunk in reader:
+                if chunk.shape[1] != n_total:
+                    raise ValueError(f"{chunk.shape[1]} columns")
                 _check_chunk(path, data_offset, first_line, layout, chunk, rows_done, n_total)
+                stop = rows_done + len(chunk)
+                if stop > capacity:  # rows shorter than the sample: grow by a quarter
+                    capacity = max(stop, capacity + capacity // 4)
+                    columns = [np.concatenate([c[:rows_done], np.empty(capacity - rows_done)]) for c in columns]
                 for i in range(layout.n_fields):
                     col = chunk[i]
                     if i == 0 and text_time:
                         if first_time_text is None:
                             first_time_text = str(col.iloc[0])
-                        chunks[i].append(_time_seconds(path, data_offset, first_line, layout, col, rows_done))
+                        columns[i][rows_done:stop] = _time_seconds(path, data_offset, first_line, layout, col, rows_done)
                     else:
-                        chunks[i].append(np.array(col.to_numpy(dtype=np.float64), copy=True))
-                rows_done += len(chunk)
+                        columns[i][rows_done:stop] = col.to_numpy(dtype=np.float64)
+                rows_done = stop
                 del chunk
         except IngestError:
             raise
-        except (ValueError, pd.errors.ParserError) as exc:
+        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
             raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
     if rows_done == 0:
         raise IngestError(path, first_line, "no data rows after the header")
-    columns = [np.concatenate(c) if len(c) > 1 else c[0] for c in chunks]
-    chunks.clear()
+    if rows_done < 0.9 * capacity:  # give back a large unused tail
+        columns = [c[:rows_done].copy() for c in columns]
+    else:
+        columns = [c[:rows_done] for c in columns]
     time = time_start = None
     decimals = None
     if has_time:
@@ -244,12 +260,13 @@ def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_do
 def _check_chunk(path, data_offset, first_line, layout, chunk: pd.DataFrame, rows_done: int, n_total: int) -> None:
     """Refuse empty/non-finite values and extra fields; the scan names the exact line."""
     text_time = layout.time_kind in ("absolute", "clock")
-    values = [chunk[i].to_numpy(dtype=np.float64) for i in range(layout.n_fields) if i > 0 or not text_time]
-    if values:
-        block = np.column_stack(values) if len(values) > 1 else values[0][:, None]
-        bad_rows = np.flatnonzero(~np.isfinite(block).all(axis=1))
-    else:
-        bad_rows = np.array([], dtype=int)
+    bad_rows = np.array([], dtype=int)
+    for i in range(layout.n_fields):
+        if i == 0 and text_time:
+            continue
+        values = chunk[i].to_numpy(dtype=np.float64)
+        if not np.isfinite(values).all():
+            bad_rows = np.union1d(bad_rows, np.flatnonzero(~np.isfinite(values))[:1])
     if n_total > layout.n_fields:  # the empty field after the trailing delimiter must stay empty
         extra = np.flatnonzero(chunk[n_total - 1].notna().to_numpy())
         bad_rows = np.union1d(bad_rows, extra)
