@@ -248,7 +248,7 @@ class _Problem:
     overrides: tuple[tuple[str, float], ...]
     weights: tuple[tuple[str, float], ...]
     excitation: dict
-    road_method: str
+    road_method: str | None  # None for the pulse
     fs: float
     duration_s: float | None
     seeds: tuple[int, ...]
@@ -427,7 +427,8 @@ def _batches(n_calls: int, n_first: int, size: int):
 # --------------------------------------------------------------------------- search loop
 def _problem(model: Model, spec, excitation, road_method, fs, duration_s, seeds, internal_sources) -> _Problem:
     exc = _excitation(excitation)
-    if road_method not in ("expected", "simulated"):
+    is_road = isinstance(exc, RoadExcitation)
+    if is_road and road_method not in ("expected", "simulated"):
         raise OptimizeError(f"road_method {road_method!r}: expected expected or simulated")
     if not (fs > 0 and math.isfinite(fs)):
         raise OptimizeError(f"fs {fs}: expected a positive sample rate in Hz")
@@ -435,7 +436,7 @@ def _problem(model: Model, spec, excitation, road_method, fs, duration_s, seeds,
         model_text=model.text, model_source=model.source_path,
         overrides=tuple(sorted((k, float(v)) for k, v in model.overrides.items())),
         weights=tuple(spec.weights.items()), excitation=exc.to_dict(),
-        road_method=road_method if isinstance(exc, RoadExcitation) else "simulated",
+        road_method=road_method if is_road else None,
         fs=float(fs), duration_s=None if duration_s is None else float(duration_s),
         seeds=tuple(int(s) for s in seeds), internal_sources=bool(internal_sources),
     )
