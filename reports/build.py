@@ -84,6 +84,7 @@ def build_report(
     tolerance_percent: float = 5.0,
     psd_resolution_hz: float = 0.5,
     spectrogram_resolution_hz: float = 1.0,
+    sine_fit_max_s: float = 60.0,
     generated_at: datetime | None = None,
 ) -> ReportSummary:
     """Validate every input, compute the numbers, lay out and write the PDF atomically; return its summary."""
@@ -107,7 +108,7 @@ def build_report(
     if comparison is not None:
         verdict = "pass" if comparison["rms_error_percent"] <= tolerance_percent else "fail"
 
-    fit = sections.measured_sine_fit(inp)
+    fit = sections.measured_sine_fit(inp, sine_fit_max_s)
 
     numbers = iter(range(1, 10))
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
@@ -127,7 +128,8 @@ def build_report(
                f"source SHA-256 {inp.recording.sha256[:12]}",
     )  # fmt: skip
     summary_head = {"verdict": verdict, "tolerance_percent": tolerance_percent, "sections": titles,
-                    "rms_error_percent": comparison["rms_error_percent"] if comparison else None}  # fmt: skip
+                    "rms_error_percent": comparison["rms_error_percent"] if comparison else None,
+                    "key_numbers": sections.key_numbers(inp, stats, comparison, opt_numbers, tolerance_percent)}  # fmt: skip
     command = sections.command_line(inp, out_path=out_path, tolerance_percent=tolerance_percent, dof=dof,
                                     sim_name=sim_name, bo_name=bo_name, model_path=model_path)  # fmt: skip
     sections.title_section(doc, inp, st, summary=summary_head, command=command,

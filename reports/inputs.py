@@ -47,6 +47,7 @@ class ReportInputs:
     simulated: SimulatedSignal | None = None
     optimization: object | None = None  # toolkit.optimize.OptimizationResult
     bo_path: str | None = None
+    bo_name: str | None = None
     expected_model: object | None = None  # toolkit.model.Model the report is about
 
 
@@ -179,6 +180,8 @@ def load_inputs(
         if not os.path.exists(bo_path):
             raise ReportError(f"--bo {bo_path}: no such file")
         opt = load_optimization(bo_path, bo_name)
+        if bo_name is None:
+            bo_name = Store(bo_path, create=False).list_runs("optimizations")[0]  # the only one (load checked)
         bo_model_name, bo_sha = optimization_model_identity(opt)
         if expected is not None:
             _check_same_model(f"--bo {bo_path}", bo_model_name, bo_sha, expected.name, expected_sha,
@@ -200,6 +203,7 @@ def load_inputs(
         simulated=simulated,
         optimization=opt,
         bo_path=bo_path,
+        bo_name=bo_name,
         expected_model=expected,
     )
 

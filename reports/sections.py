@@ -114,7 +114,7 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
             ("compared signal", inp.simulated.description),
         ]
     if inp.optimization is not None:
-        rows.append(("optimisation run", f"{getattr(inp.optimization, 'name', '') or '(single run)'} in {inp.bo_path}"))
+        rows.append(("optimisation run", f"{inp.bo_name} in {inp.bo_path}"))
     rows.append(("command", command))
     doc.add(_kv_table(rows, st), spacer(4))
 
@@ -127,6 +127,11 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
             f"({escape(inp.channel.name)} measured vs {escape(inp.simulated.label)} simulated).", st, style))
     else:
         doc.add(_p("No simulation given: measurement only, no model verdict.", st))
+    if summary.get("key_numbers"):
+        rows = [[label, unit, value] for label, unit, value in summary["key_numbers"]]
+        doc.add(KeepTogether([_p("Key numbers", st, "h2"),
+                              table(["quantity", "unit", "value"], rows, st, numeric_from=2,
+                                    col_widths=[90 * mm, 25 * mm, TEXT_WIDTH - 115 * mm])]))  # fmt: skip
     if rec.warnings:
         doc.add(_p("Warnings from ingest", st, "h2"))
         for w in rec.warnings:
@@ -134,6 +139,30 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
     doc.add(_p("Contents", st, "h2"))
     for line in summary["sections"]:
         doc.add(_p("• " + escape(line), st, "small"))
+
+
+def key_numbers(inp: ReportInputs, stats: Mapping, comparison: Mapping | None, opt: Mapping | None,
+                tolerance_percent: float) -> list[tuple[str, str, str]]:  # fmt: skip
+    """The handful of numbers a reader wants first: (quantity, unit, formatted value)."""
+    ch = inp.channel
+    u = ch.unit or "-"
+    st = stats[ch.name]
+    rows = [(f"RMS of measured {ch.name}", u, fmt(st["rms"])), (f"peak-to-peak of measured {ch.name}", u,
+            fmt(st["peak_to_peak"]))]  # fmt: skip
+    if comparison is not None:
+        cmp = comparison["comparison"]
+        rows += [
+            (f"RMS of simulated {inp.simulated.label}", u, fmt(cmp.simulated.rms)),
+            ("RMS error (of measured)", "%", fmt(comparison["rms_error_percent"])),
+            ("tolerance", "%", f"{tolerance_percent:g}"),
+        ]
+    if opt is not None:
+        rows.append(("objective J, baseline → optimised", "m/s²", f"{fmt(opt['baseline_objective'])} → "
+                                                                   f"{fmt(opt['best_objective'])}"))  # fmt: skip
+        for d, v in opt["rms"].items():
+            rows.append((f"RMS of {DOF_LABELS.get(d, d)}, baseline → optimised", "m/s²",
+                         f"{fmt(v['before'])} → {fmt(v['after'])} ({fmt(v['change_percent'])} %)"))  # fmt: skip
+    return rows
 
 
 # ---------------------------------------------------------------------------------------- measurement
@@ -264,23 +293,25 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
 
 
 # ---------------------------------------------------------------------------------------- excitation
-def measured_sine_fit(inp: ReportInputs):
-    """toolkit.sines.fit_sines of the analysed channel (default detection settings), with its caveats."""
+def measured_sine_fit(inp: ReportInputs, max_duration_s: float):
+    """toolkit.sines.fit_sines of the analysed channel's first ``max_duration_s`` (default detection settings)."""
     from toolkit.sines import fit_sines
 
+    n = min(inp.recording.n_samples, max(16, int(round(max_duration_s * inp.recording.fs))))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the caveats are kept in fit.warnings and printed
-        return fit_sines(inp.channel.data, inp.recording.fs)
+        return fit_sines(inp.channel.data[:n], inp.recording.fs)
 
 
 def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, number: int) -> None:
     """Sine components of the measured channel, and the internal sources (sine sums) of the model file."""
     model = inp.simulation.model if inp.simulation is not None else inp.expected_model
-    duration = inp.recording.duration_s
+    duration = fit.duration_s
     ch = inp.channel
+    window = "" if fit.n == inp.recording.n_samples else f" over its first {duration:g} s"
     doc.add(CondPageBreak(90 * mm), _p(f"{number}. Excitation fits", st, "h1"))
     doc.add(_p(
-        f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {escape(ch.name)} "
+        f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {escape(ch.name)}{window} "
         f"(toolkit.sines.fit_sines: spectral peaks that stand out of the local noise floor, joint least squares, "
         f"standard errors from the Jacobian). Offset {fmt(fit.offset)} {escape(ch.unit)}, residual RMS "
         f"{fmt(fit.residual_rms)} {escape(ch.unit)}. A term whose period is not shorter than the {duration:g} s "
@@ -301,6 +332,7 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
         doc.add(_p("• " + escape(w), st, "small"))
     if model is None or not model.sources:
         return
+    duration = inp.recording.duration_s
     rows = []
     for s in model.sources:
         for term in s.terms:
@@ -345,7 +377,7 @@ def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Ma
     doc.add(PageBreak(), _p(f"{number}. Optimisation", st, "h1"))
     exc = s.get("excitation", {})
     doc.add(_p(
-        f"Run {escape(str(s.get('method', '?')))} from {escape(inp.bo_path)}: minimise J = "
+        f"Run {escape(inp.bo_name)} ({escape(str(s.get('method', '?')))}) from {escape(inp.bo_path)}: minimise J = "
         f"{escape(numbers['objective'])} (RMS in m/s²) over {len(numbers['params'])} parameters, "
         f"{numbers['n_calls']} evaluations, seed {s.get('seed', '?')}, excitation {escape(str(exc.get('kind', '?')))}, "
         f"{fmt(s.get('fs'))} Hz, engine {escape(str(s.get('engine', '?')))}. "

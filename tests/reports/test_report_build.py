@@ -13,11 +13,12 @@ import subprocess
 import numpy as np
 import pytest
 from pypdf import PdfReader
-from report_fixtures import DURATION_S, FS, make_campaign, other_model, paper_model
+from report_fixtures import DURATION_S, FS, SENSOR, make_campaign, other_model, paper_model
 
 from harvib.cli.main import main
 from harvib.errors import HarvibError
-from ingest import Store
+from ingest import Recording, Store
+from ingest.recording import Channel
 from reports import ReportError, build_report
 from reports.pdf import write_atomically
 from reports.sections import STAT_ROWS, fmt
@@ -331,3 +332,41 @@ def test_pdf_is_typeset_with_embedded_fonts(campaign):
             desc = desc.get_object()
             assert any(k in desc for k in ("/FontFile", "/FontFile2", "/FontFile3")), font.get("/BaseFont")
     assert any("DejaVuSans" in n for n in names)
+
+
+def test_envelope_keeps_every_peak_and_order():
+    from reports.figures import envelope
+
+    rng = np.random.default_rng(3)
+    t = np.arange(200_001) / 1000.0
+    x = rng.normal(size=t.size)
+    x[123_457] = 50.0  # one spike must survive the display decimation
+    x[7] = -40.0
+    te, xe = envelope(t, x, max_points=2000)
+    assert te.size <= 2000
+    assert xe.max() == 50.0 and xe.min() == -40.0
+    assert np.all(np.diff(te) >= 0)
+    short_t, short_x = envelope(t[:100], x[:100])
+    assert np.array_equal(short_t, t[:100]) and np.array_equal(short_x, x[:100])
+
+
+def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
+    """A plain CSV-like recording: channels without axes, no start time; the simulation lives in the store."""
+    sim = simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=4)
+    rng = np.random.default_rng(5)
+    z = sim.point_acceleration(*SENSOR) + rng.normal(0.0, 0.2, sim.t.size)
+    rec = Recording(fs=FS, start_time=None, channels=[Channel(name="acc", unit="m/s²", axis="", description="",
+                                                              data=z)],  # fmt: skip
+                    raw_header="", source_path="plain.csv", sha256="cd" * 32, source_format="csv")
+    store = tmp_path / "one.h5"
+    Store(store).write_recording(rec, "plain")
+    save_simulation(simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=6), store, "road")
+    out = tmp_path / "plain.pdf"
+    s = build_report(store, "plain", channel="acc", sim_path=store, dof="frame:3.5:0", out_path=out)
+    text = _pages_text(out)
+    assert "not in the export" in text[0]
+    assert f"RMS of measured acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
+    assert s.figures[0].startswith("Figure 1. Time histories of acc")
+    with pytest.raises(ReportError, match="no channel 'Z'"):
+        build_report(store, "plain", out_path=tmp_path / "z.pdf")
+    assert not (tmp_path / "z.pdf").exists()
