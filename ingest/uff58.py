@@ -248,7 +248,8 @@ def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None
         directional = info["ordinate_spec_data_type"] in DIRECTIONAL_TYPES
         axis = (AXIS_OF_DIRECTION.get(abs(direction), "") if directional else "") or guess_axis(name)
         desc_parts = [
-            p for p in (info["id1"], info["id2"]) if p and p.upper() != "NONE" and not p.startswith(DHDAS_ID)
+            p for p in (info["id1"], info["id2"], info["id4"], info["id5"])
+            if p and p.upper() != "NONE" and not p.startswith(DHDAS_ID) and p != name
         ]
         desc = " / ".join(desc_parts)
         if direction < 0 and axis:

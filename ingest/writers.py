@@ -122,8 +122,13 @@ def write_dasylab_asc(path, channels: Sequence[Channel], fs: float, start: datet
         fh.write(("\r\n".join(head) + "\r\n" + body).encode("utf-8"))
 
 
-def write_dhdas_mat(path, channels: Sequence[Channel], fs: float, *, time_column: bool = False) -> None:
-    """A DHDAS MAT export: SampleFrequency, DataCount, LineCount, Data (DataCount × LineCount), all double."""
+def write_dhdas_mat(
+    path, channels: Sequence[Channel], fs: float, *, time_column: bool = False, created: datetime | None = None
+) -> None:
+    """A DHDAS MAT export: SampleFrequency, DataCount, LineCount, Data (DataCount × LineCount), all double.
+
+    ``created`` fixes the text header's date (libmat style), so the file's bytes are reproducible.
+    """
     cols = [np.asarray(c.data, dtype=np.float64) for c in channels]
     if time_column:
         cols.insert(0, np.arange(len(cols[0])) / fs)
@@ -138,6 +143,10 @@ def write_dhdas_mat(path, channels: Sequence[Channel], fs: float, *, time_column
         },
         format="5",
     )
+    if created is not None:
+        text = f"MATLAB 5.0 MAT-file, Platform: PCWIN64, Created on: {created:%a %b %d %H:%M:%S %Y}"
+        with open(path, "r+b") as fh:
+            fh.write(text.encode("ascii").ljust(116, b" "))
 
 
 def dotnet_e4(value: float) -> str:

@@ -1,0 +1,137 @@
+"""Generate the sample field day: DHDAS-format exports of the front-frame accelerometer at 2.1 km/h.
+
+Z (vertical) is the 12-DOF model's frame acceleration at the paper's sensor point (front end of
+the frame, 3.5 m ahead of the frame's centre, on the centre line) under an ISO 8608 class-D road
+at 0.58 m/s with the internal sources on, plus sensor noise (white, 0.05 m/s² RMS) and a small
+offset drift. X (forward) and Y (lateral) are measured-like: band-limited noise at 0.4 and 0.3 of
+Z's RMS plus the potato storage bin's 15.362 Hz harmonic. Each run is written in one of the
+export formats of ``shared/formats/DHDAS.md``. Deterministic: same seeds, same bytes.
+
+    python sample_data/generate_campaign.py [--out sample_data/campaign]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+
+import numpy as np
+from scipy import signal
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from ingest.recording import Channel  # noqa: E402
+from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff  # noqa: E402
+from toolkit.model import load_model  # noqa: E402
+from toolkit.simulate import RoadExcitation, simulate  # noqa: E402
+
+DURATION_S = 30.0
+SPEED_M_S = 0.58  # 2.1 km/h, the paper's working speed
+SENSOR = {"body": "frame", "longitudinal_m": 3.5, "lateral_m": 0.0}  # front end of the frame
+BIN_HZ = 15.362  # potato storage bin harmonic (paper, section 2.1.1)
+NOISE_RMS = 0.05  # m/s², accelerometer + recorder noise floor
+DAY = datetime(2025, 9, 14)
+
+
+@dataclass(frozen=True)
+class Run:
+    number: int
+    start: datetime
+    fs: float
+    style: str  # how the run is exported
+
+
+RUNS = [
+    Run(1, DAY + timedelta(hours=9, minutes=12, seconds=5), 1000.0, "txt-zh"),
+    Run(2, DAY + timedelta(hours=9, minutes=31, seconds=40), 1000.0, "txt-en"),
+    Run(3, DAY + timedelta(hours=9, minutes=55, seconds=12), 1000.0, "txt-per-channel"),
+    Run(4, DAY + timedelta(hours=10, minutes=20, seconds=30), 1280.0, "txt-gb18030"),
+    Run(5, DAY + timedelta(hours=10, minutes=47, seconds=3), 1000.0, "asc"),
+    Run(6, DAY + timedelta(hours=11, minutes=5, seconds=0), 1000.0, "mat"),
+    Run(7, DAY + timedelta(hours=11, minutes=26, seconds=44), 1000.0, "uff"),
+]
+
+
+def measured_xyz(model, run: Run) -> dict[str, np.ndarray]:
+    """Front-frame X/Y/Z accelerations (m/s²) of one run, rounded to the 6 decimals DHDAS prints."""
+    rng = np.random.default_rng(2025_09_14 + run.number)
+    sim = simulate(model, RoadExcitation(road_class="D", speed_m_s=SPEED_M_S), duration_s=DURATION_S, fs=run.fs,
+                   internal_sources=True, seed=run.number)
+    t = np.arange(sim.t.size) / run.fs
+    z_model = sim.point_acceleration(**SENSOR)
+    drift = 0.02 + 0.03 * t / DURATION_S  # slow offset drift of the sensor
+    z = z_model + rng.normal(0.0, NOISE_RMS, t.size) + drift
+    rms_z = float(np.sqrt(np.mean(z_model**2)))
+    sos = signal.butter(4, [0.5, 60.0], btype="bandpass", fs=run.fs, output="sos")
+    out = {"Z": z}
+    for axis, ratio, amp, phase in (("X", 0.4, 0.25, 0.3), ("Y", 0.3, 0.15, 1.9)):
+        band = signal.sosfiltfilt(sos, rng.normal(size=t.size))
+        band *= ratio * rms_z / np.std(band)
+        harmonic = amp * rms_z * np.sin(2 * np.pi * BIN_HZ * t + phase)
+        out[axis] = band + harmonic + rng.normal(0.0, NOISE_RMS, t.size)
+    return {a: np.round(out[a], 6) for a in "XYZ"}
+
+
+def channels_for(data: dict[str, np.ndarray], *, chinese: bool, unit: str = "m/s²") -> list[Channel]:
+    desc = {"X": "前机架X向(前进)", "Y": "前机架Y向(横向)", "Z": "前机架Z向(垂直)"} if chinese else {
+        "X": "front frame X (forward)", "Y": "front frame Y (lateral)", "Z": "front frame Z (vertical)"}
+    return [Channel(name=a, unit=unit, axis=a, description=desc[a], data=data[a]) for a in "XYZ"]
+
+
+def write_run(folder: str, run: Run, data: dict[str, np.ndarray]) -> list[str]:
+    stem = f"{run.start:%Y-%m-%d}_field3_run{run.number:02d}_frontframe"
+    path = os.path.join(folder, stem)
+    if run.style == "txt-zh":
+        write_dhdas_txt(path + ".txt", channels_for(data, chinese=True), run.fs, run.start)
+        return [path + ".txt"]
+    if run.style == "txt-en":
+        write_dhdas_txt(path + ".txt", channels_for(data, chinese=False, unit="m/s^2"), run.fs, run.start,
+                        language="en")
+        return [path + ".txt"]
+    if run.style == "txt-per-channel":  # one file per channel, with the statistics lines
+        files = []
+        for ch in channels_for(data, chinese=True):
+            name = f"{path}_{ch.name}.txt"
+            write_dhdas_txt(name, [ch], run.fs, run.start, statistics=True)
+            files.append(name)
+        return files
+    if run.style == "txt-gb18030":  # re-saved by Notepad as GBK, absolute time column
+        write_dhdas_txt(path + ".txt", channels_for(data, chinese=True), run.fs, run.start, encoding="gb18030",
+                        time_column="absolute")
+        return [path + ".txt"]
+    if run.style == "asc":
+        write_dasylab_asc(path + ".asc", channels_for(data, chinese=False), run.fs, run.start)
+        return [path + ".asc"]
+    if run.style == "mat":
+        write_dhdas_mat(path + ".mat", channels_for(data, chinese=False), run.fs,
+                        created=run.start + timedelta(minutes=40))
+        return [path + ".mat"]
+    if run.style == "uff":
+        write_dhdas_uff(path + ".uff", channels_for(data, chinese=False), run.fs,
+                        export_time=run.start + timedelta(hours=6, minutes=3))
+        return [path + ".uff"]
+    raise ValueError(run.style)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=os.path.join(HERE, "campaign"), help="output folder")
+    parser.add_argument("--model", default=os.path.join(HERE, "harvester_paper.toml"))
+    args = parser.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    model = load_model(args.model)
+    for run in RUNS:
+        data = measured_xyz(model, run)
+        for path in write_run(args.out, run, data):
+            rms = {a: float(np.sqrt(np.mean(data[a] ** 2))) for a in "XYZ"}
+            print(f"{os.path.basename(path):48s} {run.fs:6g} Hz  {os.path.getsize(path) / 1e6:5.2f} MB  "
+                  + "  ".join(f"rms {a} {v:.3f}" for a, v in rms.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
