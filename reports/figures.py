@@ -129,17 +129,19 @@ def spectra_figure(amplitude: pd.Series, psd: pd.DataFrame, channel: str, unit: 
 
 
 def spectrogram_figure(spec: pd.DataFrame, channel: str, unit: str, title: str, fmax_hz: float | None = None) -> Figure:
-    """Short-time PSD in dB re 1 (unit)²/Hz over time (s) and frequency (Hz); the image is rasterised."""
+    """Short-time PSD in dB re 1 (unit)²/Hz over time (s) and log frequency (Hz); the image is rasterised."""
     with report_style():
         fig = _figure(3.0)
         ax = fig.subplots()
         f = spec.index.to_numpy()
         t = spec.columns.to_numpy(dtype=float)
-        keep = f <= (fmax_hz if fmax_hz is not None else f[-1])
+        keep = (f > 0) & (f <= (fmax_hz if fmax_hz is not None else f[-1]))
         floor = np.finfo(float).tiny
         db = 10 * np.log10(np.maximum(spec.to_numpy()[keep], floor))
         lo, hi = np.percentile(db, [5, 99.9])
         mesh = ax.pcolormesh(t, f[keep], db, shading="nearest", cmap="viridis", vmin=lo, vmax=hi, rasterized=True)
+        ax.set_yscale("log")
+        ax.set_ylim(f[keep][0], f[keep][-1])
         ax.set_xlabel("time (s)")
         ax.set_ylabel("frequency (Hz)")
         ax.grid(False)

@@ -23,6 +23,7 @@ from reportlab.lib.pagesizes import A4
 from reportlab.lib.styles import ParagraphStyle
 from reportlab.lib.units import inch, mm
 from reportlab.pdfbase import pdfmetrics
+from reportlab.pdfbase.cidfonts import UnicodeCIDFont
 from reportlab.pdfbase.ttfonts import TTFont
 from reportlab.platypus import Flowable, KeepTogether, Paragraph, SimpleDocTemplate, Spacer, Table, TableStyle
 
@@ -34,6 +35,7 @@ TEXT_WIDTH = PAGE_SIZE[0] - 2 * MARGIN
 FONT = "DejaVuSans"
 FONT_BOLD = "DejaVuSans-Bold"
 FONT_MONO = "DejaVuSansMono"
+FONT_CJK = "STSong-Light"  # Adobe's standard Chinese font (a CID font every PDF reader maps; not embedded)
 
 
 class ReportError(HarvibError):
@@ -48,6 +50,28 @@ def register_fonts() -> None:
     for name, file in ((FONT, "DejaVuSans.ttf"), (FONT_BOLD, "DejaVuSans-Bold.ttf"), (FONT_MONO, "DejaVuSansMono.ttf")):
         pdfmetrics.registerFont(TTFont(name, str(ttf / file)))
     pdfmetrics.registerFontFamily(FONT, normal=FONT, bold=FONT_BOLD, italic=FONT, boldItalic=FONT_BOLD)
+    pdfmetrics.registerFont(UnicodeCIDFont(FONT_CJK))
+
+
+def markup(text: str) -> str:
+    """Paragraph markup of plain text: XML-escaped, runs DejaVu cannot draw (DHDAS's Chinese labels) set in STSong."""
+    register_fonts()
+    covered = pdfmetrics.getFont(FONT).face.charToGlyph
+    out, run = [], []
+
+    def flush():
+        if run:
+            out.append(f'<font name="{FONT_CJK}">{escape("".join(run))}</font>')
+            run.clear()
+
+    for ch in str(text):
+        if ord(ch) in covered or ch in "\n\t":
+            flush()
+            out.append(escape(ch))
+        else:
+            run.append(ch)
+    flush()
+    return "".join(out)
 
 
 def styles() -> dict[str, ParagraphStyle]:
@@ -251,14 +275,14 @@ def table(
     def cell(v, col, bold=False):
         if isinstance(v, Flowable):
             return v
-        text = escape(str(v))
         if col >= numeric_from and col not in mono_cols and not bold:
-            return text  # a plain string: right-aligned by the table style
+            return str(v)  # a plain string (a formatted number): right-aligned by the table style
+        text = markup(str(v))
         style = st["mono"] if col in mono_cols else st["cell"]
         return Paragraph(f"<b>{text}</b>" if bold else text, style)
 
     header_right = ParagraphStyle("head_right", parent=st["cell"], alignment=TA_RIGHT)
-    data = [[Paragraph(f"<b>{escape(str(h))}</b>", header_right if c >= numeric_from else st["cell"])
+    data = [[Paragraph(f"<b>{markup(str(h))}</b>", header_right if c >= numeric_from else st["cell"])
              for c, h in enumerate(header)]]  # fmt: skip
     data += [[cell(v, c) for c, v in enumerate(r)] for r in rows]
     t = Table(data, colWidths=col_widths, repeatRows=1, hAlign="LEFT")

@@ -7,7 +7,6 @@ import shlex
 import warnings
 from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
-from xml.sax.saxutils import escape
 
 import numpy as np
 import pandas as pd
@@ -17,7 +16,7 @@ from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 import harvib
 from reports import figures
 from reports.inputs import ReportInputs, text_sha256
-from reports.pdf import TEXT_WIDTH, ReportDocument, spacer, table
+from reports.pdf import TEXT_WIDTH, ReportDocument, markup, spacer, table
 from toolkit.signals import time_stats
 from toolkit.spectra import amplitude_spectrum, spectrogram, welch_psd
 
@@ -64,7 +63,7 @@ def _p(text: str, st, style: str = "body") -> Paragraph:
 
 
 def _kv_table(rows: Sequence[tuple[str, str]], st) -> object:
-    data = [(k, Paragraph(escape(v), st["mono"] if _looks_like_hash(v) else st["cell"])) for k, v in rows]
+    data = [(k, Paragraph(markup(v), st["mono"] if _looks_like_hash(v) else st["cell"])) for k, v in rows]
     t = table(["item", "value"], data, st, col_widths=[42 * mm, TEXT_WIDTH - 42 * mm], numeric_from=99)
     return t
 
@@ -79,7 +78,7 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
     """Title block: everything needed to find the data and reproduce the numbers."""
     rec = inp.recording
     doc.add(_p("Vibration validation report", st, "title"))
-    doc.add(_p(escape(f"campaign {inp.campaign}, recording {inp.recording_name}"), st, "subtitle"))
+    doc.add(_p(markup(f"campaign {inp.campaign}, recording {inp.recording_name}"), st, "subtitle"))
     start = rec.start_time.isoformat(sep=" ") if rec.start_time is not None else "not in the export"
     rows = [
         ("campaign (store)", f"{inp.campaign} ({inp.store_path})"),
@@ -124,7 +123,7 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
         doc.add(_p(
             f"Model validation: {verdict.upper()}. RMS error {fmt(summary['rms_error_percent'])} % "
             f"{'≤' if verdict == 'pass' else '>'} tolerance {summary['tolerance_percent']:g} % "
-            f"({escape(inp.channel.name)} measured vs {escape(inp.simulated.label)} simulated).", st, style))
+            f"({markup(inp.channel.name)} measured vs {markup(inp.simulated.label)} simulated).", st, style))
     else:
         doc.add(_p("No simulation given: measurement only, no model verdict.", st))
     if summary.get("key_numbers"):
@@ -135,10 +134,10 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
     if rec.warnings:
         doc.add(_p("Warnings from ingest", st, "h2"))
         for w in rec.warnings:
-            doc.add(_p("• " + escape(w), st, "small"))
+            doc.add(_p("• " + markup(w), st, "small"))
     doc.add(_p("Contents", st, "h2"))
     for line in summary["sections"]:
-        doc.add(_p("• " + escape(line), st, "small"))
+        doc.add(_p("• " + markup(line), st, "small"))
 
 
 def key_numbers(inp: ReportInputs, stats: Mapping, comparison: Mapping | None, opt: Mapping | None,
@@ -192,7 +191,7 @@ def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mappi
     rec, ch = inp.recording, inp.channel
     doc.add(PageBreak(), _p(f"{number}. Measurement", st, "h1"))
     doc.add(_p(
-        f"Recording {escape(inp.recording_name)}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:g} s). "
+        f"Recording {markup(inp.recording_name)}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:g} s). "
         "Statistics over the whole record, no detrending or filtering (toolkit.signals.time_stats: population "
         "standard deviation, Pearson kurtosis, crest factor = peak |x| / RMS).", st))
     names = list(stats)
@@ -209,7 +208,7 @@ def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mappi
     frame = pd.DataFrame({c.name: c.data for c in inp.plot_channels}, index=pd.Index(rec.time(), name="time (s)"))
     units = {c.name: c.unit for c in inp.plot_channels}
     doc.add_figure("time", figures.time_signals_figure(frame, units, "Measured acceleration"),
-                   f"Time histories of {', '.join(frame.columns)} ({escape(inp.recording_name)}).", st)  # fmt: skip
+                   f"Time histories of {', '.join(frame.columns)} ({markup(inp.recording_name)}).", st)  # fmt: skip
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # short records clamp the resolution; the figure states what was used
@@ -218,10 +217,10 @@ def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mappi
         spec = spectrogram(ch.data, rec.fs, resolution_hz=spectrogram_resolution_hz)
     doc.add(CondPageBreak(120 * mm))
     doc.add_figure("spectra", figures.spectra_figure(amp, psd, ch.name, ch.unit, f"Spectra of {ch.name}"),
-                   f"Amplitude spectrum and Welch PSD of {escape(ch.name)} with its "
+                   f"Amplitude spectrum and Welch PSD of {markup(ch.name)} with its "
                    f"{psd.attrs['confidence']:.0%} chi-square confidence band.", st)  # fmt: skip
     doc.add_figure("spectrogram", figures.spectrogram_figure(spec, ch.name, ch.unit, f"Spectrogram of {ch.name}"),
-                   f"Spectrogram of {escape(ch.name)} ({spec.attrs['resolution_hz']:.3g} Hz bins, "
+                   f"Spectrogram of {markup(ch.name)} ({spec.attrs['resolution_hz']:.3g} Hz bins, "
                    f"{spec.shape[1]} segments).", st)  # fmt: skip
     return {"psd_resolution_hz": psd.attrs["resolution_hz"], "psd_dof": psd.attrs["dof"], "measured_psd": psd}
 
@@ -241,8 +240,8 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
     unit = ch.unit or "-"
     doc.add(PageBreak(), _p(f"{number}. Model validation", st, "h1"))
     doc.add(_p(
-        f"Measured {escape(ch.name)} against the simulated {escape(sim.description)} (run "
-        f"{escape(inp.simulation.name)}), {cmp.measured.n} samples at {cmp.fs:g} Hz (toolkit.compare). "
+        f"Measured {markup(ch.name)} against the simulated {markup(sim.description)} (run "
+        f"{markup(inp.simulation.name)}), {cmp.measured.n} samples at {cmp.fs:g} Hz (toolkit.compare). "
         "Difference = |measured − simulated| as in the paper's Table 6. RMS error = |RMS(sim) − "
         "RMS(meas)| / RMS(meas) × 100 %; the paper divides by the simulated RMS instead "
         "(0.08/3.30 = 2.42 %), given here as the second figure.", st))
@@ -281,11 +280,12 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
     bands = comparison.get("bands")
     if bands is not None and len(bands):
         header = ["band", *[h.format(u=unit) for _, h in BAND_COLUMNS]]
-        rows = [[str(label), *[fmt(r[c]) for c, _ in BAND_COLUMNS]] for label, r in bands.iterrows()]
+        rows = [[str(label), *[f"{r[c]:g}" if c.endswith("_hz") else fmt(r[c]) for c, _ in BAND_COLUMNS]]
+                for label, r in bands.iterrows()]  # fmt: skip
         doc.add(KeepTogether([
             doc.table_heading("RMS per frequency band, measured vs simulated (toolkit.compare.psd_ratio_by_band)", st),
             table(header, rows, st),
-            _p(f"From Welch PSDs at {fmt(bands.attrs.get('resolution_hz'))} Hz. Coherence means something only "
+            _p(f"From Welch PSDs at {bands.attrs.get('resolution_hz', float('nan')):g} Hz. Coherence means something only "
                "when both records saw the same input at the same time; for an independent random-road realisation "
                "it is near zero by construction, and the RMS ratio per band says where the model is off.", st,
                "small"),
@@ -311,10 +311,10 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
     window = "" if fit.n == inp.recording.n_samples else f" over its first {duration:g} s"
     doc.add(CondPageBreak(90 * mm), _p(f"{number}. Excitation fits", st, "h1"))
     doc.add(_p(
-        f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {escape(ch.name)}{window} "
+        f"Sine components x(t) = c + Σ A sin(2π f t + φ) found in the measured {markup(ch.name)}{window} "
         f"(toolkit.sines.fit_sines: spectral peaks that stand out of the local noise floor, joint least squares, "
-        f"standard errors from the Jacobian). Offset {fmt(fit.offset)} {escape(ch.unit)}, residual RMS "
-        f"{fmt(fit.residual_rms)} {escape(ch.unit)}. A term whose period is not shorter than the {duration:g} s "
+        f"standard errors from the Jacobian). Offset {fmt(fit.offset)} {markup(ch.unit)}, residual RMS "
+        f"{fmt(fit.residual_rms)} {markup(ch.unit)}. A term whose period is not shorter than the {duration:g} s "
         f"record (f < 1/T = {fmt(1 / duration)} Hz) cannot be identified from it.", st))
     u = ch.unit or "-"
     rows = [[str(i + 1), fmt(c.amplitude), fmt(c.amplitude_se), fmt(c.frequency_hz), fmt(c.frequency_se_hz),
@@ -322,14 +322,14 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
             for i, c in enumerate(fit.components)]  # fmt: skip
     if rows:
         doc.add(KeepTogether([
-            doc.table_heading(f"Sine components of the measured {escape(ch.name)}", st),
+            doc.table_heading(f"Sine components of the measured {markup(ch.name)}", st),
             table(["#", f"amplitude ({u})", f"± SE ({u})", "frequency (Hz)", "± SE (Hz)", "period (s)", "phase (rad)",
                    "resolvable"], rows, st),
         ]))  # fmt: skip
     else:
         doc.add(_p("No sine component stands out of the noise floor of the measured channel.", st))
     for w in fit.warnings:
-        doc.add(_p("• " + escape(w), st, "small"))
+        doc.add(_p("• " + markup(w), st, "small"))
     if model is None or not model.sources:
         return
     duration = inp.recording.duration_s
@@ -342,7 +342,7 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
     header = ["source", "body", f"amplitude ({model.sources[0].unit or 'N'})", "frequency (Hz)", "period (s)",
               "phase (rad)", "resolvable"]  # fmt: skip
     doc.add(spacer(3), KeepTogether([
-        doc.table_heading(f"Internal excitation sources of model {escape(model.name)} (paper §2.1.1)", st),
+        doc.table_heading(f"Internal excitation sources of model {markup(model.name)} (paper §2.1.1)", st),
         table(header, rows, st, numeric_from=2,
               col_widths=[18 * mm, 46 * mm, 24 * mm, 24 * mm, 22 * mm, 20 * mm, TEXT_WIDTH - 154 * mm]),
         _p(f"'resolvable': the term completes more than one period in the {duration:g} s record, so a record "
@@ -377,10 +377,10 @@ def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Ma
     doc.add(PageBreak(), _p(f"{number}. Optimisation", st, "h1"))
     exc = s.get("excitation", {})
     doc.add(_p(
-        f"Run {escape(inp.bo_name)} ({escape(str(s.get('method', '?')))}) from {escape(inp.bo_path)}: minimise J = "
-        f"{escape(numbers['objective'])} (RMS in m/s²) over {len(numbers['params'])} parameters, "
-        f"{numbers['n_calls']} evaluations, seed {s.get('seed', '?')}, excitation {escape(str(exc.get('kind', '?')))}, "
-        f"{fmt(s.get('fs'))} Hz, engine {escape(str(s.get('engine', '?')))}. "
+        f"Run {markup(inp.bo_name)} ({markup(str(s.get('method', '?')))}) from {markup(inp.bo_path)}: minimise J = "
+        f"{markup(numbers['objective'])} (RMS in m/s²) over {len(numbers['params'])} parameters, "
+        f"{numbers['n_calls']} evaluations, seed {s.get('seed', '?')}, excitation {markup(str(exc.get('kind', '?')))}, "
+        f"{fmt(s.get('fs'))} Hz, engine {markup(str(s.get('engine', '?')))}. "
         f"J baseline {fmt(numbers['baseline_objective'])}, best {fmt(numbers['best_objective'])}.", st))
     units = _param_units(inp)
     rows = [[p, units.get(p, "-"), f"{fmt(v['low'])} to {fmt(v['high'])}", fmt(v["before"]), fmt(v["after"]),

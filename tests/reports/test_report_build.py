@@ -355,7 +355,7 @@ def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
     sim = simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=4)
     rng = np.random.default_rng(5)
     z = sim.point_acceleration(*SENSOR) + rng.normal(0.0, 0.2, sim.t.size)
-    rec = Recording(fs=FS, start_time=None, channels=[Channel(name="acc", unit="m/s²", axis="", description="",
+    rec = Recording(fs=FS, start_time=None, channels=[Channel(name="acc", unit="m/s²", axis="", description="前机架Z向(垂直)",
                                                               data=z)],  # fmt: skip
                     raw_header="", source_path="plain.csv", sha256="cd" * 32, source_format="csv")
     store = tmp_path / "one.h5"
@@ -365,6 +365,7 @@ def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
     s = build_report(store, "plain", channel="acc", sim_path=store, dof="frame:3.5:0", out_path=out)
     text = _pages_text(out)
     assert "not in the export" in text[0]
+    assert "acc (前机架Z向(垂直))" in text[0]  # DHDAS's Chinese labels are set in a CJK font, not dropped
     assert f"RMS of measured acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
     assert s.figures[0].startswith("Figure 1. Time histories of acc")
     with pytest.raises(ReportError, match="no channel 'Z'"):
