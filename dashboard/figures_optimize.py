@@ -14,7 +14,8 @@ from dashboard.figures import envelope
 from toolkit.optimize import ObjectiveMap, OptimizationResult, before_after, objective_maps
 from toolkit.simulate import SimulationResult
 
-_LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50), legend=dict(orientation="h", y=1.02, yanchor="bottom"))
+_LAYOUT = dict(margin=dict(l=60, r=20, t=70, b=110),
+               legend=dict(orientation="h", x=0.0, y=-0.12, xanchor="left", yanchor="top"))
 _COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 DOF_LABELS = {"x1": "frame (x1)", "x4": "soil-cutting disc (x4)", "x6": "lifting chain (x6)"}
 
@@ -58,7 +59,7 @@ def parameter_maps_figure(result: OptimizationResult, maps: Sequence[ObjectiveMa
     maps = list(maps) if maps is not None else objective_maps(result, resolution=resolution, method=method)
     nrows = max(1, math.ceil(len(maps) / ncols))
     fig = make_subplots(rows=nrows, cols=ncols, subplot_titles=[f"{m.y_name} vs {m.x_name}" for m in maps],
-                        horizontal_spacing=0.08, vertical_spacing=0.14)
+                        horizontal_spacing=0.08, vertical_spacing=0.2)
     zmin = min(float(np.nanmin(m.objective)) for m in maps)
     zmax = max(float(np.nanmax(m.objective)) for m in maps)
     for k, m in enumerate(maps):
@@ -83,7 +84,7 @@ def parameter_maps_figure(result: OptimizationResult, maps: Sequence[ObjectiveMa
         fig.update_yaxes(title_text=m.y_name, row=row, col=col)
     kind = "GP surrogate" if maps and maps[0].method == "surrogate" else "objective"
     fig.update_layout(title=f"Objective maps ({kind}), other parameters at the optimum", height=330 * nrows,
-                      **_LAYOUT)
+                      **(_LAYOUT | {"legend": dict(_LAYOUT["legend"], y=-0.1)}))
     return fig
 
 
@@ -91,18 +92,17 @@ def before_after_figure(result: OptimizationResult, runs: tuple[SimulationResult
                         dofs: Sequence[str] = ("x1", "x4", "x6")) -> go.Figure:
     """Acceleration of frame, disc and chain with the baseline and the optimised parameters (one panel each)."""
     before, after = runs if runs is not None else before_after(result)
-    fig = make_subplots(rows=len(dofs), cols=1, shared_xaxes=True, vertical_spacing=0.06,
-                        subplot_titles=[DOF_LABELS.get(d, d) for d in dofs])
+    titles = [f"{DOF_LABELS.get(d, d)}: RMS {_rms_of(before, d):.3g} → {_rms_of(after, d):.3g} m/s²" for d in dofs]
+    fig = make_subplots(rows=len(dofs), cols=1, shared_xaxes=True, vertical_spacing=0.07, subplot_titles=titles)
     for k, dof in enumerate(dofs):
         for sim, label, colour in ((before, "before", "#7f7f7f"), (after, "after", "#d62728")):
             t, a = envelope(sim.t, sim.acceleration[dof].to_numpy())
-            fig.add_trace(go.Scattergl(x=t, y=a, mode="lines", name=f"{label} (RMS {_rms_of(sim, dof):.3g})",
-                                       line=dict(width=1, color=colour), legendgroup=label, showlegend=True),
-                          k + 1, 1)
+            fig.add_trace(go.Scattergl(x=t, y=a, mode="lines", name=label, line=dict(width=1, color=colour),
+                                       legendgroup=label, showlegend=k == 0), k + 1, 1)
         fig.update_yaxes(title_text="m/s²", row=k + 1, col=1)
     fig.update_xaxes(title_text="time (s)", row=len(dofs), col=1)
     fig.update_layout(title=f"Before / after optimisation ({before.excitation.kind} excitation, {before.fs:g} Hz)",
-                      height=260 * len(dofs), **_LAYOUT)
+                      height=260 * len(dofs), **(_LAYOUT | {"legend": dict(_LAYOUT["legend"], y=-0.06)}))
     return fig
 
 
