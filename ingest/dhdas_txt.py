@@ -8,7 +8,6 @@ columns, statistics lines in one-file-per-channel mode. fs comes from the header
 from __future__ import annotations
 
 import re
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -22,7 +21,7 @@ from ingest.checks import (
     unit_warning,
 )
 from ingest.errors import IngestError
-from ingest.recording import Channel, Recording, file_sha256
+from ingest.recording import Channel, Recording, sha256_in_background
 from ingest.table import Layout, read_table, sniff_layout, split_fields
 
 # Normalised label (no blanks, lower case) -> key.
@@ -44,7 +43,6 @@ _BLANKS = re.compile(r"[\s\u3000]+")
 _COLUMN = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]*)\]\s*$")
 _TIME_NAMES = {"time", "时间", "t", "时间(s)", "time(s)"}
 MAX_HEADER_LINES = 5000
-_HASHER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ingest-sha256")
 
 
 @dataclass
@@ -98,7 +96,7 @@ def locate_data(path: str) -> tuple[list[bytes], int, int, list[str]]:
                     if len(sample) >= 50:
                         break
                     sample.append(more.decode("latin-1"))
-                if len(sample) > 1 and sniff_layout(sample[:-1]) is not None:
+                if len(sample) > 1:
                     sample = sample[:-1]  # the last sampled line may be the cut-off end of the file
                 return head, offset, len(head) + 1, sample
             head.append(raw)
@@ -227,7 +225,7 @@ def read_dhdas_txt(
     """Read a DHDAS text export (or a plain delimited file) into a ``Recording``."""
     path = str(path)
     warnings: list[str] = []
-    digest = _HASHER.submit(file_sha256, path)  # hashlib releases the GIL: hashing overlaps parsing
+    digest = sha256_in_background(path)
     head_lines, offset, first_line, sample = locate_data(path)
     layout = sniff_layout(sample)
     if layout is None:
@@ -323,7 +321,7 @@ def read_dhdas_txt(
         channels=tuple(out),
         raw_header=header.text,
         source_path=path,
-        sha256=digest.result(),
+        sha256=digest(),
         source_format=source_format,
         warnings=tuple(warnings),
     )

@@ -5,6 +5,8 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -133,6 +135,28 @@ class Recording:
         )
 
     __hash__ = None
+
+
+def sha256_in_background(path: str | os.PathLike) -> Callable[[], str]:
+    """Start hashing a file in a thread (hashlib releases the GIL, so it overlaps parsing); call to get it."""
+    box: dict = {}
+
+    def work():
+        try:
+            box["sha"] = file_sha256(path)
+        except BaseException as exc:  # handed to the caller
+            box["error"] = exc
+
+    thread = threading.Thread(target=work, name="ingest-sha256", daemon=True)
+    thread.start()
+
+    def result() -> str:
+        thread.join()
+        if "error" in box:
+            raise box["error"]
+        return box["sha"]
+
+    return result
 
 
 def file_sha256(path: str | os.PathLike) -> str:

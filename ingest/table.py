@@ -20,6 +20,7 @@ from ingest.errors import IngestError
 _NUMBER = r"[+-]?(?:\d+(?:{d}\d*)?|{d}\d+)(?:[eE][+-]?\d+)?"
 NUMBER_DOT = re.compile(r"^" + _NUMBER.format(d=r"\.") + r"$")
 NUMBER_COMMA = re.compile(r"^" + _NUMBER.format(d=",") + r"$")
+NUMBER_PREFIX = re.compile(r"^[+-]?\d*(?:[.,]\d*)?(?:[eE][+-]?\d*)?$")  # what a cut-off number looks like
 NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$", re.IGNORECASE)
 DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
@@ -140,7 +141,6 @@ def read_table(
     first_line: int,
     layout: Layout,
     *,
-    column_names: list[str] | None = None,
     max_rows: int | None = None,
     row_bytes: float | None = None,
 ) -> Table:
@@ -304,6 +304,7 @@ def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str
     else:
         cut = len(fields) < layout.n_fields or (
             len(fields) == layout.n_fields and not is_number(fields[-1], layout.decimal)
+            and bool(NUMBER_PREFIX.match(fields[-1]))
         )
     cut = cut and prefix_ok and len(fields) <= layout.n_fields
     if not cut or start + cut_at <= data_offset:

@@ -194,3 +194,28 @@ def test_to_dataframe_is_time_indexed(tmp_path):
     frame = rec.to_dataframe()
     assert frame.index.name == "time (s)" and list(frame.columns) == ["X", "Y", "Z向"]
     np.testing.assert_allclose(frame.index.to_numpy(), [0.0, 0.001, 0.002, 0.003])
+
+
+def test_cut_off_number_is_dropped_but_garbage_in_the_last_row_is_refused(tmp_path):
+    rec = read_dhdas_txt(write_text(tmp_path / "a.txt", "Fs:1000Hz\n1.5;2.5\n3.5;4.5e\n"))
+    assert rec.n_samples == 1 and any("ends mid-row" in w for w in rec.warnings)
+    with pytest.raises(IngestError, match=r"line 3: field 2: expected a number, got '4.x'"):
+        read_dhdas_txt(write_text(tmp_path / "b.txt", "Fs:1000Hz\n1.5;2.5\n3.5;4.x\n"))
+
+
+def test_blank_lines_in_header_and_data_keep_line_numbers(tmp_path):
+    text = "采样频率：1000Hz\t\n\n测点描述：a\tb\t\n\nX [g]\tY [g]\t\n1.5\t2.5\t\n\n3.5\t4.5\t\n5.5\tx\t\n"
+    with pytest.raises(IngestError) as err:
+        read_dhdas_txt(write_text(tmp_path / "a.txt", text))
+    assert err.value.line == 9
+    rec = read_dhdas_txt(write_text(tmp_path / "b.txt", text.replace("5.5\tx\t\n", "5.5\t6.5\t\n")))
+    np.testing.assert_array_equal(rec.channel("Y").data, [2.5, 4.5, 6.5])
+    assert rec.channel("X").description == "a"
+
+
+def test_read_file_issues_ingest_warnings(tmp_path):
+    from ingest import IngestWarning
+
+    text = CHINESE.replace("Y [m/s²]", "Y [furlong/fortnight]")
+    with pytest.warns(IngestWarning, match="unknown unit"):
+        read_file(write_text(tmp_path / "a.txt", text))
