@@ -16,6 +16,7 @@ MAX_PLOT_POINTS = 4000  # per trace sent to the browser
 MAX_HEATMAP_CELLS = 250_000
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 OVERLAY_COLOURS = ("#404040", "#d62728", "#1f77b4", "#2ca02c", "#9467bd")
+TRACE_COLOURS = ("#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e", "#8c564b")  # X, Y, Z, then others
 
 
 def envelope(t, x, max_points: int = MAX_PLOT_POINTS) -> tuple[np.ndarray, np.ndarray]:
@@ -64,9 +65,10 @@ def time_figure(
 ) -> go.Figure:
     """Time traces (envelope-decimated), with the analysed window shaded."""
     fig = go.Figure()
-    for name, x in traces.items():
+    for k, (name, x) in enumerate(traces.items()):
         te, xe = envelope(t, x, max_points)
-        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, line=dict(width=1)))
+        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name,
+                                   line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)])))
     if window is not None:
         fig.add_vrect(x0=window[0], x1=window[1], fillcolor="orange", opacity=0.12, line_width=0)
     fig.update_layout(title=title, xaxis_title="time (s)", yaxis_title=f"acceleration ({unit})" if unit else "value",

@@ -24,23 +24,30 @@ def recordings_table(rows: list[dict]) -> pd.DataFrame:
     return table.set_index("name")
 
 
-def _apply_chart_selection(slider_key: str, duration: float) -> None:
-    """A box drawn on the time plot becomes the window (applied before the slider is drawn)."""
-    event = st.session_state.get(CHART_KEY)
+def window_from_selection(event, duration_s: float) -> tuple[float, float] | None:
+    """The time span of the last box drawn on the time plot (clipped to the record), else None."""
     try:
         boxes = event["selection"]["box"] if event else []
     except (KeyError, TypeError):
-        boxes = []
+        return None
     if not boxes:
-        return
+        return None
     x = boxes[-1].get("x") or []
     if len(x) != 2:
-        return
+        return None
     lo, hi = sorted(float(v) for v in x)
-    lo, hi = max(0.0, lo), min(duration, hi)
-    marker = (slider_key, round(lo, 6), round(hi, 6))
-    if hi > lo and st.session_state.get("_applied_selection") != marker:
-        st.session_state[slider_key] = (lo, hi)
+    lo, hi = max(0.0, lo), min(float(duration_s), hi)
+    return (lo, hi) if hi > lo else None
+
+
+def _apply_chart_selection(slider_key: str, duration: float) -> None:
+    """A box drawn on the time plot becomes the window (applied before the slider is drawn)."""
+    span = window_from_selection(st.session_state.get(CHART_KEY), duration)
+    if span is None:
+        return
+    marker = (slider_key, round(span[0], 6), round(span[1], 6))
+    if st.session_state.get("_applied_selection") != marker:
+        st.session_state[slider_key] = span
         st.session_state["_applied_selection"] = marker
 
 

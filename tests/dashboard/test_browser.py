@@ -30,6 +30,7 @@ RUNNING = '[data-testid="stStatusWidgetRunningIcon"]'
 STEP_TIMEOUT_MS = 60_000
 VIEWPORT = {"width": 1400, "height": 1000}
 MAX_SHOT_HEIGHT = 5000
+DURATION_S = 20.0  # length of the measured-like record
 
 pytestmark = [
     pytest.mark.browser,
@@ -59,7 +60,7 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    store = build_field_store(tmp_path_factory.mktemp("browser_store"))
+    store = build_field_store(tmp_path_factory.mktemp("browser_store"), duration_s=DURATION_S)
     port = _free_port()
     log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -127,6 +128,18 @@ def _set_number(page, label: str, value) -> None:
     _settle(page)
 
 
+def _drag_box(page, start: float, end: float) -> None:
+    """Drag a horizontal selection box on the first plot, from/to these fractions of its width."""
+    area = page.locator('[data-testid="stPlotlyChart"] .nsewdrag').first.bounding_box()
+    y = area["y"] + area["height"] / 2
+    page.mouse.move(area["x"] + start * area["width"], y)
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(area["x"] + (start + (end - start) * k / 10) * area["width"], y)
+    page.mouse.up()
+    _settle(page)
+
+
 def _click(page, label: str) -> None:
     page.get_by_role("button", name=label, exact=True).click()
     _settle(page)
@@ -142,9 +155,16 @@ def test_every_page_in_a_real_browser(server):
             page = browser.new_page(viewport=VIEWPORT)
             page.goto(server)
             page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
-            _check(page, "recordings")
+            page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
+            _settle(page)
             assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
             assert page.locator('[data-testid="stDataFrame"]').count() >= 3
+            assert page.get_by_text(f"Statistics of 0.000–{DURATION_S:.3f} s").count() == 1
+            _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
+            heading = page.get_by_text("Statistics of ")
+            lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))
+            assert 0.2 * DURATION_S < lo < 0.4 * DURATION_S and 0.4 * DURATION_S < hi < 0.6 * DURATION_S
+            _check(page, "recordings")
 
             _open(page, "Spectra")
             _check(page, "spectra")

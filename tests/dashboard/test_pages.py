@@ -61,6 +61,27 @@ def test_a_bad_store_path_shows_an_error(tmp_path):
     assert any("not a readable HDF5 store" in e.value for e in at.error)
 
 
+def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
+    from dashboard_helpers import write_export
+
+    good = tmp_path / "run_a.txt"
+    write_export(good, duration_s=3.0)
+    at = AppTest.from_file(APP, default_timeout=TIMEOUT_S)
+    at.run()
+    assert any("No store open" in i.value for i in at.info)
+    at.sidebar.file_uploader[0].set_value([("run_a.txt", good.read_bytes(), "text/plain"),
+                                           ("broken.txt", b"Fs: lots\nnot numbers at all\n", "text/plain")])
+    at.run()
+    at.sidebar.button(key="ingest_uploads").click().run()
+    no_exception(at)
+    store = at.sidebar.text_input(key="store_path").value
+    assert store.endswith("uploads.h5")  # no store was open: a temporary one was made and opened
+    assert any("stored as 'run_a'" in s.value for s in at.sidebar.success)
+    assert any("broken.txt" in e.value for e in at.sidebar.error)
+    assert at.dataframe[0].value.index.tolist() == ["run_a"]
+    assert at.dataframe[0].value.loc["run_a", "samples"] == 600
+
+
 # ---------------------------------------------------------------------------------- Recordings
 def test_recordings_statistics_follow_the_window(small_store):
     at = page_app("recordings", small_store)
@@ -318,3 +339,36 @@ def test_report_page_bad_dof_is_an_error(small_store):
     at.button(key="report_build").click().run()
     no_exception(at)
     assert any("frame:nonsense" in e.value for e in at.error)
+
+
+def test_a_box_drawn_on_the_plot_is_the_window():
+    from dashboard.views.recordings import window_from_selection
+
+    event = {"selection": {"box": [{"x": [12.5, 3.25], "y": [0, 1]}], "points": []}}
+    assert window_from_selection(event, 20.0) == (3.25, 12.5)
+    assert window_from_selection({"selection": {"box": [{"x": [-5, 50]}]}}, 20.0) == (0.0, 20.0)
+    assert window_from_selection({"selection": {"box": []}}, 20.0) is None
+    assert window_from_selection(None, 20.0) is None
+    assert window_from_selection({"selection": {"box": [{"x": [30, 40]}]}}, 20.0) is None
+
+
+def test_a_million_sample_record_is_drawn_as_an_envelope(tmp_path):
+    import ingest
+    from ingest.recording import Channel, Recording
+
+    n = 1_000_000
+    rng = np.random.default_rng(5)
+    z = rng.standard_normal(n)
+    z[654_321] = 25.0  # a shock that the plot must still show
+    rec = Recording(fs=1000.0, start_time=None, raw_header="", source_path="long.csv", sha256="0" * 64,
+                    source_format="csv", channels=(Channel(name="Z", unit="m/s²", axis="Z", description="", data=z),))
+    store = tmp_path / "long.h5"
+    ingest.Store(store).write_recording(rec, name="long")
+    at = page_app("recordings", str(store))
+    at.run()
+    no_exception(at)
+    trace = figure_json(at)["data"][0]
+    y = values(trace["y"])
+    assert y.size <= 4000 and y.max() == 25.0
+    stats = at.dataframe[-1].value
+    assert stats.loc["Z", "n"] == n and stats.loc["Z", "max"] == 25.0
