@@ -194,10 +194,16 @@ WRITER = """
     import hashlib, sys
     import numpy as np
     from ingest import Channel, Recording, Store
+    from ingest import store as store_module
+    real = store_module._write_recording_group
+    def announced(*args):  # say when the data starts going into the temporary copy
+        print("writing", flush=True)
+        real(*args)
+    store_module._write_recording_group = announced
     store = Store(sys.argv[1])
     rng = np.random.default_rng(0)
     for k in range(1000):
-        data = [rng.normal(size=400_000) for _ in range(3)]
+        data = [rng.normal(size=200_000) for _ in range(3)]
         rec = Recording(fs=1000.0, start_time=None, source_format="dhdas-txt", raw_header="",
             channels=tuple(Channel(name=a, unit="g", axis=a, description="", data=d) for a, d in zip("XYZ", data)),
             source_path=f"r{k:03d}.txt", sha256=hashlib.sha256(str(k).encode()).hexdigest())
@@ -214,15 +220,18 @@ def test_kill_9_mid_ingest_leaves_exactly_the_committed_recordings(tmp_path, del
     code = WRITER.replace("sys.argv[1]", repr(str(path)))
     child = _python(code)
     done: list[int] = []
+    in_flight = -1
     try:
         while True:
             line = child.stdout.readline().split()
             assert line, child.stderr.read()
             if line[0] == "done":
                 done.append(int(line[1]))
-            if line[0] == "begin" and int(line[1]) == 3:
+            if line[0] == "begin":
+                in_flight = int(line[1])
+            if line[0] == "writing" and in_flight == 2:
                 time.sleep(delay_s)
-                child.kill()  # SIGKILL: no cleanup, no atexit, no flush
+                child.kill()  # SIGKILL inside the transaction: no cleanup, no atexit, no flush
                 break
     finally:
         child.wait()
@@ -235,6 +244,8 @@ def test_kill_9_mid_ingest_leaves_exactly_the_committed_recordings(tmp_path, del
     for name in names:  # every recording held is complete and exact
         rec = store.read_recording(name)
         for ch in rec.channels:
-            np.testing.assert_array_equal(ch.data, rng.normal(size=400_000))
+            np.testing.assert_array_equal(ch.data, rng.normal(size=200_000))
+    if done == [0, 1]:  # killed before os.replace: the dead writer's temp copy is still there
+        assert glob.glob(str(tmp_path / ".c.h5.tmp-*"))
     store.write_recording(make_recording())  # the next writer removes the dead writer's temp file
     assert not glob.glob(str(tmp_path / ".c.h5.tmp-*"))
