@@ -337,8 +337,9 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
     for s in model.sources:
         for term in s.terms:
             f = term.frequency_hz
-            rows.append([s.name, s.body, fmt(term.amplitude), fmt(f), fmt(1 / f) if f > 0 else "inf",
-                         fmt(term.phase_rad), "yes" if f * duration > 1 else "no"])  # fmt: skip
+            # Model-file values are printed as written (inputs, not results); the period is computed.
+            rows.append([s.name, s.body, f"{term.amplitude:g}", f"{f:g}", fmt(1 / f) if f > 0 else "inf",
+                         f"{term.phase_rad:g}", "yes" if f * duration > 1 else "no"])  # fmt: skip
     header = ["source", "body", f"amplitude ({model.sources[0].unit or 'N'})", "frequency (Hz)", "period (s)",
               "phase (rad)", "resolvable"]  # fmt: skip
     doc.add(spacer(3), KeepTogether([

@@ -1,21 +1,28 @@
-"""A small campaign for the report tests: a store with one X/Y/Z recording, a simulation and a BO run.
+"""Campaigns for the report tests.
 
-The Z channel is the paper model's frame response at the sensor point plus white noise (what the
-sample campaign does at full size); the simulation is another road realisation of the same model.
+``make_campaign``: run 1 of the checked-in sample field day (``sample_data/campaign``, a DHDAS TXT
+export) ingested into a store, an independent road simulation of the paper model at its rate and
+length, and a short BO run. ``make_recording``: a synthetic X/Y/Z record (model frame response at
+the sensor point plus noise) for variants the sample does not have.
 """
 
 from __future__ import annotations
 
+import warnings
 from datetime import datetime
+from pathlib import Path
 
 import numpy as np
 
-from ingest import Recording, Store
+from ingest import Recording, Store, read_file
 from ingest.recording import Channel
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.optimize import optimize, save_optimization
 from toolkit.simulate import save_simulation, simulate
 
+SAMPLE_RUN = Path(__file__).resolve().parents[2] / "sample_data" / "campaign" / "2025-09-14_field3_run01_frontframe.txt"
+SAMPLE_FS = 1000.0
+SAMPLE_DURATION_S = 30.0
 FS = 500.0
 DURATION_S = 20.0
 START = datetime(2025, 9, 14, 10, 20, 30)
@@ -49,12 +56,16 @@ def make_recording(seed: int = 1, *, fs: float = FS, duration_s: float = DURATIO
 
 
 def make_campaign(folder) -> dict:
-    """Write store.h5 (recording run01), sim.h5 (run road_D) and bo.h5 (run bo_pulse) into ``folder``."""
+    """Write store.h5 (sample run 1 as ``run01``), sim.h5 (run road_D) and bo.h5 (run bo_pulse) into ``folder``."""
     store = folder / "store.h5"
-    Store(store).write_recording(make_recording(), "run01")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the sample export is clean
+        rec = read_file(SAMPLE_RUN)
+    assert (rec.fs, rec.duration_s) == (SAMPLE_FS, SAMPLE_DURATION_S)
+    Store(store).write_recording(rec, "run01")
     model = paper_model()
     sim = folder / "sim.h5"
-    save_simulation(simulate(model, duration_s=DURATION_S, fs=FS, seed=2), sim, "road_D")
+    save_simulation(simulate(model, duration_s=SAMPLE_DURATION_S, fs=SAMPLE_FS, seed=11), sim, "road_D")
     bo = folder / "bo.h5"
     save_optimization(optimize(model, n_calls=6, n_initial_points=3, seed=0), bo, "bo_pulse")
     return {"store": store, "sim": sim, "bo": bo}

@@ -13,14 +13,23 @@ import subprocess
 import numpy as np
 import pytest
 from pypdf import PdfReader
-from report_fixtures import DURATION_S, FS, SENSOR, make_campaign, other_model, paper_model
+from report_fixtures import (
+    DURATION_S,
+    FS,
+    SAMPLE_DURATION_S,
+    SAMPLE_FS,
+    SENSOR,
+    make_campaign,
+    other_model,
+    paper_model,
+)
 
 from harvib.cli.main import main
 from harvib.errors import HarvibError
 from ingest import Recording, Store
 from ingest.recording import Channel
 from reports import ReportError, build_report
-from reports.pdf import write_atomically
+from reports.pdf import FONT_CJK, write_atomically
 from reports.sections import STAT_ROWS, fmt
 from toolkit.compare import compare_signals
 from toolkit.model import PAPER_MODEL_PATH
@@ -86,7 +95,7 @@ def test_title_block_names_everything_needed_to_reproduce(campaign):
     rec = Store(campaign["store"], create=False).read_recording("run01")
     model = paper_model()
     for needle in (
-        "run01", "2025-09-14 10:20:30", rec.source_path, rec.sha256, "0.1.0", model.name,
+        "run01", "2025-09-14 09:12:05", rec.source_path, rec.sha256, "0.1.0", model.name,
         hashlib.sha256(model.text.encode()).hexdigest(), "road_D", "harvib report",
     ):  # fmt: skip
         assert needle in first.replace("\n", " "), needle
@@ -197,7 +206,7 @@ def test_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path):
 
     sim = load_simulation(campaign["sim"])
     z = Store(campaign["store"], create=False).read_recording("run01").channel("Z").data
-    expected = compare_signals(z, FS, sim.point_acceleration("frame", 3.5, 0.0), FS).rms_error_percent
+    expected = compare_signals(z, SAMPLE_FS, sim.point_acceleration("frame", 3.5, 0.0), SAMPLE_FS).rms_error_percent
     assert expected != pytest.approx(campaign["summary"].rms_error_percent)  # the point is not x1
     out = tmp_path / "point.pdf"
     s = build_report(campaign["store"], "run01", sim_path=campaign["sim"], dof="frame:3.5:0", out_path=out,
@@ -235,7 +244,7 @@ def test_missing_recording_and_store(campaign, tmp_path):
 
 def test_simulation_of_another_model(campaign, tmp_path):
     sim = tmp_path / "other_sim.h5"
-    save_simulation(simulate(other_model(), duration_s=DURATION_S, fs=FS, seed=2), sim, "other")
+    save_simulation(simulate(other_model(), duration_s=SAMPLE_DURATION_S, fs=SAMPLE_FS, seed=2), sim, "other")
     out = tmp_path / "r.pdf"
     _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=sim, out_path=out,
                                                           model_path=PAPER_MODEL_PATH),
@@ -251,13 +260,13 @@ def test_simulation_of_another_model(campaign, tmp_path):
 def test_simulation_rate_or_length_mismatch(campaign, tmp_path):
     out = tmp_path / "r.pdf"
     sim = tmp_path / "fast.h5"
-    save_simulation(simulate(paper_model(), duration_s=DURATION_S, fs=2 * FS, seed=2), sim, "fast")
+    save_simulation(simulate(paper_model(), duration_s=SAMPLE_DURATION_S, fs=2 * SAMPLE_FS, seed=2), sim, "fast")
     _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=sim, out_path=out),
-                      f"sampled at {2 * FS:g} Hz .* simulate with --fs {FS:g}")  # fmt: skip
+                      f"sampled at {2 * SAMPLE_FS:g} Hz .* simulate with --fs {SAMPLE_FS:g}")  # fmt: skip
     short = tmp_path / "short.h5"
-    save_simulation(simulate(paper_model(), duration_s=DURATION_S / 2, fs=FS, seed=2), short, "short")
+    save_simulation(simulate(paper_model(), duration_s=SAMPLE_DURATION_S / 2, fs=SAMPLE_FS, seed=2), short, "short")
     _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=short, out_path=out),
-                      f"simulate with --duration {DURATION_S:g}")  # fmt: skip
+                      f"simulate with --duration {SAMPLE_DURATION_S:g}")  # fmt: skip
 
 
 def test_bad_dof_and_options(campaign, tmp_path):
@@ -310,7 +319,7 @@ def test_cli_json_and_exit_codes(campaign, tmp_path, capsys):
     payload = json.loads(capsys.readouterr().out)
     assert payload["verdict"] == "pass" and payload["pages"] == len(PdfReader(out).pages)
     assert payload["measured"]["Z"]["rms"] == pytest.approx(
-        time_stats(Store(campaign["store"], create=False).read_recording("run01").channel("Z").data, FS).rms
+        time_stats(Store(campaign["store"], create=False).read_recording("run01").channel("Z").data, SAMPLE_FS).rms
     )
     rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
     assert rc == 2
@@ -320,7 +329,8 @@ def test_cli_json_and_exit_codes(campaign, tmp_path, capsys):
 
 
 def test_pdf_is_typeset_with_embedded_fonts(campaign):
-    """Every font is embedded (prints the same anywhere); reportlab text uses DejaVu like the figures."""
+    """Every font is embedded (prints the same anywhere) except Adobe's standard CJK font for DHDAS's Chinese
+    labels (readers supply it); reportlab text uses DejaVu like the figures."""
     reader = PdfReader(campaign["out"])
     names = set()
     for page in reader.pages:
@@ -328,10 +338,13 @@ def test_pdf_is_typeset_with_embedded_fonts(campaign):
         for ref in fonts.values():
             font = ref.get_object()
             names.add(str(font.get("/BaseFont")))
+            if str(font.get("/BaseFont")).startswith(f"/{FONT_CJK}"):
+                continue
             desc = font.get("/FontDescriptor") or font["/DescendantFonts"][0].get_object().get("/FontDescriptor")
             desc = desc.get_object()
             assert any(k in desc for k in ("/FontFile", "/FontFile2", "/FontFile3")), font.get("/BaseFont")
     assert any("DejaVuSans" in n for n in names)
+    assert any(FONT_CJK in n for n in names)  # the sample's Chinese channel descriptions
 
 
 def test_envelope_keeps_every_peak_and_order():
