@@ -16,6 +16,8 @@ from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 TITLE = "Model vs measurement"
 ROAD_CLASSES = list("ABCDEFGH")
 SIM_KEY = "model_simulation"
+DOF_KEY = "_model_dof"  # the simulated quantity, as reports.build_report's dof ("x1" or "frame:3.5:0")
+TOLERANCE_KEY = "_model_tolerance"
 
 
 def optional_module(name: str):
@@ -117,6 +119,9 @@ def render() -> None:
     lateral = d4.number_input("Sensor lateral offset (m)", value=0.0, key="model_lat",
                               disabled=target != "frame point")
     tolerance = st.slider("Tolerance (%) for agreement", 1.0, 50.0, 5.0, 1.0, key="model_tolerance")
+    # Remembered for the Report page (widget values are dropped when the page changes).
+    st.session_state[DOF_KEY] = target if target != "frame point" else f"frame:{longitudinal:g}:{lateral:g}"
+    st.session_state[TOLERANCE_KEY] = float(tolerance)
 
     if exc is not None and st.button("Simulate", type="primary", key="model_run"):
         from toolkit.simulate import simulate
@@ -144,6 +149,9 @@ def render() -> None:
         return
     ch = rec.channel(channel)
     t0, t1 = state.selected_window(store, name, rec.duration_s)
+    if not st.checkbox(f"Measured: only the window chosen on the Recordings page ({t0:.2f}–{t1:.2f} s)", value=True,
+                       key="model_use_window"):
+        t0, t1 = 0.0, rec.duration_s
     meas = ch.data[int(round(t0 * rec.fs)):int(round(t1 * rec.fs))]
     _comparison(meas, rec.fs, sim, result, f"{name}:{channel}", label, ch.unit, tolerance)
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import streamlit as st
 
 from dashboard import state
-from dashboard.views.model import SIM_KEY, optional_module
+from dashboard.views.model import DOF_KEY, SIM_KEY, TOLERANCE_KEY, optional_module
 from dashboard.views.optimisation import RESULT_KEY as OPT_KEY
 
 TITLE = "Report"
@@ -60,12 +60,9 @@ def render() -> None:
     with c2:
         opt_choice = _run_choice("Optimisation run", store, "optimizations", CURRENT_OPT, opt_current, "report_opt")
     d1, d2 = st.columns(2)
-    default_dof = st.session_state.get("model_target", "x1")
-    if default_dof == "frame point":
-        default_dof = f"frame:{st.session_state.get('model_long', 0.0):g}:{st.session_state.get('model_lat', 0.0):g}"
-    dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M)", value=default_dof,
-                        key="report_dof")
-    tolerance = d2.number_input("Tolerance (%)", min_value=0.1, value=float(st.session_state.get("model_tolerance", 5.0)),
+    dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M)",
+                        value=st.session_state.get(DOF_KEY, "x1"), key="report_dof")
+    tolerance = d2.number_input("Tolerance (%)", min_value=0.1, value=float(st.session_state.get(TOLERANCE_KEY, 5.0)),
                                 key="report_tolerance")
     if st.button("Build PDF report", type="primary", key="report_build"):
         bar = st.progress(0.0, text="Collecting the inputs…")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
+from pathlib import Path
 
 import numpy as np
 
@@ -67,3 +68,21 @@ def build_field_store(d, *, fs: float = 200.0, duration_s: float = 30.0, seed: i
     store = d / "campaign.h5"
     ingest.Store(store).write_recording(ingest.read_file(export))
     return str(store)
+
+
+SAMPLE_CAMPAIGN = Path(__file__).resolve().parents[2] / "sample_data" / "campaign"
+SAMPLE_RUNS = ("2025-09-14_field3_run01_frontframe.txt", "2025-09-14_field3_run02_frontframe.txt")
+SAMPLE_SENSOR = (3.5, 0.0)  # the sample campaign's frame sensor (longitudinal, lateral) in m
+
+
+def build_sample_store(d) -> str | None:
+    """Runs 01 and 02 of the checked-in sample field day ingested into a store in ``d`` (None if absent)."""
+    import ingest
+
+    paths = [SAMPLE_CAMPAIGN / name for name in SAMPLE_RUNS]
+    if not all(p.exists() for p in paths):
+        return None
+    store = ingest.Store(d / "campaign.h5")
+    for p in paths:
+        store.write_recording(ingest.read_file(p))
+    return store.path

@@ -18,7 +18,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from dashboard_helpers import build_field_store
+from dashboard_helpers import SAMPLE_SENSOR, build_field_store, build_sample_store
 
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,7 +30,6 @@ RUNNING = '[data-testid="stStatusWidgetRunningIcon"]'
 STEP_TIMEOUT_MS = 60_000
 VIEWPORT = {"width": 1400, "height": 1000}
 MAX_SHOT_HEIGHT = 5000
-DURATION_S = 20.0  # length of the measured-like record
 
 pytestmark = [
     pytest.mark.browser,
@@ -60,7 +59,12 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    store = build_field_store(tmp_path_factory.mktemp("browser_store"), duration_s=DURATION_S)
+    import ingest
+
+    d = tmp_path_factory.mktemp("browser_store")
+    # The checked-in sample field day (runs 01 and 02); a generated record if it is not there.
+    store = build_sample_store(d) or build_field_store(d, duration_s=20.0)
+    first = ingest.Store(store, create=False).list_recordings()[0]
     port = _free_port()
     log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -72,7 +76,7 @@ def server(tmp_path_factory):
     url = f"http://127.0.0.1:{port}"
     try:
         _wait_healthy(url, proc)
-        yield url
+        yield url, first.n / first.fs
     finally:
         proc.terminate()
         try:
@@ -149,28 +153,33 @@ def _click(page, label: str) -> None:
 def test_every_page_in_a_real_browser(server):
     from playwright.sync_api import sync_playwright
 
+    url, duration = server
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport=VIEWPORT)
-            page.goto(server)
+            page.goto(url)
             page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
             page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
             _settle(page)
             assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
             assert page.locator('[data-testid="stDataFrame"]').count() >= 3
-            assert page.get_by_text(f"Statistics of 0.000–{DURATION_S:.3f} s").count() == 1
+            assert page.get_by_text(f"Statistics of 0.000–{duration:.3f} s").count() == 1
             _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
             heading = page.get_by_text("Statistics of ")
             lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))
-            assert 0.2 * DURATION_S < lo < 0.4 * DURATION_S and 0.4 * DURATION_S < hi < 0.6 * DURATION_S
+            assert 0.2 * duration < lo < 0.4 * duration and 0.4 * duration < hi < 0.6 * duration
             _check(page, "recordings")
 
             _open(page, "Spectra")
             _check(page, "spectra")
 
             _open(page, "Model vs measurement")
+            _set_number(page, "Sensor longitudinal offset (m)", SAMPLE_SENSOR[0])
             _click(page, "Simulate")
+            page.get_by_text("Measured: only the window chosen on the Recordings page").click()  # compare all of it
+            _settle(page)
+            assert page.get_by_text(f"over {duration:.2f} s;").count() == 1
             _check(page, "model")
             assert page.get_by_text("Table 6: measured vs simulated").count() == 1
 
