@@ -55,7 +55,7 @@ def _comparison(inp, psd_resolution_hz: float) -> dict:
     from toolkit.compare import compare_signals
 
     cmp = compare_signals(
-        inp.channel.data, inp.recording.fs, inp.simulated.data, inp.simulation.fs,
+        inp.measured_si, inp.recording.fs, inp.simulated.data, inp.simulation.fs,
         label_measured=f"measured {inp.channel.name}", label_simulated=f"simulated {inp.simulated.label}",
         simulated_source=inp.simulated.description,
     )  # fmt: skip
@@ -134,13 +134,12 @@ def build_report(
                                     sim_name=sim_name, bo_name=bo_name, model_path=model_path)  # fmt: skip
     sections.title_section(doc, inp, st, summary=summary_head, command=command,
                            generated_at=generated_at or sections.now_utc())  # fmt: skip
-    meas = sections.measurement_section(doc, inp, st, stats, number=number["measurement"],
-                                        psd_resolution_hz=psd_resolution_hz,
-                                        spectrogram_resolution_hz=spectrogram_resolution_hz)  # fmt: skip
+    sections.measurement_section(doc, inp, st, stats, number=number["measurement"],
+                                 psd_resolution_hz=psd_resolution_hz,
+                                 spectrogram_resolution_hz=spectrogram_resolution_hz)  # fmt: skip
     if comparison is not None:
         sections.validation_section(doc, inp, st, comparison, number=number["validation"],
-                                    tolerance_percent=tolerance_percent, measured_psd=meas["measured_psd"],
-                                    psd_resolution_hz=psd_resolution_hz)  # fmt: skip
+                                    tolerance_percent=tolerance_percent, psd_resolution_hz=psd_resolution_hz)  # fmt: skip
     sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
     if opt_numbers is not None:
         sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])

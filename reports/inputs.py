@@ -22,6 +22,14 @@ from ingest.recording import Channel
 from reports.pdf import ReportError
 
 MEASUREMENT_AXES = ("X", "Y", "Z")
+SI_ACCELERATION = "m/s²"
+STANDARD_GRAVITY = 9.80665  # m/s² per g (ISO 80000-3)
+# Factor to m/s² of the acceleration units an export may carry (spellings as ingest.checks accepts them).
+ACCELERATION_TO_SI = {
+    "m/s²": 1.0, "m/s^2": 1.0, "m/s2": 1.0, "m/s**2": 1.0,
+    "mm/s²": 1e-3, "mm/s^2": 1e-3, "mm/s2": 1e-3,
+    "g": STANDARD_GRAVITY, "gn": STANDARD_GRAVITY, "mg": 1e-3 * STANDARD_GRAVITY,
+}  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,6 +57,8 @@ class ReportInputs:
     bo_path: str | None = None
     bo_name: str | None = None
     expected_model: object | None = None  # toolkit.model.Model the report is about
+    measured_si: np.ndarray | None = None  # the channel in m/s², what the model is compared with
+    unit_note: str = ""
 
 
 def text_sha256(text: str) -> str:
@@ -94,6 +104,22 @@ def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
         description=f"vertical acceleration of {body} at {lon:g} m longitudinal, {lat:g} m lateral",
         data=np.asarray(data),
     )
+
+
+def measured_in_si(ch: Channel, store_path: str, recording: str) -> tuple[np.ndarray, str]:
+    """The channel in m/s² (the model's unit) and a note saying what was converted or assumed."""
+    key = ch.unit.strip().lower().replace(" ", "")
+    if not key:
+        return np.asarray(ch.data), f"Channel {ch.name} carries no unit; it is taken to be in m/s²."
+    factor = {k.lower(): v for k, v in ACCELERATION_TO_SI.items()}.get(key)
+    if factor is None:
+        raise ReportError(
+            f"{store_path}: recording {recording!r} channel {ch.name!r} is in {ch.unit!r}, not an acceleration; "
+            f"the model is compared in m/s² (accepted: {', '.join(ACCELERATION_TO_SI)})"
+        )
+    if factor == 1.0:
+        return np.asarray(ch.data), ""
+    return np.asarray(ch.data) * factor, f"Channel {ch.name} is in {ch.unit}; compared in m/s² (× {factor:g})."
 
 
 def _check_same_model(what: str, name: str, sha: str, expected_name: str, expected_sha: str, against: str) -> None:
@@ -148,7 +174,8 @@ def load_inputs(
         expected = load_model(model_path)
         expected_sha = text_sha256(expected.text)
 
-    sim = simulated = None
+    sim = simulated = measured_si = None
+    unit_note = ""
     if sim_path is not None:
         from toolkit.simulate import load_simulation
 
@@ -164,6 +191,7 @@ def load_inputs(
                 f"--sim {sim_path} run {sim.name!r} is sampled at {sim.fs:g} Hz but recording {recording!r} at "
                 f"{rec.fs:g} Hz; simulate with --fs {rec.fs:g}"
             )
+        measured_si, unit_note = measured_in_si(ch, store_path, recording)
         simulated = _simulated_signal(sim, dof, sim_path)
         if simulated.data.size != rec.n_samples:
             raise ReportError(
@@ -205,6 +233,8 @@ def load_inputs(
         bo_path=bo_path,
         bo_name=bo_name,
         expected_model=expected,
+        measured_si=measured_si,
+        unit_note=unit_note,
     )
 
 

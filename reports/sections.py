@@ -15,7 +15,7 @@ from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 
 import harvib
 from reports import figures
-from reports.inputs import ReportInputs, text_sha256
+from reports.inputs import SI_ACCELERATION, ReportInputs, text_sha256
 from reports.pdf import TEXT_WIDTH, ReportDocument, markup, spacer, table
 from toolkit.signals import time_stats
 from toolkit.spectra import amplitude_spectrum, spectrogram, welch_psd
@@ -151,7 +151,7 @@ def key_numbers(inp: ReportInputs, stats: Mapping, comparison: Mapping | None, o
     if comparison is not None:
         cmp = comparison["comparison"]
         rows += [
-            (f"RMS of simulated {inp.simulated.label}", u, fmt(cmp.simulated.rms)),
+            (f"RMS of simulated {inp.simulated.label}", SI_ACCELERATION, fmt(cmp.simulated.rms)),
             ("RMS error (of measured)", "%", fmt(comparison["rms_error_percent"])),
             ("tolerance", "%", f"{tolerance_percent:g}"),
         ]
@@ -187,7 +187,7 @@ def stats_table_rows(stats: Mapping[str, Mapping]) -> list[list[str]]:
 
 
 def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mapping[str, Mapping],
-                        *, number: int, psd_resolution_hz: float, spectrogram_resolution_hz: float) -> dict:  # fmt: skip
+                        *, number: int, psd_resolution_hz: float, spectrogram_resolution_hz: float) -> None:  # fmt: skip
     rec, ch = inp.recording, inp.channel
     doc.add(PageBreak(), _p(f"{number}. Measurement", st, "h1"))
     doc.add(_p(
@@ -222,7 +222,6 @@ def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mappi
     doc.add_figure("spectrogram", figures.spectrogram_figure(spec, ch.name, ch.unit, f"Spectrogram of {ch.name}"),
                    f"Spectrogram of {markup(ch.name)} ({spec.attrs['resolution_hz']:.3g} Hz bins, "
                    f"{spec.shape[1]} segments).", st)  # fmt: skip
-    return {"psd_resolution_hz": psd.attrs["resolution_hz"], "psd_dof": psd.attrs["dof"], "measured_psd": psd}
 
 
 # ---------------------------------------------------------------------------------------- validation
@@ -234,17 +233,18 @@ BAND_COLUMNS = (("lower_hz", "from (Hz)"), ("upper_hz", "to (Hz)"), ("measured_r
 
 
 def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: Mapping, *,
-                       number: int, tolerance_percent: float, measured_psd: pd.DataFrame, psd_resolution_hz: float) -> None:  # fmt: skip
+                       number: int, tolerance_percent: float, psd_resolution_hz: float) -> None:  # fmt: skip
     ch, sim = inp.channel, inp.simulated
     cmp = comparison["comparison"]
-    unit = ch.unit or "-"
+    unit = SI_ACCELERATION
     doc.add(PageBreak(), _p(f"{number}. Model validation", st, "h1"))
     doc.add(_p(
         f"Measured {markup(ch.name)} against the simulated {markup(sim.description)} (run "
         f"{markup(inp.simulation.name)}), {cmp.measured.n} samples at {cmp.fs:g} Hz (toolkit.compare). "
         "Difference = |measured − simulated| as in the paper's Table 6. RMS error = |RMS(sim) − "
         "RMS(meas)| / RMS(meas) × 100 %; the paper divides by the simulated RMS instead "
-        "(0.08/3.30 = 2.42 %), given here as the second figure.", st))
+        "(0.08/3.30 = 2.42 %), given here as the second figure." + (f" {markup(inp.unit_note)}" if inp.unit_note else ""),
+        st))  # fmt: skip
     t6 = comparison["table"]
     rows = [[TABLE6_LABELS.get(label, label), fmt(r["measured"]), fmt(r["simulated"]), fmt(r["difference"])]
             for label, r in t6.iterrows()]  # fmt: skip
@@ -265,17 +265,18 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
     doc.add_figure(
         "overlay",
         figures.overlay_figure(aligned.index.to_numpy(), aligned.iloc[:, 0].to_numpy(), aligned.iloc[:, 1].to_numpy(),
-                               unit=ch.unit, labels=(cmp.label_measured, cmp.label_simulated),
+                               unit=unit, labels=(cmp.label_measured, cmp.label_simulated),
                                title="Measured and simulated signals"),
         "Measured (solid) and simulated (dashed) signals, paper Figure 8 style.", st)  # fmt: skip
     doc.add(CondPageBreak(90 * mm))
     bars = t6.rename(index=TABLE6_LABELS)
-    doc.add_figure("bars", figures.parameter_bars_figure(bars, unit=ch.unit, title="Time-domain parameters"),
+    doc.add_figure("bars", figures.parameter_bars_figure(bars, unit=unit, title="Time-domain parameters"),
                    "Measured (hatched) and simulated (grey) time-domain parameters, paper Figure 9 style.", st)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sim_psd = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=ch.unit)
-    doc.add_figure("psd_overlay", figures.psd_overlay_figure(measured_psd, sim_psd, unit=ch.unit, title="PSD overlay"),
+        meas_psd = welch_psd(cmp.measured_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=unit)
+        sim_psd = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=unit)
+    doc.add_figure("psd_overlay", figures.psd_overlay_figure(meas_psd, sim_psd, unit=unit, title="PSD overlay"),
                    "Welch PSDs of the measured (solid) and simulated (dashed) signals with confidence bands.", st)
     bands = comparison.get("bands")
     if bands is not None and len(bands):

@@ -384,3 +384,27 @@ def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
     with pytest.raises(ReportError, match="no channel 'Z'"):
         build_report(store, "plain", out_path=tmp_path / "z.pdf")
     assert not (tmp_path / "z.pdf").exists()
+
+
+def test_channel_in_g_is_compared_in_si_and_a_velocity_is_refused(tmp_path):
+    sim = simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=7)
+    z_si = sim.point_acceleration(*SENSOR) + np.random.default_rng(8).normal(0.0, 0.2, sim.t.size)
+
+    def rec(name, unit, data):
+        return Recording(fs=FS, start_time=None, channels=[Channel(name="Z", unit=unit, axis="Z", description="",
+                                                                   data=data)],  # fmt: skip
+                         raw_header="", source_path=f"{name}.csv", sha256=name[0] * 64, source_format="csv")
+
+    store = tmp_path / "units.h5"
+    Store(store).write_recording(rec("in_g", "g", z_si / 9.80665), "in_g")
+    Store(store).write_recording(rec("velocity", "m/s", z_si), "velocity")
+    simfile = tmp_path / "sim.h5"
+    save_simulation(simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=9), simfile, "road")
+    out = tmp_path / "g.pdf"
+    s = build_report(store, "in_g", sim_path=simfile, dof="frame:3.5:0", out_path=out)
+    other = simulate(paper_model(), duration_s=DURATION_S, fs=FS, seed=9).point_acceleration(*SENSOR)
+    assert s.rms_error_percent == pytest.approx(compare_signals(z_si, FS, other, FS).rms_error_percent, rel=1e-9)
+    assert "compared in m/s² (× 9.80665)" in " ".join(_pages_text(out)).replace("\n", " ")
+    bad = tmp_path / "v.pdf"
+    _expect_no_report(tmp_path, bad, lambda: build_report(store, "velocity", sim_path=simfile, out_path=bad),
+                      "is in 'm/s', not an acceleration")  # fmt: skip
