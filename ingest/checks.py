@@ -104,16 +104,20 @@ def length_warnings(n: int, fs: float, duration_s: float | None = None, tol_samp
     return out
 
 
-def time_column_warnings(t: np.ndarray, fs: float, decimals: int | None, first_line: int) -> tuple[list[str], int | None]:
+def time_column_warnings(
+    t: np.ndarray, fs: float, decimals: int | None, first_line: int, *, truncated: bool = False
+) -> tuple[list[str], int | None]:
     """Compare a printed time column with t0 + i/fs; returns (warnings, line of a backward step or None).
 
-    The time column is rounded (3-4 decimals at 1 kHz), so it is only checked within its rounding.
-    Works in blocks so a long record needs no full-length temporaries.
+    The time column is rounded (3-4 decimals at 1 kHz), so it is only checked within its rounding:
+    half a unit of the last digit, or a whole unit for stamps that .NET's ``fff`` truncates
+    (``truncated``). Works in blocks so a long record needs no full-length temporaries.
     """
     if t.size < 2:
         return [], None
-    step_tol = 0.5 * 10.0 ** -(decimals or 9) + 1e-12
-    tol = (0.5 * 10.0 ** -decimals if decimals is not None else 0.0) + 1e-9 * max(1.0, abs(float(t[-1])))
+    unit = 10.0 ** -(decimals if decimals is not None else 9)
+    step_tol = (1.0 if truncated else 0.5) * unit + 1e-12
+    tol = (1.0 if truncated else 0.5) * unit + 1e-9 * max(1.0, abs(float(t[-1])))
     worst_dev, worst_at = 0.0, 0
     block = 1 << 20
     for lo in range(0, t.size, block):

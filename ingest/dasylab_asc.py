@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from datetime import datetime
 
+import numpy as np
+
 from ingest.checks import (
     guess_axis,
     length_warnings,
@@ -25,7 +27,10 @@ def _start(text: str) -> datetime | None:
     m = re.match(r"^\s*(\d{4})/(\d{1,2})/(\d{1,2}),?\s+(\d{1,2}):(\d{2}):(\d{2})", text)
     if not m:
         return None
-    return datetime(*(int(g) for g in m.groups()))
+    try:
+        return datetime(*(int(g) for g in m.groups()))
+    except ValueError:  # a date like 2025/2/30
+        return None
 
 
 def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] | None = None) -> Recording:
@@ -97,9 +102,11 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
     if table.time is not None:
         t = table.time
         if kind == "clock":
-            t = t - t[0]
-            t[t < -43200] += 86400.0  # a record running past midnight
-        tw, back = time_column_warnings(t, rate, table.time_decimals, first_line)
+            wraps = np.flatnonzero(np.diff(t) < -43200.0)
+            if wraps.size:  # a record running past midnight
+                t = t.copy()
+                t[wraps[0] + 1 :] += 86400.0
+        tw, back = time_column_warnings(t, rate, table.time_decimals, first_line, truncated=True)
         if back is not None:
             raise IngestError(path, back, "time column goes backwards (not monotonic)")
         warnings += tw

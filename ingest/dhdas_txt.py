@@ -85,6 +85,10 @@ def locate_data(path: str) -> tuple[list[bytes], int, int, list[str]]:
     head: list[bytes] = []
     offset = 0
     with open(path, "rb") as fh:
+        start = fh.read(65536)
+        if b"\r" in start and b"\n" not in start:
+            raise IngestError(path, None, "line ends are CR only (classic Mac): convert the file to CRLF or LF")
+        fh.seek(0)
         for raw in fh:
             if offset == 0 and not head and raw.startswith(b"\xef\xbb\xbf"):
                 raw = raw[3:]  # the BOM belongs to the header, the row after it may be data
@@ -268,7 +272,9 @@ def read_dhdas_txt(
         raise IngestError(path, None, "no sample rate in the header (采样频率/Fs): give it (fs=..., --fs HZ)")
 
     if table.time is not None:
-        time_warnings, back_line = time_column_warnings(table.time, rate, table.time_decimals, first_line)
+        time_warnings, back_line = time_column_warnings(
+            table.time, rate, table.time_decimals, first_line, truncated=layout.time_kind == "absolute"
+        )
         if back_line is not None:
             raise IngestError(path, back_line, "time column goes backwards (not monotonic)")
         warnings += time_warnings

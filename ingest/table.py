@@ -125,14 +125,13 @@ def decimals_of(text: str) -> int | None:
     return len(m.group(1)) if m else 0
 
 
-def _parse_stamp(text: str) -> datetime:
-    text = text.replace("/", "-").replace("T", " ").replace(",", ".")
-    for fmt in ("%Y-%m-%d %H:%M:%S.%f", "%Y-%m-%d %H:%M:%S"):
-        try:
-            return datetime.strptime(text, fmt)
-        except ValueError:
-            continue
-    raise ValueError(text)
+def _parse_stamp(text: str) -> datetime | None:
+    """The first date-time stamp as a naive datetime (None when it cannot be one)."""
+    try:
+        stamp = pd.Timestamp(text.replace("/", "-").replace(",", "."))
+        return None if pd.isna(stamp) else stamp.to_pydatetime(warn=False)
+    except (ValueError, TypeError, OverflowError):
+        return None
 
 
 def read_table(
@@ -171,11 +170,13 @@ def read_table(
     if max_rows is not None:
         capacity = min(capacity, max_rows)
     columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
+    origin: list[int] = []  # first time stamp (ns): text times are kept as seconds after it
     with open(path, "rb") as raw_fh:
-        if cut:  # rare: stop before the incomplete last row
+        lone_cr = re.search(rb"\r(?!\n)", raw_fh.read(data_offset)) is not None
+        if cut or lone_cr:  # rare: stop before an incomplete last row / header line ends pandas counts otherwise
             raw_fh.seek(data_offset)
             source, skip = io.BufferedReader(_Bounded(raw_fh, end), buffer_size=1 << 20), None
-        else:  # pandas reads a path fastest; the header lines are skipped by count
+        else:  # pandas reads a path fastest; the header lines (plain CRLF or LF) are skipped by count
             source, skip = path, first_line - 1
         try:
             reader = pd.read_csv(
@@ -203,7 +204,9 @@ def read_table(
                     if i == 0 and text_time:
                         if first_time_text is None:
                             first_time_text = str(col.iloc[0])
-                        columns[i][rows_done:stop] = _time_seconds(path, data_offset, first_line, layout, col, rows_done)
+                        columns[i][rows_done:stop] = _time_seconds(
+                            path, data_offset, first_line, layout, col, rows_done, origin
+                        )
                     else:
                         columns[i][rows_done:stop] = col.to_numpy(dtype=np.float64)
                 rows_done = stop
@@ -242,8 +245,12 @@ def _first_field_decimals(path: str, data_offset: int, layout: Layout) -> int | 
     return None
 
 
-def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_done: int) -> np.ndarray:
-    """Seconds of a text time column: date-time stamps, or clock times (wrapping at midnight)."""
+def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_done: int, origin: list[int]) -> np.ndarray:
+    """Seconds of a text time column after its first stamp (date-time stamps or clock times).
+
+    Relative to the first stamp so float64 keeps sub-microsecond resolution; a clock time that
+    runs past midnight shows as a step of about -86 400 s (the ASC reader unwraps it).
+    """
     text = col.str.replace(",", ".", regex=False)
     try:
         if layout.time_kind == "absolute":
@@ -254,7 +261,9 @@ def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_do
             ns = pd.to_timedelta(text).to_numpy(dtype="timedelta64[ns]").astype(np.int64)
     except (ValueError, TypeError) as exc:
         raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
-    return ns.astype(np.float64) * 1e-9
+    if not origin:
+        origin.append(int(ns[0]))
+    return (ns - origin[0]).astype(np.float64) * 1e-9
 
 
 def _check_chunk(path, data_offset, first_line, layout, chunk: pd.DataFrame, rows_done: int, n_total: int) -> None:
@@ -367,4 +376,6 @@ def describe_row(line: str, layout: Layout) -> str:
             return f"field {k}: non-finite value {text!r} (NaN/inf are refused)"
         if not is_number(text, layout.decimal):
             return f"field {k}: expected a number, got {text!r}"
+        if not np.isfinite(float(text.replace(",", "."))):
+            return f"field {k}: value {text!r} overflows float64 (non-finite values are refused)"
     return ""

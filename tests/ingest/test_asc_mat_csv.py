@@ -119,3 +119,10 @@ def test_sniffing_goes_by_content_not_extension(tmp_path):
         read_file(tmp_path / "blob.txt")
     with pytest.raises(IngestError, match="is a folder"):
         read_file(tmp_path)
+
+
+def test_asc_record_running_past_midnight(tmp_path):
+    chans = xyz_channels(4000)
+    write_dasylab_asc(tmp_path / "night.asc", chans, 1000.0, START.replace(hour=23, minute=59, second=58))
+    rec = read_file(tmp_path / "night.asc")
+    assert rec.n_samples == 4000 and rec.warnings == ()

@@ -219,3 +219,30 @@ def test_read_file_issues_ingest_warnings(tmp_path):
     text = CHINESE.replace("Y [m/s²]", "Y [furlong/fortnight]")
     with pytest.warns(IngestWarning, match="unknown unit"):
         read_file(write_text(tmp_path / "a.txt", text))
+
+
+def test_absolute_time_column_is_checked_to_the_millisecond(tmp_path):
+    path = tmp_path / "abs.txt"
+    write_dhdas_txt(path, xyz_channels(2000), 1000.0, START, time_column="absolute")
+    assert read_dhdas_txt(path).warnings == ()
+    lines = path.read_bytes().decode("utf-8-sig").split("\r\n")
+    kept = [ln for ln in lines if not ln.startswith(("2025-09-14 10:20:31.500", "2025-09-14 10:20:31.501",
+                                                      "2025-09-14 10:20:31.502"))]
+    assert len(kept) == len(lines) - 3  # three samples lost in the middle of the record
+    rec = read_dhdas_txt(write_text(tmp_path / "gap.txt", "\n".join(kept)))
+    assert rec.n_samples == 1997
+    assert any("disagrees with fs=1000 Hz by up to 0.003 s" in w for w in rec.warnings)
+
+
+def test_overflowing_value_is_refused_with_its_line(tmp_path):
+    text = CHINESE.replace("0.002\t-0.039000\t0.200000", "0.002\t-0.039000\t1e999")
+    with pytest.raises(IngestError, match=r"line 7: field 3: value '1e999' overflows float64"):
+        read_dhdas_txt(write_text(tmp_path / "a.txt", text))
+
+
+def test_odd_line_ends(tmp_path):
+    rec = read_dhdas_txt(write_text(tmp_path / "a.txt", CHINESE[1:], newline="\r\r\n"))  # CRLF converted twice
+    assert rec.fs == 1000.0 and rec.n_samples == 4 and rec.channel_names == ("X", "Y", "Z向")
+    np.testing.assert_array_equal(rec.channel("Z").data, [1.26716, 1.25, 1.24, 1.23])
+    with pytest.raises(IngestError, match="CR only"):
+        read_dhdas_txt(write_text(tmp_path / "mac.txt", CHINESE[1:], newline="\r"))
