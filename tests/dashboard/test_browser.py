@@ -196,6 +196,16 @@ def test_every_page_in_a_real_browser(server):
             _click(page, "Run optimisation")
             page.get_by_text("Best of 6 evaluations").wait_for(timeout=STEP_TIMEOUT_MS)
             _check(page, "optimisation")
+            # Stop early: a long run, stopped from the page after a few evaluations, keeps them.
+            _set_number(page, "Evaluations", 300)
+            page.get_by_role("button", name="Run optimisation", exact=True).click()
+            page.get_by_text("Evaluation 3 of 300").wait_for(timeout=STEP_TIMEOUT_MS)
+            page.get_by_role("button", name="Stop", exact=True).click()
+            _settle(page)
+            stopped = page.get_by_text("Stopped early after")
+            assert stopped.count() == 1
+            n_done = int(stopped.inner_text().split("after ")[1].split()[0])
+            assert 3 <= n_done < 300
 
             _open(page, "Report")
             _click(page, "Build PDF report")

@@ -372,3 +372,18 @@ def test_a_million_sample_record_is_drawn_as_an_envelope(tmp_path):
     assert y.size <= 4000 and y.max() == 25.0
     stats = at.dataframe[-1].value
     assert stats.loc["Z", "n"] == n and stats.loc["Z", "max"] == 25.0
+
+
+def test_optimisation_interrupted_by_stop_keeps_its_evaluations(small_store):
+    """Stop (any rerun during a run) leaves the partial result in the session: the page shows it."""
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+    from toolkit.optimize import optimize
+
+    partial = optimize(load_model(PAPER_MODEL_PATH), excitation="pulse", n_calls=3, n_initial_points=3, fs=100.0)
+    at = page_app("optimisation", small_store)
+    at.session_state["opt_partial"] = partial
+    at.run()
+    no_exception(at)
+    assert any("Stopped early after 3 evaluation(s)" in w.value for w in at.warning)
+    assert len(at.dataframe[-1].value) == 3
+    assert "opt_partial" not in at.session_state
