@@ -141,6 +141,21 @@ def _select_channel(rec: Recording, channel: str, store_path: str, name: str) ->
         ) from None
 
 
+def _run_name(path: str, kind: str, name: str | None, option: str) -> str:
+    """The run to use from a run file: the one named, or the only one there."""
+    if not os.path.exists(path):
+        raise ReportError(f"{option} {path}: no such file")
+    runs = Store(path, create=False).list_runs(kind)
+    if name is not None:
+        if name not in runs:
+            raise ReportError(f"{option} {path}: no {kind[:-1]} run {name!r} (runs: {', '.join(runs) or 'none'})")
+        return name
+    if len(runs) != 1:
+        raise ReportError(f"{option} {path} holds {len(runs)} {kind[:-1]} runs ({', '.join(runs) or 'none'}); "
+                          f"choose one with {option}-name")  # fmt: skip
+    return runs[0]
+
+
 def load_inputs(
     store_path,
     recording: str,
@@ -180,8 +195,7 @@ def load_inputs(
         from toolkit.simulate import load_simulation
 
         sim_path = os.fspath(sim_path)
-        if not os.path.exists(sim_path):
-            raise ReportError(f"--sim {sim_path}: no such file")
+        sim_name = _run_name(sim_path, "simulations", sim_name, "--sim")
         sim = load_simulation(sim_path, sim_name)
         if expected is not None:
             _check_same_model(f"--sim {sim_path} run {sim.name!r}", sim.model.name, text_sha256(sim.model.text),
@@ -205,11 +219,8 @@ def load_inputs(
         from toolkit.optimize import load_optimization
 
         bo_path = os.fspath(bo_path)
-        if not os.path.exists(bo_path):
-            raise ReportError(f"--bo {bo_path}: no such file")
+        bo_name = _run_name(bo_path, "optimizations", bo_name, "--bo")
         opt = load_optimization(bo_path, bo_name)
-        if bo_name is None:
-            bo_name = Store(bo_path, create=False).list_runs("optimizations")[0]  # the only one (load checked)
         bo_model_name, bo_sha = optimization_model_identity(opt)
         if expected is not None:
             _check_same_model(f"--bo {bo_path}", bo_model_name, bo_sha, expected.name, expected_sha,

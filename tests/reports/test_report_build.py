@@ -408,3 +408,16 @@ def test_channel_in_g_is_compared_in_si_and_a_velocity_is_refused(tmp_path):
     bad = tmp_path / "v.pdf"
     _expect_no_report(tmp_path, bad, lambda: build_report(store, "velocity", sim_path=simfile, out_path=bad),
                       "is in 'm/s', not an acceleration")  # fmt: skip
+
+
+def test_run_files_name_their_runs(campaign, tmp_path):
+    out = tmp_path / "r.pdf"
+    two = tmp_path / "two.h5"
+    for seed in (2, 3):
+        save_simulation(simulate(paper_model(), duration_s=SAMPLE_DURATION_S, fs=SAMPLE_FS, seed=seed), two, f"s{seed}")
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=two, out_path=out),
+                      r"holds 2 simulation runs \(s2, s3\); choose one with --sim-name")  # fmt: skip
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", sim_path=two, sim_name="s9",
+                                                          out_path=out), "no simulation run 's9'")  # fmt: skip
+    _expect_no_report(tmp_path, out, lambda: build_report(campaign["store"], "run01", bo_path=tmp_path / "no.h5",
+                                                          out_path=out), "--bo .*no such file")  # fmt: skip
