@@ -200,8 +200,8 @@ def test_measurement_only_report(campaign, tmp_path):
     assert "No simulation given" in _pages_text(out)[0]
 
 
-def test_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path):
-    """--dof BODY:L:T compares the point's vertical acceleration; a tolerance below the error fails."""
+def test_cli_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path, capsys):
+    """harvib report --dof BODY:L:T --tolerance T --json: the point's vertical acceleration, a failing verdict."""
     from toolkit.simulate import load_simulation
 
     sim = load_simulation(campaign["sim"])
@@ -209,12 +209,20 @@ def test_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path):
     expected = compare_signals(z, SAMPLE_FS, sim.point_acceleration("frame", 3.5, 0.0), SAMPLE_FS).rms_error_percent
     assert expected != pytest.approx(campaign["summary"].rms_error_percent)  # the point is not x1
     out = tmp_path / "point.pdf"
-    s = build_report(campaign["store"], "run01", sim_path=campaign["sim"], dof="frame:3.5:0", out_path=out,
-                     tolerance_percent=expected / 2)  # fmt: skip
-    assert s.rms_error_percent == pytest.approx(expected, rel=1e-12)
-    assert s.verdict == "fail"
+    rc = main(["report", str(campaign["store"]), "run01", "--sim", str(campaign["sim"]), "--dof", "frame:3.5:0",
+               "--tolerance", f"{expected / 2!r}", "--out", str(out), "--json"])  # fmt: skip
+    assert rc == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["rms_error_percent"] == pytest.approx(expected, rel=1e-12)
+    assert payload["verdict"] == "fail" and payload["pages"] == len(PdfReader(out).pages)
+    assert payload["measured"]["Z"]["rms"] == pytest.approx(time_stats(z, SAMPLE_FS).rms, rel=1e-12)
     text = " ".join(_pages_text(out)).replace("\n", " ")
     assert "Verdict: FAIL" in text and "frame @ 3.5 m, 0 m" in text
+    rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "harvib report: error:" in err and "no channel 'Q'" in err
+    assert not (tmp_path / "bad.pdf").exists()
 
 
 # ------------------------------------------------------------------------------------------ bad inputs
@@ -308,24 +316,6 @@ def test_layout_failure_writes_nothing(campaign, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError):
         build_report(campaign["store"], "run01", out_path=out)
     assert not out.exists() and _leftovers(tmp_path) == []
-
-
-# ------------------------------------------------------------------------------------------ CLI
-def test_cli_json_and_exit_codes(campaign, tmp_path, capsys):
-    out = tmp_path / "cli.pdf"
-    rc = main(["report", str(campaign["store"]), "run01", "--sim", str(campaign["sim"]), "--tolerance", "50",
-               "--out", str(out), "--json"])  # fmt: skip
-    assert rc == 0
-    payload = json.loads(capsys.readouterr().out)
-    assert payload["verdict"] == "pass" and payload["pages"] == len(PdfReader(out).pages)
-    assert payload["measured"]["Z"]["rms"] == pytest.approx(
-        time_stats(Store(campaign["store"], create=False).read_recording("run01").channel("Z").data, SAMPLE_FS).rms
-    )
-    rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
-    assert rc == 2
-    err = capsys.readouterr().err
-    assert "harvib report: error:" in err and "no channel 'Q'" in err
-    assert not (tmp_path / "bad.pdf").exists()
 
 
 def test_pdf_is_typeset_with_embedded_fonts(campaign):
