@@ -1,6 +1,6 @@
 """Build the sample report from the checked-in field day (``sample_data/campaign``), end to end.
 
-    python -m reports.sample_report --out reports/examples/sample_report.pdf
+    python -m reports.sample_report --out sample_data/sample_report.pdf
 
 Ingests every export of the campaign into a store, simulates an independent class-D road
 realisation of the paper model at the recording's rate and length (seed 11; the campaign's run 1
@@ -74,7 +74,7 @@ def build_sample_report(out_path, *, campaign_dir=CAMPAIGN, n_calls: int = 30) -
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(REPO / "reports" / "examples" / "sample_report.pdf"))
+    parser.add_argument("--out", default=str(REPO / "sample_data" / "sample_report.pdf"))
     parser.add_argument("--n-calls", type=int, default=30)
     args = parser.parse_args(argv)
     s = build_sample_report(args.out, n_calls=args.n_calls)
