@@ -41,15 +41,20 @@ def make_file(path: str, mb: float, fs: float = 1000.0) -> int:
     return n
 
 
-def interleaved(repeat: int, *funcs) -> list[list[float]]:
-    """Run the functions in turn ``repeat`` times (so machine load hits both alike); times per function."""
-    times: list[list[float]] = [[] for _ in funcs]
+def interleaved(repeat: int, *funcs) -> tuple[list[list[float]], list[list[float]]]:
+    """Run the functions in turn ``repeat`` times (so machine load hits both alike).
+
+    Returns wall times and process CPU times (all threads) per function.
+    """
+    wall: list[list[float]] = [[] for _ in funcs]
+    cpu: list[list[float]] = [[] for _ in funcs]
     for _ in range(repeat):
         for k, func in enumerate(funcs):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             func()
-            times[k].append(time.perf_counter() - t0)
-    return times
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return wall, cpu
 
 
 def peak_memory_ratio(path: str) -> dict:
@@ -89,12 +94,13 @@ def main() -> int:
             assert len(frame) == rows
 
         ours()  # warm the page cache for both
-        t_o, t_p = interleaved(args.repeat, ours, baseline)
+        (t_o, t_p), (c_o, c_p) = interleaved(args.repeat, ours, baseline)
         memory = peak_memory_ratio(path)
     t_ours, t_pandas = min(t_o), min(t_p)
     result = {
         "file_mb": size / 1e6, "rows": rows, "harvib_s": t_ours, "pandas_read_csv_s": t_pandas,
         "ratio": t_ours / t_pandas, "ratio_of_medians": float(np.median(t_o) / np.median(t_p)),
+        "cpu_ratio": min(c_o) / min(c_p), "load_average_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
         "harvib_mb_per_s": size / 1e6 / t_ours, **memory,
     }
     if args.json:
@@ -104,7 +110,8 @@ def main() -> int:
         print(f"harvib read_dhdas_txt  {t_ours:.3f} s  ({result['harvib_mb_per_s']:.0f} MB/s)")
         print(f"pandas.read_csv        {t_pandas:.3f} s")
         print(f"ratio harvib/pandas    {result['ratio']:.2f} best-of-{args.repeat}, "
-              f"{result['ratio_of_medians']:.2f} of medians  (target <= 1.5)")
+              f"{result['ratio_of_medians']:.2f} of medians, CPU time {result['cpu_ratio']:.2f}  (target <= 1.5)")
+        print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f}")
         print(f"peak memory            {memory['peak_rss_growth_mb']:.0f} MB for {memory['float64_data_mb']:.0f} MB "
               f"of float64 data ({memory['memory_ratio']:.2f}x)")
     return 0

@@ -25,7 +25,7 @@ NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$
 DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 DELIMITERS = ("\t", ";", ",", " ")
-CHUNK_ROWS = 1 << 17
+CHUNK_ROWS = 1 << 18
 
 
 @dataclass(frozen=True)
