@@ -10,6 +10,8 @@ from ingest_helpers import START, write_text, xyz_channels
 from ingest import IngestError, read_file, sniff_format
 from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff
 
+pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
+
 ASC = """DASYLab - V 13.00.00
 Worksheet name: (unknown)
 Recording date     : 2025/9/14,  11:05:00

@@ -10,6 +10,8 @@ from ingest import IngestError, read_file
 from ingest.dhdas_txt import read_dhdas_txt
 from ingest.writers import write_dhdas_txt
 
+pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
+
 CHINESE = """\ufeff采样时间：2025-09-14 10:20:30\t
 采样频率：1000Hz\t
 测点描述：前机架X向\t<未描述>\t前机架Z向\t

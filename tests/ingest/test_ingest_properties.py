@@ -14,6 +14,8 @@ from ingest_helpers import START, xyz_channels
 from ingest import IngestError, IngestWarning, Recording, Store, read_file
 from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff
 
+pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
+
 CHANS = xyz_channels(60, seed=3)
 
 

@@ -13,6 +13,8 @@ from ingest.checks import snap_rate
 from ingest.uff58 import read_uff58
 from ingest.writers import write_dhdas_uff
 
+pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
+
 REAL = "/work/shared/realdata/uff"
 needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason="real UFF files not present")
 
