@@ -33,7 +33,9 @@ from toolkit.signals import SignalError, SignalWarning, as_signal, rms
 
 FALSE_ALARM = 1e-3  # probability that a noise-only spectrum yields one spurious component
 MAX_SINES = 12
-NUMERICAL_FLOOR = 1e-7  # components weaker than this fraction of the strongest one are numerical noise
+NUMERICAL_FLOOR = 1e-7
+JOINT_BUDGET = 5e7  # N·P² up to which all terms are refitted jointly at every step (about 0.1 s a fit)
+COUPLING_BINS = 4  # terms closer than this many 1/T are refitted jointly (farther ones barely interact)  # components weaker than this fraction of the strongest one are numerical noise
 COMPONENT_COLUMNS = (
     "amplitude", "frequency_hz", "period_s", "phase_rad",
     "amplitude_se", "frequency_se_hz", "phase_se_rad", "resolvable",
@@ -175,7 +177,7 @@ def _linear_start(resid: np.ndarray, t: np.ndarray, f: float) -> tuple[float, fl
     return float(c0), math.hypot(b, c), math.atan2(c, b)
 
 
-def _refine(x, fs, p0, f_lo, f_hi):
+def _refine(x, fs, p0, f_lo, f_hi, max_nfev: int | None = None):
     """Joint nonlinear least squares of all parameters with the analytic Jacobian.
 
     Levenberg–Marquardt (MINPACK) first, as it is fast; if a frequency leaves [f_lo, f_hi] (a slow,
@@ -183,7 +185,8 @@ def _refine(x, fs, p0, f_lo, f_hi):
     """
     k = (p0.size - 1) // 3
     prob = _SumOfSines(x, fs)
-    common = dict(jac=prob.jacobian, x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 + 50 * k)
+    budget = max_nfev or 50 + 20 * k  # good starts converge in a few steps; cap ill-conditioned wandering
+    common = dict(jac=prob.jacobian, x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=budget)
     p0 = p0.copy()
     p0[2::3] = np.clip(p0[2::3], f_lo * (1 + 1e-9), f_hi * (1 - 1e-9))
     res = scipy.optimize.least_squares(prob.residual, p0, method="lm", **common)
@@ -196,6 +199,32 @@ def _refine(x, fs, p0, f_lo, f_hi):
     hi[2::3] = f_hi
     res = scipy.optimize.least_squares(prob.residual, p0, bounds=(lo, hi), method="trf", **common)
     return res.x
+
+
+def _clusters(freqs: np.ndarray, width_hz: float) -> list[list[int]]:
+    """Groups of term indices whose frequencies chain together within width_hz (sorted, single linkage)."""
+    order = np.argsort(freqs)
+    groups: list[list[int]] = []
+    for i in order:
+        if groups and freqs[i] - freqs[groups[-1][-1]] < width_hz:
+            groups[-1].append(int(i))
+        else:
+            groups.append([int(i)])
+    return groups
+
+
+def _refit_terms(x, fs, p, idx: list[int], f_lo, f_hi) -> np.ndarray:
+    """Refit the offset and the terms ``idx`` jointly with every other term held fixed (subtracted)."""
+    others = [k for k in range((p.size - 1) // 3) if k not in idx]
+    fixed = np.concatenate(([0.0], *[p[1 + 3 * k : 4 + 3 * k] for k in others]))
+    target = x - _model(fixed, x.size, fs) if others else x
+    sub = np.concatenate(([p[0]], *[p[1 + 3 * k : 4 + 3 * k] for k in idx]))
+    sub = _refine(target, fs, sub, f_lo, f_hi)
+    out = p.copy()
+    out[0] = sub[0]
+    for j, k in enumerate(idx):
+        out[1 + 3 * k : 4 + 3 * k] = sub[1 + 3 * j : 4 + 3 * j]
+    return out
 
 
 def _fold_negative_frequencies(p: np.ndarray) -> np.ndarray:
@@ -363,10 +392,21 @@ def _fit_sines(
                 f"({10 * math.log10(max(ratio, 1e-300)):.1f} dB above the floor, detection needs "
                 f"{10 * math.log10(threshold):.1f} dB): it may be fitted noise"
             )
-        c_new, a_new, ph_new = _linear_start(resid, t, min(max(f0, bound_lo), bound_hi))
-        p0 = np.concatenate((p, [a_new, min(max(f0, bound_lo), bound_hi), ph_new]))
-        p0[0] += c_new
-        p_new = _normalise(_refine(arr, fs, p0, bound_lo, bound_hi))
+        f0 = min(max(f0, bound_lo), bound_hi)
+        c_new, a_new, ph_new = _linear_start(resid, t, f0)
+        # The new term alone on the residual (4 parameters: cheap on long records) ...
+        q = _refine(resid, fs, np.array([c_new, a_new, f0, ph_new]), bound_lo, bound_hi)
+        p_new = np.concatenate((p, q[1:]))
+        p_new[0] += q[0]
+        # ... then every term jointly when affordable; on long records only the terms near the new one
+        # (the nearest interact most; a strong far term can still bias a weak one slightly).
+        if n * p_new.size**2 <= JOINT_BUDGET:
+            p_new = _refine(arr, fs, p_new, bound_lo, bound_hi)
+        else:
+            for group in _clusters(p_new[2::3], COUPLING_BINS / duration):
+                if len(group) > 1 and (p_new.size - 1) // 3 - 1 in group:
+                    p_new = _refit_terms(arr, fs, p_new, group, bound_lo, bound_hi)
+        p_new = _normalise(p_new)
         resid_new = arr - _model(p_new, n, fs)
         rss_new = float(np.dot(resid_new, resid_new))
         if n_sines is None and p.size > 1:
@@ -377,6 +417,9 @@ def _fit_sines(
             if gain < threshold:
                 break
         p, resid = p_new, resid_new
+    if p.size > 4 and n * p.size**2 > JOINT_BUDGET:  # long record: refit each group of interacting terms
+        for group in _clusters(p[2::3], COUPLING_BINS / duration):
+            p = _normalise(_refit_terms(arr, fs, p, group, bound_lo, bound_hi))
 
     se, _ = _standard_errors(arr, fs, p) if p.size > 1 else (np.array([np.std(arr) / math.sqrt(n)]), 0.0)
     order = np.argsort(-p[1::3]) if p.size > 1 else np.array([], dtype=int)
