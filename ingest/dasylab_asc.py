@@ -80,7 +80,7 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
             mm = _COLUMN.match(f)
             names_units.append((mm.group("name"), mm.group("unit").strip()) if mm else (f, ""))
     layout = Layout(layout.delimiter, layout.decimal, layout.n_fields, layout.trailing, kind)
-    table = read_table(path, offset, first_line, layout, row_bytes=sum(map(len, sample)) / len(sample))
+    table = read_table(path, offset, first_line, layout, row_bytes=min(map(len, sample)))
     warnings += table.warnings
     if not names_units:
         names_units = [(f"ch{i + 1}", "") for i in range(len(table.columns))]

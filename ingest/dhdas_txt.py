@@ -238,7 +238,7 @@ def read_dhdas_txt(
     names_units, time_kind, column_start = _column_names(header, layout, path)
     if time_kind != layout.time_kind:
         layout = Layout(layout.delimiter, layout.decimal, layout.n_fields, layout.trailing, time_kind)
-    table = read_table(path, offset, first_line, layout, row_bytes=sum(map(len, sample)) / len(sample))
+    table = read_table(path, offset, first_line, layout, row_bytes=min(map(len, sample)))
     warnings += table.warnings
     n = table.n_rows
 

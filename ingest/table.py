@@ -145,7 +145,7 @@ def read_table(
 ) -> Table:
     """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on.
 
-    ``row_bytes`` is the mean length of a sampled data row (sizes the output arrays).
+    ``row_bytes`` is the length of the shortest sampled data row (sizes the output arrays).
     """
     n_total = layout.n_fields + (1 if layout.trailing else 0)
     has_time = layout.time_kind != "none"
@@ -164,9 +164,10 @@ def read_table(
     end, cut = _cut_last_row(path, data_offset, layout)
     if cut:
         warnings.append(cut)
-    # One array per column, sized from the bytes left and the sampled row length (grown if short,
-    # trimmed if long): memory stays ~1x the float64 data plus one chunk.
-    capacity = int((end - data_offset) / max(0.97 * (row_bytes or 8.0), 2.0)) + 64
+    # One array per column, sized generously from the bytes left and the shortest sampled row:
+    # pages never written are never resident, so the spare tail costs no memory, and the
+    # columns are filled in place (~1x the float64 data plus one chunk, no final copy).
+    capacity = int((end - data_offset) / max(0.5 * (row_bytes or 8.0), 2.0)) + 64
     if max_rows is not None:
         capacity = min(capacity, max_rows)
     columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
@@ -217,10 +218,7 @@ def read_table(
             raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
     if rows_done == 0:
         raise IngestError(path, first_line, "no data rows after the header")
-    if rows_done < 0.9 * capacity:  # give back a large unused tail
-        columns = [c[:rows_done].copy() for c in columns]
-    else:
-        columns = [c[:rows_done] for c in columns]
+    columns = [c[:rows_done] for c in columns]
     time = time_start = None
     decimals = None
     if has_time:
