@@ -4,6 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from toolkit.signals import STATS_JSON_KEYS, SignalError, detrend, highpass, rms, time_stats
 
@@ -110,3 +113,20 @@ def test_bad_signals_raise():
         time_stats(np.zeros((3, 3)), FS)
     with pytest.raises(SignalError):
         detrend(np.zeros(5), "cubic")
+
+
+
+
+samples = arrays(np.float64, st.integers(2, 400), elements=st.floats(-1e3, 1e3, allow_nan=False, width=64))
+
+
+@settings(max_examples=60, deadline=None)
+@given(samples)
+def test_statistics_invariants(x):
+    s = time_stats(x, FS)
+    assert s.min <= s.median <= s.max and s.peak_to_peak == s.max - s.min
+    assert s.rms**2 == pytest.approx(s.mean**2 + s.std**2, rel=1e-9, abs=1e-9)
+    if s.std > 1e-6 * max(1.0, abs(s.mean)):
+        assert s.kurtosis >= 1 + s.skewness**2 - 1e-6  # Pearson's inequality
+        assert s.crest_factor >= 1 - 1e-12
+    assert x[round(s.t_max_s * FS)] == s.max and x[round(s.t_min_s * FS)] == s.min

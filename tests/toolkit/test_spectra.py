@@ -6,6 +6,9 @@ import warnings
 import numpy as np
 import pytest
 import scipy.signal
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from toolkit.signals import SignalError, SignalWarning
 from toolkit.spectra import (
@@ -179,3 +182,12 @@ def test_third_octave_rms_of_a_sine():
     assert bands.loc[31.5, "rms"] == pytest.approx(2.0 / math.sqrt(2), rel=1e-3)
     # Bands narrower than 4 bins (4/60 Hz) are not reported: the first is 0.4 Hz (0.356-0.447 Hz).
     assert bands.index.min() == 0.4 and bands.index.max() == 400.0
+
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(np.float64, st.integers(8, 500), elements=st.floats(-100, 100, allow_nan=False, width=64)))
+def test_parseval_exact_for_the_rectangular_periodogram(x):
+    """With no window, the periodogram summed over all bins is exactly the (mean-removed) variance."""
+    total = band_rms(x, FS, [(0.0, FS)], window="boxcar").rms.iloc[0]
+    assert total == pytest.approx(np.std(x), rel=1e-9, abs=1e-9)
