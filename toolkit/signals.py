@@ -187,7 +187,7 @@ def time_stats(
     m4 = float(np.dot(dev2, dev2)) / n
     r = rms(seg)
     peak = max(abs(vmax), abs(vmin))
-    if m2 > 0:
+    if m2**2 > 0:  # also guards underflow of m2² for denormal-sized signals
         skew = m3 / m2**1.5
         kurt = m4 / m2**2
     else:
