@@ -15,6 +15,7 @@ Conventions, stated once:
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -161,6 +162,20 @@ STATS_JSON_KEYS = (
 )  # fmt: skip
 
 
+CLIP_RUN = 3  # this many consecutive samples exactly at the extreme suggest an overloaded (clipped) channel
+
+
+def longest_run_at(x: np.ndarray, value: float) -> int:
+    """Length of the longest run of consecutive samples equal to ``value``."""
+    idx = np.flatnonzero(x == value)
+    if idx.size == 0:
+        return 0
+    breaks = np.flatnonzero(np.diff(idx) != 1)
+    starts = np.concatenate(([0], breaks + 1))
+    ends = np.concatenate((breaks, [idx.size - 1]))
+    return int((ends - starts).max() + 1)
+
+
 def time_stats(
     x,
     fs: float,
@@ -187,6 +202,16 @@ def time_stats(
     m4 = float(np.dot(dev2, dev2)) / n
     r = rms(seg)
     peak = max(abs(vmax), abs(vmin))
+    if vmax > vmin:
+        for label, value in (("maximum", vmax), ("minimum", vmin)):
+            run = longest_run_at(seg, value)
+            if run >= CLIP_RUN:
+                warnings.warn(
+                    f"{run} consecutive samples sit exactly at the {label} {value:g}{(' ' + unit) if unit else ''}: "
+                    "the channel may be clipped (range overload); its peak values and RMS are then too low",
+                    SignalWarning,
+                    stacklevel=2,
+                )
     if m2**2 > 0:  # also guards underflow of m2² for denormal-sized signals
         skew = m3 / m2**1.5
         kurt = m4 / m2**2

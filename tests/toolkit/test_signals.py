@@ -1,6 +1,7 @@
 """Time-domain statistics against analytic truths (sine, ramp, Gaussian noise)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from toolkit.signals import STATS_JSON_KEYS, SignalError, detrend, highpass, rms, time_stats
+from toolkit.signals import STATS_JSON_KEYS, SignalError, SignalWarning, detrend, highpass, rms, time_stats
 
 FS = 1000.0
 
@@ -43,6 +44,7 @@ def test_gaussian_moments_and_rms_identity():
     assert st.median == pytest.approx(0.7, abs=0.01)
 
 
+@pytest.mark.filterwarnings("ignore::toolkit.signals.SignalWarning")  # a zero record is 'flat' at its max
 def test_time_of_extremes_and_window():
     x = np.zeros(5000)
     x[1234] = 5.0
@@ -120,6 +122,7 @@ def test_bad_signals_raise():
 samples = arrays(np.float64, st.integers(2, 400), elements=st.floats(-1e3, 1e3, allow_nan=False, width=64))
 
 
+@pytest.mark.filterwarnings("ignore::toolkit.signals.SignalWarning")
 @settings(max_examples=60, deadline=None)
 @given(samples)
 def test_statistics_invariants(x):
@@ -130,3 +133,13 @@ def test_statistics_invariants(x):
         assert s.kurtosis >= 1 + s.skewness**2 - 1e-6  # Pearson's inequality
         assert s.crest_factor >= 1 - 1e-12
     assert x[round(s.t_max_s * FS)] == s.max and x[round(s.t_min_s * FS)] == s.min
+
+
+def test_clipped_channel_is_flagged_and_sampled_sine_is_not():
+    x = np.clip(sine(a=3.0, phase=0.0), -2.0, 2.0)
+    with pytest.warns(SignalWarning, match="clipped"):
+        time_stats(x, FS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SignalWarning)
+        time_stats(sine(a=3.0, phase=0.0), FS)  # peaks land on samples, but never three in a row
+        time_stats(np.r_[0.0, 0.5, 1.0, 1.0, 0.5, 0.0, -1.0, -0.5], FS)  # two equal extremes are not a flat top
