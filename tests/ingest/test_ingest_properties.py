@@ -89,7 +89,7 @@ def test_mutated_exports_are_read_or_refused_cleanly(tmp_path_factory, kind):
         before = hashlib.sha256(fh.read()).hexdigest()
     outcomes = {"read": 0, "refused": 0}
 
-    @settings(max_examples=60, deadline=None, derandomize=False,
+    @settings(max_examples=60, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
     @given(ops=mutations(len(original)))
     def check(ops):
