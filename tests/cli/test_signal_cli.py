@@ -132,3 +132,23 @@ def test_bad_input_exits_2(capsys, campaign, argv, needle):
     argv = [a.format(store=store, sim=sim) for a in argv]
     assert main(argv) == 2
     assert needle in capsys.readouterr().err
+
+
+def test_sample_campaign_compare_and_road_class(capsys, tmp_path):
+    """The checked-in field day: Table 6 against a simulated run at the sensor point, and its road class."""
+    sample = PAPER_MODEL_PATH.parent / "campaign" / "2025-09-14_field3_run01_frontframe.txt"
+    store, sim = tmp_path / "campaign.h5", tmp_path / "sim.h5"
+    assert main(["ingest", str(sample), "--store", str(store)]) == 0
+    assert main(["simulate", str(PAPER_MODEL_PATH), "--seed", "7", "--out", str(sim)]) == 0
+    capsys.readouterr()
+    rec = "2025-09-14_field3_run01_frontframe"
+    assert main(["compare", str(store), rec, "--channel", "Z", "--sim", str(sim), "--point", "frame:3.5:0.0"]) == 0
+    text = capsys.readouterr().out
+    for row in ("peak-to-peak", "max", "min", "RMS"):
+        assert row in text
+    out = run_json(capsys, "compare", str(store), rec, "--channel", "Z", "--sim", str(sim), "--point", "frame:3.5:0.0")
+    assert out["rms_error_percent"] < 10  # same model and road class, another realisation
+    # The generator used the class-D geometric mean (1.024e-3 m³) at 0.58 m/s, sensor 3.5 m ahead.
+    road = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z",
+                    "--speed", "0.58", "--point", "frame:3.5:0.0")  # fmt: skip
+    assert road["iso_class"] == "D" and road["gq_n0_m3"] == pytest.approx(1.024e-3, rel=0.15)
