@@ -247,7 +247,8 @@ def test_kill_9_mid_ingest_leaves_exactly_the_committed_recordings(tmp_path, del
         rec = store.read_recording(name)
         for ch in rec.channels:
             np.testing.assert_array_equal(ch.data, rng.normal(size=200_000))
-    if names == committed:  # killed before os.replace: the dead writer's temp copy is still there
+    if names == committed and len(done) == 2:  # killed inside the commit of r002, before os.replace,
+        # so its temporary copy is still there
         assert glob.glob(str(tmp_path / ".c.h5.tmp-*"))
     store.write_recording(make_recording())  # the next writer removes the dead writer's temp file
     assert not glob.glob(str(tmp_path / ".c.h5.tmp-*"))
