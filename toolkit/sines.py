@@ -394,15 +394,16 @@ def _fit_sines(
             )
         f0 = min(max(f0, bound_lo), bound_hi)
         c_new, a_new, ph_new = _linear_start(resid, t, f0)
-        # The new term alone on the residual (4 parameters: cheap on long records) ...
-        q = _refine(resid, fs, np.array([c_new, a_new, f0, ph_new]), bound_lo, bound_hi)
-        p_new = np.concatenate((p, q[1:]))
-        p_new[0] += q[0]
-        # ... then every term jointly when affordable; on long records only the terms near the new one
-        # (the nearest interact most; a strong far term can still bias a weak one slightly).
-        if n * p_new.size**2 <= JOINT_BUDGET:
+        p_new = np.concatenate((p, [a_new, f0, ph_new]))
+        p_new[0] += c_new
+        if n * p_new.size**2 <= JOINT_BUDGET:  # every term jointly (about 0.1 s a fit at this size)
             p_new = _refine(arr, fs, p_new, bound_lo, bound_hi)
         else:
+            # Long record: the new term alone on the residual, then jointly with the terms near it
+            # (the nearest interact most; distant ones barely do).
+            q = _refine(resid, fs, np.array([c_new, a_new, f0, ph_new]), bound_lo, bound_hi)
+            p_new = np.concatenate((p, q[1:]))
+            p_new[0] += q[0]
             for group in _clusters(p_new[2::3], COUPLING_BINS / duration):
                 if len(group) > 1 and (p_new.size - 1) // 3 - 1 in group:
                     p_new = _refit_terms(arr, fs, p_new, group, bound_lo, bound_hi)
