@@ -20,7 +20,7 @@ import pandas as pd
 import scipy.signal
 
 from toolkit.signals import SignalError, TimeStats, as_signal, condition, time_stats
-from toolkit.spectra import band_power_from_psd, welch_psd
+from toolkit.spectra import band_power_from_psd, third_octave_bands, welch_psd
 
 TABLE6_ROWS = (("peak-to-peak", "peak_to_peak"), ("max", "max"), ("min", "min"), ("RMS", "rms"))
 DIFFERENCE_KEYS = ("max", "min", "mean", "median", "peak_to_peak", "rms", "std", "crest_factor", "kurtosis", "skewness")
@@ -174,8 +174,14 @@ def _by_band(m: np.ndarray, s: np.ndarray, fs: float, bands, resolution_hz: floa
     nperseg = pm.attrs["nperseg"]
     f_coh, coh = scipy.signal.coherence(m, s, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2)
     coh = pd.Series(coh, index=f_coh)
-    if bands is None:
-        bands = _default_bands(fs, pm.attrs["resolution_hz"])
+    df = pm.attrs["resolution_hz"]
+    if bands is None or bands == "octave":
+        bands = _default_bands(fs, df)
+    elif bands == "third-octave":
+        table = third_octave_bands(max(4 * df / 0.23, df), fs / 2)  # bands at least ~4 bins wide
+        bands = {f"{c:g} Hz": (lo, hi) for c, lo, hi in zip(table.index, table.lower_hz, table.upper_hz, strict=True)}
+    elif isinstance(bands, str):
+        raise SignalError(f"bands={bands!r}: expected 'octave', 'third-octave', [(low_hz, high_hz), ...] or a dict")
     if isinstance(bands, dict):
         items = [(str(k), float(lo), float(hi)) for k, (lo, hi) in bands.items()]
     else:
@@ -209,6 +215,9 @@ def psd_ratio_by_band(
     resolution_hz: float = 0.25,
 ) -> pd.DataFrame:
     """Per band: RMS of both (from Welch PSDs), simulated/measured ratio (and in dB), mean coherence.
+
+    ``bands``: "octave" (default: edges at powers of two Hz), "third-octave" (IEC 61260-1 base 10,
+    nominal centres as labels), a list of (low_hz, high_hz) or a dict label -> (low_hz, high_hz).
 
     Coherence is meaningful only when the two records are driven by the same input in the same time
     (e.g. a simulation fed with the measured road); for an independent random-road realisation it is

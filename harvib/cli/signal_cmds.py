@@ -67,6 +67,7 @@ def register(sub) -> None:
     side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
                       help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
+    p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_compare)
@@ -277,7 +278,7 @@ def cmd_compare(args) -> int:
         cmp = compare_signals(ch.data, rec.fs, simulated, sim.fs, label_measured=f"{name}/{ch.name}",
                               label_simulated=f"{args.sim_name or 'simulation'} {source}",
                               simulated_source=source, **_conditioning(args))  # fmt: skip
-        bands = cmp.by_band(resolution_hz=args.resolution)
+        bands = cmp.by_band(args.bands, resolution_hz=args.resolution)
     payload = cmp.to_dict()
     payload["bands"] = bands.reset_index().to_dict(orient="records")
     payload["warnings"] = notes

@@ -71,6 +71,11 @@ def test_by_band_shows_where_the_model_is_wrong():
     assert bands.share_of_measured_power.sum() == pytest.approx(1.0, rel=0.01)
     named = psd_ratio_by_band(meas, FS, sim, FS, {"tone": (18, 22)})
     assert list(named.index) == ["tone"]
+    third = psd_ratio_by_band(meas, FS, sim, FS, "third-octave", resolution_hz=0.1)  # bands >= 4 bins wide
+    assert third.loc["20 Hz", "rms_ratio"] == pytest.approx(2.0, rel=0.01)
+    assert third.loc["3.15 Hz", "rms_ratio"] == pytest.approx(1.0, rel=1e-3)
+    with pytest.raises(SignalError):
+        psd_ratio_by_band(meas, FS, sim, FS, "decade")
 
 
 def test_coherence_low_for_independent_realisations():
