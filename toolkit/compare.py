@@ -163,6 +163,9 @@ def compare_signals(
     )
 
 
+MIN_COHERENCE_SEGMENTS = 4  # magnitude-squared coherence needs averaging over several segments
+
+
 def _default_bands(fs: float, resolution_hz: float) -> list[tuple[float, float]]:
     edges = [e for e in DEFAULT_BAND_EDGES_HZ if e < fs / 2] + [fs / 2 + resolution_hz]
     return [(lo, hi) for lo, hi in zip(edges[:-1], edges[1:], strict=True) if hi - lo >= 2 * resolution_hz]
@@ -173,6 +176,8 @@ def _by_band(m: np.ndarray, s: np.ndarray, fs: float, bands, resolution_hz: floa
     ps = welch_psd(s, fs, resolution_hz=resolution_hz)
     nperseg = pm.attrs["nperseg"]
     f_coh, coh = scipy.signal.coherence(m, s, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2)
+    if pm.attrs["n_segments"] < MIN_COHERENCE_SEGMENTS:
+        coh = np.full_like(coh, np.nan)  # one segment gives coherence 1 whatever the signals: undefined
     coh = pd.Series(coh, index=f_coh)
     df = pm.attrs["resolution_hz"]
     if bands is None or bands == "octave":

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from harvib import __version__
@@ -43,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     except HarvibError as exc:
         print(f"harvib {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `harvib list STORE.h5 | head`: the reader left, not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"harvib {args.command}: interrupted; nothing half-written was kept", file=sys.stderr)
         return 130

@@ -90,3 +90,15 @@ def test_errors():
         compare_signals(np.zeros(100), FS, np.ones(100), FS)  # measured RMS 0
     with pytest.raises(SignalError):
         common_time_base(np.ones(10), FS, np.ones(10), FS)
+
+
+def test_coherence_is_undefined_with_too_few_segments():
+    from toolkit.compare import psd_ratio_by_band
+
+    rng = np.random.default_rng(0)
+    fs = 100.0
+    m, s = rng.standard_normal(600), rng.standard_normal(600)  # independent: true coherence 0
+    short = psd_ratio_by_band(m, fs, s, fs, resolution_hz=0.25)  # 6 s at 0.25 Hz: one segment
+    assert short["coherence"].isna().all()
+    long = psd_ratio_by_band(rng.standard_normal(20000), fs, rng.standard_normal(20000), fs, resolution_hz=0.25)
+    assert (long["coherence"] < 0.3).all()
