@@ -72,8 +72,9 @@ def main(argv=None) -> int:
     for factor in ([10] if args.quick else [10, 100]):
         u_long = np.tile(u, (factor, 1))
         scaling[f"{factor}x"] = {
-            "harvib_s": best_time(lambda u_long=u_long: lti.solve(mats.M, mats.C, mats.K, B0, B1, u_long, h), 1),
-            "lsim_s": best_time(lambda u_long=u_long: lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u_long, h), 1)
+            # best of 2: the first call on a 10x larger array also pays the process's first-touch of memory
+            "harvib_s": best_time(lambda u_long=u_long: lti.solve(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2),
+            "lsim_s": best_time(lambda u_long=u_long: lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2)
             if factor <= 10 else None,
         }
     n_batch = 20 if args.quick else 100
