@@ -4,7 +4,8 @@ Starts ``streamlit run dashboard/app.py`` on a free localhost port with a small 
 opens every page through the sidebar navigation (one browser session, so the simulation and the
 optimisation carry over to the Report page), runs a simulation, a sine fit, a 6-evaluation
 optimisation and a report, fails on any Streamlit exception element, and saves a screenshot of each
-page to ``docs/screenshots/<page>.png`` (or ``$HARVIB_SCREENSHOTS``).
+page to ``$HARVIB_SCREENSHOTS/<page>.png`` (default: a temporary folder, so a test run leaves the
+repository clean; ``HARVIB_SCREENSHOTS=docs/screenshots`` refreshes the README's screenshots).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -23,7 +25,7 @@ from dashboard_helpers import SAMPLE_SENSOR, build_field_store, build_sample_sto
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
 APP = ROOT / "dashboard" / "app.py"
-SHOTS = Path(os.environ.get("HARVIB_SCREENSHOTS", ROOT / "docs" / "screenshots"))
+SHOTS = Path(os.environ.get("HARVIB_SCREENSHOTS", Path(tempfile.gettempdir()) / "harvib-screenshots"))
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 RUNNING = '[data-testid="stStatusWidgetRunningIcon"]'
