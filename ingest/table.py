@@ -1,14 +1,19 @@
 """Delimited numeric tables (the data rows of TXT, ASC and CSV exports), streamed with pandas' C parser.
 
-Rows are parsed in chunks into preallocated columns, so memory stays near the float64 data plus one
-chunk (well under twice the data). The fast path never
-loops in Python; when it fails, a line-by-line scan finds the first bad line for the error.
+Rows are parsed in byte ranges (several threads) into preallocated columns, so memory stays near
+the float64 data plus a few ranges in flight. The fast path never loops over rows in Python; when
+it fails, a line-by-line scan finds the first bad line for the error.
 """
 
 from __future__ import annotations
 
+import collections
+import functools
 import io
+import itertools
+import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -25,7 +30,9 @@ NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$
 DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 DELIMITERS = ("\t", ";", ",", " ")
-CHUNK_ROWS = 1 << 18
+WHOLE_READ_BYTES = 128 << 20  # up to this many bytes of rows: one pandas read (peak ~5x the data)
+RANGE_BYTES = 8 << 20  # larger files: rows parsed in byte ranges of about this size (peak ~1.4x)
+MAX_THREADS = 4
 
 
 @dataclass(frozen=True)
@@ -134,116 +141,184 @@ def _parse_stamp(text: str) -> datetime | None:
         return None
 
 
-def read_table(
-    path: str,
-    data_offset: int,
-    first_line: int,
-    layout: Layout,
-    *,
-    max_rows: int | None = None,
-    row_bytes: float | None = None,
-) -> Table:
+def read_table(path: str, data_offset: int, first_line: int, layout: Layout, *, row_bytes: float | None = None) -> Table:
     """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on.
 
-    ``row_bytes`` is the length of the shortest sampled data row (sizes the output arrays).
+    Up to ``WHOLE_READ_BYTES`` of rows are one pandas read of the path (pandas 3 parses it in
+    threads). Larger files stream: the rows are cut at line ends into ~8 MB byte ranges parsed by
+    pandas' C parser in a few threads (it runs without the GIL) and copied in file order into
+    columns sized generously from the bytes and ``row_bytes``, the shortest sampled row (pages
+    never written are never resident): memory is the float64 columns plus a few ranges in flight.
     """
     n_total = layout.n_fields + (1 if layout.trailing else 0)
-    has_time = layout.time_kind != "none"
     text_time = layout.time_kind in ("absolute", "clock")
     if layout.delimiter == " " and layout.time_kind == "absolute":
         raise IngestError(path, first_line, "a date-time column with a space delimiter is not supported")
-    sep = r"\s+" if layout.delimiter == " " else layout.delimiter
     if layout.delimiter == " ":
         n_total = layout.n_fields
-    dtype = {i: np.float64 for i in range(n_total)}
-    if text_time:
-        dtype[0] = str
-    rows_done = 0
     warnings: list[str] = []
-    first_time_text = None
     end, cut = _cut_last_row(path, data_offset, layout)
     if cut:
         warnings.append(cut)
-    # One array per column, sized generously from the bytes left and the shortest sampled row:
-    # pages never written are never resident, so the spare tail costs no memory, and the
-    # columns are filled in place (~1x the float64 data plus one chunk, no final copy).
-    capacity = int((end - data_offset) / max(0.5 * (row_bytes or 8.0), 2.0)) + 64
-    if max_rows is not None:
-        capacity = min(capacity, max_rows)
-    columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
+    first_time_text = _first_field(path, data_offset, layout)
     origin: list[int] = []  # first time stamp (ns): text times are kept as seconds after it
-    with open(path, "rb") as raw_fh:
-        lone_cr = re.search(rb"\r(?!\n)", raw_fh.read(data_offset)) is not None
-        if cut or lone_cr:  # rare: stop before an incomplete last row / header line ends pandas counts otherwise
-            raw_fh.seek(data_offset)
-            source, skip = io.BufferedReader(_Bounded(raw_fh, end), buffer_size=1 << 20), None
-        else:  # pandas reads a path fastest; the header lines (plain CRLF or LF) are skipped by count
-            source, skip = path, first_line - 1
-        try:
-            reader = pd.read_csv(
-                source,
-                sep=sep,
-                header=None,
-                skiprows=skip,
-                dtype=dtype,
-                decimal=layout.decimal,
-                engine="c",
-                chunksize=CHUNK_ROWS,
-                skip_blank_lines=True,
-                nrows=max_rows,
-            )
-            for chunk in reader:
-                if chunk.shape[1] != n_total:
-                    raise ValueError(f"{chunk.shape[1]} columns")
-                _check_chunk(path, data_offset, first_line, layout, chunk, rows_done, n_total)
-                stop = rows_done + len(chunk)
-                if stop > capacity:  # rows shorter than the sample: grow by a quarter
-                    capacity = max(stop, capacity + capacity // 4)
-                    columns = [np.concatenate([c[:rows_done], np.empty(capacity - rows_done)]) for c in columns]
-                for i in range(layout.n_fields):
-                    col = chunk[i]
-                    if i == 0 and text_time:
-                        if first_time_text is None:
-                            first_time_text = str(col.iloc[0])
-                        columns[i][rows_done:stop] = _time_seconds(
-                            path, data_offset, first_line, layout, col, rows_done, origin
-                        )
-                    else:
-                        columns[i][rows_done:stop] = col.to_numpy(dtype=np.float64)
-                rows_done = stop
-                del chunk
-        except IngestError:
-            raise
-        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-            raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
-    if rows_done == 0:
-        raise IngestError(path, first_line, "no data rows after the header")
-    columns = [c[:rows_done] for c in columns]
+    if text_time:
+        _time_seconds(path, data_offset, first_line, layout, pd.Series([first_time_text]), 0, origin)
+    if end - data_offset <= WHOLE_READ_BYTES and not cut:
+        columns = _read_whole(path, data_offset, first_line, layout, n_total, origin)
+    else:
+        columns = _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, row_bytes)
     time = time_start = None
     decimals = None
-    if has_time:
+    if layout.time_kind != "none":
         time = columns.pop(0)
-        if text_time:
-            decimals = decimals_of(first_time_text or "")
-            if layout.time_kind == "absolute":
-                time_start = _parse_stamp(first_time_text)
-        else:
-            decimals = _first_field_decimals(path, data_offset, layout)
+        decimals = decimals_of(first_time_text)
+        if layout.time_kind == "absolute":
+            time_start = _parse_stamp(first_time_text)
     return Table(columns, time, time_start, decimals, warnings)
 
 
-def _first_field_decimals(path: str, data_offset: int, layout: Layout) -> int | None:
+def _read_whole(path, data_offset, first_line, layout, n_total, origin) -> list[np.ndarray]:
+    """Up to ``WHOLE_READ_BYTES`` of rows: one pandas read by path (pandas parses it in threads)."""
+    dtype = {i: np.float64 for i in range(n_total)}
+    if layout.time_kind in ("absolute", "clock"):
+        dtype[0] = str
+    with open(path, "rb") as fh:
+        head = fh.read(data_offset)
+    if re.search(rb"\r(?!\n)", head) or (head.startswith(b"\xef\xbb\xbf") and data_offset == 3):
+        with open(path, "rb") as fh:  # line ends pandas would count differently: read the bytes
+            fh.seek(data_offset)
+            source, skip = io.BytesIO(fh.read()), None
+    else:
+        source, skip = path, first_line - 1
+    try:
+        frame = pd.read_csv(
+            source, sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None, skiprows=skip,
+            dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
+        )
+    except pd.errors.EmptyDataError:
+        raise IngestError(path, first_line, "no data rows after the header") from None
+    except (ValueError, pd.errors.ParserError) as exc:
+        raise _diagnose(path, data_offset, first_line, layout, 0, str(exc)) from None
+    result = _columns_of(frame, layout, n_total, path, origin)
+    if isinstance(result, _BadRow):
+        row, detail = result.args
+        raise _diagnose(path, data_offset, first_line, layout, row, detail)
+    if result[0].size == 0:
+        raise IngestError(path, first_line, "no data rows after the header")
+    return result  # views of the frame's one block (no copy; fine at this size)
+
+
+def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, row_bytes) -> list[np.ndarray]:
+    """Larger files: ~8 MB byte ranges parsed in threads, copied in order into preallocated columns."""
+    capacity = int((end - data_offset) / max(0.5 * (row_bytes or 8.0), 2.0)) + 64
+    columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
+    ranges = _split(path, data_offset, end, RANGE_BYTES)
+    job = functools.partial(_parse_range, path=path, layout=layout, n_total=n_total, origin=origin)
+    rows = 0
+    workers = min(os.cpu_count() or 1, MAX_THREADS) if len(ranges) > 1 else 1
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ingest-parse") as pool:
+        pending: collections.deque = collections.deque()
+        todo = iter(ranges)
+        for r in itertools.islice(todo, 2 * workers):
+            pending.append(pool.submit(job, r))
+        while pending:
+            result = pending.popleft().result()
+            nxt = next(todo, None)
+            if nxt is not None:
+                pending.append(pool.submit(job, nxt))
+            if isinstance(result, _BadRow):
+                for f in pending:
+                    f.cancel()
+                row, detail = result.args
+                raise _diagnose(path, data_offset, first_line, layout, rows + row, detail)
+            n = result[0].size if result else 0
+            if rows + n > capacity:  # rows shorter than the sample: grow by a quarter
+                capacity = max(rows + n, capacity + capacity // 4)
+                columns = [np.concatenate([c[:rows], np.empty(capacity - rows)]) for c in columns]
+            for c, part in zip(columns, result, strict=True):
+                c[rows : rows + n] = part
+            rows += n
+    if rows == 0:
+        raise IngestError(path, first_line, "no data rows after the header")
+    return [c[:rows] for c in columns]
+
+
+class _BadRow(Exception):
+    """A problem at row ``args[0]`` of a byte range (diagnosed with its file line by the caller)."""
+
+
+def _split(path: str, start: int, end: int, step: int) -> list[tuple[int, int]]:
+    """Byte ranges of about ``step`` bytes that begin at line starts."""
+    cuts = [start]
+    with open(path, "rb") as fh:
+        while cuts[-1] + step < end:
+            fh.seek(cuts[-1] + step)
+            fh.readline()
+            pos = fh.tell()
+            if pos >= end:
+                break
+            cuts.append(pos)
+    cuts.append(end)
+    return list(zip(cuts[:-1], cuts[1:], strict=True))
+
+
+def _parse_range(byte_range: tuple[int, int], *, path, layout, n_total, origin) -> list[np.ndarray] | _BadRow:
+    """The float64 columns of one byte range, or a ``_BadRow`` naming its first bad row."""
+    text_time = layout.time_kind in ("absolute", "clock")
+    dtype = {i: np.float64 for i in range(n_total)}
+    if text_time:
+        dtype[0] = str
+    a, b = byte_range
+    with open(path, "rb") as fh:
+        fh.seek(a)
+        buf = fh.read(b - a)
+    try:
+        frame = pd.read_csv(
+            io.BytesIO(buf), sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None,
+            dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
+        )
+    except pd.errors.EmptyDataError:
+        return [np.empty(0) for _ in range(layout.n_fields)]
+    except (ValueError, pd.errors.ParserError) as exc:
+        return _BadRow(0, str(exc))
+    return _columns_of(frame, layout, n_total, path, origin)
+
+
+def _columns_of(frame: pd.DataFrame, layout: Layout, n_total: int, path: str, origin) -> list[np.ndarray] | _BadRow:
+    """The checked float64 columns of a parsed frame (text times as seconds), or the first bad row."""
+    text_time = layout.time_kind in ("absolute", "clock")
+    if frame.shape[1] != n_total:
+        return _BadRow(0, f"{frame.shape[1]} columns")
+    bad = _first_bad_row(layout, frame, n_total)
+    if bad is not None:
+        return _BadRow(bad, "non-finite or missing value")
+    out = []
+    for i in range(layout.n_fields):
+        if i == 0 and text_time:
+            try:
+                out.append(_time_seconds(path, 0, 0, layout, frame[0], 0, origin, raise_bad=True))
+            except ValueError as exc:
+                return _BadRow(0, str(exc))
+        else:
+            out.append(frame[i].to_numpy(dtype=np.float64))
+    return out
+
+
+def _first_field(path: str, data_offset: int, layout: Layout) -> str:
     with open(path, "rb") as fh:
         fh.seek(data_offset)
         for raw in fh:
             line = raw.decode("latin-1")
             if line.strip():
                 fields, _ = split_fields(line, layout.delimiter)
-                return decimals_of(fields[0])
-    return None
+                return fields[0] if fields else ""
+    return ""
 
 
-def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_done: int, origin: list[int]) -> np.ndarray:
+def _time_seconds(
+    path, data_offset, first_line, layout, col: pd.Series, rows_done: int, origin: list[int], raise_bad: bool = False
+) -> np.ndarray:
     """Seconds of a text time column after its first stamp (date-time stamps or clock times).
 
     Relative to the first stamp so float64 keeps sub-microsecond resolution; a clock time that
@@ -258,30 +333,29 @@ def _time_seconds(path, data_offset, first_line, layout, col: pd.Series, rows_do
         else:
             ns = pd.to_timedelta(text).to_numpy(dtype="timedelta64[ns]").astype(np.int64)
     except (ValueError, TypeError) as exc:
+        if raise_bad:
+            raise ValueError(str(exc)) from None
         raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
     if not origin:
         origin.append(int(ns[0]))
     return (ns - origin[0]).astype(np.float64) * 1e-9
 
 
-def _check_chunk(path, data_offset, first_line, layout, chunk: pd.DataFrame, rows_done: int, n_total: int) -> None:
-    """Refuse empty/non-finite values and extra fields; the scan names the exact line."""
+def _first_bad_row(layout: Layout, chunk: pd.DataFrame, n_total: int) -> int | None:
+    """Row of the chunk with an empty/non-finite value or an extra field, else None."""
     text_time = layout.time_kind in ("absolute", "clock")
-    bad_rows = np.array([], dtype=int)
+    bad = []
     for i in range(layout.n_fields):
         if i == 0 and text_time:
+            bad.append(np.flatnonzero(chunk[0].isna().to_numpy())[:1])
             continue
         values = chunk[i].to_numpy(dtype=np.float64)
         if not np.isfinite(values).all():
-            bad_rows = np.union1d(bad_rows, np.flatnonzero(~np.isfinite(values))[:1])
+            bad.append(np.flatnonzero(~np.isfinite(values))[:1])
     if n_total > layout.n_fields:  # the empty field after the trailing delimiter must stay empty
-        extra = np.flatnonzero(chunk[n_total - 1].notna().to_numpy())
-        bad_rows = np.union1d(bad_rows, extra)
-    if text_time:
-        bad_rows = np.union1d(bad_rows, np.flatnonzero(chunk[0].isna().to_numpy()))
-    if bad_rows.size:
-        row = rows_done + int(bad_rows[0])
-        raise _diagnose(path, data_offset, first_line, layout, row, "non-finite or missing value")
+        bad.append(np.flatnonzero(chunk[n_total - 1].notna().to_numpy())[:1])
+    found = [int(b[0]) for b in bad if b.size]
+    return min(found) if found else None
 
 
 def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str]:
@@ -317,25 +391,6 @@ def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str
     if not cut or start + cut_at <= data_offset:
         return size, ""
     return start + cut_at, f"file ends mid-row (last line {last[:40]!r} is incomplete): that row was dropped"
-
-
-class _Bounded(io.RawIOBase):
-    """A read-only view of a file from its current position up to byte ``end``."""
-
-    def __init__(self, fh, end: int):
-        self._fh, self._left = fh, end - fh.tell()
-
-    def readable(self) -> bool:
-        return True
-
-    def readinto(self, buffer) -> int:
-        n = min(len(buffer), self._left)
-        if n <= 0:
-            return 0
-        data = self._fh.read(n)
-        buffer[: len(data)] = data
-        self._left -= len(data)
-        return len(data)
 
 
 def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> IngestError:

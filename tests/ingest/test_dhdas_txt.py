@@ -12,6 +12,22 @@ from ingest.writers import write_dhdas_txt
 
 pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
 
+@pytest.fixture(autouse=True, params=["whole", "ranges"])
+def parse_path(request, monkeypatch):
+    """Run every test on both parse paths: one pandas read, and tiny byte ranges over threads."""
+    if request.param == "ranges":
+        import ingest.table
+
+        split = ingest.table._split
+
+        def few_ranges(path, start, end, step):  # up to 8 ranges, a few rows each in the small fixtures
+            return split(path, start, end, max(97, (end - start) // 7))
+
+        monkeypatch.setattr(ingest.table, "WHOLE_READ_BYTES", 0)
+        monkeypatch.setattr(ingest.table, "_split", few_ranges)
+    return request.param
+
+
 CHINESE = """\ufeff采样时间：2025-09-14 10:20:30\t
 采样频率：1000Hz\t
 测点描述：前机架X向\t<未描述>\t前机架Z向\t

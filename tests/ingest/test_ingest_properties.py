@@ -79,8 +79,14 @@ def apply(data: bytes, ops) -> bytes:
     return data
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_mutated_exports_are_read_or_refused_cleanly(tmp_path_factory, kind):
+@pytest.mark.parametrize("kind", KINDS + ["txt-zh-ranges"])
+def test_mutated_exports_are_read_or_refused_cleanly(tmp_path_factory, kind, monkeypatch):
+    if kind.endswith("-ranges"):  # the streaming path, in byte ranges of a few rows
+        import ingest.table
+
+        monkeypatch.setattr(ingest.table, "WHOLE_READ_BYTES", 0)
+        monkeypatch.setattr(ingest.table, "RANGE_BYTES", 150)
+        kind = kind.removesuffix("-ranges")
     original = _export(tmp_path_factory, kind)
     work = tmp_path_factory.mktemp("work")
     store = Store(work / "c.h5")
