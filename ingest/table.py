@@ -220,7 +220,7 @@ def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, ro
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ingest-parse") as pool:
         pending: collections.deque = collections.deque()
         todo = iter(ranges)
-        for r in itertools.islice(todo, 2 * workers):
+        for r in itertools.islice(todo, workers + 1):  # a few ranges in flight bound the memory
             pending.append(pool.submit(job, r))
         while pending:
             result = pending.popleft().result()
