@@ -31,6 +31,7 @@ from harvib.errors import HarvibError, HarvibWarning
 from toolkit.excitation import PulseExcitation, RoadExcitation, excitation_from_dict
 from toolkit.model import Model, load_model_text
 from toolkit.pareto import pareto_front
+from toolkit.runs import model_attrs, model_from_attrs, read_run
 from toolkit.signals import rms
 from toolkit.simulate import SimulationResult, simulate
 from toolkit.stationary import expected_rms
@@ -723,8 +724,7 @@ def save_optimization(result: OptimizationResult, path, name: str | None = None,
     }
     s = result.settings
     attrs = {
-        "model_text": result.model.text, "model_source": result.model.source_path, "model_name": result.model.name,
-        "model_sha256": result.model.sha256, "overrides_json": json.dumps(dict(result.model.overrides)),
+        **model_attrs(result.model),
         "settings_json": json.dumps(_jsonable(s)), "space_json": json.dumps(s["space"]),
         "weights_json": json.dumps(s["weights"]), "excitation_json": json.dumps(s["excitation"]),
         "method": s["method"], "seed": int(s["seed"]), "n_calls": int(result.n_calls),
@@ -745,19 +745,10 @@ def list_optimizations(path) -> list[str]:
 
 def load_optimization(path, name: str | None = None) -> OptimizationResult:
     """Read a stored run back; the model is rebuilt from the stored file text and overrides."""
-    from ingest import Store
-
-    store = Store(path, create=False)
-    if name is None:
-        names = store.list_runs("optimizations")
-        if len(names) != 1:
-            raise OptimizeError(f"{path}: holds optimisation runs {names}; name one")
-        name = names[0]
-    arrays, attrs = store.read_run("optimizations", name)
+    name, arrays, attrs = read_run(path, "optimizations", name)
     try:
         settings = json.loads(attrs["settings_json"])
-        model = load_model_text(str(attrs["model_text"]), source=str(attrs.get("model_source", path)))
-        model = model.with_params(json.loads(attrs["overrides_json"]))
+        model = model_from_attrs(attrs, f"{path}: optimizations/{name}")
         columns = [str(c) for c in np.ravel(arrays["history_columns"])]
         data = np.asarray(arrays["history"], dtype=float).reshape(-1, len(columns))
         baseline = json.loads(attrs["baseline_json"])

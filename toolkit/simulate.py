@@ -24,7 +24,8 @@ from toolkit.excitation import (
     RoadExcitation,
     excitation_from_dict,
 )
-from toolkit.model import Attachment, Model, load_model_text
+from toolkit.model import Attachment, Model
+from toolkit.runs import model_attrs, model_from_attrs, read_run
 from toolkit.signals import rms
 
 __all__ = [
@@ -152,11 +153,7 @@ def save_simulation(result: SimulationResult, path, name: str | None = None, *, 
         "dofs": ",".join(result.acceleration.columns),
         "ground_inputs": ",".join(result.road.columns),
         "source_names": ",".join(result.forces.columns),
-        "model_text": result.model.text,
-        "model_source": result.model.source_path,
-        "model_name": result.model.name,
-        "model_sha256": result.model.sha256,
-        "overrides_json": json.dumps(s["overrides"]),
+        **model_attrs(result.model),
         "excitation_json": json.dumps(s["excitation"]),
         "fs": result.fs,
         "duration_s": result.duration_s,
@@ -175,17 +172,8 @@ def list_simulations(path) -> list[str]:
 
 def load_simulation(path, name: str | None = None) -> SimulationResult:
     """Read a stored run back (the model is rebuilt from the stored file text and overrides)."""
-    from ingest import Store
-
-    store = Store(path, create=False)
-    if name is None:
-        names = store.list_runs("simulations")
-        if len(names) != 1:
-            raise HarvibError(f"{path}: holds simulations {names}; name one")
-        name = names[0]
-    arrays, attrs = store.read_run("simulations", name)
-    model = load_model_text(str(attrs["model_text"]), source=str(attrs.get("model_source", path)))
-    model = model.with_params(json.loads(attrs["overrides_json"]))
+    name, arrays, attrs = read_run(path, "simulations", name)
+    model = model_from_attrs(attrs, str(path))
     index = pd.Index(np.asarray(arrays["time_s"]), name="time (s)")
 
     def frame(key, cols_attr):
