@@ -207,6 +207,18 @@ def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") 
     return choice
 
 
+def select_store_recording_channel(*, label: str = "Channel"):
+    """(store, recording name, Recording, channel name) from the shared pickers; None when one is missing."""
+    store = open_store()
+    if store is None:
+        return None
+    picked = select_recording(store)
+    if picked is None:
+        return None
+    name, rec = picked
+    return store, name, rec, select_channel(rec, label=label)
+
+
 def window_key(store: str, name: str) -> str:
     return f"window::{store}::{name}"
 

@@ -27,14 +27,10 @@ def component_table(fit) -> pd.DataFrame:
 
 def render() -> None:
     st.title(TITLE)
-    store = state.open_store()
-    if store is None:
-        return
-    picked = state.select_recording(store)
+    picked = state.select_store_recording_channel()
     if picked is None:
         return
-    name, rec = picked
-    channel = state.select_channel(rec)
+    store, name, rec, channel = picked
     ch = rec.channel(channel)
     t0, t1 = state.selected_window(store, name, rec.duration_s)
     nyq = rec.fs / 2

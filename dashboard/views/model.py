@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import os
 import tempfile
 from pathlib import Path
@@ -11,6 +10,7 @@ import streamlit as st
 
 from dashboard import figures, state
 from harvib.errors import HarvibError
+from toolkit import compare
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 
 TITLE = "Model vs measurement"
@@ -18,14 +18,6 @@ ROAD_CLASSES = list("ABCDEFGH")
 SIM_KEY = "model_simulation"
 DOF_KEY = "_model_dof"  # the simulated quantity, as reports.build_report's dof ("x1" or "frame:3.5:0")
 TOLERANCE_KEY = "_model_tolerance"
-
-
-def optional_module(name: str):
-    """Import a module that may not have landed yet; None when it is missing."""
-    try:
-        return importlib.import_module(name)
-    except ImportError:
-        return None
 
 
 @st.cache_resource(show_spinner=False, max_entries=8)
@@ -157,10 +149,6 @@ def render() -> None:
 
 
 def _comparison(meas, fs_meas, sim, result, label_meas, label_sim, unit, tolerance) -> None:
-    compare = optional_module("toolkit.compare")
-    if compare is None:
-        st.warning("Table 6 comparison is not available yet (toolkit.compare has not landed).")
-        return
     with state.shown_errors("comparison"):
         source = f"{result.model.name}, {result.excitation.kind} excitation, seed {result.seed}"
         cmp = compare.compare_signals(meas, fs_meas, sim, result.fs, label_measured=f"measured {label_meas}",

@@ -7,11 +7,12 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
-import plotly.graph_objects as go
 import streamlit as st
 
+from dashboard import figures_optimize as fig_mod
 from dashboard import state
-from dashboard.views.model import ROAD_CLASSES, model_picker, optional_module
+from dashboard.views.model import ROAD_CLASSES, model_picker
+from toolkit import optimize as opt
 
 TITLE = "Optimisation"
 RESULT_KEY = "opt_result"
@@ -25,21 +26,6 @@ def parse_space(text: str, optimize_mod) -> list:
     if not items:
         raise optimize_mod.OptimizeError("parameters: expected at least one NAME=LOW:HIGH, e.g. k4=2000:4000")
     return [optimize_mod.parse_param_spec(p) for p in items]
-
-
-def convergence_figure(result, fig_mod=None) -> go.Figure:
-    """Objective per evaluation and best so far (``dashboard.figures_optimize`` when it is installed)."""
-    if fig_mod is not None:
-        return fig_mod.convergence_figure(result)
-    history = result.history
-    fig = go.Figure()
-    it = history["iteration"].to_numpy()
-    fig.add_trace(go.Scatter(x=it, y=history["objective"].to_numpy(), mode="markers", name="evaluation"))
-    fig.add_trace(go.Scatter(x=it, y=history["objective"].cummin().to_numpy(), mode="lines", name="best so far"))
-    fig.add_hline(y=result.baseline_objective, line_dash="dash", line_color="gray", annotation_text="baseline")
-    fig.update_layout(title="Convergence", xaxis_title="iteration", yaxis_title="objective",
-                      margin=dict(l=60, r=20, t=60, b=50))
-    return fig
 
 
 def _settings_form(model, opt):
@@ -77,11 +63,6 @@ def _settings_form(model, opt):
 
 def render() -> None:
     st.title(TITLE)
-    opt = optional_module("toolkit.optimize")
-    if opt is None:
-        st.warning("Optimisation is not available yet (toolkit.optimize has not landed).")
-        return
-    fig_mod = optional_module("dashboard.figures_optimize")
     model = model_picker("opt_model")
     if model is None:
         return
@@ -117,7 +98,7 @@ def _run(model, opt, fig_mod, s) -> None:
             bar.progress(min(row["iteration"] / n_calls, 1.0),
                          text=f"Evaluation {row['iteration']} of {n_calls}: J = {row['objective']:.5g}, "
                               f"best {so_far.best_objective:.5g}")
-            chart.plotly_chart(convergence_figure(so_far, fig_mod),
+            chart.plotly_chart(fig_mod.convergence_figure(so_far),
                                width="stretch", key=f"opt_live_{row['iteration']}")
             return not (target is not None and so_far.best_objective <= float(target))
 
@@ -154,12 +135,9 @@ def _show_result(result, opt, fig_mod, store) -> None:
     st.dataframe(_params_table(result), width="stretch")
     rms = pd.DataFrame({"model": result.baseline_rms, "best": result.best_rms})
     st.dataframe(rms.T, width="stretch")
-    st.plotly_chart(convergence_figure(result, fig_mod), width="stretch",
+    st.plotly_chart(fig_mod.convergence_figure(result), width="stretch",
                     key="opt_convergence")
-    if fig_mod is None:
-        st.warning("Parameter maps and before/after curves are not available yet (dashboard.figures_optimize).")
-    else:
-        _maps_and_curves(result, opt, fig_mod)
+    _maps_and_curves(result, opt, fig_mod)
     with st.expander("History of every evaluation"):
         st.dataframe(result.history, width="stretch")
     _downloads(result, opt, store)

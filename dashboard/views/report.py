@@ -7,8 +7,9 @@ from pathlib import Path
 
 import streamlit as st
 
+import reports
 from dashboard import state
-from dashboard.views.model import DOF_KEY, SIM_KEY, TOLERANCE_KEY, optional_module
+from dashboard.views.model import DOF_KEY, SIM_KEY, TOLERANCE_KEY
 from dashboard.views.optimisation import RESULT_KEY as OPT_KEY
 
 TITLE = "Report"
@@ -40,18 +41,10 @@ def _resolve(choice: str, store: str, current, save, tmp: Path, stem: str):
 
 def render() -> None:
     st.title(TITLE)
-    reports = optional_module("reports")
-    if reports is None:
-        st.warning("The PDF report is not available yet (reports has not landed).")
-        return
-    store = state.open_store()
-    if store is None:
-        return
-    picked = state.select_recording(store)
+    picked = state.select_store_recording_channel(label="Channel to validate")
     if picked is None:
         return
-    name, rec = picked
-    channel = state.select_channel(rec, label="Channel to validate")
+    store, name, rec, channel = picked
     sim_current = st.session_state.get(SIM_KEY)
     opt_current = st.session_state.get(OPT_KEY)
     c1, c2 = st.columns(2)

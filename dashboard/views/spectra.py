@@ -55,14 +55,10 @@ def _spectrogram(x: np.ndarray, fs: float, resolution_hz: float, window: str, ov
 
 def render() -> None:
     st.title(TITLE)
-    store = state.open_store()
-    if store is None:
-        return
-    picked = state.select_recording(store)
+    picked = state.select_store_recording_channel()
     if picked is None:
         return
-    name, rec = picked
-    channel = state.select_channel(rec)
+    store, name, rec, channel = picked
     ch = rec.channel(channel)
     t0, t1 = state.selected_window(store, name, rec.duration_s)
     use_window = st.checkbox(f"Only the window chosen on the Recordings page ({t0:.2f}–{t1:.2f} s)", value=True,

@@ -11,6 +11,7 @@ repository clean; ``HARVIB_SCREENSHOTS=docs/screenshots`` refreshes the README's
 from __future__ import annotations
 
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -201,7 +202,8 @@ def test_every_page_in_a_real_browser(server):
             # Stop early: a long run, stopped from the page after a few evaluations, keeps them.
             _set_number(page, "Evaluations", 300)
             page.get_by_role("button", name="Run optimisation", exact=True).click()
-            page.get_by_text("Evaluation 3 of 300").wait_for(timeout=STEP_TIMEOUT_MS)
+            # any progress line at or past the third evaluation (the text changes with every evaluation)
+            page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
             page.get_by_role("button", name="Stop", exact=True).click()
             _settle(page)
             stopped = page.get_by_text("Stopped early after")
