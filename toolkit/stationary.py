@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import scipy.linalg as sla
 
+from harvib.errors import HarvibError
 from toolkit import lti
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Attachment, Model
@@ -39,7 +40,8 @@ def foh_discretisation(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarr
 def road_acceleration_covariance(model: Model, road: RoadExcitation, fs: float) -> np.ndarray:
     """Stationary covariance (n_dof x n_dof) of the sampled DOF accelerations under the road alone."""
     if road.method != "filtered_white_noise":
-        raise NotImplementedError("the exact stationary RMS is defined for the filtered-white-noise road")
+        raise HarvibError(f"road method {road.method!r}: the exact stationary RMS is defined for the "
+                          "filtered_white_noise road (simulate the harmonic road instead)")
     mats, B0, B1 = system_inputs(model)
     n_road = mats.B_k.shape[1]
     sp = lti.split_system(mats.M, mats.C, mats.K, B0[:, :n_road], B1[:, :n_road])

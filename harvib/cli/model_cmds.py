@@ -25,8 +25,6 @@ def register(sub) -> None:
     p.add_argument("--duration", type=float, default=None, help="seconds (default 30 road, 10 pulse)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-internal", action="store_true", help="switch the internal sine sources off")
-    p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same")
-    p.add_argument("--track-correlation", type=float, default=0.0)
     p.add_argument("--road-method", choices=["filtered_white_noise", "harmonic"], default="filtered_white_noise")
     p.add_argument("--out", help="write the run (with all inputs) to this HDF5 file")
     p.add_argument("--name", help="name of the run in --out (default from excitation and seed)")
@@ -46,6 +44,9 @@ def _road_options(p) -> None:
     p.add_argument("--gq-n0", type=float, default=None, help="roughness coefficient G_q(n0) in m^3 (overrides class)")
     p.add_argument("--speed", type=float, default=0.58, help="forward speed, m/s (paper: 0.58)")
     p.add_argument("--fs", type=float, default=1000.0, help="sample rate, Hz (the RMS depends on it)")
+    p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same",
+                   help="left/right wheel tracks: one track for both (the paper), independent, or correlated")
+    p.add_argument("--track-correlation", type=float, default=0.0, help="correlation of the tracks (correlated)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter, e.g. k4=3949")
 
 
@@ -55,7 +56,8 @@ def _model(args):
 
 
 def _road(args, **extra) -> RoadExcitation:
-    return RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed, **extra)
+    return RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed,
+                          tracks=args.tracks, track_correlation=args.track_correlation, **extra)
 
 
 def cmd_modes(args) -> int:
@@ -80,7 +82,7 @@ def _rms_text(rms, title: str) -> str:
 def cmd_simulate(args) -> int:
     model = _model(args)
     if args.excitation == "road":
-        exc = _road(args, tracks=args.tracks, track_correlation=args.track_correlation, method=args.road_method)
+        exc = _road(args, method=args.road_method)
     elif args.excitation == "pulse":
         exc = PulseExcitation()
     else:

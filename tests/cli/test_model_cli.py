@@ -55,3 +55,11 @@ def test_simulate_writes_reproducible_run(capsys, tmp_path):
 def test_bad_input_exits_2_with_message(capsys, argv, needle):
     assert main(argv) == 2
     assert needle in capsys.readouterr().err
+
+
+def test_expected_rms_independent_tracks_excite_roll(capsys):
+    same = run_json(capsys, "expected-rms", MODEL)
+    indep = run_json(capsys, "expected-rms", MODEL, "--tracks", "independent")
+    assert indep["excitation"]["tracks"] == "independent"
+    # one track under both wheels barely rolls the frame; independent tracks do
+    assert indep["rms"]["beta"] > 2 * same["rms"]["beta"]
