@@ -26,9 +26,10 @@ RIGID_BODY_HINT = (
 
 @dataclass(frozen=True, kw_only=True)
 class ModalAnalysis:
-    """``modes``: one row per flexible mode (frequency_hz, damped_frequency_hz, undamped_frequency_hz,
-    damping_ratio, dominant_dof, energy_share); ``shapes``: DOF x mode (displacement shape,
-    normalised to unit largest entry); ``rigid_body_modes``: the free motions with their shape."""
+    """``modes``: one row per flexible mode (frequency_hz, damped_frequency_hz, damping_ratio,
+    dominant_dof, energy_share, and undamped_frequency_hz: the k-th lowest root of
+    det(K - w^2 M) = 0, paired with the k-th mode by order); ``shapes``: DOF x mode (displacement
+    shape, normalised to unit largest entry); ``rigid_body_modes``: the free motions with their shape."""
 
     modes: pd.DataFrame
     shapes: pd.DataFrame
