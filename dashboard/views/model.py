@@ -10,6 +10,7 @@ import streamlit as st
 
 from dashboard import figures, state
 from harvib.errors import HarvibError
+from reports.inputs import SI_ACCELERATION, measured_in_si
 from toolkit import compare
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 
@@ -144,14 +145,20 @@ def render() -> None:
     if not st.checkbox(f"Measured: only the window chosen on the Recordings page ({t0:.2f}–{t1:.2f} s)", value=True,
                        key="model_use_window"):
         t0, t1 = 0.0, rec.duration_s
-    meas = ch.data[int(round(t0 * rec.fs)):int(round(t1 * rec.fs))]
-    _comparison(meas, rec.fs, sim, result, f"{name}:{channel}", label, ch.unit, tolerance)
+    window = slice(int(round(t0 * rec.fs)), int(round(t1 * rec.fs)))
+    _comparison(ch, store, name, window, rec.fs, sim, result, label, tolerance)
 
 
-def _comparison(meas, fs_meas, sim, result, label_meas, label_sim, unit, tolerance) -> None:
+def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolerance) -> None:
     with state.shown_errors("comparison"):
+        # The model computes m/s²: a channel in g or mm/s² is converted first (the report's rule, one place).
+        meas_si, unit_note = measured_in_si(ch, store, name)
+        if unit_note:
+            st.caption(unit_note)
+        unit = SI_ACCELERATION
         source = f"{result.model.name}, {result.excitation.kind} excitation, seed {result.seed}"
-        cmp = compare.compare_signals(meas, fs_meas, sim, result.fs, label_measured=f"measured {label_meas}",
+        cmp = compare.compare_signals(meas_si[window], fs_meas, sim, result.fs,
+                                      label_measured=f"measured {name}:{ch.name}",
                                       label_simulated=f"simulated {label_sim}", simulated_source=source)
         sig = cmp.signals()
         st.plotly_chart(

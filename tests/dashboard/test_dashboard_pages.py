@@ -180,6 +180,33 @@ def test_model_page_simulates_and_compares(small_store):
     assert {"measured_rms", "simulated_rms", "rms_ratio"} <= set(ratio.columns)
 
 
+def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_path):
+    import ingest
+    from ingest.recording import Channel, Recording
+
+    fs, n = 200.0, 2000
+    z_si = 1.5 * np.sin(2 * np.pi * 2.0 * np.arange(n) / fs)
+    channels = (Channel(name="Z", unit="g", axis="Z", description="", data=z_si / 9.80665),
+                Channel(name="V", unit="m/s", axis="", description="", data=z_si))
+    rec = Recording(fs=fs, start_time=None, raw_header="", source_path="g.csv", sha256="1" * 64,
+                    source_format="csv", channels=channels)
+    store = tmp_path / "g.h5"
+    ingest.Store(store).write_recording(rec, name="in_g")
+    at = page_app("model", str(store))
+    at.run()
+    at.number_input(key="model_duration").set_value(10.0)
+    at.number_input(key="model_fs").set_value(100.0)
+    at.button(key="model_run").click().run()
+    no_exception(at)
+    assert not at.error, [e.value for e in at.error]
+    table6 = at.dataframe[2].value
+    assert table6.loc["RMS", "measured"] == pytest.approx(1.5 / np.sqrt(2), rel=0.01)  # m/s², not g
+    assert any("× 9.80665" in c.value for c in at.caption)
+    at.selectbox(key="model_channel").set_value("V").run()
+    no_exception(at)
+    assert any("not an acceleration" in e.value for e in at.error)
+
+
 def test_model_page_bad_model_file_is_an_error(small_store, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[model]\nname = 3\n[[bodies]]\nname='x'\n")
