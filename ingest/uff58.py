@@ -124,6 +124,9 @@ def _parse_header(path: str, block: Block) -> dict:
         }
     except ValueError:
         raise IngestError(path, block.line + 7, f"record 7: expected numbers, got {h[6].strip()!r}") from None
+    if not inc > 0:  # also NaN
+        raise IngestError(path, block.line + 7, f"record 7: abscissa increment must be a positive number of seconds, "
+                          f"got {r7[4]!r}")
     return out
 
 

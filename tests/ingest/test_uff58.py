@@ -117,3 +117,12 @@ def test_unclosed_dataset_is_refused(tmp_path):
     path.write_text("\n".join(path.read_text().splitlines()[:-1]) + "\n")
     with pytest.raises(IngestError, match=r"line 2: dataset 58 is not closed"):
         read_file(path)
+
+
+@pytest.mark.parametrize("increment", ["0.0000E+000", "-1.0000E-003", "NaN"])
+def test_increment_that_is_not_positive_is_refused_with_its_line(tmp_path, increment):
+    path = tmp_path / "a.uff"
+    write_dhdas_uff(path, xyz_channels(20)[:1], 1000.0, START)
+    path.write_text(path.read_text().replace("1.0000E-003", increment, 1))
+    with pytest.raises(IngestError, match=r"a\.uff, line 9: record 7: abscissa increment must be a positive"):
+        read_file(path)
