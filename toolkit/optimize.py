@@ -108,7 +108,7 @@ class ObjectiveSpec:
     def describe(self) -> str:
         terms = [f"{'-' if w < 0 else '+'} {abs(w):g}·rms({d})" for d, w in self.weights.items()]
         text = " ".join(terms)
-        return text[2:] if text.startswith("+ ") else "-" + text[1:]
+        return text[2:] if text.startswith("+ ") else "-" + text[2:]
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -87,6 +87,7 @@ def test_objective_spec_parse_and_sign():
     assert spec == ObjectiveSpec()
     assert spec.value({"x1": 10.0, "x4": 1.0, "x6": 2.0}) == pytest.approx(4.6 - 0.16 - 0.76)
     assert spec.describe() == "0.46·rms(x1) - 0.16·rms(x4) - 0.38·rms(x6)"
+    assert ObjectiveSpec(weights={"x4": -0.16, "x1": 0.46}).describe() == "-0.16·rms(x4) + 0.46·rms(x1)"
 
 
 # ------------------------------------------------------------------ objective
