@@ -341,6 +341,15 @@ def _time_seconds(
     return (ns - origin[0]).astype(np.float64) * 1e-9
 
 
+def _stamp_parses(text: str, layout: Layout) -> bool:
+    """Whether one time stamp converts the way the whole column does (a date like 2025-13-14 does not)."""
+    try:
+        _time_seconds("", 0, 0, layout, pd.Series([text]), 0, [0], raise_bad=True)
+    except ValueError:
+        return False
+    return True
+
+
 def _first_bad_row(layout: Layout, chunk: pd.DataFrame, n_total: int) -> int | None:
     """Row of the chunk with an empty/non-finite value or an extra field, else None."""
     text_time = layout.time_kind in ("absolute", "clock")
@@ -420,7 +429,7 @@ def describe_row(line: str, layout: Layout) -> str:
         return f"expected {layout.n_fields} fields (as in the first data row), got {len(fields)}"
     for k, text in enumerate(fields, start=1):
         if k == 1 and layout.time_kind in ("absolute", "clock"):
-            if _time_kind(text) != layout.time_kind:
+            if _time_kind(text) != layout.time_kind or not _stamp_parses(text, layout):
                 return f"field 1: expected a time stamp like the first row's, got {text!r}"
             continue
         if text == "":

@@ -264,3 +264,12 @@ def test_odd_line_ends(tmp_path):
     np.testing.assert_array_equal(rec.channel("Z").data, [1.26716, 1.25, 1.24, 1.23])
     with pytest.raises(IngestError, match="CR only"):
         read_dhdas_txt(write_text(tmp_path / "mac.txt", CHINESE[1:], newline="\r"))
+
+
+@pytest.mark.parametrize("row", [3, 5])
+def test_impossible_date_in_the_time_column_is_refused_with_its_line(tmp_path, row):
+    lines = ["Fs:1000Hz", "time[2025-09-14 10:00:00]\tX [g]\t"]
+    lines += [f"2025-09-14 10:00:00.{k:03d}\t1.0\t" for k in range(4)]
+    lines[row - 1] = lines[row - 1].replace("2025-09-14", "2025-13-14")
+    with pytest.raises(IngestError, match=rf"a\.txt, line {row}: field 1: expected a time stamp"):
+        read_dhdas_txt(write_text(tmp_path / "a.txt", "\n".join(lines) + "\n"))
