@@ -221,7 +221,7 @@ def load_inputs(
         bo_path = os.fspath(bo_path)
         bo_name = _run_name(bo_path, "optimizations", bo_name, "--bo")
         opt = load_optimization(bo_path, bo_name)
-        bo_model_name, bo_sha = optimization_model_identity(opt)
+        bo_model_name, bo_sha = opt.model.name, text_sha256(opt.model.text)  # load_optimization rebuilds it
         if expected is not None:
             _check_same_model(f"--bo {bo_path}", bo_model_name, bo_sha, expected.name, expected_sha,
                               f"--model {model_path}")  # fmt: skip
@@ -248,13 +248,3 @@ def load_inputs(
         unit_note=unit_note,
     )
 
-
-def optimization_model_identity(opt) -> tuple[str, str]:
-    """(model name, SHA-256 of the model file text) of an optimisation run."""
-    model = getattr(opt, "model", None)
-    if model is not None:
-        return model.name, text_sha256(model.text)
-    settings = getattr(opt, "settings", {}) or {}
-    text = settings.get("model_text")
-    sha = text_sha256(text) if text else str(settings.get("model_sha256", ""))
-    return str(settings.get("model_name", "")), sha

@@ -361,7 +361,7 @@ def optimisation_numbers(opt) -> dict:
         before, after = float(opt.baseline_rms[d]), float(opt.best_rms[d])
         rms_rows[d] = {"before": before, "after": after, "change": after - before,
                        "change_percent": 100 * (after - before) / before if before else math.nan}  # fmt: skip
-    ranges = {r["name"]: (float(r["low"]), float(r["high"])) for r in opt.settings.get("space", [])}
+    ranges = {r.name: (float(r.low), float(r.high)) for r in opt.space}
     params = {}
     for p, after in opt.best.items():
         before = float(opt.baseline_params.get(p, math.nan))
@@ -369,13 +369,13 @@ def optimisation_numbers(opt) -> dict:
         params[p] = {"before": before, "after": float(after), "low": low, "high": high,
                      "change_percent": 100 * (float(after) - before) / before if before else math.nan}  # fmt: skip
     return {"params": params, "rms": rms_rows, "best_objective": float(opt.best_objective),
-            "baseline_objective": float(getattr(opt, "baseline_objective", math.nan)), "n_calls": int(opt.n_calls),
-            "objective": opt.spec.describe() if hasattr(opt, "spec") else ""}  # fmt: skip
+            "baseline_objective": float(opt.baseline_objective), "n_calls": int(opt.n_calls),
+            "objective": opt.spec.describe()}  # fmt: skip
 
 
 def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Mapping, *, number: int) -> None:
     opt = inp.optimization
-    s = dict(getattr(opt, "settings", {}) or {})
+    s = opt.settings
     doc.add(PageBreak(), _p(f"{number}. Optimisation", st, "h1"))
     exc = s.get("excitation", {})
     doc.add(_p(
@@ -411,9 +411,7 @@ def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Ma
 
 def _param_units(inp: ReportInputs) -> dict[str, str]:
     model = inp.simulation.model if inp.simulation is not None else inp.expected_model
-    model = model or getattr(inp.optimization, "model", None)
-    if model is None:
-        return {}
+    model = model or inp.optimization.model
     return {k: p.unit for k, p in model.parameters.items()}
 
 
