@@ -33,9 +33,9 @@ from toolkit.signals import SignalError, SignalWarning, as_signal, rms
 
 FALSE_ALARM = 1e-3  # probability that a noise-only spectrum yields one spurious component
 MAX_SINES = 12
-NUMERICAL_FLOOR = 1e-7
+NUMERICAL_FLOOR = 1e-7  # components weaker than this fraction of the strongest one are numerical noise
 JOINT_BUDGET = 5e7  # N·P² up to which all terms are refitted jointly at every step (about 0.1 s a fit)
-COUPLING_BINS = 4  # terms closer than this many 1/T are refitted jointly (farther ones barely interact)  # components weaker than this fraction of the strongest one are numerical noise
+COUPLING_BINS = 4  # terms closer than this many 1/T are refitted jointly (farther ones barely interact)
 COMPONENT_COLUMNS = (
     "amplitude", "frequency_hz", "period_s", "phase_rad",
     "amplitude_se", "frequency_se_hz", "phase_se_rad", "resolvable",
