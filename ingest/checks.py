@@ -58,6 +58,18 @@ def unit_warning(channel: str, unit: str) -> str | None:
     return None
 
 
+def unique_names(names: list[str], warnings: list[str]) -> list[str]:
+    """Column names as channel names: a blank one becomes ``ch<k>``, a repeat ``<name>_<k>`` (warned)."""
+    out: list[str] = []
+    for k, name in enumerate(names, start=1):
+        name = name.strip() or f"ch{k}"
+        if name in out:
+            warnings.append(f"duplicate channel name {name!r}: renamed {name}_{k}")
+            name = f"{name}_{k}"
+        out.append(name)
+    return out
+
+
 _AXIS_PATTERNS = [
     re.compile(r"^\s*([XYZxyz])\s*(向|轴|方向|-?axis|_?acc\w*)?\s*$"),
     re.compile(r"(?:^|[^A-Za-z])([XYZxyz])(?:向|轴|方向|[- _]?axis)"),

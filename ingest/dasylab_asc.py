@@ -13,6 +13,7 @@ from ingest.checks import (
     printed_digits,
     snap_rate,
     time_column_warnings,
+    unique_names,
     unit_warning,
 )
 from ingest.dhdas_txt import locate_data
@@ -111,7 +112,8 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
             raise IngestError(path, back, "time column goes backwards (not monotonic)")
         warnings += tw
     out = []
-    for (name, unit), data in zip(names_units, table.columns, strict=True):
+    names = unique_names([name for name, _ in names_units], warnings)
+    for name, (_, unit), data in zip(names, names_units, table.columns, strict=True):
         if (w := unit_warning(name, unit)) is not None:
             warnings.append(w)
         out.append(Channel(name=name, unit=unit, axis=guess_axis(name), description="", data=data))

@@ -18,6 +18,7 @@ from ingest.checks import (
     length_warnings,
     rate_from_time_column,
     time_column_warnings,
+    unique_names,
     unit_warning,
 )
 from ingest.errors import IngestError
@@ -306,16 +307,11 @@ def read_dhdas_txt(
             f"line {header.entries['description'][0]}: {len(descriptions)} descriptions for {len(table.columns)} channels"
         )
     out = []
-    names_seen: set[str] = set()
-    for i, ((name, unit), data) in enumerate(zip(names_units, table.columns, strict=True)):
+    names = unique_names([name for name, _ in names_units], warnings)
+    for i, (name, (_, unit), data) in enumerate(zip(names, names_units, table.columns, strict=True)):
         desc = descriptions[i].strip() if i < len(descriptions) else ""
         if desc in EMPTY_DESCRIPTIONS or desc.lower().replace(" ", "") in EMPTY_DESCRIPTIONS:
             desc = ""
-        name = name.strip() or f"ch{i + 1}"
-        if name in names_seen:
-            warnings.append(f"duplicate channel name {name!r}: renamed {name}_{i + 1}")
-            name = f"{name}_{i + 1}"
-        names_seen.add(name)
         if (w := unit_warning(name, unit)) is not None:
             warnings.append(w)
         out.append(Channel(name=name, unit=unit, axis=guess_axis(name, desc), description=desc, data=data))

@@ -128,3 +128,10 @@ def test_asc_record_running_past_midnight(tmp_path):
     write_dasylab_asc(tmp_path / "night.asc", chans, 1000.0, START.replace(hour=23, minute=59, second=58))
     rec = read_file(tmp_path / "night.asc")
     assert rec.n_samples == 4000 and rec.warnings == ()
+
+
+def test_asc_blank_and_repeated_column_names_are_named_as_in_txt(tmp_path):
+    text = ASC.replace("X [m/s²];Y [m/s²];Z [m/s²];", " [m/s²];Y [m/s²];Y [m/s²];")
+    rec = read_file(write_text(tmp_path / "a.asc", text, encoding="utf-8"))
+    assert rec.channel_names == ("ch1", "Y", "Y_3")
+    assert "duplicate channel name 'Y': renamed Y_3" in rec.warnings
