@@ -138,7 +138,7 @@ def build_report(
                                  psd_resolution_hz=psd_resolution_hz,
                                  spectrogram_resolution_hz=spectrogram_resolution_hz)  # fmt: skip
     if comparison is not None:
-        sections.validation_section(doc, inp, st, comparison, number=number["validation"],
+        sections.validation_section(doc, inp, st, comparison, number=number["validation"], verdict=verdict,
                                     tolerance_percent=tolerance_percent, psd_resolution_hz=psd_resolution_hz)  # fmt: skip
     sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
     if opt_numbers is not None:

@@ -232,8 +232,8 @@ BAND_COLUMNS = (("lower_hz", "from (Hz)"), ("upper_hz", "to (Hz)"), ("measured_r
                 ("coherence", "coherence (-)"))  # fmt: skip
 
 
-def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: Mapping, *,
-                       number: int, tolerance_percent: float, psd_resolution_hz: float) -> None:  # fmt: skip
+def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: Mapping, *, number: int,
+                       verdict: str, tolerance_percent: float, psd_resolution_hz: float) -> None:  # fmt: skip
     ch, sim = inp.channel, inp.simulated
     cmp = comparison["comparison"]
     unit = SI_ACCELERATION
@@ -255,10 +255,8 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
         table(["parameter", f"measured ({unit})", f"simulated ({unit})", f"difference ({unit})"], rows, st,
               col_widths=[50 * mm] + [(TEXT_WIDTH - 50 * mm) / 3] * 3),
     ]))  # fmt: skip
-    err = comparison["rms_error_percent"]
-    verdict = "pass" if err <= tolerance_percent else "fail"
     doc.add(_p(
-        f"Verdict: {verdict.upper()}. RMS error {fmt(err)} % {'≤' if verdict == 'pass' else '>'} "
+        f"Verdict: {verdict.upper()}. RMS error {fmt(comparison['rms_error_percent'])} % {'≤' if verdict == 'pass' else '>'} "
         f"tolerance {tolerance_percent:g} %.", st, "verdict_pass" if verdict == "pass" else "verdict_fail"))
 
     aligned = cmp.signals()
