@@ -93,9 +93,8 @@ def amplitude_figure(spec: pd.Series, *, unit: str = "", fmax_hz: float | None =
     return fig
 
 
-def psd_figure(psd: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = None, log_y: bool = True,
-               others: Mapping[str, pd.Series] | None = None) -> go.Figure:
-    """Welch PSD with its confidence band (``psd``, ``psd_lower``, ``psd_upper`` columns); optional extra PSDs."""
+def psd_figure(psd: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = None, log_y: bool = True) -> go.Figure:
+    """Welch PSD with its confidence band (``psd``, ``psd_lower``, ``psd_upper`` columns)."""
     d = psd if fmax_hz is None else psd[psd.index <= fmax_hz]
     d = _thin(d, 2 * MAX_PLOT_POINTS)
     f = d.index.to_numpy()
@@ -107,10 +106,6 @@ def psd_figure(psd: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = Non
     fig.add_trace(go.Scatter(x=f, y=d["psd_lower"], mode="lines", line=dict(width=0), fill="tonexty",
                              fillcolor="rgba(31,119,180,0.2)", name=label, hoverinfo="skip"))
     fig.add_trace(go.Scatter(x=f, y=d["psd"], mode="lines", name="PSD", line=dict(color="#1f77b4", width=1.5)))
-    for name, s in (others or {}).items():
-        s = s if fmax_hz is None else s[s.index <= fmax_hz]
-        s = _thin(s, 2 * MAX_PLOT_POINTS)
-        fig.add_trace(go.Scatter(x=s.index.to_numpy(), y=s.to_numpy(), mode="lines", name=name, line=dict(width=1.5)))
     psd_unit = psd.attrs.get("psd_unit") or (f"({unit})²/Hz" if unit else "unit²/Hz")
     res = psd.attrs.get("resolution_hz")
     title = "Welch PSD" + (f" ({res:.3g} Hz resolution, {psd.attrs.get('n_segments', '?')} segments)" if res else "")
@@ -200,14 +195,3 @@ def sine_fit_figure(t, x, fitted, *, unit: str = "", max_points: int = MAX_PLOT_
     fig.update_layout(**_LAYOUT)
     return fig
 
-
-def modes_figure(modes: pd.DataFrame) -> go.Figure:
-    """Natural frequencies (Hz) of the model's modes on a log axis, coloured by damping ratio."""
-    f = modes["frequency_hz"].to_numpy()
-    fig = go.Figure(go.Scatter(x=np.arange(1, f.size + 1), y=f, mode="markers",
-                               marker=dict(size=10, color=modes.get("damping_ratio", pd.Series(np.zeros(f.size))),
-                                           colorscale="Plasma", showscale=True, colorbar=dict(title="ζ")),
-                               text=modes.get("dominant_dof", None), name="modes"))
-    fig.update_layout(title="Modes", xaxis_title="mode", yaxis_title="frequency (Hz)", **_LAYOUT)
-    fig.update_yaxes(type="log")
-    return fig
