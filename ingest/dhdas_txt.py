@@ -205,10 +205,9 @@ def _stat_value(fields: list[str], index: int) -> float | None:
 
 def _check_statistics(header: Header, names: list[str], data: list[np.ndarray], warnings: list[str]) -> None:
     """Compare the per-channel statistics lines with the data they describe (6 printed decimals)."""
-    funcs = {
-        "max": np.max, "min": np.min, "mean": np.mean,
-        "rms": lambda x: float(np.sqrt(np.mean(x * x))), "p2p": np.ptp,
-    }
+    from toolkit.signals import rms  # here, not at import: scipy.signal is only needed for these lines
+
+    funcs = {"max": np.max, "min": np.min, "mean": np.mean, "rms": rms, "p2p": np.ptp}
     for key, func in funcs.items():
         if key not in header.entries:
             continue

@@ -14,6 +14,7 @@ import pandas as pd
 import scipy.io
 
 from ingest.recording import Channel
+from toolkit.signals import rms
 
 ZH_STATS = [
     ("最 大 值", "max"), ("最 小 值", "min"), ("平 均 值", "mean"), ("标 准 差", "std"),
@@ -33,7 +34,7 @@ def _stats(x: np.ndarray, fs: float) -> dict[str, str]:
         "min": f"{np.min(x):.6f} @{np.argmin(x) / fs:.3f}",
         "mean": f"{mean:.6f}",
         "std": f"{std:.6f}",
-        "rms": f"{np.sqrt(np.mean(x * x)):.6f}",
+        "rms": f"{rms(x):.6f}",
         "p2p": f"{np.ptp(x):.6f}",
         "skew": f"{np.mean(z**3):.6f}",
         "kurt": f"{np.mean(z**4):.6f}",

@@ -27,6 +27,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 from ingest.recording import Channel  # noqa: E402
 from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff  # noqa: E402
 from toolkit.model import load_model  # noqa: E402
+from toolkit.signals import rms  # noqa: E402
 from toolkit.simulate import RoadExcitation, simulate  # noqa: E402
 
 DURATION_S = 30.0
@@ -65,7 +66,7 @@ def measured_xyz(model, run: Run) -> dict[str, np.ndarray]:
     z_model = sim.point_acceleration(**SENSOR)
     drift = 0.02 + 0.03 * t / DURATION_S  # slow offset drift of the sensor
     z = z_model + rng.normal(0.0, NOISE_RMS, t.size) + drift
-    rms_z = float(np.sqrt(np.mean(z_model**2)))
+    rms_z = rms(z_model)
     sos = signal.butter(4, [0.5, 60.0], btype="bandpass", fs=run.fs, output="sos")
     out = {"Z": z}
     for axis, ratio, amp, phase in (("X", 0.4, 0.25, 0.3), ("Y", 0.3, 0.15, 1.9)):
@@ -126,10 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     model = load_model(args.model)
     for run in RUNS:
         data = measured_xyz(model, run)
+        rms_text = "  ".join(f"rms {a} {rms(data[a]):.3f}" for a in "XYZ")
         for path in write_run(args.out, run, data):
-            rms = {a: float(np.sqrt(np.mean(data[a] ** 2))) for a in "XYZ"}
-            print(f"{os.path.basename(path):48s} {run.fs:6g} Hz  {os.path.getsize(path) / 1e6:5.2f} MB  "
-                  + "  ".join(f"rms {a} {v:.3f}" for a, v in rms.items()))
+            print(f"{os.path.basename(path):48s} {run.fs:6g} Hz  {os.path.getsize(path) / 1e6:5.2f} MB  " + rms_text)
     return 0
 
 

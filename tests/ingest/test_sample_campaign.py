@@ -40,6 +40,7 @@ def test_every_sample_export_ingests_cleanly(name):
 def test_files_are_what_the_generator_writes_and_z_is_the_model():
     gen = generator()
     from toolkit.model import load_model
+    from toolkit.signals import rms
     from toolkit.simulate import RoadExcitation, simulate
 
     model = load_model(os.path.join(REPO, "sample_data", "harvester_paper.toml"))
@@ -57,5 +58,5 @@ def test_files_are_what_the_generator_writes_and_z_is_the_model():
     spectrum = np.abs(np.fft.rfft(rec.channel("X").data))
     freq = np.fft.rfftfreq(rec.n_samples, 1 / rec.fs)
     assert abs(freq[np.argmax(spectrum[freq > 5]) + np.count_nonzero(freq <= 5)] - gen.BIN_HZ) < 0.05
-    ratio = np.std(rec.channel("X").data) / np.sqrt(np.mean(z_model**2))
+    ratio = np.std(rec.channel("X").data) / rms(z_model)
     assert 0.3 < ratio < 0.6
