@@ -11,7 +11,7 @@ from __future__ import annotations
 import io
 import os
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import escape
@@ -268,18 +268,14 @@ def table(
     *,
     col_widths: Sequence[float] | None = None,
     numeric_from: int = 1,
-    mono_cols: Sequence[int] = (),
-    highlight_rows: Callable[[int], bool] | None = None,
 ) -> Table:
     """A typeset table: bold header repeated on each page, thin rules, numbers right-aligned."""
-    def cell(v, col, bold=False):
+    def cell(v, col):
         if isinstance(v, Flowable):
             return v
-        if col >= numeric_from and col not in mono_cols and not bold:
+        if col >= numeric_from:
             return str(v)  # a plain string (a formatted number): right-aligned by the table style
-        text = markup(str(v))
-        style = st["mono"] if col in mono_cols else st["cell"]
-        return Paragraph(f"<b>{text}</b>" if bold else text, style)
+        return Paragraph(markup(str(v)), st["cell"])
 
     header_right = ParagraphStyle("head_right", parent=st["cell"], alignment=TA_RIGHT)
     data = [[Paragraph(f"<b>{markup(str(h))}</b>", header_right if c >= numeric_from else st["cell"])
@@ -298,11 +294,8 @@ def table(
         ("TOPPADDING", (0, 0), (-1, -1), 1.5),
         ("BOTTOMPADDING", (0, 0), (-1, -1), 1.5),
     ]
-    for i in range(1, len(data)):
-        if i % 2 == 0:
-            cmds.append(("BACKGROUND", (0, i), (-1, i), colors.Color(0.965, 0.965, 0.965)))
-        if highlight_rows is not None and highlight_rows(i - 1):
-            cmds.append(("FONTNAME", (0, i), (-1, i), FONT_BOLD))
+    for i in range(2, len(data), 2):
+        cmds.append(("BACKGROUND", (0, i), (-1, i), colors.Color(0.965, 0.965, 0.965)))
     t.setStyle(TableStyle(cmds))
     return t
 
