@@ -175,10 +175,13 @@ def _by_band(m: np.ndarray, s: np.ndarray, fs: float, bands, resolution_hz: floa
     pm = welch_psd(m, fs, resolution_hz=resolution_hz)
     ps = welch_psd(s, fs, resolution_hz=resolution_hz)
     nperseg = pm.attrs["nperseg"]
-    f_coh, coh = scipy.signal.coherence(m, s, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2)
+    noverlap = int(round(pm.attrs["overlap"] * nperseg))  # the PSDs' own segments
+    # Magnitude-squared coherence |Pxy|² / (Pxx Pyy) from the two PSDs above and their cross spectrum.
+    _, pxy = scipy.signal.csd(m, s, fs=fs, window=pm.attrs["window"], nperseg=nperseg, noverlap=noverlap)
+    coh = np.abs(pxy) ** 2 / (pm["psd"].to_numpy() * ps["psd"].to_numpy())
     if pm.attrs["n_segments"] < MIN_COHERENCE_SEGMENTS:
         coh = np.full_like(coh, np.nan)  # one segment gives coherence 1 whatever the signals: undefined
-    coh = pd.Series(coh, index=f_coh)
+    coh = pd.Series(coh, index=pm.index)
     df = pm.attrs["resolution_hz"]
     if bands is None or bands == "octave":
         bands = _default_bands(fs, df)

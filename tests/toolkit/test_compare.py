@@ -102,3 +102,18 @@ def test_coherence_is_undefined_with_too_few_segments():
     assert short["coherence"].isna().all()
     long = psd_ratio_by_band(rng.standard_normal(20000), fs, rng.standard_normal(20000), fs, resolution_hz=0.25)
     assert (long["coherence"] < 0.3).all()
+
+
+def test_band_coherence_matches_scipy_and_the_analytic_value():
+    """y = x + independent noise of equal power: coherence 1/2; per band equal to scipy.signal.coherence."""
+    import scipy.signal
+
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal(60_000)
+    y = x + rng.standard_normal(x.size)
+    bands = psd_ratio_by_band(x, FS, y, FS, resolution_hz=0.5)
+    f, ref = scipy.signal.coherence(x, y, fs=FS, window="hann", nperseg=2000, noverlap=1000)
+    for _, row in bands.iterrows():
+        sel = (f >= row.lower_hz) & (f < row.upper_hz + (1.0 if row.upper_hz == FS / 2 else 0.0))
+        assert row.coherence == pytest.approx(ref[sel].mean(), rel=1e-9)
+    np.testing.assert_allclose(bands.coherence.iloc[3:], 0.5, atol=0.05)
