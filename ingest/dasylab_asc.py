@@ -16,12 +16,10 @@ from ingest.checks import (
     unique_names,
     unit_warning,
 )
-from ingest.dhdas_txt import locate_data
+from ingest.dhdas_txt import locate_data, name_and_unit
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording, file_sha256
 from ingest.table import Layout, read_table, sniff_layout, split_fields
-
-_COLUMN = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]*)\]\s*$")
 
 
 def _start(text: str) -> datetime | None:
@@ -77,9 +75,7 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
             fields = fields[1:]
             if kind == "none":
                 kind = "relative"
-        for f in fields:
-            mm = _COLUMN.match(f)
-            names_units.append((mm.group("name"), mm.group("unit").strip()) if mm else (f, ""))
+        names_units = [name_and_unit(f) for f in fields]
     layout = Layout(layout.delimiter, layout.decimal, layout.n_fields, layout.trailing, kind)
     table = read_table(path, offset, first_line, layout, row_bytes=min(map(len, sample)))
     warnings += table.warnings

@@ -57,6 +57,12 @@ class Header:
     encoding: str = "utf-8"
 
 
+def name_and_unit(column: str) -> tuple[str, str]:
+    """A column header ``name [unit]`` split into (name, unit); without brackets the unit is ''."""
+    m = _COLUMN.match(column)
+    return (m.group("name"), m.group("unit").strip()) if m else (column, "")
+
+
 def normalise_label(label: str) -> str:
     return _BLANKS.sub("", label).lower()
 
@@ -177,10 +183,7 @@ def _column_names(header: Header, layout: Layout, path: str) -> tuple[list[tuple
         raise IngestError(
             path, number, f"column header has {len(fields)} names but the data rows have {layout.n_fields} fields"
         )
-    columns = []
-    for f in fields:
-        m = _COLUMN.match(f)
-        columns.append((m.group("name"), m.group("unit").strip()) if m else (f, ""))
+    columns = [name_and_unit(f) for f in fields]
     time_kind, start = layout.time_kind, None
     first_name, first_unit = columns[0]
     if normalise_label(first_name) in _TIME_NAMES:
