@@ -69,6 +69,15 @@ def _clean_name(name: str) -> str:
     return name or "recording"
 
 
+def _free_name(base: str, taken: set[str]) -> str:
+    """``base``, or ``base_2``, ``base_3`` … when it is taken."""
+    final, k = base, 2
+    while final in taken:
+        final = f"{base}_{k}"
+        k += 1
+    return final
+
+
 def _attr(value):
     if isinstance(value, bytes):
         return value.decode("utf-8")
@@ -269,13 +278,8 @@ class Store:
         base = _clean_name(name)
         with self._locked():
             with self._read() as f:
-                taken = set(f[group_name].keys()) if group_name in f else set()
-            final = base
-            if not overwrite:
-                k = 2
-                while final in taken:
-                    final = f"{base}_{k}"
-                    k += 1
+                taken = set(f[group_name].keys()) if group_name in f and not overwrite else set()
+            final = _free_name(base, taken)
             with self._transaction() as f:
                 parent = f.require_group(group_name)
                 if final in parent:
@@ -359,11 +363,7 @@ def _skipped(rec: Recording, existing: str) -> WriteResult:
 
 def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None) -> WriteResult:
     base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
-    taken = set(f["recordings"].keys())
-    final, k = base, 2
-    while final in taken:
-        final = f"{base}_{k}"
-        k += 1
+    final = _free_name(base, set(f["recordings"].keys()))
     _write_recording_group(f["recordings"], final, rec, position)
     note = f" (name {base!r} was taken)" if final != base else ""
     return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
