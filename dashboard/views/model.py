@@ -204,8 +204,8 @@ def _save_controls(result, store: str | None) -> None:
                 used = save_simulation(result, store, run_name)
                 st.success(f"Saved as /simulations/{used} in {store}")
         if c2.button("Prepare HDF5 download", key="model_prepare"):
-            with state.shown_errors("download"):
-                tmp = Path(tempfile.mkdtemp(prefix="harvib-sim-")) / f"{run_name}.h5"
+            with state.shown_errors("download"), tempfile.TemporaryDirectory(prefix="harvib-sim-") as tmp_dir:
+                tmp = Path(tmp_dir) / f"{run_name}.h5"
                 save_simulation(result, tmp, run_name)
                 st.session_state["_sim_download"] = (tmp.name, tmp.read_bytes())
         if "_sim_download" in st.session_state:

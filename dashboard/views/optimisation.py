@@ -162,8 +162,8 @@ def _downloads(result, opt, store) -> None:
     c1.download_button("Download run (JSON)", json.dumps(_jsonable(result.to_dict()), indent=2).encode(),
                        file_name="optimisation.json", mime="application/json", key="opt_json")
     if c2.button("Prepare HDF5 download", key="opt_prepare"):
-        with state.shown_errors("download"):
-            tmp = Path(tempfile.mkdtemp(prefix="harvib-bo-")) / "optimisation.h5"
+        with state.shown_errors("download"), tempfile.TemporaryDirectory(prefix="harvib-bo-") as tmp_dir:
+            tmp = Path(tmp_dir) / "optimisation.h5"
             opt.save_optimization(result, tmp)
             st.session_state["_opt_download"] = tmp.read_bytes()
     if "_opt_download" in st.session_state:

@@ -59,11 +59,11 @@ def render() -> None:
                                 key="report_tolerance")
     if st.button("Build PDF report", type="primary", key="report_build"):
         bar = st.progress(0.0, text="Collecting the inputs…")
-        with state.shown_errors("report"):
+        with state.shown_errors("report"), tempfile.TemporaryDirectory(prefix="harvib-report-") as tmp_dir:
             from toolkit.optimize import save_optimization
             from toolkit.simulate import save_simulation
 
-            tmp = Path(tempfile.mkdtemp(prefix="harvib-report-"))
+            tmp = Path(tmp_dir)  # the runs saved for the report and the PDF; the PDF is kept in the session
             sim_path, sim_name = _resolve(sim_choice, store, sim_current, save_simulation, tmp, "simulation")
             bar.progress(0.2, text="Simulation ready")
             bo_path, bo_name = _resolve(opt_choice, store, opt_current, save_optimization, tmp, "optimisation")

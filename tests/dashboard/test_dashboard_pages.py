@@ -335,9 +335,12 @@ def _simulation(duration_s: float = 20.0, fs: float = 200.0):
                     duration_s=duration_s, fs=fs, seed=0)
 
 
-def test_report_page_builds_a_pdf_with_the_current_simulation(small_store):
+def test_report_page_builds_a_pdf_with_the_current_simulation(small_store, tmp_path, monkeypatch):
+    import tempfile
+
     from pypdf import PdfReader
 
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where the page's temporary files go
     at = page_app("report", small_store)
     at.session_state["model_simulation"] = _simulation()
     at.run()
@@ -356,6 +359,7 @@ def test_report_page_builds_a_pdf_with_the_current_simulation(small_store):
     assert fname.endswith(".pdf") and data[:5] == b"%PDF-"
     assert len(PdfReader(__import__("io").BytesIO(data)).pages) == summary["pages"] == int(pages.value)
     assert any("Model validation" in s for s in summary["sections"])
+    assert list(tmp_path.iterdir()) == []  # the saved simulation and the PDF file are removed (bytes kept)
 
 
 def test_report_page_bad_dof_is_an_error(small_store):
