@@ -20,7 +20,7 @@ import pandas as pd
 import scipy.signal
 
 from toolkit.signals import SignalError, TimeStats, as_signal, condition, time_stats
-from toolkit.spectra import band_power_from_psd, third_octave_bands, welch_psd
+from toolkit.spectra import band_power_from_psd, resolved_third_octave_fmin_hz, third_octave_bands, welch_psd
 
 TABLE6_ROWS = (("peak-to-peak", "peak_to_peak"), ("max", "max"), ("min", "min"), ("RMS", "rms"))
 DIFFERENCE_KEYS = ("max", "min", "mean", "median", "peak_to_peak", "rms", "std", "crest_factor", "kurtosis", "skewness")
@@ -186,7 +186,7 @@ def _by_band(m: np.ndarray, s: np.ndarray, fs: float, bands, resolution_hz: floa
     if bands is None or bands == "octave":
         bands = _default_bands(fs, df)
     elif bands == "third-octave":
-        table = third_octave_bands(max(4 * df / 0.23, df), fs / 2)  # bands at least ~4 bins wide
+        table = third_octave_bands(resolved_third_octave_fmin_hz(df), fs / 2)  # bands at least 4 bins wide
         bands = {f"{c:g} Hz": (lo, hi) for c, lo, hi in zip(table.index, table.lower_hz, table.upper_hz, strict=True)}
     elif isinstance(bands, str):
         raise SignalError(f"bands={bands!r}: expected 'octave', 'third-octave', [(low_hz, high_hz), ...] or a dict")

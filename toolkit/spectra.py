@@ -252,6 +252,11 @@ def third_octave_bands(fmin_hz: float, fmax_hz: float) -> pd.DataFrame:
     )
 
 
+def resolved_third_octave_fmin_hz(resolution_hz: float, min_bins: int = 4) -> float:
+    """Lowest frequency whose 1/3-octave band (width fm·(G^(1/6) − G^(−1/6))) spans ``min_bins`` bins."""
+    return min_bins * resolution_hz / (10 ** (0.3 / 6) - 10 ** (-0.3 / 6))
+
+
 def third_octave_rms(
     x, fs: float, *, fmin_hz: float | None = None, fmax_hz: float | None = None, window: str = "hann"
 ) -> pd.DataFrame:
@@ -259,8 +264,7 @@ def third_octave_rms(
     pg = periodogram(x, fs, window=window)
     df = pg.attrs["resolution_hz"]
     # A band narrower than about 4 bins is not resolved by the record; start above that.
-    auto_min = 4 * df / (10 ** (0.3 / 6) - 10 ** (-0.3 / 6))
-    lo = max(auto_min, fmin_hz or 0.0)
+    lo = max(resolved_third_octave_fmin_hz(df), fmin_hz or 0.0)
     hi = min(pg.attrs["fs"] / 2, fmax_hz or math.inf)
     if lo >= hi:
         raise SignalError(
