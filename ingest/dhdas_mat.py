@@ -6,12 +6,14 @@ crash the interpreter on a damaged file.
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from ingest.checks import guess_axis, length_warnings
 from ingest.errors import IngestError
 from ingest.mat5 import read_mat5
-from ingest.recording import Channel, Recording, file_sha256
+from ingest.recording import Channel, Recording
 
 REQUIRED = ("SampleFrequency", "DataCount", "LineCount", "Data")
 
@@ -35,9 +37,10 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
     path = str(path)
     warnings: list[str] = []
     with open(path, "rb") as fh:
-        if fh.read(19) == b"MATLAB 7.3 MAT-file":
-            raise IngestError(path, None, "MAT v7.3 (HDF5) is not a DHDAS export format; save as level 5")
-    mat, skipped = read_mat5(path)
+        raw = fh.read()
+    if raw.startswith(b"MATLAB 7.3 MAT-file"):
+        raise IngestError(path, None, "MAT v7.3 (HDF5) is not a DHDAS export format; save as level 5")
+    mat, skipped = read_mat5(path, raw)
     if skipped:
         warnings.append(f"non-numeric or complex variables ignored: {', '.join(skipped)}")
     missing = [k for k in REQUIRED if k not in mat]
@@ -88,7 +91,7 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
         channels=tuple(out),
         raw_header=f"SampleFrequency={rate:g}\nDataCount={count}\nLineCount={lines}\n",
         source_path=path,
-        sha256=file_sha256(path),
+        sha256=hashlib.sha256(raw).hexdigest(),  # of the bytes just parsed
         source_format="dhdas-mat",
         warnings=tuple(warnings),
     )

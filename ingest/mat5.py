@@ -19,10 +19,8 @@ NUMERIC_CLASSES = set(range(6, 16))  # mxDOUBLE .. mxUINT64
 MAX_DECOMPRESSED = 1 << 34
 
 
-def read_mat5(path: str) -> tuple[dict[str, np.ndarray], list[str]]:
-    """Numeric real matrices of a level-5 MAT file by name, and the names of variables skipped."""
-    with open(path, "rb") as fh:
-        raw = fh.read()
+def read_mat5(path: str, raw: bytes) -> tuple[dict[str, np.ndarray], list[str]]:
+    """Numeric real matrices of a level-5 MAT file (its bytes ``raw``) by name, and the names of variables skipped."""
     if len(raw) < 128 or not raw.startswith(b"MATLAB 5.0 MAT-file"):
         raise IngestError(path, None, "not a MATLAB level-5 MAT file (no 'MATLAB 5.0 MAT-file' header)")
     order = {b"IM": "<", b"MI": ">"}.get(raw[126:128])

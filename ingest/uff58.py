@@ -8,6 +8,7 @@ printed increment came from (``1.52588E-05`` -> 65 536 Hz).
 
 from __future__ import annotations
 
+import hashlib
 import re
 import warnings as pywarnings
 from dataclasses import dataclass
@@ -17,7 +18,7 @@ import numpy as np
 
 from ingest.checks import guess_axis, length_warnings, printed_digits, snap_rate, unit_warning
 from ingest.errors import IngestError
-from ingest.recording import Channel, Recording, file_sha256
+from ingest.recording import Channel, Recording
 
 DHDAS_ID = "DongHua Testing"
 AXIS_OF_DIRECTION = {1: "X", 2: "Y", 3: "Z"}
@@ -270,7 +271,7 @@ def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None
         channels=tuple(out),
         raw_header=raw_header,
         source_path=path,
-        sha256=file_sha256(path),
+        sha256=hashlib.sha256(raw).hexdigest(),  # of the bytes just parsed
         source_format="uff58",
         warnings=tuple(warnings),
     )

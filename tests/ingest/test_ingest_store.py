@@ -73,6 +73,7 @@ def test_round_trip_is_bit_exact_for_every_format(tmp_path):
     for fname, write in files.items():
         write(tmp_path / fname)
         rec = read_file(tmp_path / fname, channels=["X", "Y", "Z"] if fname.endswith(".mat") else None)
+        assert rec.sha256 == file_digest(tmp_path / fname)
         name = store.write_recording(rec).name
         back = store.read_recording(name)
         assert back == rec
