@@ -26,7 +26,8 @@ def render() -> None:
         if uploads and st.button("Ingest uploads", key="ingest_uploads"):
             target = state.current_store() or state.upload_store_path()
             files = [(u.name, u.getvalue()) for u in uploads]
-            with st.spinner(f"Ingesting {len(files)} file(s)…"):
+            # A bad file is an outcome; a store that cannot be opened or written is an error message.
+            with st.spinner(f"Ingesting {len(files)} file(s)…"), state.shown_errors("ingest"):
                 st.session_state["_ingest_outcomes"] = state.ingest_bytes(files, target, fs=fs or None)
             if not state.current_store():
                 st.session_state["_pending_store"] = target

@@ -82,6 +82,23 @@ def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
     assert at.dataframe[0].value.loc["run_a", "samples"] == 600
 
 
+def test_upload_into_a_file_that_is_not_a_store_is_an_error_message(tmp_path):
+    from dashboard_helpers import write_export
+
+    good = tmp_path / "run_a.txt"
+    write_export(good, duration_s=3.0)
+    target = tmp_path / "notes.h5"
+    target.write_text("not hdf5")
+    at = AppTest.from_file(APP, default_timeout=TIMEOUT_S)
+    at.session_state["store_path"] = str(target)
+    at.run()
+    at.sidebar.file_uploader[0].set_value([("run_a.txt", good.read_bytes(), "text/plain")])
+    at.run()
+    at.sidebar.button(key="ingest_uploads").click().run()
+    no_exception(at)
+    assert any(f"{target}: not a readable HDF5 store" in e.value for e in at.sidebar.error)
+
+
 # ---------------------------------------------------------------------------------- Recordings
 def test_recordings_statistics_follow_the_window(small_store):
     at = page_app("recordings", small_store)
