@@ -403,22 +403,27 @@ def _cut_last_row(path: str, data_offset: int, layout: Layout) -> tuple[int, str
 
 
 def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> IngestError:
-    """Scan lines from data row ``start_row`` on and describe the first bad one."""
-    with open(path, "rb") as fh:
-        fh.seek(data_offset)
-        line_no = first_line - 1
-        row = -1
-        for raw in fh:
-            line_no += 1
-            line = raw.decode("latin-1")
-            if not line.strip():
-                continue
-            row += 1
-            if row < start_row:
-                continue
-            problem = describe_row(line, layout)
-            if problem:
-                return IngestError(path, line_no, problem)
+    """Scan lines from data row ``start_row`` on and describe the first bad one.
+
+    pandas can count more rows than there are lines (a lone CR ends a row for it), which puts
+    ``start_row`` past the bad line: when nothing is wrong from there on, scan from the first row.
+    """
+    for first_row in dict.fromkeys((start_row, 0)):
+        with open(path, "rb") as fh:
+            fh.seek(data_offset)
+            line_no = first_line - 1
+            row = -1
+            for raw in fh:
+                line_no += 1
+                line = raw.decode("latin-1")
+                if not line.strip():
+                    continue
+                row += 1
+                if row < first_row:
+                    continue
+                problem = describe_row(line, layout)
+                if problem:
+                    return IngestError(path, line_no, problem)
     return IngestError(path, None, f"could not parse the data rows ({detail})")
 
 

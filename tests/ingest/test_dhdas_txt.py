@@ -273,3 +273,11 @@ def test_impossible_date_in_the_time_column_is_refused_with_its_line(tmp_path, r
     lines[row - 1] = lines[row - 1].replace("2025-09-14", "2025-13-14")
     with pytest.raises(IngestError, match=rf"a\.txt, line {row}: field 1: expected a time stamp"):
         read_dhdas_txt(write_text(tmp_path / "a.txt", "\n".join(lines) + "\n"))
+
+
+def test_lone_cr_inside_a_row_is_refused_with_its_line(tmp_path):
+    """pandas splits the row at the CR and finds the bad part one row later than the line scan would look."""
+    text = CHINESE.replace("0.002\t-0.039000\t0.200000\t1.240000\t", "0.002\t-0.039000\t0.200000\t1.240000\t\r0.5\t")
+    with pytest.raises(IngestError, match="expected 4 fields") as err:
+        read_dhdas_txt(write_text(tmp_path / "cr.txt", text))
+    assert err.value.line == 7
