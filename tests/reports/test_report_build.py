@@ -304,6 +304,9 @@ def test_failure_while_writing_keeps_the_old_report(tmp_path, monkeypatch):
     monkeypatch.undo()
     write_atomically(b"%PDF-1.7 new report", out)
     assert out.read_bytes() == b"%PDF-1.7 new report" and _leftovers(tmp_path) == []
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask  # the mode open() would give, not mkstemp's 0600
 
 
 def test_layout_failure_writes_nothing(campaign, tmp_path, monkeypatch):
