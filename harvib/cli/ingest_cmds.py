@@ -87,8 +87,9 @@ def cmd_ingest(args) -> int:
     rows, payload = [], []
     bar = tqdm(files, desc="ingest", unit="file", file=sys.stderr, disable=len(files) < 2 or None, leave=False)
     try:
+        # one batch: all files or none, a bad file leaves the store as it was
         with store.batch() as batch, warnings_module.catch_warnings():
-            warnings_module.simplefilter("ignore", IngestWarning)  # they are listed under the table  # all files or none: a bad file leaves the store as it was
+            warnings_module.simplefilter("ignore", IngestWarning)  # they are listed under the table
             for path in bar:
                 bar.set_postfix_str(os.path.basename(path))
                 rec = read_file(path, fs=args.fs, channels=args.channels)
