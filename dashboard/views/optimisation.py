@@ -20,15 +20,15 @@ PARTIAL_KEY = "opt_partial"
 DEFAULT_WEIGHTS = "x1=0.46, x4=-0.16, x6=-0.38"
 
 
-def parse_space(text: str, optimize_mod) -> list:
+def parse_space(text: str) -> list:
     """One ``NAME=LOW:HIGH[:log]`` per line (or comma-separated), parsed by ``toolkit.optimize``."""
     items = [p.strip() for line in text.splitlines() for p in line.split(",") if p.strip()]
     if not items:
-        raise optimize_mod.OptimizeError("parameters: expected at least one NAME=LOW:HIGH, e.g. k4=2000:4000")
-    return [optimize_mod.parse_param_spec(p) for p in items]
+        raise opt.OptimizeError("parameters: expected at least one NAME=LOW:HIGH, e.g. k4=2000:4000")
+    return [opt.parse_param_spec(p) for p in items]
 
 
-def _settings_form(model, opt):
+def _settings_form(model):
     c1, c2 = st.columns([3, 2])
     try:
         default_space = "\n".join(f"{r.name}={r.low:g}:{r.high:g}" + (":log" if r.scale == "log" else "")
@@ -66,12 +66,12 @@ def render() -> None:
     model = model_picker("opt_model")
     if model is None:
         return
-    s = _settings_form(model, opt)
+    s = _settings_form(model)
     run = st.button("Run optimisation", type="primary", key="opt_run")
     stop_col, info_col = st.columns([1, 4])
     stop_col.button("Stop", key="opt_stop", help="Stops the running optimisation; the evaluations so far are kept.")
     if run:
-        _run(model, opt, fig_mod, s)
+        _run(model, s)
     elif st.session_state.get(PARTIAL_KEY) is not None:
         # A rerun interrupted the run (Stop, or another widget): keep what was evaluated.
         partial = st.session_state.pop(PARTIAL_KEY)
@@ -81,12 +81,12 @@ def render() -> None:
     if result is None:
         st.info("Set the parameters, weights and excitation, then press Run optimisation.")
         return
-    _show_result(result, opt, fig_mod, state.current_store())
+    _show_result(result, state.current_store())
 
 
-def _run(model, opt, fig_mod, s) -> None:
+def _run(model, s) -> None:
     with state.shown_errors("optimisation settings"):
-        space = parse_space(s["space_text"], opt)
+        space = parse_space(s["space_text"])
         spec = opt.ObjectiveSpec.parse(s["weights_text"])
         bar = st.progress(0.0, text="Evaluating the model's own parameter values…")
         chart = st.empty()
@@ -123,7 +123,7 @@ def _params_table(result) -> pd.DataFrame:
     }, index=pd.Index(names, name="parameter"))
 
 
-def _show_result(result, opt, fig_mod, store) -> None:
+def _show_result(result, store) -> None:
     st.subheader(f"Best of {result.n_calls} evaluations" + (" (stopped early)" if result.stopped_early else ""))
     m1, m2, m3 = st.columns(3)
     m1.metric("Best objective J", f"{result.best_objective:.5g}",
@@ -137,13 +137,13 @@ def _show_result(result, opt, fig_mod, store) -> None:
     st.dataframe(rms.T, width="stretch")
     st.plotly_chart(fig_mod.convergence_figure(result), width="stretch",
                     key="opt_convergence")
-    _maps_and_curves(result, opt, fig_mod)
+    _maps_and_curves(result)
     with st.expander("History of every evaluation"):
         st.dataframe(result.history, width="stretch")
-    _downloads(result, opt, store)
+    _downloads(result, store)
 
 
-def _maps_and_curves(result, opt, fig_mod) -> None:
+def _maps_and_curves(result) -> None:
     if len(result.param_names) >= 2 and result.n_calls >= 2:
         with state.shown_errors("parameter maps"), st.spinner("Parameter maps (GP surrogate)…"):
             maps = opt.objective_maps(result, resolution=25, method="surrogate")
@@ -155,7 +155,7 @@ def _maps_and_curves(result, opt, fig_mod) -> None:
                         key="opt_before_after")
 
 
-def _downloads(result, opt, store) -> None:
+def _downloads(result, store) -> None:
     from harvib.cli.common import _jsonable
 
     c1, c2, c3 = st.columns(3)
