@@ -71,6 +71,8 @@ def walk_blocks(path: str, raw: bytes) -> list[Block]:
                 n_ascii, n_bytes = int(fields[3]), int(fields[4])
             except (IndexError, ValueError):
                 raise IngestError(path, type_no, "58b line: expected byte order, format, line and byte counts") from None
+            if n_ascii < 0 or n_bytes < 0:  # a negative byte count would walk back (and loop for ever)
+                raise IngestError(path, type_no, f"58b line: negative line or byte count ({n_ascii}, {n_bytes})")
             header = [next_line()[0].decode("utf-8", errors="replace").rstrip("\r\n") for _ in range(n_ascii)]
             payload = raw[pos : pos + n_bytes]
             if len(payload) < n_bytes:

@@ -126,3 +126,14 @@ def test_increment_that_is_not_positive_is_refused_with_its_line(tmp_path, incre
     path.write_text(path.read_text().replace("1.0000E-003", increment, 1))
     with pytest.raises(IngestError, match=r"a\.uff, line 9: record 7: abscissa increment must be a positive"):
         read_file(path)
+
+
+@pytest.mark.timeout(20)
+def test_negative_58b_byte_count_is_refused_not_walked_back(tmp_path):
+    """A byte count of minus the last three lines sent the walker back to an earlier '-1' for ever."""
+    close, delim = b"    -1\n", b"    -1\n"
+    line = b"   58b     1     2     0 %6d     0     0     0     0     0\n"
+    path = tmp_path / "loop.uff"
+    path.write_bytes(b"    -1\n   151\n" + close + delim + line % -(len(close) + len(delim) + len(line % -1)))
+    with pytest.raises(IngestError, match=r"loop\.uff, line 5: 58b line: negative line or byte count"):
+        read_file(path)
