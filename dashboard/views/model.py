@@ -188,9 +188,9 @@ def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolera
 def _json(payload: dict) -> bytes:
     import json
 
-    from harvib.cli.common import _jsonable
+    from harvib.cli.common import jsonable
 
-    return json.dumps(_jsonable(payload), indent=2).encode()
+    return json.dumps(jsonable(payload), indent=2).encode()
 
 
 def _save_controls(result, store: str | None) -> None:

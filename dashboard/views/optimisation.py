@@ -156,10 +156,10 @@ def _maps_and_curves(result) -> None:
 
 
 def _downloads(result, store) -> None:
-    from harvib.cli.common import _jsonable
+    from harvib.cli.common import jsonable
 
     c1, c2, c3 = st.columns(3)
-    c1.download_button("Download run (JSON)", json.dumps(_jsonable(result.to_dict()), indent=2).encode(),
+    c1.download_button("Download run (JSON)", json.dumps(jsonable(result.to_dict()), indent=2).encode(),
                        file_name="optimisation.json", mime="application/json", key="opt_json")
     if c2.button("Prepare HDF5 download", key="opt_prepare"):
         with state.shown_errors("download"), tempfile.TemporaryDirectory(prefix="harvib-bo-") as tmp_dir:

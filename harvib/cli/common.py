@@ -16,13 +16,14 @@ def add_json_flag(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object (SI units) on stdout")
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """``value`` with numpy scalars/arrays as Python numbers and lists, non-finite floats as None."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return [_jsonable(v) for v in value.tolist()]
+        return [jsonable(v) for v in value.tolist()]
     if isinstance(value, (np.bool_,)):
         return bool(value)
     if isinstance(value, (np.integer,)):
@@ -36,7 +37,7 @@ def _jsonable(value: Any) -> Any:
 def emit(args, payload: dict, human: str) -> None:
     """Print ``payload`` as JSON when ``--json`` was given, else the human-readable text."""
     if getattr(args, "json", False):
-        json.dump(_jsonable(payload), sys.stdout)
+        json.dump(jsonable(payload), sys.stdout)
         sys.stdout.write("\n")
     else:
         print(human)
