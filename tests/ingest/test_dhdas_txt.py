@@ -278,6 +278,15 @@ def test_impossible_date_in_the_time_column_is_refused_with_its_line(tmp_path, r
 def test_lone_cr_inside_a_row_is_refused_with_its_line(tmp_path):
     """pandas splits the row at the CR and finds the bad part one row later than the line scan would look."""
     text = CHINESE.replace("0.002\t-0.039000\t0.200000\t1.240000\t", "0.002\t-0.039000\t0.200000\t1.240000\t\r0.5\t")
-    with pytest.raises(IngestError, match="expected 4 fields") as err:
+    with pytest.raises(IngestError, match=r"control character '\\r' in the row") as err:
         read_dhdas_txt(write_text(tmp_path / "cr.txt", text))
+    assert err.value.line == 7
+
+
+@pytest.mark.parametrize("garbage", ["\x1f", "\x7f", "\x1e\t"])
+def test_control_character_in_a_row_is_refused_with_its_line(tmp_path, garbage):
+    """Python's strip() treats these as blanks, pandas does not: the line scan must still find the row."""
+    text = CHINESE.replace("0.002\t-0.039000\t0.200000", f"0.002\t-0.039000\t0.20000{garbage}")
+    with pytest.raises(IngestError, match="control character") as err:
+        read_dhdas_txt(write_text(tmp_path / "cc.txt", text))
     assert err.value.line == 7
