@@ -17,6 +17,8 @@ from matplotlib import rc_context
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
+from toolkit.signals import minmax_envelope
+
 PAGE_WIDTH_IN = 6.8  # the report's text width (A4 with 18 mm margins)
 MEASURED_STYLE = {"color": "black", "linestyle": "-", "linewidth": 0.6}
 SIMULATED_STYLE = {"color": "#c0392b", "linestyle": "--", "linewidth": 0.6}
@@ -65,20 +67,8 @@ def figures_pdf_bytes(figs: Sequence[Figure]) -> bytes:
 
 
 def envelope(x_axis: np.ndarray, y: np.ndarray, max_points: int = 6000) -> tuple[np.ndarray, np.ndarray]:
-    """Min/max per bucket, in time order, so a long record plots fast and keeps every peak (a display aid only)."""
-    n = y.size
-    if n <= max_points:
-        return x_axis, y
-    buckets = max_points // 2
-    edges = np.linspace(0, n, buckets + 1).astype(int)
-    xs, ys = [], []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        seg = y[lo:hi]
-        i, j = lo + int(np.argmin(seg)), lo + int(np.argmax(seg))
-        for k in sorted((i, j)):
-            xs.append(x_axis[k])
-            ys.append(y[k])
-    return np.asarray(xs), np.asarray(ys)
+    """Min/max envelope for plotting (``toolkit.signals.minmax_envelope``), 6000 points by default."""
+    return minmax_envelope(x_axis, y, max_points)
 
 
 def _positive_freq(obj):

@@ -238,3 +238,38 @@ def time_stats(
         detrend=detrend,
         highpass_hz=None if highpass_hz is None else float(highpass_hz),
     )
+
+
+def minmax_envelope(t, x, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray]:
+    """Min/max envelope decimation: at most ``max_points`` samples keeping each bin's extremes in time order.
+
+    A record of n <= max_points samples is returned unchanged. Otherwise the record is cut into
+    ``max_points // 2`` bins of consecutive samples and each bin contributes its minimum and its
+    maximum sample (the earlier of the two first), so every peak of the record stays visible.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    if t.shape != x.shape or t.ndim != 1:
+        raise ValueError(f"minmax_envelope: t and x must be 1-D arrays of the same length, got {t.shape} and {x.shape}")
+    if max_points < 2:
+        raise ValueError(f"minmax_envelope: max_points must be >= 2, got {max_points}")
+    n = x.size
+    if n <= max_points:
+        return t, x
+    n_bins = max_points // 2
+    edges = np.linspace(0, n, n_bins + 1).astype(np.int64)
+    starts = edges[:-1]
+    i_min = np.empty(n_bins, dtype=np.int64)
+    i_max = np.empty(n_bins, dtype=np.int64)
+    # Bins differ in length by at most one sample: handle the two lengths as two reshaped blocks.
+    lengths = np.diff(edges)
+    for length in np.unique(lengths):
+        sel = np.flatnonzero(lengths == length)
+        idx = starts[sel, None] + np.arange(length)[None, :]
+        block = x[idx]
+        i_min[sel] = starts[sel] + np.argmin(block, axis=1)
+        i_max[sel] = starts[sel] + np.argmax(block, axis=1)
+    first = np.minimum(i_min, i_max)
+    second = np.maximum(i_min, i_max)
+    idx = np.column_stack([first, second]).ravel()
+    return t[idx], x[idx]
