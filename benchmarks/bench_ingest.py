@@ -4,7 +4,7 @@ Writes a large DHDAS-style TXT (default ~80 MB: time column + 3 channels, 6 deci
 every value) to a temporary folder, reads it with both, and prints the time ratio (target: within
 1.5x of pandas) and the reader's peak memory relative to the float64 data it returns.
 
-    python benchmarks/bench_ingest.py [--mb 80] [--repeat 3] [--json]
+    python benchmarks/bench_ingest.py [--mb 80] [--repeat 5] [--json]
 """
 
 from __future__ import annotations
