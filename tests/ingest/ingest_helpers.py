@@ -20,8 +20,6 @@ def xyz_channels(n: int = 3000, seed: int = 1, unit: str = "m/s²") -> list[Chan
     ]
 
 
-
-
 def write_text(path, text: str, encoding: str = "utf-8-sig", newline: str = "\r\n") -> str:
     """Write a literal fixture text with DHDAS line ends."""
     with open(path, "wb") as fh:
