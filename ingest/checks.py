@@ -89,20 +89,13 @@ def guess_axis(*texts: str) -> str:
     return ""
 
 
-def length_warnings(n: int, fs: float, duration_s: float | None = None, tol_samples: float = 1.0) -> list[str]:
-    """Warnings when n samples disagree with a stated duration, or look like another standard rate.
+def length_warnings(n: int, fs: float) -> list[str]:
+    """A warning when n samples are not whole seconds at fs but a round duration at another standard rate.
 
-    DHDAS.md: a "1 kHz" test may really be 1280 Hz (38 400 samples in 30 s); flag a record whose
-    length is not duration × fs.
+    DHDAS.md: a "1 kHz" test may really be 1280 Hz (38 400 samples in 30 s). (No export states a
+    duration; the ASC block length is checked by its reader.)
     """
     out = []
-    if duration_s is not None and duration_s > 0:
-        expected = duration_s * fs
-        if abs(n - expected) > tol_samples and abs(n - expected - 1) > tol_samples:
-            out.append(
-                f"record length {n} samples disagrees with the stated duration {duration_s:g} s at fs={fs:g} Hz "
-                f"(expected about {expected:.0f})"
-            )
     seconds = n / fs
     if n >= 10 * fs and abs(seconds - round(seconds)) > 1e-9:
         for other in (1000.0, 1280.0, 2000.0, 2560.0, 5000.0, 5120.0, 10000.0, 10240.0, 25600.0):
