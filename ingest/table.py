@@ -164,7 +164,10 @@ def read_table(path: str, data_offset: int, first_line: int, layout: Layout, *, 
     first_time_text = _first_field(path, data_offset, layout)
     origin: list[int] = []  # first time stamp (ns): text times are kept as seconds after it
     if text_time:
-        _time_seconds(path, data_offset, first_line, layout, pd.Series([first_time_text]), 0, origin)
+        try:
+            _time_seconds(layout, pd.Series([first_time_text]), origin)
+        except ValueError as exc:
+            raise _diagnose(path, data_offset, first_line, layout, 0, str(exc)) from None
     if end - data_offset <= WHOLE_READ_BYTES and not cut:
         columns = _read_whole(path, data_offset, first_line, layout, n_total, origin)
     else:
@@ -298,7 +301,7 @@ def _columns_of(frame: pd.DataFrame, layout: Layout, n_total: int, path: str, or
     for i in range(layout.n_fields):
         if i == 0 and text_time:
             try:
-                out.append(_time_seconds(path, 0, 0, layout, frame[0], 0, origin, raise_bad=True))
+                out.append(_time_seconds(layout, frame[0], origin))
             except ValueError as exc:
                 return _BadRow(0, str(exc))
         else:
@@ -317,13 +320,12 @@ def _first_field(path: str, data_offset: int, layout: Layout) -> str:
     return ""
 
 
-def _time_seconds(
-    path, data_offset, first_line, layout, col: pd.Series, rows_done: int, origin: list[int], raise_bad: bool = False
-) -> np.ndarray:
+def _time_seconds(layout: Layout, col: pd.Series, origin: list[int]) -> np.ndarray:
     """Seconds of a text time column after its first stamp (date-time stamps or clock times).
 
     Relative to the first stamp so float64 keeps sub-microsecond resolution; a clock time that
-    runs past midnight shows as a step of about -86 400 s (the ASC reader unwraps it).
+    runs past midnight shows as a step of about -86 400 s (the ASC reader unwraps it). A stamp that
+    does not convert raises ``ValueError``.
     """
     text = col.str.replace(",", ".", regex=False)
     try:
@@ -334,9 +336,7 @@ def _time_seconds(
         else:
             ns = pd.to_timedelta(text).to_numpy(dtype="timedelta64[ns]").astype(np.int64)
     except (ValueError, TypeError) as exc:
-        if raise_bad:
-            raise ValueError(str(exc)) from None
-        raise _diagnose(path, data_offset, first_line, layout, rows_done, str(exc)) from None
+        raise ValueError(str(exc)) from None
     if not origin:
         origin.append(int(ns[0]))
     return (ns - origin[0]).astype(np.float64) * 1e-9
@@ -345,7 +345,7 @@ def _time_seconds(
 def _stamp_parses(text: str, layout: Layout) -> bool:
     """Whether one time stamp converts the way the whole column does (a date like 2025-13-14 does not)."""
     try:
-        _time_seconds("", 0, 0, layout, pd.Series([text]), 0, [0], raise_bad=True)
+        _time_seconds(layout, pd.Series([text]), [0])
     except ValueError:
         return False
     return True
