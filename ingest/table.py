@@ -198,7 +198,7 @@ def _read_whole(path, data_offset, first_line, layout, n_total, origin) -> list[
     try:
         frame = pd.read_csv(
             source, sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None, skiprows=skip,
-            dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
+            names=range(n_total), dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
         )
     except pd.errors.EmptyDataError:
         raise IngestError(path, first_line, "no data rows after the header") from None
@@ -280,7 +280,7 @@ def _parse_range(byte_range: tuple[int, int], *, path, layout, n_total, origin) 
     try:
         frame = pd.read_csv(
             io.BytesIO(buf), sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None,
-            dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
+            names=range(n_total), dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
         )
     except pd.errors.EmptyDataError:
         return [np.empty(0) for _ in range(layout.n_fields)]
@@ -417,7 +417,7 @@ def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> Inges
             for raw in fh:
                 line_no += 1
                 line = raw.decode("latin-1")
-                if not line.strip():
+                if _is_blank(line, layout):
                     continue
                 row += 1
                 if row < first_row:
@@ -428,6 +428,12 @@ def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> Inges
     return IngestError(path, None, f"could not parse the data rows ({detail})")
 
 
+def _is_blank(line: str, layout: Layout) -> bool:
+    """A line pandas skips: only blanks and TABs, where a TAB is not the delimiter (a lone TAB is a row)."""
+    body = line.rstrip("\r\n")
+    return body.strip(" \t") == "" and (layout.delimiter == " " or layout.delimiter not in body)
+
+
 def describe_row(line: str, layout: Layout) -> str:
     """What is wrong with one data row, or '' when it is a good row."""
     if m := CONTROL.search(line.rstrip("\r\n")):  # pandas refuses it, split_fields would strip it away
@@ -435,6 +441,9 @@ def describe_row(line: str, layout: Layout) -> str:
     fields, _ = split_fields(line, layout.delimiter)
     if len(fields) != layout.n_fields:
         return f"expected {layout.n_fields} fields (as in the first data row), got {len(fields)}"
+    after = line.rstrip("\r\n").rsplit(layout.delimiter, 1)[-1] if layout.delimiter != " " else ""
+    if after and not after.strip(" \t"):
+        return f"blanks after the last delimiter {layout.delimiter!r} (expected the line to end there)"
     for k, text in enumerate(fields, start=1):
         if k == 1 and layout.time_kind in ("absolute", "clock"):
             if _time_kind(text) != layout.time_kind or not _stamp_parses(text, layout):

@@ -290,3 +290,25 @@ def test_control_character_in_a_row_is_refused_with_its_line(tmp_path, garbage):
     with pytest.raises(IngestError, match="control character") as err:
         read_dhdas_txt(write_text(tmp_path / "cc.txt", text))
     assert err.value.line == 7
+
+
+@pytest.mark.parametrize(
+    ("replace", "message"),
+    [
+        ("\t", r"expected 4 fields \(as in the first data row\), got 1"),  # a lone TAB is a row to pandas
+        ("0.002\t-0.039000\t0.200000\t1.240000\t ", "blanks after the last delimiter"),
+        ("\x1d", "control character '\\\\x1d'"),  # a blank to str.strip(), a value to pandas
+    ],
+)
+def test_rows_that_look_blank_to_python_but_not_to_pandas_are_refused_with_their_line(tmp_path, replace, message):
+    text = CHINESE.replace("0.002\t-0.039000\t0.200000\t1.240000\t", replace)
+    with pytest.raises(IngestError, match=message) as err:
+        read_dhdas_txt(write_text(tmp_path / "b.txt", text))
+    assert err.value.line == 7
+
+
+def test_rows_without_the_closing_delimiter_read_alike_on_both_paths(tmp_path):
+    """pandas took the column count from a range's first row: a range starting at such a row failed."""
+    rows = [f"{k / 1000:.3f}\t{k}.5\t" if not 10 <= k < 30 else f"{k / 1000:.3f}\t{k}.5" for k in range(40)]
+    rec = read_dhdas_txt(write_text(tmp_path / "a.txt", "采样频率：1000Hz\t\ntime[s]\tX [g]\t\n" + "\n".join(rows) + "\n"))
+    np.testing.assert_array_equal(rec.channel("X").data, np.arange(40) + 0.5)
