@@ -103,7 +103,7 @@ def test_mutated_exports_are_read_or_refused_cleanly(tmp_path_factory, kind, mon
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", IngestWarning)
             try:
-                rec = read_file(path, fs=1000.0 if kind == "txt-stats" else None)
+                rec = read_file(path, fs=1280.0 if kind == "txt-stats" else None)  # as its header says
             except IngestError as exc:
                 assert exc.path.endswith(f"mutant.{kind[:3]}") and str(exc)
                 outcomes["refused"] += 1
