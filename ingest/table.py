@@ -29,7 +29,7 @@ NUMBER_PREFIX = re.compile(r"^[+-]?\d*(?:[.,]\d*)?(?:[eE][+-]?\d*)?$")  # what a
 NONFINITE = re.compile(r"^[+-]?(nan|inf|infinity|∞|1\.#inf|1\.#qnan|-1\.#ind)$", re.IGNORECASE)
 DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
-CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")  # a CR, form feed etc. inside a row (str.strip drops some)
+NOT_ROW_TEXT = re.compile(r"[^\t\x20-\x7e]")  # a lone CR, \x1f, NBSP … (str.strip drops some, pandas refuses)
 DELIMITERS = ("\t", ";", ",", " ")
 WHOLE_READ_BYTES = 128 << 20  # up to this many bytes of rows: one pandas read (peak ~5x the data)
 RANGE_BYTES = 8 << 20  # larger files: rows parsed in byte ranges of about this size (peak ~1.4x)
@@ -436,8 +436,8 @@ def _is_blank(line: str, layout: Layout) -> bool:
 
 def describe_row(line: str, layout: Layout) -> str:
     """What is wrong with one data row, or '' when it is a good row."""
-    if m := CONTROL.search(line.rstrip("\r\n")):  # pandas refuses it, split_fields would strip it away
-        return f"control character {m.group()!r} in the row (expected delimited numbers only)"
+    if m := NOT_ROW_TEXT.search(line.rstrip("\r\n")):  # pandas refuses it, split_fields could strip it away
+        return f"unexpected byte {ord(m.group()):#04x} ({m.group()!r}) in the row (expected delimited numbers only)"
     fields, _ = split_fields(line, layout.delimiter)
     if len(fields) != layout.n_fields:
         return f"expected {layout.n_fields} fields (as in the first data row), got {len(fields)}"

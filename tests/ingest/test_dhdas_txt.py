@@ -278,16 +278,16 @@ def test_impossible_date_in_the_time_column_is_refused_with_its_line(tmp_path, r
 def test_lone_cr_inside_a_row_is_refused_with_its_line(tmp_path):
     """pandas splits the row at the CR and finds the bad part one row later than the line scan would look."""
     text = CHINESE.replace("0.002\t-0.039000\t0.200000\t1.240000\t", "0.002\t-0.039000\t0.200000\t1.240000\t\r0.5\t")
-    with pytest.raises(IngestError, match=r"control character '\\r' in the row") as err:
+    with pytest.raises(IngestError, match=r"unexpected byte 0x0d \('\\r'\) in the row") as err:
         read_dhdas_txt(write_text(tmp_path / "cr.txt", text))
     assert err.value.line == 7
 
 
-@pytest.mark.parametrize("garbage", ["\x1f", "\x7f", "\x1e\t"])
+@pytest.mark.parametrize("garbage", ["\x1f", "\x7f", "\x1e\t", "\xa0"])
 def test_control_character_in_a_row_is_refused_with_its_line(tmp_path, garbage):
-    """Python's strip() treats these as blanks, pandas does not: the line scan must still find the row."""
+    """Python's strip() treats some as blanks, pandas none: the line scan must still find the row."""
     text = CHINESE.replace("0.002\t-0.039000\t0.200000", f"0.002\t-0.039000\t0.20000{garbage}")
-    with pytest.raises(IngestError, match="control character") as err:
+    with pytest.raises(IngestError, match="unexpected byte 0x") as err:
         read_dhdas_txt(write_text(tmp_path / "cc.txt", text))
     assert err.value.line == 7
 
@@ -297,7 +297,7 @@ def test_control_character_in_a_row_is_refused_with_its_line(tmp_path, garbage):
     [
         ("\t", r"expected 4 fields \(as in the first data row\), got 1"),  # a lone TAB is a row to pandas
         ("0.002\t-0.039000\t0.200000\t1.240000\t ", "blanks after the last delimiter"),
-        ("\x1d", "control character '\\\\x1d'"),  # a blank to str.strip(), a value to pandas
+        ("\x1d", "unexpected byte 0x1d"),  # a blank to str.strip(), a value to pandas
     ],
 )
 def test_rows_that_look_blank_to_python_but_not_to_pandas_are_refused_with_their_line(tmp_path, replace, message):
