@@ -12,8 +12,6 @@ closed form, since they make the state matrix defective.
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,22 +98,6 @@ def backward_difference(u: np.ndarray, h: float) -> np.ndarray:
     return du
 
 
-_POOL: dict[int, ThreadPoolExecutor] = {}
-
-
-def _thread_pool() -> ThreadPoolExecutor | None:
-    """A small thread pool per process (HARVIB_THREADS, default up to 2); None for one thread.
-
-    Keyed by pid: a pool inherited through fork has no threads in the child."""
-    n = int(os.environ.get("HARVIB_THREADS", min(2, os.cpu_count() or 1)))
-    if n <= 1:
-        return None
-    pid = os.getpid()
-    if pid not in _POOL:
-        _POOL[pid] = ThreadPoolExecutor(max_workers=n, thread_name_prefix="harvib-lti")
-    return _POOL[pid]
-
-
 class ModalSolver:
     """A system prepared once (split, eigen-decomposition, FOH gains, output maps) for step ``h``.
 
@@ -168,18 +150,11 @@ class ModalSolver:
         dU[:, 1:] /= h
         R = self.Bstack @ U  # modal inputs, real and imaginary parts
 
-        def mode(i):
+        for i in range(k):
             um = R[i] + 1j * R[k + i]
             zi = np.array([-self.b0[i] * um[0]])  # makes z[0] = 0 (rest)
             z, _ = signal.lfilter([self.b0[i], self.b1[i]], [1.0, -self.e[i]], um, zi=zi)
             W[i], W[k + i] = z.real, z.imag
-
-        pool = _thread_pool() if k * n_t >= 100_000 else None
-        if pool is None:
-            for i in range(k):
-                mode(i)
-        else:  # lfilter releases the GIL: the modes run in parallel threads
-            list(pool.map(mode, range(k)))
         if r:
             self._rigid(U, W[2 * k + 2 * m:])
         out = self.O @ W  # (3 n, n_t)

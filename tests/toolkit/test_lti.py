@@ -108,28 +108,3 @@ def test_rigid_body_mode_integrated_exactly():
     np.testing.assert_allclose(v[:, 0], 3.0 * t**2 / 4, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(a[:, 0], 3.0 * t / 2, rtol=1e-12)
 
-
-def test_threaded_and_serial_modes_agree(monkeypatch):
-    m = load_model(PAPER_MODEL_PATH)
-    monkeypatch.setenv("HARVIB_THREADS", "1")
-    a = simulate(m, RoadExcitation(), duration_s=5.0, fs=1000.0, seed=1).acceleration.to_numpy()
-    monkeypatch.setenv("HARVIB_THREADS", "2")
-    b = simulate(m, RoadExcitation(), duration_s=5.0, fs=1000.0, seed=1).acceleration.to_numpy()
-    np.testing.assert_array_equal(a, b)
-
-
-def test_solver_works_in_a_forked_child():
-    """The per-process thread pool must not be inherited broken through fork."""
-    import multiprocessing as mp
-
-    m = load_model(PAPER_MODEL_PATH)
-    simulate(m, RoadExcitation(), duration_s=2.0, fs=1000.0)  # creates the parent's pool
-    ctx = mp.get_context("fork")
-    with ctx.Pool(1) as pool:
-        rms = pool.apply_async(_child_rms).get(timeout=60)
-    assert rms == pytest.approx(simulate(m, RoadExcitation(), duration_s=2.0, fs=1000.0).rms_acceleration["x1"])
-
-
-def _child_rms():
-    m = load_model(PAPER_MODEL_PATH)
-    return float(simulate(m, RoadExcitation(), duration_s=2.0, fs=1000.0).rms_acceleration["x1"])
