@@ -3,7 +3,9 @@
 Run: ``python benchmarks/bench_simulate.py [--json] [--repeat 5]``. Times are the best of
 ``--repeat`` runs, measured in the same process; the ratio is what matters, not the seconds.
 Also reports how the cost grows for 10x and 100x longer records, for a batch of 100 parameter
-sets (new matrices each time), and the exact expected RMS (discrete Lyapunov).
+sets (new matrices each time), the exact expected RMS (discrete Lyapunov), the scipy engine
+(``HARVIB_SOLVER_ENGINE=scipy``: one lfilter per mode) and what the compiled engine costs once per
+process (numba import and loading the cached machine code), measured in new processes.
 """
 
 from __future__ import annotations
@@ -11,7 +13,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -31,6 +35,52 @@ def best_time(fn, repeat: int) -> float:
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+
+_FIRST_CALLS = """
+import json, sys, time
+sys.path.insert(0, {root!r})
+t0 = time.perf_counter()
+import numpy as np
+from toolkit import lti
+from toolkit.model import PAPER_MODEL_PATH, load_model
+from toolkit.simulate import system_inputs
+mats, B0, B1 = system_inputs(load_model(PAPER_MODEL_PATH))
+u = np.random.default_rng(0).normal(size=(30000, B0.shape[1]))
+t1 = time.perf_counter()
+lti.solve(mats.M, mats.C, mats.K, B0, B1, u, 1e-3, {engine!r})
+t2 = time.perf_counter()
+lti.solve(mats.M, mats.C, mats.K, B0, B1, u, 1e-3, {engine!r})
+t3 = time.perf_counter()
+print(json.dumps({{"first_s": t2 - t1, "second_s": t3 - t2}}))
+"""
+
+
+def first_calls(engine: str) -> dict:
+    """First and second 30 s simulation in a new process (best of 3 processes)."""
+    runs = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", _FIRST_CALLS.format(root=ROOT, engine=engine)],
+                             check=True, capture_output=True, text=True).stdout
+        runs.append(json.loads(out))
+    return min(runs, key=lambda r: r["first_s"])
+
+
+def cli_simulate_s(engine: str) -> float:
+    """Wall time of ``harvib simulate`` (road, 30 s, written to HDF5), best of 3 processes."""
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(3):
+            cmd = [sys.executable, "-m", "harvib.cli.main", "simulate",
+                   os.path.join(ROOT, "sample_data", "harvester_paper.toml"), "--excitation", "road",
+                   "--out", os.path.join(tmp, f"sim{i}.h5")]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT,
+                           env={**os.environ, "HARVIB_SOLVER_ENGINE": engine})
+            times.append(time.perf_counter() - t0)
     return min(times)
 
 
@@ -54,18 +104,24 @@ def main(argv=None) -> int:
     fs, h = 1000.0, 1e-3
     u = inputs(model, 30.0, fs)
 
+    engine = lti.default_engine()
+
     def ours():
         return lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h)
 
     def baseline():
         return lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u, h)
 
+    ours()  # the compiled engine loads once per process; that cost is measured below on its own
     t_ours = best_time(ours, args.repeat)
     t_lsim = best_time(baseline, max(2, args.repeat // 2))
+    t_scipy = best_time(lambda: lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h, "scipy"), args.repeat)
     x1, v1, a1 = ours()
     x2, v2, a2 = baseline()
     rel = {name: float(np.max(np.abs(p - q)) / np.max(np.abs(q)))
            for name, p, q in (("acceleration", a1, a2), ("velocity", v1, v2), ("displacement", x1, x2))}
+    per_process = {e: {**first_calls(e), "cli_simulate_s": cli_simulate_s(e)} for e in lti.ENGINES
+                   if e != "compiled" or lti.numba_installed()}
     t_full = best_time(lambda: simulate(model, RoadExcitation(), duration_s=30.0, fs=fs), args.repeat)
 
     scaling = {}
@@ -93,7 +149,8 @@ def main(argv=None) -> int:
 
     result = {
         "harvib_s": t_ours, "lsim_s": t_lsim, "speedup": t_lsim / t_ours, "max_rel_diff": rel["acceleration"],
-        "max_rel_diff_by_output": rel, "simulate_total_s": t_full,
+        "engine": engine, "harvib_scipy_engine_s": t_scipy, "speedup_scipy_engine": t_lsim / t_scipy,
+        "max_rel_diff_by_output": rel, "simulate_total_s": t_full, "per_process": per_process,
         "scaling": scaling, "batch": {"n": n_batch, "harvib_s": t_batch, "per_set_s": t_batch / n_batch,
                                       "lsim_s": t_batch_lsim},
         "expected_rms_s": t_erms,
@@ -103,8 +160,12 @@ def main(argv=None) -> int:
         print(json.dumps(result))
     else:
         print(f"30 s at 1 kHz, paper model, road + internal sources (best of {args.repeat}):")
-        print(f"  harvib modal solver {t_ours * 1e3:8.1f} ms   scipy lsim {t_lsim * 1e3:8.1f} ms   "
+        print(f"  harvib modal solver ({engine}) {t_ours * 1e3:8.1f} ms   scipy lsim {t_lsim * 1e3:8.1f} ms   "
               f"speedup {t_lsim / t_ours:5.1f}x   max rel diff (acceleration) {rel['acceleration']:.1e}")
+        print(f"  harvib scipy engine (lfilter per mode) {t_scipy * 1e3:8.1f} ms   speedup {t_lsim / t_scipy:5.1f}x")
+        for e, p in per_process.items():
+            print(f"  new process, {e} engine: first simulation {p['first_s'] * 1e3:.0f} ms, second "
+                  f"{p['second_s'] * 1e3:.1f} ms; `harvib simulate` end to end {p['cli_simulate_s']:.2f} s")
         print(f"  full simulate() incl. road generation and frames: {t_full * 1e3:.1f} ms")
         for k, v in scaling.items():
             lsim_txt = f"lsim {v['lsim_s']:.3f} s" if v["lsim_s"] else "lsim not run"

@@ -5,13 +5,16 @@ so u' is the piecewise-constant slope, as a fixed-step derivative block reports 
 inputs the response at the samples is exact: each complex mode z' = lambda z + b u obeys
 z[k+1] = e^(lambda h) z[k] + (g0 - g1/h) u[k] + (g1/h) u[k+1] with g0 = (e^(lambda h) - 1)/lambda,
 g1 = (e^(lambda h) - 1 - lambda h)/lambda^2 (Franklin, Powell & Workman, Digital Control, 4.3),
-run through ``scipy.signal.lfilter``. Rigid-body modes (common null vectors of K and C, such as
+run by a compiled loop over the samples (``toolkit.modal_kernel``, numba) or, without numba, by
+one ``scipy.signal.lfilter`` per mode. Rigid-body modes (common null vectors of K and C, such as
 the harvester's free pitch about the wheel axle) are split off M-orthogonally and integrated in
 closed form, since they make the state matrix defective.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,6 +106,7 @@ class ModalSolver:
 
     ``run(u)`` returns displacement, velocity and acceleration at the samples, each
     (n_samples, n_dof), from rest. Only one mode of each complex-conjugate pair is filtered.
+    The states of every sample form one row of W, and the outputs are the product W @ O_T.
     """
 
     def __init__(self, M, C, K, B0, B1, h: float):
@@ -121,44 +125,68 @@ class ModalSolver:
         f = sp.P.shape[1]
         Vy, Vw = V[:f, keep] * weight, V[f:, keep] * weight
         n, m, r = M.shape[0], sp.B.shape[1], sp.n_rigid
-        # One output map for W = [Re z; Im z; u; u'; rho; rho'; rho''] (Re(O z) = [Re O, -Im O] [Re z; Im z]).
+        # One output map for a row W = [Re z, Im z, u, u', rho, rho', rho''] (Re(O z) = [Re O, -Im O] [Re z; Im z]).
         Ox, Ov = sp.P @ Vy, sp.P @ Vw
         Oa = sp.P @ (-sp.Mf_inv_K @ Vy - sp.Mf_inv_C @ Vw)
         Dv = sp.P @ sp.D1
         Da = sp.P @ (sp.Mf_inv_B0 - sp.Mf_inv_C @ sp.D1)
         Zm, Zr = np.zeros((n, m)), np.zeros((n, r))
-        self.O = np.block([
+        self.O_T = np.block([
             [Ox.real, -Ox.imag, Zm, Zm, sp.N, Zr, Zr],
             [Ov.real, -Ov.imag, Dv, Zm, Zr, sp.N, Zr],
             [Oa.real, -Oa.imag, Da, Dv, Zr, Zr, sp.N],
-        ])
-        self.Bstack = np.vstack([self.Bm.real, self.Bm.imag])
+        ]).T.copy()
+        self.modal_input_map = np.hstack([self.Bm.real.T, self.Bm.imag.T])  # (m, 2k)
+        # C-ordered copies for the compiled loop (one compiled signature for every system)
+        self._rigid_b0 = np.ascontiguousarray(sp.Mr_inv_B0)
+        self._rigid_b1 = np.ascontiguousarray(sp.Mr_inv_B1)
         self.n, self.m, self.r = n, m, r
 
-    def run(self, u: np.ndarray):
+    def run(self, u: np.ndarray, engine: str | None = None):
+        """Displacement, velocity, acceleration at the samples of ``u`` (n_samples, m), from rest.
+
+        ``engine``: "compiled" (numba loop, ``toolkit.modal_kernel``), "scipy" (one ``lfilter`` per
+        mode) or None for the default (``default_engine()``). Both fill the same state rows.
+        """
         u = np.asarray(u, dtype=float)
         if u.ndim == 1:
             u = u[:, None]
-        h, n, m, r, k = self.h, self.n, self.m, self.r, self.lam.size
-        n_t = u.shape[0]
-        W = np.empty((2 * k + 2 * m + 3 * r, n_t))
-        U = W[2 * k:2 * k + m]
+        if u.ndim != 2 or u.shape[1] != self.m:
+            raise ValueError(f"input u has shape {u.shape}: expected (n_samples, {self.m})")
+        u = np.ascontiguousarray(u)
+        n, k = self.n, self.lam.size
+        if _resolve_engine(engine) == "compiled":
+            R = u @ self.modal_input_map  # [Re p, Im p], p = B_m u: modal inputs (n_samples, 2k)
+            W = np.empty((u.shape[0], 2 * k + 2 * self.m + 3 * self.r))  # one row of states per sample
+            from toolkit.modal_kernel import fill_states  # loads numba on first use
+
+            fill_states(R, u, self.e, self.b0, self.b1, self._rigid_b0, self._rigid_b1, self.h, W)
+        else:
+            W = self._states_scipy(u).T  # filled one state per row, the layout lfilter wants
+        out = W @ self.O_T  # (n_samples, 3 n)
+        return out[:, :n], out[:, n:2 * n], out[:, 2 * n:]
+
+    def _states_scipy(self, u):
+        """The transpose of the compiled engine's W, with one ``lfilter`` per mode."""
+        h, m, r, k = self.h, self.m, self.r, self.lam.size
+        Wt = np.empty((2 * k + 2 * m + 3 * r, u.shape[0]))
+        if not u.shape[0]:
+            return Wt
+        R = self.modal_input_map.T @ u.T  # modal inputs, one row each for Re p and Im p
+        for i in range(k):
+            p = R[i] + 1j * R[k + i]
+            zi = np.array([-self.b0[i] * p[0]])  # makes z[0] = 0 (rest)
+            z, _ = signal.lfilter([self.b0[i], self.b1[i]], [1.0, -self.e[i]], p, zi=zi)
+            Wt[i], Wt[k + i] = z.real, z.imag
+        U = Wt[2 * k:2 * k + m]
         U[:] = u.T
-        dU = W[2 * k + m:2 * k + 2 * m]
+        dU = Wt[2 * k + m:2 * k + 2 * m]
         dU[:, 0] = 0.0
         np.subtract(U[:, 1:], U[:, :-1], out=dU[:, 1:])
         dU[:, 1:] /= h
-        R = self.Bstack @ U  # modal inputs, real and imaginary parts
-
-        for i in range(k):
-            um = R[i] + 1j * R[k + i]
-            zi = np.array([-self.b0[i] * um[0]])  # makes z[0] = 0 (rest)
-            z, _ = signal.lfilter([self.b0[i], self.b1[i]], [1.0, -self.e[i]], um, zi=zi)
-            W[i], W[k + i] = z.real, z.imag
         if r:
-            self._rigid(U, W[2 * k + 2 * m:])
-        out = self.O @ W  # (3 n, n_t)
-        return out[:n].T, out[n:2 * n].T, out[2 * n:].T
+            self._rigid(U, Wt[2 * k + 2 * m:])
+        return Wt
 
     def _rigid(self, U, out):
         """rho'' = Mr^-1 (N^T B0 u + N^T B1 u'): exact double integral of a piecewise-linear force.
@@ -177,12 +205,40 @@ class ModalSolver:
         acc[:, 1:] += sp.Mr_inv_B1 @ np.diff(U, axis=1) / h
 
 
-def solve(M, C, K, B0, B1, u: np.ndarray, h: float):
+ENGINES = ("compiled", "scipy")
+
+
+def default_engine() -> str:
+    """The engine ``ModalSolver.run`` uses: $HARVIB_SOLVER_ENGINE if set, else compiled when numba is
+    installed, else scipy."""
+    choice = os.environ.get("HARVIB_SOLVER_ENGINE", "").strip().lower()
+    if choice:
+        if choice not in ENGINES:
+            raise ValueError(f"HARVIB_SOLVER_ENGINE={choice!r}: expected one of {', '.join(ENGINES)}")
+        return choice
+    return "compiled" if numba_installed() else "scipy"
+
+
+def numba_installed() -> bool:
+    """True when the compiled engine can run; numba itself is imported only when it does."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def _resolve_engine(engine: str | None) -> str:
+    engine = engine or default_engine()
+    if engine not in ENGINES:
+        raise ValueError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
+    if engine == "compiled" and not numba_installed():
+        raise ValueError("engine 'compiled' needs numba, which is not installed (use engine='scipy')")
+    return engine
+
+
+def solve(M, C, K, B0, B1, u: np.ndarray, h: float, engine: str | None = None):
     """Displacement, velocity, acceleration (each (n_samples, n_dof)) from rest.
 
     ``u`` is (n_samples, m), sampled at step ``h``; see the module docstring for the hold.
     """
-    return ModalSolver(M, C, K, B0, B1, h).run(u)
+    return ModalSolver(M, C, K, B0, B1, h).run(u, engine)
 
 
 def solve_lsim(M, C, K, B0, B1, u: np.ndarray, h: float):

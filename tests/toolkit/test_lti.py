@@ -108,3 +108,81 @@ def test_rigid_body_mode_integrated_exactly():
     np.testing.assert_allclose(v[:, 0], 3.0 * t**2 / 4, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(a[:, 0], 3.0 * t / 2, rtol=1e-12)
 
+
+
+def _paper_input(model, n, fs, seed=5):
+    q = RoadExcitation(warmup_s=0.0).sample(n, fs, np.random.default_rng(seed))
+    t = np.arange(n) / fs
+    return np.hstack([q, np.column_stack([s.force(t) for s in model.sources])])
+
+
+@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+def test_compiled_and_scipy_engines_agree_to_rounding():
+    """Two implementations of the same recursions (numba loop, lfilter per mode) on the paper model
+    with road, internal sources and its free pitch mode."""
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    fs = 1000.0
+    u = _paper_input(model, 3000, fs)
+    solver = lti.ModalSolver(mats.M, mats.C, mats.K, B0, B1, 1 / fs)
+    assert solver.r == 1
+    for A, B in zip(solver.run(u, "compiled"), solver.run(u, "scipy"), strict=True):
+        assert np.max(np.abs(A - B)) <= 1e-12 * np.max(np.abs(B))
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+def test_rigid_mode_with_a_derivative_input(engine):
+    """x'' = u'/2 for a free mass: v = u/2 (u[0] != 0 acts as an impulse at t = 0, the convention of the
+    flexible part and of lsim's change of variable) and x is the trapezoid integral of v, exact for a
+    first-order hold; exercises the velocity-jump term of the rigid split in both engines."""
+    if engine == "compiled" and not lti.numba_installed():
+        pytest.skip("numba not installed")
+    M, Z = np.array([[2.0]]), np.zeros((1, 1))
+    h = 0.01
+    t = np.arange(201) * h
+    u = np.sin(3 * t) + 0.3
+    x, v, a = lti.solve(M, Z, Z, Z, np.ones((1, 1)), u[:, None], h, engine=engine)
+    v_ref = u / 2
+    np.testing.assert_allclose(v[:, 0], v_ref, rtol=1e-12, atol=1e-15)
+    x_ref = np.concatenate([[0.0], np.cumsum(h * 0.5 * (v_ref[1:] + v_ref[:-1]))])
+    np.testing.assert_allclose(x[:, 0], x_ref, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a[1:, 0], np.diff(u) / h / 2, rtol=1e-12)
+
+
+def test_engine_choice_and_bad_input(monkeypatch):
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    solver = lti.ModalSolver(mats.M, mats.C, mats.K, B0, B1, 1e-3)
+    with pytest.raises(ValueError, match=r"expected \(n_samples, 6\)"):
+        solver.run(np.zeros((10, 5)))
+    with pytest.raises(ValueError, match="engine 'fast'"):
+        solver.run(np.zeros((10, 6)), "fast")
+    monkeypatch.setenv("HARVIB_SOLVER_ENGINE", "scipy")
+    assert lti.default_engine() == "scipy"
+    monkeypatch.setenv("HARVIB_SOLVER_ENGINE", "numba")
+    with pytest.raises(ValueError, match="HARVIB_SOLVER_ENGINE='numba'"):
+        lti.default_engine()
+    monkeypatch.delenv("HARVIB_SOLVER_ENGINE")
+    monkeypatch.setattr(lti, "numba_installed", lambda: False)  # as without numba
+    assert lti.default_engine() == "scipy"
+    with pytest.raises(ValueError, match="needs numba"):
+        solver.run(np.zeros((10, 6)), "compiled")
+    x, v, a = solver.run(np.zeros((10, 6)))  # falls back to scipy
+    assert x.shape == (10, 12) and not np.any(a)
+
+
+@pytest.mark.parametrize("engine", ["compiled", "scipy"])
+def test_one_and_zero_samples(engine):
+    if engine == "compiled" and not lti.numba_installed():
+        pytest.skip("numba not installed")
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    solver = lti.ModalSolver(mats.M, mats.C, mats.K, B0, B1, 1e-3)
+    u = np.arange(12.0).reshape(2, 6)
+    x, v, a = solver.run(u[:1], engine)
+    assert x.shape == (1, 12) and not np.any(x)  # from rest
+    for A, B in zip(solver.run(u[:1], engine), solver.run(u, engine), strict=True):
+        # the first sample does not depend on later ones (BLAS may round differently by shape)
+        np.testing.assert_allclose(A[0], B[0], rtol=1e-14, atol=1e-14 * np.abs(B[0]).max())
+    x, v, a = solver.run(np.ones((0, 6)), engine)
+    assert x.shape == v.shape == a.shape == (0, 12)
