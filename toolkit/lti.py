@@ -22,6 +22,7 @@ import scipy.linalg as sla
 from scipy import signal
 
 _RIGID_TOL = 1e-9
+BLOCK_SAMPLES = 4096  # rows of states the compiled engine holds at once (1.2 MB for the paper model)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,7 +107,7 @@ class ModalSolver:
 
     ``run(u)`` returns displacement, velocity and acceleration at the samples, each
     (n_samples, n_dof), from rest. Only one mode of each complex-conjugate pair is filtered.
-    The states of every sample form one row of W, and the outputs are the product W @ O_T.
+    The states of every sample form one row of W, and the outputs are the product O @ W^T.
     """
 
     def __init__(self, M, C, K, B0, B1, h: float):
@@ -131,11 +132,11 @@ class ModalSolver:
         Dv = sp.P @ sp.D1
         Da = sp.P @ (sp.Mf_inv_B0 - sp.Mf_inv_C @ sp.D1)
         Zm, Zr = np.zeros((n, m)), np.zeros((n, r))
-        self.O_T = np.block([
+        self.O = np.block([
             [Ox.real, -Ox.imag, Zm, Zm, sp.N, Zr, Zr],
             [Ov.real, -Ov.imag, Dv, Zm, Zr, sp.N, Zr],
             [Oa.real, -Oa.imag, Da, Dv, Zr, Zr, sp.N],
-        ]).T.copy()
+        ])
         self.modal_input_map = np.hstack([self.Bm.real.T, self.Bm.imag.T])  # (m, 2k)
         # C-ordered copies for the compiled loop (one compiled signature for every system)
         self._rigid_b0 = np.ascontiguousarray(sp.Mr_inv_B0)
@@ -154,17 +155,32 @@ class ModalSolver:
         if u.ndim != 2 or u.shape[1] != self.m:
             raise ValueError(f"input u has shape {u.shape}: expected (n_samples, {self.m})")
         u = np.ascontiguousarray(u)
-        n, k = self.n, self.lam.size
         if _resolve_engine(engine) == "compiled":
-            R = u @ self.modal_input_map  # [Re p, Im p], p = B_m u: modal inputs (n_samples, 2k)
-            W = np.empty((u.shape[0], 2 * k + 2 * self.m + 3 * self.r))  # one row of states per sample
-            from toolkit.modal_kernel import fill_states  # loads numba on first use
+            return self._run_compiled(u)
+        return self._split_outputs(self.O @ self._states_scipy(u))
 
-            fill_states(R, u, self.e, self.b0, self.b1, self._rigid_b0, self._rigid_b1, self.h, W)
-        else:
-            W = self._states_scipy(u).T  # filled one state per row, the layout lfilter wants
-        out = W @ self.O_T  # (n_samples, 3 n)
-        return out[:, :n], out[:, n:2 * n], out[:, 2 * n:]
+    def _split_outputs(self, out):
+        """x, v, a as (n_samples, n) views of ``out`` (3 n, n_samples): pandas wraps them uncopied."""
+        n = self.n
+        return out[:n].T, out[n:2 * n].T, out[2 * n:].T
+
+    def _run_compiled(self, u, block: int = BLOCK_SAMPLES):
+        """Blocks of samples: states by the compiled loop, then outputs by one matrix product each."""
+        from toolkit.modal_kernel import fill_states  # loads numba on first use
+
+        n, k, m, r = self.n, self.lam.size, self.m, self.r
+        n_t = u.shape[0]
+        out = np.empty((3 * n, n_t))
+        W = np.empty((min(block, n_t), 2 * k + 2 * m + 3 * r))
+        z, p_prev = np.zeros(k, dtype=complex), np.zeros(k, dtype=complex)
+        u_prev, rigid = np.zeros(m), np.zeros((4, r))
+        for start in range(0, n_t, block):
+            ub = u[start:start + block]
+            Wb = W[:ub.shape[0]]
+            fill_states(ub @ self.modal_input_map, ub, self.e, self.b0, self.b1, self._rigid_b0, self._rigid_b1,
+                        self.h, start == 0, z, p_prev, u_prev, rigid, Wb)
+            np.matmul(self.O, Wb.T, out=out[:, start:start + ub.shape[0]])
+        return self._split_outputs(out)
 
     def _states_scipy(self, u):
         """The transpose of the compiled engine's W, with one ``lfilter`` per mode."""

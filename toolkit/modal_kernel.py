@@ -1,7 +1,8 @@
 """Compiled inner loop of the exact modal solver (``toolkit.lti``): one pass over the samples.
 
-``fill_states`` writes, for every sample k, the row W[k] = [Re z, Im z, u, u', rho, rho', rho'']
-that ``ModalSolver`` multiplies by its output map. The recursions are the ones ``lti`` documents:
+``fill_states`` writes, for every sample k of a block, the row W[k] = [Re z, Im z, u, u', rho,
+rho', rho''] that ``ModalSolver`` multiplies by its output map; the state is carried from block to
+block, so a long record never needs all its rows at once. The recursions are the ones ``lti`` documents:
 
 - complex mode i, modal input p_i[k] = (B_m u[k])_i (computed beforehand, one matrix product),
   first-order hold (Franklin, Powell & Workman 4.3):
@@ -18,7 +19,6 @@ back to ``scipy.signal.lfilter`` when numba is not installed. Both give the same
 from __future__ import annotations
 
 import numba
-import numpy as np
 
 
 def _compile(fn):
@@ -29,32 +29,41 @@ def _compile(fn):
         return numba.njit(cache=False, nogil=True)(fn)
 
 
-def _fill_states(R, u, e, b0, b1, rigid_b0, rigid_b1, h, W):
-    """Fill W (n_samples, 2k + 2m + 3r) from the modal inputs R = [Re p, Im p] (n_samples, 2k) and
-    u (n_samples, m); see the module docstring."""
+def _fill_states(R, u, e, b0, b1, rigid_b0, rigid_b1, h, first, z, p_prev, u_prev, rigid, W):
+    """Fill W (n_samples, 2k + 2m + 3r) for one block of samples; see the module docstring.
+
+    R = [Re p, Im p] (n_samples, 2k) are the block's modal inputs and u (n_samples, m) its inputs.
+    The carry z, p_prev (k, complex), u_prev (m) and rigid (4, r) = [rho, rho' - j, a, j] holds the
+    state at the previous block's last sample and is updated in place; ``first`` marks the block
+    that starts at t = 0, from rest (z = 0, rho = rho' = 0).
+    """
     n_t, m = u.shape
     k = e.size
-    r = rigid_b0.shape[0]
+    r = rigid.shape[1]
     col_u, col_du, col_rigid = 2 * k, 2 * k + m, 2 * k + 2 * m
     if n_t == 0:
         return
     # complex modes: a recursion per mode, the modes of one sample side by side
-    z = np.zeros(k, dtype=np.complex128)
-    W[0, :2 * k] = 0.0
-    for t in range(1, n_t):
+    t_begin = 0
+    if first:
         for i in range(k):
-            z[i] = e[i] * z[i] + b0[i] * complex(R[t, i], R[t, k + i]) + b1[i] * complex(R[t - 1, i], R[t - 1, k + i])
+            p_prev[i] = complex(R[0, i], R[0, k + i])
+            W[0, i] = 0.0
+            W[0, k + i] = 0.0
+        t_begin = 1
+    for t in range(t_begin, n_t):
+        for i in range(k):
+            p = complex(R[t, i], R[t, k + i])
+            z[i] = e[i] * z[i] + b0[i] * p + b1[i] * p_prev[i]
+            p_prev[i] = p
             W[t, i] = z[i].real
             W[t, k + i] = z[i].imag
     # inputs, their hold slopes and the rigid-body coordinates
-    pos = np.zeros(r)
-    vel = np.zeros(r)  # rho' without the jump term j
-    a_prev = np.zeros(r)
-    j_prev = np.zeros(r)
     for t in range(n_t):
+        start = first and t == 0
         for c in range(m):
             W[t, col_u + c] = u[t, c]
-            W[t, col_du + c] = (u[t, c] - u[t - 1, c]) / h if t > 0 else 0.0
+            W[t, col_du + c] = 0.0 if start else (u[t, c] - u_prev[c]) / h
         for q in range(r):
             a = 0.0
             j = 0.0
@@ -62,16 +71,18 @@ def _fill_states(R, u, e, b0, b1, rigid_b0, rigid_b1, h, W):
             for c in range(m):
                 a += rigid_b0[q, c] * u[t, c]
                 j += rigid_b1[q, c] * u[t, c]
-                if t > 0:
-                    a_jump += rigid_b1[q, c] * (u[t, c] - u[t - 1, c]) / h
-            if t > 0:
-                pos[q] += h * vel[q] + h * h * (2.0 * a_prev[q] + a) / 6.0 + h * 0.5 * (j_prev[q] + j)
-                vel[q] += h * 0.5 * (a_prev[q] + a)
-            a_prev[q] = a
-            j_prev[q] = j
-            W[t, col_rigid + q] = pos[q]
-            W[t, col_rigid + r + q] = vel[q] + j
+                if not start:
+                    a_jump += rigid_b1[q, c] * (u[t, c] - u_prev[c]) / h
+            if not start:
+                rigid[0, q] += h * rigid[1, q] + h * h * (2.0 * rigid[2, q] + a) / 6.0 + h * 0.5 * (rigid[3, q] + j)
+                rigid[1, q] += h * 0.5 * (rigid[2, q] + a)
+            rigid[2, q] = a
+            rigid[3, q] = j
+            W[t, col_rigid + q] = rigid[0, q]
+            W[t, col_rigid + r + q] = rigid[1, q] + j
             W[t, col_rigid + 2 * r + q] = a + a_jump
+        for c in range(m):
+            u_prev[c] = u[t, c]
 
 
 fill_states = _compile(_fill_states)

@@ -123,8 +123,8 @@ def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: 
     keep = slice(n_warm, None)
     index = pd.Index(t_all[keep], name="time (s)")
 
-    def frame(arr, cols):
-        return pd.DataFrame(arr[keep], index=index, columns=list(cols))
+    def frame(arr, cols):  # the solver's column-ordered outputs become the frames' blocks, uncopied
+        return pd.DataFrame(arr[keep], index=index, columns=list(cols), copy=False)
 
     return SimulationResult(
         model=model, excitation=excitation, fs=float(fs), duration_s=float(duration_s), seed=seed,
