@@ -20,16 +20,13 @@ from harvib.errors import HarvibError
 from ingest import Recording, Store
 from ingest.recording import Channel
 from reports.pdf import ReportError
+from toolkit.model import parse_point
+from toolkit.units import SI_ACCELERATION, acceleration_in_si
+
+__all__ = ["SI_ACCELERATION", "ReportInputs", "SimulatedSignal", "load_inputs", "measured_in_si", "parse_dof",
+           "text_sha256"]
 
 MEASUREMENT_AXES = ("X", "Y", "Z")
-SI_ACCELERATION = "m/s²"
-STANDARD_GRAVITY = 9.80665  # m/s² per g (ISO 80000-3)
-# Factor to m/s² of the acceleration units an export may carry (spellings as ingest.checks accepts them).
-ACCELERATION_TO_SI = {
-    "m/s²": 1.0, "m/s^2": 1.0, "m/s2": 1.0, "m/s**2": 1.0,
-    "mm/s²": 1e-3, "mm/s^2": 1e-3, "mm/s2": 1e-3,
-    "g": STANDARD_GRAVITY, "gn": STANDARD_GRAVITY, "mg": 1e-3 * STANDARD_GRAVITY,
-}  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,14 +72,10 @@ def parse_dof(dof) -> str | tuple[str, float, float]:
     text = str(dof).strip()
     if ":" not in text:
         return text
-    parts = text.split(":")
     try:
-        if len(parts) != 3:
-            raise ValueError
-        return parts[0], float(parts[1]), float(parts[2])
-    except ValueError:
-        raise ReportError(f"--dof {text!r}: expected a DOF name (x1) or BODY:LONGITUDINAL_M:LATERAL_M, "
-                          "e.g. frame:3.5:0") from None  # fmt: skip
+        return parse_point(text, "--dof")
+    except HarvibError as exc:
+        raise ReportError(f"{exc} (or a DOF name such as x1)") from None
 
 
 def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
@@ -108,18 +101,10 @@ def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
 
 def measured_in_si(ch: Channel, store_path: str, recording: str) -> tuple[np.ndarray, str]:
     """The channel in m/s² (the model's unit) and a note saying what was converted or assumed."""
-    key = ch.unit.strip().lower().replace(" ", "")
-    if not key:
-        return np.asarray(ch.data), f"Channel {ch.name} carries no unit; it is taken to be in m/s²."
-    factor = {k.lower(): v for k, v in ACCELERATION_TO_SI.items()}.get(key)
-    if factor is None:
-        raise ReportError(
-            f"{store_path}: recording {recording!r} channel {ch.name!r} is in {ch.unit!r}, not an acceleration; "
-            f"the model is compared in m/s² (accepted: {', '.join(ACCELERATION_TO_SI)})"
-        )
-    if factor == 1.0:
-        return np.asarray(ch.data), ""
-    return np.asarray(ch.data) * factor, f"Channel {ch.name} is in {ch.unit}; compared in m/s² (× {factor:g})."
+    try:
+        return acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store_path}: recording {recording!r}")
+    except HarvibError as exc:
+        raise ReportError(str(exc)) from None
 
 
 def _check_same_model(what: str, name: str, sha: str, expected_name: str, expected_sha: str, against: str) -> None:

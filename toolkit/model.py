@@ -269,6 +269,18 @@ class Model:
 
 
 # ------------------------------------------------------------------------ loading
+def parse_point(text: str, option: str = "--point") -> tuple[str, float, float]:
+    """A point on a body written BODY:LONGITUDINAL_M:LATERAL_M (e.g. ``frame:3.5:0``) ->
+    (body, longitudinal_m, lateral_m); ``option`` names the flag or field in the error."""
+    parts = str(text).strip().split(":")
+    try:
+        if len(parts) != 3 or not parts[0].strip():
+            raise ValueError
+        return parts[0].strip(), float(parts[1]), float(parts[2])
+    except ValueError:
+        raise HarvibError(f"{option} {text!r}: expected BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0") from None
+
+
 def load_model(path: str | Path) -> Model:
     """Read and validate a model file; errors name the file and the key."""
     path = Path(path)

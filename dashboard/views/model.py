@@ -10,9 +10,9 @@ import streamlit as st
 
 from dashboard import figures, state
 from harvib.errors import HarvibError
-from reports.inputs import SI_ACCELERATION, measured_in_si
 from toolkit import compare
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
+from toolkit.units import SI_ACCELERATION, acceleration_in_si
 
 TITLE = "Model vs measurement"
 ROAD_CLASSES = list("ABCDEFGH")
@@ -152,7 +152,7 @@ def render() -> None:
 def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolerance) -> None:
     with state.shown_errors("comparison"):
         # The model computes m/s²: a channel in g or mm/s² is converted first (the report's rule, one place).
-        meas_si, unit_note = measured_in_si(ch, store, name)
+        meas_si, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store}: recording {name!r}")
         if unit_note:
             st.caption(unit_note)
         unit = SI_ACCELERATION

@@ -11,6 +11,7 @@ import numpy as np
 
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
 from harvib.errors import HarvibError, HarvibWarning
+from toolkit.units import SI_ACCELERATION
 
 
 def register(sub) -> None:
@@ -244,20 +245,11 @@ def cmd_fit_sines(args) -> int:
     return 0
 
 
-def parse_point(text: str) -> tuple[str, float, float]:
-    """BODY:LONG_M:LAT_M -> (body, longitudinal_m, lateral_m)."""
-    parts = text.split(":")
-    try:
-        if len(parts) != 3 or not parts[0]:
-            raise ValueError
-        return parts[0], float(parts[1]), float(parts[2])
-    except ValueError:
-        raise HarvibError(f"--point {text!r}: expected BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.0:0.0") from None
-
-
 def cmd_compare(args) -> int:
     from toolkit.compare import compare_signals
+    from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
+    from toolkit.units import acceleration_in_si
 
     name, rec = _recording(_store(args.store), args.recording)
     ch = rec.channel(args.channel)
@@ -273,9 +265,11 @@ def cmd_compare(args) -> int:
             raise HarvibError(f"--dof {dof!r}: the run has {', '.join(sim.acceleration.columns)}")
         simulated = sim.acceleration[dof].to_numpy()
         source = f"dof {dof} acceleration"
-    notes: list[str] = []
+    # the model computes m/s²: a channel in g or mm/s² is converted first
+    measured, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{args.store}: recording {name!r}")
+    notes: list[str] = [unit_note] if unit_note else []
     with _collected_warnings(notes):
-        cmp = compare_signals(ch.data, rec.fs, simulated, sim.fs, label_measured=f"{name}/{ch.name}",
+        cmp = compare_signals(measured, rec.fs, simulated, sim.fs, label_measured=f"{name}/{ch.name}",
                               label_simulated=f"{args.sim_name or 'simulation'} {source}",
                               simulated_source=source, **_conditioning(args))  # fmt: skip
         bands = cmp.by_band(args.bands, resolution_hz=args.resolution)
@@ -286,7 +280,7 @@ def cmd_compare(args) -> int:
     text = (f"measured {name}/{ch.name} ({rec.fs:g} Hz) vs simulated {source} ({sim.fs:g} Hz); common "
             f"{cmp.fs:g} Hz, {cmp.duration_s:g} s\n")  # fmt: skip
     text += format_table([[r, *t6.loc[r].to_list()] for r in t6.index],
-                         ["parameter", f"measured ({ch.unit or 'unit'})", "simulated", "difference"])  # fmt: skip
+                         ["parameter", f"measured ({SI_ACCELERATION})", "simulated", "difference"])  # fmt: skip
     text += (f"\nRMS error {cmp.rms_error_percent:.2f} % of measured "
              f"({cmp.rms_error_percent_of_simulated:.2f} % of simulated, the paper's convention)\n\nby band:\n")  # fmt: skip
     text += format_table([[b, r.measured_rms, r.simulated_rms, r.ratio_db, 100 * r.share_of_measured_power, r.coherence]
@@ -299,9 +293,10 @@ def cmd_compare(args) -> int:
 
 
 def cmd_road_class(args) -> int:
-    from toolkit.model import load_model
+    from toolkit.model import load_model, parse_point
     from toolkit.roughness import road_coefficient_from_rms
     from toolkit.signals import time_stats
+    from toolkit.units import acceleration_in_si
 
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     notes: list[str] = []
@@ -310,7 +305,12 @@ def cmd_road_class(args) -> int:
             if not args.channel:
                 raise HarvibError("--store needs --channel (and --recording when the store holds several)")
             name, rec = _recording(_store(args.store), args.recording)
-            measured = time_stats(rec.channel(args.channel).data, rec.fs, **_conditioning(args)).rms
+            ch = rec.channel(args.channel)
+            data, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name,
+                                                 where=f"{args.store}: recording {name!r}")
+            if unit_note:
+                notes.append(unit_note)
+            measured = time_stats(data, rec.fs, **_conditioning(args)).rms
             fs = args.fs or rec.fs
             if args.fs and args.fs != rec.fs:
                 raise HarvibError(f"--fs {args.fs:g} differs from the recording's {rec.fs:g} Hz; the RMS is for the recording's")

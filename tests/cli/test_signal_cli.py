@@ -116,6 +116,32 @@ def test_road_class(capsys, campaign):
     assert rec["iso_class"] == "D"  # the recording was simulated on a class D (mean) road
 
 
+def test_compare_and_road_class_convert_a_channel_in_g(capsys, campaign, tmp_path):
+    """The model computes m/s²: the same signal stored in g gives the same comparison and road class,
+    and a channel that is not an acceleration is refused with its name."""
+    store, sim = campaign
+    z = Store(store).read_recording("field").channel("Z").data
+    rec = Recording(fs=FS, start_time=None, raw_header="", source_path="field_g.csv", sha256="1" * 64,
+                    source_format="csv",
+                    channels=(Channel(name="CH3", unit="g", axis="Z", description="", data=z / 9.80665),
+                              Channel(name="V", unit="m/s", axis="", description="", data=z)))  # fmt: skip
+    g_store = tmp_path / "in_g.h5"
+    Store(g_store).write_recording(rec, "field_g")
+    args = ["--channel", "Z", "--sim", str(sim), "--dof", "x1"]
+    si = run_json(capsys, "compare", str(store), "field", *args)
+    in_g = run_json(capsys, "compare", str(g_store), "field_g", *args)
+    assert in_g["rms_error_percent"] == pytest.approx(si["rms_error_percent"], rel=1e-12)
+    assert in_g["measured"]["rms"] == pytest.approx(si["measured"]["rms"], rel=1e-12)
+    assert any("compared in m/s² (× 9.80665)" in w for w in in_g["warnings"])
+    rc = ["--channel", "Z", "--speed", "0.58"]
+    assert (run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(g_store), *rc)["gq_n0_m3"]
+            == pytest.approx(run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), *rc)["gq_n0_m3"],
+                             rel=1e-10))  # fmt: skip
+    assert main(["compare", str(g_store), "field_g", "--channel", "V", "--sim", str(sim)]) == 2
+    err = capsys.readouterr().err
+    assert "in_g.h5: recording 'field_g' channel 'V' is in 'm/s', not an acceleration" in err
+
+
 @pytest.mark.parametrize("argv,needle", [
     (["stats", "/nonexistent.h5"], "no such store"),
     (["stats", "{store}", "nope"], "no recording 'nope'"),
