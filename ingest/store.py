@@ -13,8 +13,8 @@ import glob
 import json
 import os
 import re
+import secrets
 import shutil
-import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import datetime
@@ -149,10 +149,13 @@ class Store:
     def _transaction(self, copy: bool = True) -> Iterator[h5py.File]:
         """Open a private copy for writing; on success fsync and swap it in, on any failure drop it."""
         d, base = os.path.split(self.path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{base}.tmp-", dir=d)
-        os.close(fd)
+        tmp = os.path.join(d, f".{base}.tmp-{secrets.token_hex(8)}")
+        # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
+        # threaded); an existing store's own permissions are kept
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
         try:
-            os.chmod(tmp, _store_mode(self.path))
+            with contextlib.suppress(FileNotFoundError):
+                os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
             if copy:
                 shutil.copyfile(self.path, tmp)
             with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
@@ -245,6 +248,20 @@ class Store:
                 warnings=tuple(json.loads(_attr(g.attrs.get("warnings", "[]")))),
             )
 
+    def discard_if_empty(self) -> bool:
+        """Remove the store and its lock file if it holds nothing (an ingest that created it and failed).
+
+        The lock file goes only after the store is gone, under the lock; True if the store was removed."""
+        with self._locked():
+            with self._read() as f:
+                if any(len(f[g]) for g in ("recordings", "simulations", "optimizations") if g in f):
+                    return False
+            os.remove(self.path)
+        with contextlib.suppress(OSError):
+            if not os.path.exists(self.path):
+                os.remove(self.lock_path)
+        return True
+
     def delete_recording(self, name: str) -> None:
         """Remove a recording; the store is rewritten compactly (HDF5 does not shrink in place)."""
         with self._locked():
@@ -322,16 +339,6 @@ class Store:
         group_name = _run_kind(kind)
         with self._read() as f:
             return list(f[group_name].keys()) if group_name in f else []
-
-
-def _store_mode(path: str) -> int:
-    """Permissions to give the new file: the old store's, or what open() would give (0666 & ~umask)."""
-    try:
-        return os.stat(path).st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
 
 
 class Batch:

@@ -106,9 +106,9 @@ def cmd_ingest(args) -> int:
                 ])
     except BaseException as exc:
         bar.close()
-        if not existed:  # do not leave behind the empty store this command created
-            with contextlib.suppress(OSError):
-                os.remove(args.store)
+        if not existed:  # do not leave behind the empty store (and lock file) this command created
+            with contextlib.suppress(OSError, HarvibError):
+                store.discard_if_empty()
         if isinstance(exc, IngestError):
             raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
         raise

@@ -163,6 +163,28 @@ def test_a_failed_write_leaves_the_store_unchanged(tmp_path, monkeypatch):
     assert [i.name for i in store.list_recordings()] == ["run"]
 
 
+def test_permissions_follow_the_umask_then_the_store(tmp_path):
+    """A new store gets 0666 less the umask (as open() gives); a commit keeps the store's own mode."""
+    old = os.umask(0o027)
+    try:
+        store = Store(tmp_path / "c.h5")
+    finally:
+        os.umask(old)
+    path = tmp_path / "c.h5"
+    assert path.stat().st_mode & 0o777 == 0o640
+    path.chmod(0o604)
+    store.write_recording(make_recording())
+    assert path.stat().st_mode & 0o777 == 0o604
+
+
+def test_discard_if_empty_removes_only_an_empty_store_and_its_lock(tmp_path):
+    empty, full = Store(tmp_path / "e.h5"), Store(tmp_path / "f.h5")
+    full.write_recording(make_recording())
+    assert full.discard_if_empty() is False and (tmp_path / "f.h5").exists()
+    assert empty.discard_if_empty() is True
+    assert not (tmp_path / "e.h5").exists() and not (tmp_path / "e.h5.lock").exists()
+
+
 def _python(code: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.Popen(
