@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
-from toolkit.signals import SignalError, TimeStats, as_signal, condition, time_stats
+from toolkit.signals import SignalError, TimeStats, as_signal, condition, segment_stats
 from toolkit.spectra import band_power_from_psd, resolved_third_octave_fmin_hz, third_octave_bands, welch_psd
 
 TABLE6_ROWS = (("peak-to-peak", "peak_to_peak"), ("max", "max"), ("min", "min"), ("RMS", "rms"))
@@ -144,13 +144,13 @@ def compare_signals(
 ) -> Comparison:
     """Align (resample to the lower fs, trim), then time_stats of both over the same window and conditioning."""
     m, s, fs = common_time_base(measured, fs_measured, simulated, fs_simulated)
-    kw = dict(start_s=start_s, end_s=end_s, detrend=detrend, highpass_hz=highpass_hz)
-    stats_m = time_stats(m, fs, **kw)
-    stats_s = time_stats(s, fs, **kw)
+    cond = dict(start_s=start_s, end_s=end_s, detrend_kind=detrend, highpass_hz=highpass_hz)
+    seg_m, i0 = condition(m, fs, **cond)
+    seg_s, _ = condition(s, fs, **cond)
+    stats_m = segment_stats(seg_m, fs, first_index=i0, detrend=detrend, highpass_hz=highpass_hz)
+    stats_s = segment_stats(seg_s, fs, first_index=i0, detrend=detrend, highpass_hz=highpass_hz)
     if stats_m.rms == 0:
         raise SignalError(f"{label_measured}: RMS is zero over the window; nothing to compare against")
-    seg_m, _ = condition(m, fs, start_s=start_s, end_s=end_s, detrend_kind=detrend, highpass_hz=highpass_hz)
-    seg_s, _ = condition(s, fs, start_s=start_s, end_s=end_s, detrend_kind=detrend, highpass_hz=highpass_hz)
     return Comparison(
         measured=stats_m,
         simulated=stats_s,

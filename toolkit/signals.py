@@ -188,6 +188,14 @@ def time_stats(
 ) -> TimeStats:
     """Max, min, mean, median, peak-to-peak, RMS, std, crest factor, Pearson kurtosis, skewness of a window."""
     seg, i0 = condition(x, fs, start_s=start_s, end_s=end_s, detrend_kind=detrend, highpass_hz=highpass_hz)
+    return segment_stats(seg, fs, first_index=i0, unit=unit, detrend=detrend, highpass_hz=highpass_hz)
+
+
+def segment_stats(seg: np.ndarray, fs: float, *, first_index: int = 0, unit: str = "", detrend: str | None = None,
+                  highpass_hz: float | None = None) -> TimeStats:
+    """:func:`time_stats` of samples already conditioned by :func:`condition` (which returned
+    ``first_index``); ``detrend`` and ``highpass_hz`` are recorded, not applied again."""
+    i0 = first_index
     fs = float(fs)
     n = seg.size
     i_max = int(np.argmax(seg))
@@ -210,7 +218,7 @@ def time_stats(
                     f"{run} consecutive samples sit exactly at the {label} {value:g}{(' ' + unit) if unit else ''}: "
                     "the channel may be clipped (range overload); its peak values and RMS are then too low",
                     SignalWarning,
-                    stacklevel=2,
+                    stacklevel=3,
                 )
     if m2**2 > 0:  # also guards underflow of m2² for denormal-sized signals
         skew = m3 / m2**1.5

@@ -117,3 +117,22 @@ def test_band_coherence_matches_scipy_and_the_analytic_value():
         sel = (f >= row.lower_hz) & (f < row.upper_hz + (1.0 if row.upper_hz == FS / 2 else 0.0))
         assert row.coherence == pytest.approx(ref[sel].mean(), rel=1e-9)
     np.testing.assert_allclose(bands.coherence.iloc[3:], 0.5, atol=0.05)
+
+
+def test_conditioned_once_gives_the_same_stats_as_time_stats():
+    """compare_signals conditions each signal once; its statistics equal time_stats with the same window,
+    high-pass and detrend (times included), and the stored signals are the conditioned window."""
+    from toolkit.signals import condition, time_stats
+
+    rng = np.random.default_rng(4)
+    fs = 500.0
+    t = np.arange(10_000) / fs
+    m = np.sin(2 * np.pi * 3 * t) + 0.2 * t + 0.1 * rng.standard_normal(t.size)
+    s = 0.9 * np.sin(2 * np.pi * 3 * t + 0.2) + 0.15 * t
+    kw = dict(start_s=2.0, end_s=15.0, detrend="linear", highpass_hz=0.5)
+    cmp = compare_signals(m, fs, s, fs, **kw)
+    assert cmp.measured == time_stats(m, fs, **kw)
+    assert cmp.simulated == time_stats(s, fs, **kw)
+    seg, i0 = condition(m, fs, start_s=2.0, end_s=15.0, detrend_kind="linear", highpass_hz=0.5)
+    np.testing.assert_array_equal(cmp.measured_signal, seg)
+    assert i0 == 1000 and cmp.measured.start_s == 2.0
