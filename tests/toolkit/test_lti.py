@@ -186,3 +186,44 @@ def test_one_and_zero_samples(engine):
         np.testing.assert_allclose(A[0], B[0], rtol=1e-14, atol=1e-14 * np.abs(B[0]).max())
     x, v, a = solver.run(np.ones((0, 6)), engine)
     assert x.shape == v.shape == a.shape == (0, 12)
+
+
+@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+def test_kernel_compiles_without_a_writable_cache(monkeypatch):
+    """A read-only install with no writable cache folder: numba refuses cache=True; we compile uncached."""
+    from toolkit import modal_kernel
+
+    real, calls = modal_kernel.numba.njit, []
+
+    def njit(**kw):
+        calls.append(kw["cache"])
+        if kw["cache"]:
+            raise RuntimeError("cannot cache function '_fill_states': no locator available")
+        return real(**kw)
+
+    monkeypatch.setattr(modal_kernel.numba, "njit", njit)
+    fill = modal_kernel._compile(modal_kernel._fill_states)
+    assert calls == [True, False]
+    R, u = np.ones((3, 2)), np.ones((3, 1))
+    W = np.empty((3, 2 + 2 + 0))
+    e = b0 = b1 = np.array([0.5 + 0.0j])
+    fill(R, u, e, b0, b1, np.zeros((0, 1)), np.zeros((0, 1)), 0.1, True, np.zeros(1, complex), np.zeros(1, complex),
+         np.zeros(1), np.zeros((4, 0)), W)
+    # z[1] = 0.5*0 + 0.5*(1+1j) + 0.5*(1+1j) = 1+1j; z[2] = 0.5*(1+1j) + (1+1j) = 1.5+1.5j
+    np.testing.assert_allclose(W[:, :2], [[0, 0], [1, 1], [1.5, 1.5]])
+    np.testing.assert_allclose(W[:, 2:], [[1, 0], [1, 0], [1, 0]])
+
+
+@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+@pytest.mark.parametrize("block", [1, 7, 1000, 2999, 3000])
+def test_compiled_engine_carries_its_state_across_blocks(block):
+    """The record is run in blocks of samples; any block length gives the one-block answer."""
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    u = _paper_input(model, 3000, 1000.0, seed=9)
+    solver = lti.ModalSolver(mats.M, mats.C, mats.K, B0, B1, 1e-3)
+    whole = solver._run_compiled(u, block=u.shape[0])
+    reference = solver.run(u, "scipy")
+    for A, B, C in zip(solver._run_compiled(u, block=block), whole, reference, strict=True):
+        assert np.max(np.abs(A - B)) <= 1e-13 * np.max(np.abs(B))
+        assert np.max(np.abs(A - C)) <= 1e-12 * np.max(np.abs(C))
