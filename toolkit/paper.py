@@ -21,6 +21,16 @@ PAPER_RMS = {
     ("road D", "before"): {"x1": 3.29, "x4": 0.16, "x6": 0.44},
     ("road D", "after"): {"x1": 2.98, "x4": 1.01, "x6": 0.89},
 }
+# Section 3.2: the objective J = 0.46 x1 - 0.16 x4 - 0.38 x6 (eq. 19) at the pulse optimum.
+PAPER_PULSE_OPTIMUM_OBJECTIVE = 44.39
+
+
+def paper_implied_disc_rms_after() -> float:
+    """The disc RMS (m/s²) that the paper's own J = 44.39 implies with its frame and chain RMS after
+    optimisation: x4 = (0.46 x1 - 0.38 x6 - J) / 0.16 = 45.5 m/s², not the 30.19 printed beside it
+    (30.19 would give J = 46.85). The paper's numbers disagree with each other for the disc."""
+    after = PAPER_RMS[("pulse", "after")]
+    return (0.46 * after["x1"] - 0.38 * after["x6"] - PAPER_PULSE_OPTIMUM_OBJECTIVE) / 0.16
 
 
 def reproduction_table(model: Model, *, fs: float = 1000.0, road_fs_alt: float | None = 200.0) -> pd.DataFrame:
