@@ -227,3 +227,54 @@ def test_compiled_engine_carries_its_state_across_blocks(block):
     for A, B, C in zip(solver._run_compiled(u, block=block), whole, reference, strict=True):
         assert np.max(np.abs(A - B)) <= 1e-13 * np.max(np.abs(B))
         assert np.max(np.abs(A - C)) <= 1e-12 * np.max(np.abs(C))
+
+
+def _expm_extended(X):
+    """Matrix exponential by scaling and squaring of a 30-term Taylor series, in the dtype of X."""
+    one = X.dtype.type(1)
+    s = max(0, int(np.ceil(np.log2(float(np.abs(X).sum(axis=1).max()) / 0.25))))
+    Y = X / (2 * one) ** s
+    E = T = np.eye(X.shape[0], dtype=X.dtype)
+    for k in range(1, 30):
+        T = T @ Y / X.dtype.type(k)
+        E = E + T
+    for _ in range(s):
+        E = E @ E
+    return E
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18, reason="no extended precision long double here")
+def test_paper_model_against_an_extended_precision_reference():
+    """The first-order-hold recursion of the full 24-state model (no modal split, no rigid-mode
+    special case) run in 80-bit long double is the third, more precise method. harvib is well inside
+    the issue's 1e-9 on every output, the free pitch mode's displacement included; the 5e-9 by which
+    lsim and harvib differ in displacement is lsim's drift in that mode."""
+    L = np.longdouble
+    model = load_model(PAPER_MODEL_PATH)
+    mats, B0, B1 = system_inputs(model)
+    M, C, K = mats.M, mats.C, mats.K
+    assert np.array_equal(M, np.diag(np.diag(M)))  # lets the reference invert M in long double
+    n, m, h = M.shape[0], B0.shape[1], 1e-3
+    u = _paper_input(model, 10_000, 1 / h, seed=2)
+    Minv = np.diag(L(1) / np.diag(M).astype(L))
+    D1 = Minv @ B1.astype(L)
+    G = np.zeros((2 * n + 2 * m,) * 2, L)  # exp of [[A h, B h, 0], [0, 0, I], [0, 0, 0]]: the FOH gains
+    G[:n, n:2 * n] = np.eye(n, dtype=L) * L(h)
+    G[n:2 * n, :n] = -Minv @ K.astype(L) * L(h)
+    G[n:2 * n, n:2 * n] = -Minv @ C.astype(L) * L(h)
+    G[:2 * n, 2 * n:2 * n + m] = np.vstack([D1, Minv @ (B0.astype(L) - C.astype(L) @ D1)]) * L(h)
+    G[2 * n:2 * n + m, 2 * n + m:] = np.eye(m, dtype=L)
+    E = _expm_extended(G)
+    Ad, Gu, Gdu = E[:2 * n, :2 * n], E[:2 * n, 2 * n:2 * n + m], E[:2 * n, 2 * n + m:]
+    uL = u.astype(L)
+    S = np.zeros((u.shape[0], 2 * n), L)
+    for k in range(u.shape[0] - 1):
+        S[k + 1] = Ad @ S[k] + (Gu - Gdu) @ uL[k] + Gdu @ uL[k + 1]
+    x_ref, v_ref = S[:, :n], S[:, n:] + uL @ D1.T
+    du = np.zeros_like(uL)
+    du[1:] = (uL[1:] - uL[:-1]) / L(h)
+    a_ref = (-(x_ref @ K.T.astype(L)) - v_ref @ C.T.astype(L) + uL @ B0.T.astype(L)) @ Minv.T + du @ D1.T
+    x, v, a = lti.solve(M, C, K, B0, B1, u, h)
+    # measured 9e-12, 1e-12, 2e-12; lsim on the same record: 3.7e-10, 2.5e-11, 4e-12 (it fails the first two)
+    for ours, ref, tol in ((x, x_ref, 1e-10), (v, v_ref, 1e-11), (a, a_ref, 1e-11)):
+        assert float(np.abs(ours - ref).max() / np.abs(ref).max()) <= tol
