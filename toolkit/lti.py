@@ -21,6 +21,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import signal
 
+from harvib.errors import HarvibError
+
 _RIGID_TOL = 1e-9
 BLOCK_SAMPLES = 4096  # rows of states the compiled engine holds at once (1.2 MB for the paper model)
 
@@ -230,7 +232,8 @@ def default_engine() -> str:
     choice = os.environ.get("HARVIB_SOLVER_ENGINE", "").strip().lower()
     if choice:
         if choice not in ENGINES:
-            raise ValueError(f"HARVIB_SOLVER_ENGINE={choice!r}: expected one of {', '.join(ENGINES)}")
+            raise HarvibError(f"environment variable HARVIB_SOLVER_ENGINE={choice!r}: expected one of "
+                              f"{', '.join(ENGINES)}")
         return choice
     return "compiled" if numba_installed() else "scipy"
 

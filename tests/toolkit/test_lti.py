@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from model_files import quarter_car, sdof
 
+from harvib.errors import HarvibError
 from toolkit import lti
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
@@ -160,7 +161,7 @@ def test_engine_choice_and_bad_input(monkeypatch):
     monkeypatch.setenv("HARVIB_SOLVER_ENGINE", "scipy")
     assert lti.default_engine() == "scipy"
     monkeypatch.setenv("HARVIB_SOLVER_ENGINE", "numba")
-    with pytest.raises(ValueError, match="HARVIB_SOLVER_ENGINE='numba'"):
+    with pytest.raises(HarvibError, match="HARVIB_SOLVER_ENGINE='numba': expected one of compiled, scipy"):
         lti.default_engine()
     monkeypatch.delenv("HARVIB_SOLVER_ENGINE")
     monkeypatch.setattr(lti, "numba_installed", lambda: False)  # as without numba
