@@ -60,7 +60,8 @@ def demo_steps(out: Path, quick: bool) -> list[tuple[str, list[str]]]:
         ("Modes of the paper's 12-DOF model", ["modes", m]),
         ("The paper's published numbers next to ours", ["reproduce", m, "--csv", str(out / "paper_reproduction.csv")]),
         ("Ingest the MAT export first, naming its columns", ["ingest", mat, "--store", store, "--channels", "X,Y,Z"]),
-        ("Ingest the whole field day (the MAT is skipped: same SHA-256)", ["ingest", str(CAMPAIGN), "--store", store]),
+        ("Ingest the whole field day (the MAT is skipped: same SHA-256; run 03's one-file-per-channel X/Y/Z "
+         "exports become one recording)", ["ingest", str(CAMPAIGN), "--store", store, "--merge-channels"]),
         ("What the campaign store holds", ["list", store]),
         ("Statistics of one run", ["stats", store, RECORDING]),
         ("Welch PSD of the vertical channel", ["spectrum", store, RECORDING, "--channel", "Z",

@@ -21,6 +21,9 @@ def register(sub) -> None:
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate for files without one")
     p.add_argument("--channels", default=None, metavar="X,Y,Z", help="names of the data columns, in order")
     p.add_argument("--position", default=None, metavar="NAME", help="sensor position stored with each recording")
+    p.add_argument("--merge-channels", action="store_true",
+                   help="store one-file-per-channel exports of one test (run03_X/_Y/_Z.txt: same name apart from "
+                        "the channel, same fs, length and start) as one recording")
     add_json_flag(p)
     p.set_defaults(func=cmd_ingest)
 
@@ -79,31 +82,19 @@ def expand_inputs(items: list[str]) -> tuple[list[str], list[str]]:
 def cmd_ingest(args) -> int:
     from tqdm import tqdm
 
-    from ingest import IngestError, IngestWarning, Store, read_file
+    from ingest import IngestError, IngestWarning, Store
+    from ingest.merge import SourceIndex
 
     files, skipped = expand_inputs(args.files)
     existed = os.path.exists(args.store)
     store = Store(args.store)
-    rows, payload = [], []
     bar = tqdm(files, desc="ingest", unit="file", file=sys.stderr, disable=len(files) < 2 or None, leave=False)
     try:
         # one batch: all files or none, a bad file leaves the store as it was
         with store.batch() as batch, warnings_module.catch_warnings():
             warnings_module.simplefilter("ignore", IngestWarning)  # they are listed under the table
-            for path in bar:
-                bar.set_postfix_str(os.path.basename(path))
-                rec = read_file(path, fs=args.fs, channels=args.channels)
-                result = batch.write_recording(rec, position=args.position)
-                payload.append({
-                    "name": result.name, "source": os.path.abspath(path), "source_format": rec.source_format,
-                    "fs": rec.fs, "n": rec.n_samples, "duration": rec.duration_s, "channels": list(rec.channel_names),
-                    "start": rec.start_time.isoformat() if rec.start_time else "", "skipped": result.skipped,
-                    "message": result.message, "warnings": list(rec.warnings),
-                })
-                rows.append([
-                    result.name, rec.source_format, f"{rec.fs:g}", f"{rec.duration_s:g}", ",".join(rec.channel_names),
-                    "skipped (already stored)" if result.skipped else "stored", len(rec.warnings),
-                ])
+            run = IngestRun(batch, SourceIndex.from_store(store), args.position)
+            _ingest_files(run, bar, args)
     except BaseException as exc:
         bar.close()
         if not existed:  # do not leave behind the empty store (and lock file) this command created
@@ -113,25 +104,148 @@ def cmd_ingest(args) -> int:
             raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
         raise
     bar.close()
-    warnings = [f"{os.path.basename(p['source'])}: {w}" for p in payload for w in p["warnings"]]
-    human = format_table(rows, ["name", "format", "fs (Hz)", "duration (s)", "channels", "status", "warnings"])
-    if warnings:
-        human += "\n\nwarnings:\n" + "\n".join(f"  {w}" for w in warnings)
-    if skipped:
-        human += "\n\nnot exports, skipped: " + ", ".join(os.path.basename(p) for p in skipped)
-    emit(args, {"store": os.path.abspath(args.store), "recordings": payload, "not_exports": skipped}, human)
+    payload = {"store": os.path.abspath(args.store), "recordings": run.payload, "not_exports": skipped,
+               "notes": run.notes}
+    emit(args, payload, _ingest_text(run, skipped))
     return 0
+
+
+def _ingest_files(run: IngestRun, paths, args) -> None:
+    """Read every file and write it; with ``--merge-channels`` single-channel files wait until all are
+    read and are then grouped (only they are held in memory), else the groups found become a hint."""
+    from ingest import read_file
+    from ingest.merge import SourceSummary, group_channel_files
+
+    single: list = []
+    for path in paths:
+        paths.set_postfix_str(os.path.basename(path))
+        rec = read_file(path, fs=args.fs, channels=args.channels)
+        if args.merge_channels and len(rec.channels) == 1:
+            single.append(rec)
+            continue
+        run.write(rec)
+        if len(rec.channels) == 1:
+            single.append(SourceSummary.of(rec))
+    if args.merge_channels:
+        run.write_grouped(single)
+        return
+    for group in group_channel_files(single).groups:
+        names = ", ".join(os.path.basename(single[i].path) for i in group.indices)
+        run.notes.append(f"{names} look like one test exported one file per channel: ingest them with "
+                         f"--merge-channels to store them as one recording {group.name!r}")
+
+
+class IngestRun:
+    """The writes of one ``harvib ingest`` inside a store batch: their JSON rows and notes."""
+
+    def __init__(self, batch, index, position: str | None):
+        self.batch, self.index, self.position = batch, index, position
+        self.payload: list[dict] = []
+        self.notes: list[str] = []
+
+    def write(self, rec, name: str | None = None) -> None:
+        """Store one recording (a single file, or a merge) unless its source files are already stored."""
+        holder = self.index.holder(rec)
+        if holder is not None:
+            self._add(rec, holder, True, self._skip_message(rec, holder))
+            return
+        result = self.batch.write_recording(rec, name, position=self.position)
+        self.index.add(result.name, rec.source_path, rec.sha256)
+        message = result.message
+        if len(self._sources(rec)) > 1:
+            taken = f" (name {name!r} was taken)" if name and result.name != name else ""
+            message = f"{self._files(rec)}: merged and stored as {result.name!r}{taken}"
+        self._add(rec, result.name, result.skipped, message)
+
+    def write_grouped(self, recs: list) -> None:
+        """Merge the groups ``group_channel_files`` finds among single-channel ``recs``; write the rest alone."""
+        from ingest.merge import group_channel_files, merge_recordings
+
+        grouping = group_channel_files(recs)
+        self.notes += grouping.notes
+        first = {g.indices[0]: g for g in grouping.groups}
+        for i in sorted([*first, *grouping.separate]):
+            if i not in first:
+                self.write(recs[i])
+                continue
+            members = [recs[k] for k in first[i].indices]
+            merged = merge_recordings(members)
+            stored = self.index.stored_parts(merged)
+            if stored and self.index.holder(merged) is None:
+                self._write_unmerged(members, stored, first[i].name)
+            else:
+                self.write(merged, first[i].name)
+
+    def _write_unmerged(self, members: list, stored: dict[str, str], name: str) -> None:
+        where = ", ".join(f"{os.path.basename(p)} as {n!r}" for p, n in stored.items())
+        self.notes.append(f"{name}: not merged because some of its files are already stored on their own or in "
+                          f"another recording ({where}); delete those recordings first to store the merge")
+        for rec in members:
+            self.write(rec)
+
+    def _skip_message(self, rec, holder: str) -> str:
+        extra = self.index.size_of(holder) - len(self._sources(rec))
+        part = f", merged with {extra} other file{'s' if extra > 1 else ''}" if extra > 0 else ""
+        return f"{self._files(rec)}: already in the store as {holder!r} (same SHA-256{part}); nothing written"
+
+    @staticmethod
+    def _sources(rec) -> list[tuple[str, str]]:
+        from ingest.merge import split_sources
+
+        return split_sources(rec.source_path, rec.sha256)
+
+    def _files(self, rec) -> str:
+        return ", ".join(os.path.basename(p) for p, _ in self._sources(rec))
+
+    def _add(self, rec, name: str, skipped: bool, message: str) -> None:
+        from ingest.merge import SOURCE_SEPARATOR
+
+        sources = [{"path": os.path.abspath(p), "sha256": h} for p, h in self._sources(rec)]
+        self.payload.append({
+            "name": name, "source": SOURCE_SEPARATOR.join(s["path"] for s in sources), "sources": sources,
+            "merged": len(sources) > 1, "source_format": rec.source_format, "fs": rec.fs, "n": rec.n_samples,
+            "duration": rec.duration_s, "channels": list(rec.channel_names),
+            "start": rec.start_time.isoformat() if rec.start_time else "", "skipped": skipped,
+            "message": message, "warnings": list(rec.warnings),
+        })
+
+
+def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
+    """The human table of ``harvib ingest`` plus merged files, warnings, notes and skipped non-exports."""
+    rows = []
+    for p in run.payload:
+        status = "skipped (already stored)" if p["skipped"] else "stored"
+        if p["merged"] and not p["skipped"]:
+            status += f" ({len(p['sources'])} files merged)"
+        rows.append([p["name"], p["source_format"], f"{p['fs']:g}", f"{p['duration']:g}", ",".join(p["channels"]),
+                     status, len(p["warnings"])])
+    text = format_table(rows, ["name", "format", "fs (Hz)", "duration (s)", "channels", "status", "warnings"])
+    merged = [f"  {p['name']}: " + " + ".join(os.path.basename(s["path"]) for s in p["sources"])
+              for p in run.payload if p["merged"]]
+    warnings = [w if p["merged"] else f"{os.path.basename(p['source'])}: {w}" for p in run.payload
+                for w in p["warnings"]]
+    for title, lines in (("merged one-file-per-channel exports", merged), ("warnings", warnings),
+                         ("notes", run.notes)):
+        if lines:
+            text += f"\n\n{title}:\n" + "\n".join(line if line.startswith("  ") else f"  {line}" for line in lines)
+    if not_exports:
+        text += "\n\nnot exports, skipped: " + ", ".join(os.path.basename(p) for p in not_exports)
+    return text
 
 
 def cmd_list(args) -> int:
     from ingest import Store
+    from ingest.merge import split_sources
 
     infos = Store(args.store, create=False).list_recordings()
+    sources = [split_sources(i.source, i.sha256) for i in infos]
     rows = [
         [i.name, i.source_format, f"{i.fs:g}", i.n, f"{i.n / i.fs:g}", i.start, ",".join(i.channels),
-         os.path.basename(i.source)]
-        for i in infos
+         ", ".join(os.path.basename(p) for p, _ in src)]
+        for i, src in zip(infos, sources, strict=True)
     ]
     human = format_table(rows, ["name", "format", "fs (Hz)", "n", "duration (s)", "start", "channels", "source"])
-    emit(args, {"recordings": [i.to_json() for i in infos]}, human if infos else "the store holds no recordings")
+    listing = [{**i.to_json(), "sources": [{"path": p, "sha256": h} for p, h in src]}
+               for i, src in zip(infos, sources, strict=True)]
+    emit(args, {"recordings": listing}, human if infos else "the store holds no recordings")
     return 0

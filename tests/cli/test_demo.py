@@ -1,9 +1,11 @@
 """The README's main command runs end to end on the bundled sample data."""
 
 import json
+import os
 
 from pypdf import PdfReader
 
+from harvib.cli.demo_cmds import CAMPAIGN
 from harvib.cli.main import main
 
 
@@ -15,9 +17,12 @@ def test_demo_runs_every_step(tmp_path, capsys):
     for name in ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "paper_reproduction.csv"):
         assert (out / name).exists(), name
     assert len(PdfReader(out / "report.pdf").pages) >= 4
-    # every sample export was ingested
+    # every sample export was ingested; run 03's three one-channel files are one recording
     assert main(["list", str(out / "campaign.h5"), "--json"]) == 0
-    listing = json.loads(capsys.readouterr().out)
-    assert len(listing["recordings"]) >= 9
+    listing = json.loads(capsys.readouterr().out)["recordings"]
+    sources = sorted(os.path.basename(s["path"]) for r in listing for s in r["sources"])
+    assert sources == sorted(p.name for p in CAMPAIGN.iterdir() if p.suffix != ".md")
+    run03 = [r for r in listing if len(r["sources"]) > 1]
+    assert len(listing) == len(sources) - 2 and len(run03) == 1 and run03[0]["channels"] == ["X", "Y", "Z"]
     # a rerun starts clean and succeeds again
     assert main(["demo", "--out", str(out), "--quick"]) == 0

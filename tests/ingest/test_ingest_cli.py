@@ -54,6 +54,9 @@ def test_ingest_a_folder_then_list(tmp_path, field_day, capsys):
     for r in listed:
         assert {"name", "fs", "n", "start", "channels", "source", "sha256"} <= set(r)
         assert r["n"] == 2000 and len(r["sha256"]) == 64 and r["position"] == "front frame"
+        assert r["sources"] == [{"path": r["source"], "sha256": r["sha256"]}]
+    assert [r["sources"][0]["sha256"] for r in listed] == [digest(field_day / f"{n}{ext}") for n, ext in
+                                                           zip(names, (".txt", ".asc", ".mat", ".uff"), strict=True)]
 
     code, out, _ = run(capsys, "list", str(store))
     assert code == 0 and "2025-09-14_run01" in out and "dhdas-txt" in out
