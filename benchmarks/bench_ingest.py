@@ -101,6 +101,8 @@ def main() -> int:
         "file_mb": size / 1e6, "rows": rows, "harvib_s": t_ours, "pandas_read_csv_s": t_pandas,
         "ratio": t_ours / t_pandas, "ratio_of_medians": float(np.median(t_o) / np.median(t_p)),
         "cpu_ratio": min(c_o) / min(c_p), "load_average_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
+        "ratio_per_round": [round(a / b, 3) for a, b in zip(t_o, t_p, strict=True)],
+        "harvib_s_range": [min(t_o), max(t_o)], "pandas_s_range": [min(t_p), max(t_p)],
         "harvib_mb_per_s": size / 1e6 / t_ours, **memory,
     }
     if args.json:
@@ -111,6 +113,7 @@ def main() -> int:
         print(f"pandas.read_csv        {t_pandas:.3f} s")
         print(f"ratio harvib/pandas    {result['ratio']:.2f} best-of-{args.repeat}, "
               f"{result['ratio_of_medians']:.2f} of medians, CPU time {result['cpu_ratio']:.2f}  (target <= 1.5)")
+        print(f"per round (same run)   {', '.join(f'{r:.2f}' for r in result['ratio_per_round'])}")
         print(f"machine                {result['cpus']} CPUs, load average {result['load_average_1min']:.1f}")
         print(f"peak memory            {memory['peak_rss_growth_mb']:.0f} MB for {memory['float64_data_mb']:.0f} MB "
               f"of float64 data ({memory['memory_ratio']:.2f}x)")

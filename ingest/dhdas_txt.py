@@ -208,12 +208,15 @@ def _stat_value(fields: list[str], index: int) -> float | None:
 
 def _check_statistics(header: Header, names: list[str], data: list[np.ndarray], warnings: list[str]) -> None:
     """Compare the per-channel statistics lines with the data they describe (6 printed decimals)."""
-    from toolkit.signals import rms  # here, not at import: scipy.signal is only needed for these lines
+    keys = [key for key in ("max", "min", "mean", "rms", "p2p") if key in header.entries]
+    if not keys:
+        return
+    # Imported only here: toolkit.signals imports scipy (~40 MB resident), needed only for these lines.
+    from toolkit.signals import rms
 
     funcs = {"max": np.max, "min": np.min, "mean": np.mean, "rms": rms, "p2p": np.ptp}
-    for key, func in funcs.items():
-        if key not in header.entries:
-            continue
+    for key in keys:
+        func = funcs[key]
         line, fields = header.entries[key]
         for i, (name, x) in enumerate(zip(names, data, strict=True)):
             stated = _stat_value(fields, i)

@@ -8,11 +8,11 @@ it fails, a line-by-line scan finds the first bad line for the error.
 from __future__ import annotations
 
 import collections
-import functools
 import io
 import itertools
 import os
 import re
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -31,9 +31,10 @@ DATETIME = re.compile(r"^\d{4}[-/]\d{1,2}[-/]\d{1,2}[ T]\d{1,2}:\d{2}:\d{2}(?:[.
 CLOCK = re.compile(r"^\d{1,2}:\d{2}:\d{2}(?:[.,](\d+))?$")
 NOT_ROW_TEXT = re.compile(r"[^\t\x20-\x7e]")  # a lone CR, \x1f, NBSP … (str.strip drops some, pandas refuses)
 DELIMITERS = ("\t", ";", ",", " ")
-WHOLE_READ_BYTES = 128 << 20  # up to this many bytes of rows: one pandas read (peak ~5x the data)
-RANGE_BYTES = 8 << 20  # larger files: rows parsed in byte ranges of about this size (peak ~1.4x)
+WHOLE_READ_BYTES = 4 << 20  # up to this many bytes of rows: one pandas read (pandas reads these in one thread)
+RANGE_BYTES = 2 << 20  # larger files: rows parsed in byte ranges of about this size, a few in flight
 MAX_THREADS = 4
+FAST_RANGES = True  # parse ranges with a reused pandas C parser (False: one pd.read_csv per range, same results)
 
 
 @dataclass(frozen=True)
@@ -145,11 +146,12 @@ def _parse_stamp(text: str) -> datetime | None:
 def read_table(path: str, data_offset: int, first_line: int, layout: Layout, *, row_bytes: float | None = None) -> Table:
     """Parse the data rows of ``path`` from byte ``data_offset`` (line ``first_line``) on.
 
-    Up to ``WHOLE_READ_BYTES`` of rows are one pandas read of the path (pandas 3 parses it in
-    threads). Larger files stream: the rows are cut at line ends into ~8 MB byte ranges parsed by
-    pandas' C parser in a few threads (it runs without the GIL) and copied in file order into
-    columns sized generously from the bytes and ``row_bytes``, the shortest sampled row (pages
-    never written are never resident): memory is the float64 columns plus a few ranges in flight.
+    Up to ``WHOLE_READ_BYTES`` (4 MB) of rows are one pandas read of the path. Larger files stream:
+    the rows are cut at line ends into ~2 MB byte ranges parsed by pandas' C parser in a few threads
+    (it runs without the GIL; see ``_RangeParser``) and copied in file order into columns sized
+    generously from the bytes and ``row_bytes``, the shortest sampled row (pages never written are
+    never resident): memory is the float64 columns plus a few ranges in flight. pandas' own
+    multi-threaded read of a large file holds every chunk and then the whole frame (~3-4x the data).
     """
     n_total = layout.n_fields + (1 if layout.trailing else 0)
     text_time = layout.time_kind in ("absolute", "clock")
@@ -183,10 +185,7 @@ def read_table(path: str, data_offset: int, first_line: int, layout: Layout, *, 
 
 
 def _read_whole(path, data_offset, first_line, layout, n_total, origin) -> list[np.ndarray]:
-    """Up to ``WHOLE_READ_BYTES`` of rows: one pandas read by path (pandas parses it in threads)."""
-    dtype = {i: np.float64 for i in range(n_total)}
-    if layout.time_kind in ("absolute", "clock"):
-        dtype[0] = str
+    """Up to ``WHOLE_READ_BYTES`` of rows: one pandas read by path."""
     with open(path, "rb") as fh:
         head = fh.read(data_offset)
     if re.search(rb"\r(?!\n)", head) or (head.startswith(b"\xef\xbb\xbf") and data_offset == 3):
@@ -196,10 +195,7 @@ def _read_whole(path, data_offset, first_line, layout, n_total, origin) -> list[
     else:
         source, skip = path, first_line - 1
     try:
-        frame = pd.read_csv(
-            source, sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None, skiprows=skip,
-            names=range(n_total), dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
-        )
+        frame = pd.read_csv(source, skiprows=skip, **_csv_options(layout, n_total))
     except pd.errors.EmptyDataError:
         raise IngestError(path, first_line, "no data rows after the header") from None
     except (ValueError, pd.errors.ParserError) as exc:
@@ -214,23 +210,24 @@ def _read_whole(path, data_offset, first_line, layout, n_total, origin) -> list[
 
 
 def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, row_bytes) -> list[np.ndarray]:
-    """Larger files: ~8 MB byte ranges parsed in threads, copied in order into preallocated columns."""
+    """Larger files: byte ranges parsed in threads, copied in order into preallocated columns."""
     capacity = int((end - data_offset) / max(0.5 * (row_bytes or 8.0), 2.0)) + 64
     columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
     ranges = _split(path, data_offset, end, RANGE_BYTES)
-    job = functools.partial(_parse_range, path=path, layout=layout, n_total=n_total, origin=origin)
+    workers = min(_cpus(), MAX_THREADS) if len(ranges) > 1 else 1
     rows = 0
-    workers = min(os.cpu_count() or 1, MAX_THREADS) if len(ranges) > 1 else 1
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ingest-parse") as pool:
+    with _RangeParser(path, layout, n_total, origin) as parser, ThreadPoolExecutor(
+        max_workers=workers, thread_name_prefix="ingest-parse"
+    ) as pool:
         pending: collections.deque = collections.deque()
         todo = iter(ranges)
-        for r in itertools.islice(todo, workers + 1):  # a few ranges in flight bound the memory
-            pending.append(pool.submit(job, r))
+        for r in itertools.islice(todo, 2 * workers):  # a few ranges in flight bound the memory
+            pending.append(pool.submit(parser.parse, r))
         while pending:
             result = pending.popleft().result()
             nxt = next(todo, None)
             if nxt is not None:
-                pending.append(pool.submit(job, nxt))
+                pending.append(pool.submit(parser.parse, nxt))
             if isinstance(result, _BadRow):
                 for f in pending:
                     f.cancel()
@@ -246,6 +243,13 @@ def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, ro
     if rows == 0:
         raise IngestError(path, first_line, "no data rows after the header")
     return [c[:rows] for c in columns]
+
+
+def _cpus() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 class _BadRow(Exception):
@@ -267,45 +271,149 @@ def _split(path: str, start: int, end: int, step: int) -> list[tuple[int, int]]:
     return list(zip(cuts[:-1], cuts[1:], strict=True))
 
 
-def _parse_range(byte_range: tuple[int, int], *, path, layout, n_total, origin) -> list[np.ndarray] | _BadRow:
-    """The float64 columns of one byte range, or a ``_BadRow`` naming its first bad row."""
-    text_time = layout.time_kind in ("absolute", "clock")
+def _csv_options(layout: Layout, n_total: int) -> dict:
+    """The ``pd.read_csv`` options of a range of data rows (both range parsers use exactly these)."""
     dtype = {i: np.float64 for i in range(n_total)}
-    if text_time:
+    if layout.time_kind in ("absolute", "clock"):
         dtype[0] = str
-    a, b = byte_range
-    with open(path, "rb") as fh:
-        fh.seek(a)
-        buf = fh.read(b - a)
-    try:
-        frame = pd.read_csv(
-            io.BytesIO(buf), sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None,
-            names=range(n_total), dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
-        )
-    except pd.errors.EmptyDataError:
-        return [np.empty(0) for _ in range(layout.n_fields)]
-    except (ValueError, pd.errors.ParserError) as exc:
-        return _BadRow(0, str(exc))
-    return _columns_of(frame, layout, n_total, path, origin)
+    return dict(
+        sep=r"\s+" if layout.delimiter == " " else layout.delimiter, header=None, names=range(n_total),
+        dtype=dtype, decimal=layout.decimal, engine="c", skip_blank_lines=True,
+    )
+
+
+class _RangeParser:
+    """Parses byte ranges of data rows into checked float64 columns, called from several threads.
+
+    Each thread reads its ranges into one reused buffer and, for numeric rows, feeds them to one
+    reused pandas C parser (``TextReader.load_buffer``/``read``, what pandas' own parallel
+    ``read_csv`` does): no parser setup, file object, low-memory chunk concatenation or DataFrame per
+    range. That parser is internal to pandas, so anything unexpected (an error, another shape, a
+    text time column, a pandas without it) sends the range to ``pd.read_csv`` with the same options,
+    whose result or error is the one reported: the fast parser decides nothing on its own.
+    """
+
+    def __init__(self, path: str, layout: Layout, n_total: int, origin: list[int]):
+        self.path, self.layout, self.n_total, self.origin = path, layout, n_total, origin
+        self.options = _csv_options(layout, n_total)
+        self.fast = FAST_RANGES and layout.time_kind not in ("absolute", "clock")
+        self.local = threading.local()
+        self.lock = threading.Lock()
+        self.opened: list = []  # files and parsers to close at the end
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        with self.lock:
+            for thing in self.opened:
+                try:
+                    thing.close()
+                except Exception:  # noqa: BLE001 - closing a parser must not hide the real outcome
+                    pass
+            self.opened.clear()
+
+    def _state(self):
+        st = self.local
+        if not hasattr(st, "fh"):
+            st.fh = open(self.path, "rb", buffering=0)  # noqa: SIM115 - closed in __exit__
+            st.buf = bytearray()
+            st.reader = None
+            with self.lock:
+                self.opened.append(st.fh)
+        return st
+
+    def _fast_reader(self, st):
+        if st.reader is None:
+            try:
+                reader = pd.read_csv(io.BytesIO(b""), **self.options, low_memory=False, iterator=True)
+                text_reader = reader._engine._reader
+                text_reader.trim_after_read = False  # keep its buffers for the next range
+                st.reader = (reader, text_reader)
+            except Exception:  # noqa: BLE001 - no usable parser: every range takes pd.read_csv
+                self.fast = False
+                return None
+            with self.lock:
+                self.opened.append(reader)
+        return st.reader[1]
+
+    def parse(self, byte_range: tuple[int, int]) -> list[np.ndarray] | _BadRow:
+        """The float64 columns of one byte range, or a ``_BadRow`` naming its first bad row."""
+        st = self._state()
+        a, b = byte_range
+        if len(st.buf) < b - a:
+            st.buf = bytearray(b - a)
+        view = memoryview(st.buf)[: b - a]
+        st.fh.seek(a)
+        got = 0
+        while got < b - a and (n := st.fh.readinto(view[got:])):
+            got += n
+        view = view[:got]  # a file that shrank meanwhile: its rows as they are now
+        if self.fast:
+            text_reader = self._fast_reader(st)
+            if text_reader is not None:
+                columns = self._parse_fast(st, text_reader, view)
+                if columns is not None:
+                    return columns
+        return self._parse_csv(bytes(view))
+
+    def _parse_fast(self, st, text_reader, view) -> list[np.ndarray] | _BadRow | None:
+        """The checked columns from the reused C parser, or None when ``pd.read_csv`` must decide."""
+        try:
+            text_reader.load_buffer(view)
+            data = text_reader.read()
+        except StopIteration:  # no rows (blank lines only): pd.read_csv says what that is
+            data = None
+        except Exception:  # noqa: BLE001 - a bad row: pd.read_csv gives the error that is reported
+            data = None
+        if data is None or list(data) != list(range(self.n_total)):
+            st.reader = None  # a parser that stopped midway is not reused
+            return None
+        values = list(data.values())
+        n = values[0].shape[0] if isinstance(values[0], np.ndarray) else -1
+        if n <= 0 or not all(
+            isinstance(v, np.ndarray) and v.dtype == np.float64 and v.shape == (n,) for v in values
+        ):
+            st.reader = None
+            return None
+        return _checked(values, self.layout, self.n_total, self.origin)
+
+    def _parse_csv(self, buf: bytes) -> list[np.ndarray] | _BadRow:
+        try:
+            frame = pd.read_csv(io.BytesIO(buf), **self.options)
+        except pd.errors.EmptyDataError:
+            return [np.empty(0) for _ in range(self.layout.n_fields)]
+        except (ValueError, pd.errors.ParserError) as exc:
+            return _BadRow(0, str(exc))
+        return _columns_of(frame, self.layout, self.n_total, self.path, self.origin)
 
 
 def _columns_of(frame: pd.DataFrame, layout: Layout, n_total: int, path: str, origin) -> list[np.ndarray] | _BadRow:
     """The checked float64 columns of a parsed frame (text times as seconds), or the first bad row."""
-    text_time = layout.time_kind in ("absolute", "clock")
     if frame.shape[1] != n_total:
         return _BadRow(0, f"{frame.shape[1]} columns")
-    bad = _first_bad_row(layout, frame, n_total)
+    text_time = layout.time_kind in ("absolute", "clock")
+    values = [frame[i] if i == 0 and text_time else frame[i].to_numpy(dtype=np.float64) for i in range(n_total)]
+    return _checked(values, layout, n_total, origin)
+
+
+def _checked(values: list, layout: Layout, n_total: int, origin) -> list[np.ndarray] | _BadRow:
+    """The value columns of a range (text times as seconds) after the row checks, or the first bad row.
+
+    ``values`` holds the ``n_total`` parsed fields: float64 arrays, a text time column as a Series.
+    """
+    bad = _first_bad_row(layout, values, n_total)
     if bad is not None:
         return _BadRow(bad, "non-finite or missing value")
     out = []
     for i in range(layout.n_fields):
-        if i == 0 and text_time:
+        if i == 0 and layout.time_kind in ("absolute", "clock"):
             try:
-                out.append(_time_seconds(layout, frame[0], origin))
+                out.append(_time_seconds(layout, values[0], origin))
             except ValueError as exc:
                 return _BadRow(0, str(exc))
         else:
-            out.append(frame[i].to_numpy(dtype=np.float64))
+            out.append(values[i])
     return out
 
 
@@ -351,19 +459,25 @@ def _stamp_parses(text: str, layout: Layout) -> bool:
     return True
 
 
-def _first_bad_row(layout: Layout, chunk: pd.DataFrame, n_total: int) -> int | None:
-    """Row of the chunk with an empty/non-finite value or an extra field, else None."""
+def _first_bad_row(layout: Layout, values: list, n_total: int) -> int | None:
+    """Row of a range with an empty/non-finite value or an extra field, else None.
+
+    ``values`` as for ``_checked``. A column whose sum is finite holds no NaN/inf (either would
+    make the sum NaN/inf), so the per-value search runs only when a sum is not finite.
+    """
     text_time = layout.time_kind in ("absolute", "clock")
     bad = []
     for i in range(layout.n_fields):
         if i == 0 and text_time:
-            bad.append(np.flatnonzero(chunk[0].isna().to_numpy())[:1])
+            bad.append(np.flatnonzero(values[0].isna().to_numpy())[:1])
             continue
-        values = chunk[i].to_numpy(dtype=np.float64)
-        if not np.isfinite(values).all():
-            bad.append(np.flatnonzero(~np.isfinite(values))[:1])
+        v = values[i]
+        if not np.isfinite(np.add.reduce(v)):
+            bad.append(np.flatnonzero(~np.isfinite(v))[:1])
     if n_total > layout.n_fields:  # the empty field after the trailing delimiter must stay empty
-        bad.append(np.flatnonzero(chunk[n_total - 1].notna().to_numpy())[:1])
+        v = values[n_total - 1]
+        if v.size and not np.isnan(np.fmax.reduce(v)):  # fmax skips NaN: NaN only when all are NaN
+            bad.append(np.flatnonzero(~np.isnan(v))[:1])
     found = [int(b[0]) for b in bad if b.size]
     return min(found) if found else None
 
