@@ -39,7 +39,7 @@ def register(sub) -> None:
 
 def cmd_reproduce(args) -> int:
     from toolkit.model import load_model
-    from toolkit.paper import reproduction_table
+    from toolkit.paper import PAPER_PULSE_OPTIMUM_OBJECTIVE, paper_implied_disc_rms_after, reproduction_table
 
     table = reproduction_table(load_model(args.model))
     if args.csv:
@@ -49,6 +49,8 @@ def cmd_reproduce(args) -> int:
     print("RMS acceleration (m/s²): pulse 10 s at 1 kHz; class-D road at 0.58 m/s, exact stationary RMS")
     print(format_table(rows, ["excitation", "parameters", "DOF", "paper", "harvib 1 kHz", "difference",
                               "harvib 200 Hz"]))
+    print(f"pulse/after/x4: the paper's own objective J = {PAPER_PULSE_OPTIMUM_OBJECTIVE} with its x1 and x6 implies "
+          f"x4 = {paper_implied_disc_rms_after():.2f} m/s², not the printed 30.19")
     return 0
 
 
