@@ -20,7 +20,7 @@ from pathlib import Path
 
 import streamlit as st
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 STORE_KEY = "store_path"
 RECORDING_KEY = "recording"

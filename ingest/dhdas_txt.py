@@ -13,6 +13,7 @@ from datetime import datetime
 
 import numpy as np
 
+from harvib.base.numeric import rms
 from ingest.checks import (
     guess_axis,
     length_warnings,
@@ -211,9 +212,6 @@ def _check_statistics(header: Header, names: list[str], data: list[np.ndarray], 
     keys = [key for key in ("max", "min", "mean", "rms", "p2p") if key in header.entries]
     if not keys:
         return
-    # Imported only here: toolkit.signals imports scipy (~40 MB resident), needed only for these lines.
-    from toolkit.signals import rms
-
     funcs = {"max": np.max, "min": np.min, "mean": np.mean, "rms": rms, "p2p": np.ptp}
     for key in keys:
         func = funcs[key]

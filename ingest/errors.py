@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from harvib.errors import HarvibError, HarvibWarning
+from harvib.base.errors import HarvibError, HarvibWarning
 
 
 class IngestError(HarvibError):

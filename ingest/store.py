@@ -24,7 +24,7 @@ import numpy as np
 from filelock import FileLock, Timeout
 
 import harvib
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from ingest.recording import Channel, Recording
 
 LAYOUT_VERSION = 1

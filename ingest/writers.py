@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import scipy.io
 
+from harvib.base.numeric import rms
 from ingest.recording import Channel
-from toolkit.signals import rms
 
 ZH_STATS = [
     ("最 大 值", "max"), ("最 小 值", "min"), ("平 均 值", "mean"), ("标 准 差", "std"),

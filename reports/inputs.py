@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
+from harvib.base.units import SI_ACCELERATION, acceleration_in_si
 from ingest import Recording, Store
 from ingest.recording import Channel
 from reports.pdf import ReportError
 from toolkit.model import parse_point
-from toolkit.units import SI_ACCELERATION, acceleration_in_si
 
 __all__ = ["SI_ACCELERATION", "ReportInputs", "SimulatedSignal", "load_inputs", "measured_in_si", "parse_dof",
            "text_sha256"]

@@ -27,7 +27,7 @@ from reportlab.pdfbase.cidfonts import UnicodeCIDFont
 from reportlab.pdfbase.ttfonts import TTFont
 from reportlab.platypus import Flowable, KeepTogether, Paragraph, SimpleDocTemplate, Spacer, Table, TableStyle
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 PAGE_SIZE = A4
 MARGIN = 18 * mm

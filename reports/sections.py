@@ -14,12 +14,12 @@ from reportlab.lib.units import mm
 from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 
 import harvib
+from harvib.base.units import SI_ACCELERATION
 from reports import figures
 from reports.inputs import ReportInputs, text_sha256
 from reports.pdf import TEXT_WIDTH, ReportDocument, markup, spacer, table
 from toolkit.signals import time_stats
 from toolkit.spectra import amplitude_spectrum, spectrogram, welch_psd
-from toolkit.units import SI_ACCELERATION
 
 # Rows of the measured statistics table: (TimeStats field, label, has the channel's unit).
 STAT_ROWS = (

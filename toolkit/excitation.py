@@ -11,7 +11,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import road
 
 

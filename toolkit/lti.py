@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import signal
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 _RIGID_TOL = 1e-9
 BLOCK_SAMPLES = 4096  # rows of states the compiled engine holds at once (1.2 MB for the paper model)

@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 PAPER_MODEL_PATH = Path(__file__).resolve().parent.parent / "sample_data" / "harvester_paper.toml"
 

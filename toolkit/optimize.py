@@ -27,7 +27,7 @@ from scipy.stats import qmc
 from threadpoolctl import threadpool_limits
 
 from harvib import __version__
-from harvib.errors import HarvibError, HarvibWarning
+from harvib.base.errors import HarvibError, HarvibWarning
 from toolkit.excitation import PulseExcitation, RoadExcitation, excitation_from_dict
 from toolkit.model import Model, load_model_text
 from toolkit.pareto import pareto_front

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 DEFAULT_SENSES = {"x1": "min", "x4": "max", "x6": "max"}
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 N0_PER_M = 0.1
 N_MIN_PER_M = 0.011

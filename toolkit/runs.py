@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit.model import Model, load_model_text
 
 

@@ -21,7 +21,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.signal
 
-from harvib.errors import HarvibError, HarvibWarning
+from harvib.base.errors import HarvibError, HarvibWarning
+from harvib.base.numeric import rms as base_rms
 
 DETREND_CHOICES = (None, "constant", "linear")
 HIGHPASS_ORDER = 4
@@ -60,13 +61,10 @@ def as_signal(x, fs: float, *, name: str = "signal", min_n: int = 2) -> tuple[np
 
 def rms(x, axis=None):
     """Root mean square sqrt(mean(x²)) (the paper's eq. for the RMS of acceleration)."""
-    arr = np.asarray(x, dtype=np.float64)
-    if axis is None:
-        flat = arr.ravel()
-        if flat.size == 0:
-            raise SignalError("rms: empty array")
-        return float(math.sqrt(float(np.dot(flat, flat)) / flat.size))
-    return np.sqrt(np.mean(np.square(arr), axis=axis))
+    try:
+        return base_rms(x, axis=axis)
+    except HarvibError as exc:
+        raise SignalError(str(exc)) from None
 
 
 def window_slice(n: int, fs: float, start_s: float | None, end_s: float | None) -> slice:

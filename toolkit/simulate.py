@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from harvib import __version__
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import lti
 from toolkit.excitation import (
     Excitation,

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import scipy.linalg as sla
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import lti
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Attachment, Model

@@ -9,10 +9,10 @@ from pathlib import Path
 import streamlit as st
 
 from dashboard import figures, state
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
+from harvib.base.units import SI_ACCELERATION, acceleration_in_si
 from toolkit import compare
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
-from toolkit.units import SI_ACCELERATION, acceleration_in_si
 
 TITLE = "Model vs measurement"
 ROAD_CLASSES = list("ABCDEFGH")
@@ -188,7 +188,7 @@ def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolera
 def _json(payload: dict) -> bytes:
     import json
 
-    from harvib.cli.common import jsonable
+    from harvib.base.jsonable import jsonable
 
     return json.dumps(jsonable(payload), indent=2).encode()
 

@@ -156,7 +156,7 @@ def _maps_and_curves(result) -> None:
 
 
 def _downloads(result, store) -> None:
-    from harvib.cli.common import jsonable
+    from harvib.base.jsonable import jsonable
 
     c1, c2, c3 = st.columns(3)
     c1.download_button("Download run (JSON)", json.dumps(jsonable(result.to_dict()), indent=2).encode(),

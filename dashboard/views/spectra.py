@@ -7,7 +7,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import figures, state
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import spectra
 from toolkit.signals import condition
 

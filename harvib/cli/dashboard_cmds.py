@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import dashboard
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 APP_PATH = Path(dashboard.__file__).resolve().parent / "app.py"
 

@@ -14,8 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from harvib.base.errors import HarvibError
 from harvib.cli.common import format_table
-from harvib.errors import HarvibError
 
 SAMPLE_DATA = Path(__file__).resolve().parents[2] / "sample_data"
 MODEL = SAMPLE_DATA / "harvester_paper.toml"

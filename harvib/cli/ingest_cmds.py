@@ -8,8 +8,8 @@ import os
 import sys
 import warnings as warnings_module
 
+from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table
-from harvib.errors import HarvibError
 
 EXPORT_EXTENSIONS = (".txt", ".asc", ".mat", ".uff", ".unv", ".csv")
 

@@ -12,7 +12,7 @@ import os
 import sys
 
 from harvib import __version__
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 # One module per command group; each defines register(subparsers).
 COMMAND_MODULES = [

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from harvib.errors import HarvibError
 from toolkit.excitation import NoExcitation, PulseExcitation, RoadExcitation
 from toolkit.model import load_model
 from toolkit.modes import modal_analysis

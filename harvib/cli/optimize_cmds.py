@@ -6,8 +6,8 @@ import sys
 
 from tqdm import tqdm
 
+from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from harvib.errors import HarvibError
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import load_model
 from toolkit.optimize import (

@@ -9,9 +9,9 @@ import warnings
 
 import numpy as np
 
+from harvib.base.errors import HarvibError, HarvibWarning
+from harvib.base.units import SI_ACCELERATION
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from harvib.errors import HarvibError, HarvibWarning
-from toolkit.units import SI_ACCELERATION
 
 
 def register(sub) -> None:
@@ -246,10 +246,10 @@ def cmd_fit_sines(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    from harvib.base.units import acceleration_in_si
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
-    from toolkit.units import acceleration_in_si
 
     name, rec = _recording(_store(args.store), args.recording)
     ch = rec.channel(args.channel)
@@ -293,10 +293,10 @@ def cmd_compare(args) -> int:
 
 
 def cmd_road_class(args) -> int:
+    from harvib.base.units import acceleration_in_si
     from toolkit.model import load_model, parse_point
     from toolkit.roughness import road_coefficient_from_rms
     from toolkit.signals import time_stats
-    from toolkit.units import acceleration_in_si
 
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     notes: list[str] = []

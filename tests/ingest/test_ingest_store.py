@@ -17,7 +17,7 @@ import pytest
 from ingest_helpers import START, xyz_channels
 
 import harvib
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from ingest import Recording, Store, read_file
 from ingest import store as store_module
 from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff

@@ -24,8 +24,8 @@ from report_fixtures import (
     paper_model,
 )
 
+from harvib.base.errors import HarvibError
 from harvib.cli.main import main
-from harvib.errors import HarvibError
 from ingest import Recording, Store
 from ingest.recording import Channel
 from reports import ReportError, build_report

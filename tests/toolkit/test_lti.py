@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from model_files import quarter_car, sdof
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import lti
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text

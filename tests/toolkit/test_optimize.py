@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.optimize import (

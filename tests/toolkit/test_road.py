@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit import road
 from toolkit.excitation import PulseExcitation, RoadExcitation
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 from toolkit.signals import SignalError, SignalWarning
 from toolkit.sines import (
     SineFit,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
 
 SI_ACCELERATION = "m/s²"
 STANDARD_GRAVITY = 9.80665  # m/s² per g (ISO 80000-3)

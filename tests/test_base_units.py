@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from harvib.errors import HarvibError
+from harvib.base.errors import HarvibError
+from harvib.base.units import STANDARD_GRAVITY, acceleration_in_si
 from toolkit.model import parse_point
-from toolkit.units import STANDARD_GRAVITY, acceleration_in_si
 
 
 @pytest.mark.parametrize("unit,factor", [("m/s²", 1.0), ("M/S^2", 1.0), ("g", 9.80665), ("mg", 9.80665e-3),
