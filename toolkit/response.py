@@ -148,33 +148,46 @@ def road_track_csd(road: RoadExcitation, freq_hz, gq_n0_m3: float | None = None)
     return road_input_psd(road, freq_hz, gq_n0_m3)[:, None, None] * (L @ L.T)[None]
 
 
-def _sampled_road_frf(model: Model, freq_hz: np.ndarray, fs: float, g: np.ndarray) -> np.ndarray:
-    """(nf, 2) FRF from sampled track elevations to the sampled point acceleration of the FOH system.
+def _road_modal(model: Model, g: np.ndarray):
+    """Modal form of the road-to-point acceleration map of the flexible system (``toolkit.lti``).
 
-    T(z) = H_s (zI - Phi)^-1 (G_a + z G_b) + H_0 + H_1 z^-1, z = e^(j w / fs), with the state
-    recursion and output map of ``toolkit.stationary`` (the simulation's exact sampled system).
+    With s = [y, w], w = y' - D1 q, s' = A s + B q, A = V diag(lambda) V^-1: the point
+    acceleration is c (s) + D0 q + D1p q' with c = g P [-Mf^-1 K, -Mf^-1 C] V (modal), so
+    T(jw) = sum_i c_i Bm_i / (jw - lambda_i) + D0 + jw D1p. Rigid-body modes are not driven by the road.
     """
     from toolkit import lti
-    from toolkit.simulate import system_inputs
-    from toolkit.stationary import foh_discretisation
 
-    mats, B0, B1 = system_inputs(model)
-    n_road = mats.B_k.shape[1]
-    sp = lti.split_system(mats.M, mats.C, mats.K, B0[:, :n_road], B1[:, :n_road])
+    mats = model.matrices()
+    sp = lti.split_system(mats.M, mats.C, mats.K, mats.B_k, mats.B_c)
+    lam, V = np.linalg.eig(sp.A)
+    gp = g @ sp.P
+    c = (gp @ np.hstack([-sp.Mf_inv_K, -sp.Mf_inv_C])) @ V
+    Bm = np.linalg.solve(V, sp.B.astype(complex))
+    D0 = gp @ (sp.Mf_inv_B0 - sp.Mf_inv_C @ sp.D1)
+    D1p = gp @ sp.D1
+    return lam, c[:, None] * Bm, D0, D1p
+
+
+def _road_frf_point(model: Model, g: np.ndarray, freq_hz: np.ndarray, fs: float | None) -> np.ndarray:
+    """(nf, 2) FRF from the track elevations to the point acceleration, continuous or sampled.
+
+    Sampled (the simulation's exact FOH system, ``toolkit.lti``): each mode obeys
+    z[k+1] = e z[k] + b1 u[k] + b0 u[k+1] (b0 = g1/h, b1 = g0 - g1/h), and the output adds
+    D0 u[k] + D1p (u[k] - u[k-1]) / h (q' as the hold's backward slope), so with z = e^(j w / fs)
+    T(z) = sum_i r_i (b1_i + z b0_i) / (z - e_i) + D0 + D1p (1 - z^-1) / h.
+    """
+    from toolkit import lti
+
+    lam, resid, D0, D1p = _road_modal(model, g)
+    if fs is None:
+        s = 2j * np.pi * freq_hz
+        return (1.0 / (s[:, None] - lam[None])) @ resid + D0[None] + s[:, None] * D1p[None]
     h = 1.0 / fs
-    Phi, Ga, Gb = foh_discretisation(sp.A, sp.B, h)
-    nf_ = sp.P.shape[1]
-    Hs = np.hstack([-sp.Mf_inv_K, -sp.Mf_inv_C])
-    H0 = -sp.Mf_inv_C @ sp.D1 + sp.Mf_inv_B0 + sp.D1 / h
-    H1 = -sp.D1 / h
-    gp = g @ sp.P  # point map on the flexible accelerations (rigid modes are not driven by the road)
-    z = np.exp(2j * np.pi * freq_hz / fs)
-    ns = Phi.shape[0]
-    Dz = z[:, None, None] * np.eye(ns)[None] - Phi[None]
-    rhs = Ga[None] + z[:, None, None] * Gb[None]
-    S = np.linalg.solve(Dz, rhs)  # (nf, ns, 2)
-    assert Hs.shape == (nf_, ns)
-    return np.einsum("d,fdi->fi", gp @ Hs, S) + (gp @ H0)[None] + (gp @ H1)[None] / z[:, None]
+    e, g0, g1 = lti.foh_gains(lam, h)
+    b0, b1 = g1 / h, g0 - g1 / h
+    z = np.exp(2j * np.pi * freq_hz * h)
+    modal = (b1[None] + z[:, None] * b0[None]) / (z[:, None] - e[None])
+    return modal @ resid + D0[None] + ((1 - 1 / z)[:, None] / h) * D1p[None]
 
 
 def road_psd_by_component(model: Model, point: PointLike, freq_hz, road: RoadExcitation | None = None, *,
@@ -192,7 +205,7 @@ def road_psd_by_component(model: Model, point: PointLike, freq_hz, road: RoadExc
     L = road.track_mix
     g = point_gradients(model, [point])[0]
     if fs is None:
-        H = frf(model, f, [point]).values[:, 0, :2]
+        H = _road_frf_point(model, g, f, None)
         return np.abs(H @ L) ** 2 * road_input_psd(road, f, gq_n0_m3)[:, None]
     if not (np.isfinite(fs) and fs > 0):
         raise HarvibError(f"fs {fs} Hz: expected a positive sample rate")
@@ -202,7 +215,7 @@ def road_psd_by_component(model: Model, point: PointLike, freq_hz, road: RoadExc
     phi, sigma = filtered_white_noise_coefficients(road.speed_m_s, gq, fs, road.n0_per_m, road.n_min_per_m)
     z = np.exp(2j * np.pi * f / fs)
     s_qd = 2 * sigma**2 / (fs * np.abs(z - phi) ** 2)
-    T = _sampled_road_frf(model, f, fs, g)
+    T = _road_frf_point(model, g, f, fs)
     return np.abs(T @ L) ** 2 * s_qd[:, None]
 
 

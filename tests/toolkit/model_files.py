@@ -55,3 +55,43 @@ b = {{ body = "unsprung" }}
 stiffness = {kt}
 damping = 0.0
 """
+
+
+def shared_wheel_paper_model(wheel_k=None, wheel_c=None):
+    """The paper model with both walk wheels on one parameter pair (ka1, ca1), optionally changed."""
+    from toolkit.model import PAPER_MODEL_PATH
+
+    text = PAPER_MODEL_PATH.read_text(encoding="utf-8")
+    text = text.replace('stiffness = "ka2"', 'stiffness = "ka1"').replace('damping = "ca2"', 'damping = "ca1"')
+    text = text.replace('description = "left walk wheel vertical stiffness"', 'description = "walk wheel vertical stiffness (both wheels)"')
+    text = text.replace('description = "left walk wheel damping"', 'description = "walk wheel damping (both wheels)"')
+    if wheel_k is not None:
+        text = text.replace("ka1 = { value = 823000.0", f"ka1 = {{ value = {float(wheel_k)!r}")
+    if wheel_c is not None:
+        text = text.replace("ca1 = { value = 3013.0", f"ca1 = {{ value = {float(wheel_c)!r}")
+    return text
+
+
+SYNTHETIC_TRUTH = {"ka1": 650000.0, "ca1": 4500.0}
+SYNTHETIC_RANGES = ("ka1=300000:2000000:log", "ca1=1000:12000:log", "k4=1000:8000:log")
+
+
+def synthetic_recordings(seed: int, n_runs: int = 3, duration_s: float = 60.0, fs: float = 500.0,
+                         noise_rms: float = 0.05):
+    """Issue 14's synthetic truth: the shared-wheel model with changed wheel k and c on a class-D road
+    at 0.58 m/s, ``n_runs`` records of the front-frame sensor (frame:3.5:0) plus white sensor noise."""
+    import numpy as np
+
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import load_model_text
+    from toolkit.simulate import simulate
+
+    truth = load_model_text(shared_wheel_paper_model(SYNTHETIC_TRUTH["ka1"], SYNTHETIC_TRUTH["ca1"]))
+    rng = np.random.default_rng(10_000 + seed)
+    out = []
+    for r in range(n_runs):
+        sim = simulate(truth, RoadExcitation(road_class="D", speed_m_s=0.58), duration_s=duration_s, fs=fs,
+                       seed=1000 * seed + r, internal_sources=True)
+        z = sim.point_acceleration("frame", 3.5, 0.0) + noise_rms * rng.standard_normal(sim.t.size)
+        out.append(z)
+    return out

@@ -75,7 +75,8 @@ def test_continuous_psd_matches_road_spectrum_times_frf():
     H = response.frf(model, f, [SENSOR]).values[:, 0, :2]
     S = response.road_track_csd(road, f)
     direct = np.real(np.einsum("fi,fij,fj->f", H, S, H.conj()))
-    np.testing.assert_allclose(response.road_psd(model, SENSOR, f, road).psd_m2_s4_hz, direct, rtol=1e-12)
+    # two methods: the modal form (road_psd) against the direct batched solve (frf)
+    np.testing.assert_allclose(response.road_psd(model, SENSOR, f, road).psd_m2_s4_hz, direct, rtol=1e-8)
     # ISO 8608 above n_min: S_q(f) = G_q(n0) (n/n0)^-2 / v with n = f / v
     v, n = road.speed_m_s, f / road.speed_m_s
     np.testing.assert_allclose(response.road_input_psd(road, f), road.gq_n0 * (n / road.n0_per_m) ** -2 / v,
