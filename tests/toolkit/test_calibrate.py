@@ -1,0 +1,117 @@
+"""Calibration on issue 14's synthetic truth, the Whittle pieces, the updated model copy, bad input."""
+
+import numpy as np
+import pytest
+from model_files import SYNTHETIC_RANGES, SYNTHETIC_TRUTH, shared_wheel_paper_model, synthetic_recordings
+from scipy import optimize
+
+from harvib.base.errors import HarvibError
+from toolkit import calibrate, whittle
+from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
+from toolkit.model_update import updated_model_text, write_updated_model
+
+FS, BAND, RES = 500.0, (0.5, 25.0), 0.1
+
+
+@pytest.fixture(scope="module")
+def synthetic_result():
+    nominal = load_model_text(shared_wheel_paper_model(), source="shared_wheels.toml")
+    lines = [t.frequency_hz for s in nominal.sources for t in s.terms]
+    specs = [whittle.measured_spectrum(z, FS, band=BAND, resolution_hz=RES, name=f"run{i}", point="frame:3.5:0",
+                                       speed_m_s=0.58, sha256=f"{i:064d}", exclude_hz=lines)
+             for i, z in enumerate(synthetic_recordings(seed=0, fs=FS))]
+    return calibrate.calibrate(nominal, specs, [calibrate.parse_range(s) for s in SYNTHETIC_RANGES])
+
+
+def test_synthetic_truth_wheel_pair_recovered_and_disc_not_identifiable(synthetic_result):
+    est = {e.name: e for e in synthetic_result.estimates}
+    for name, truth in SYNTHETIC_TRUTH.items():
+        lo, hi = est[name].ci95
+        assert lo <= truth <= hi, (name, est[name])
+        assert est[name].identifiable
+        assert hi / lo < 1.3  # sharp: the frame sensor sees the wheel modes
+        # and far from where the search started (the paper's 823 kN/m, 3013 N s/m lie outside)
+        assert not lo <= est[name].initial <= hi
+    assert est["k4"].identifiable is False and "range" in est["k4"].reason
+    # the road roughness comes back near class D's geometric mean (1024e-6 m^3), per run
+    assert set(synthetic_result.road_gq) == {"run0", "run1", "run2"}
+    for g in synthetic_result.road_gq.values():
+        assert g == pytest.approx(1024e-6, rel=0.15)
+    # the fit improves: deviance per bin near 1 after (model right), well above before
+    obj = synthetic_result.objective
+    assert obj["deviance_per_bin_after"] < 1.2 < 1.5 < obj["deviance_per_bin_before"]
+    assert all(abs(a.rms_error_pct) < abs(b.rms_error_pct) for a, b in
+               zip(synthetic_result.after, synthetic_result.before, strict=True))
+    c = synthetic_result.correlation
+    np.testing.assert_allclose(np.diag(c), 1.0)
+    np.testing.assert_allclose(c, c.T)
+
+
+def test_json_keys_and_updated_copy(synthetic_result, tmp_path):
+    js = synthetic_result.to_json()
+    assert {"parameters", "road_gq", "correlation", "before", "after", "objective"} <= set(js)
+    assert set(js["parameters"]["ka1"]) >= {"value", "ci95", "identifiable"}
+    text = updated_model_text(synthetic_result, date="2026-01-01T00:00:00Z")
+    assert "run2  sha256 " + "2".rjust(64, "0") in text and "2026-01-01" in text
+    copy = load_model_text(text)
+    assert copy.parameters["ka1"].value == pytest.approx(synthetic_result.values["ka1"])
+    assert copy.parameters["k4"].value == pytest.approx(synthetic_result.values["k4"])
+    out = write_updated_model(synthetic_result, tmp_path / "updated.toml")
+    assert load_model(out).parameters["ca1"].value == pytest.approx(synthetic_result.values["ca1"])
+    with pytest.raises(HarvibError, match="exists"):
+        write_updated_model(synthetic_result, out)
+
+
+def test_write_refuses_the_input_file(tmp_path):
+    src = tmp_path / "m.toml"
+    src.write_text(PAPER_MODEL_PATH.read_text())
+    model = load_model(src)
+
+    class R:  # the writer reads only these fields
+        pass
+    R.model = model
+    with pytest.raises(HarvibError, match="input model file"):
+        write_updated_model(R, src, overwrite=True)
+    assert src.read_text() == PAPER_MODEL_PATH.read_text()
+
+
+def test_whittle_gain_is_the_likelihood_maximum():
+    rng = np.random.default_rng(0)
+    s = np.geomspace(1e-3, 1.0, 200)
+    dof = 22.0
+    obs = 3.7 * s * rng.chisquare(dof, s.size) / dof
+    g = whittle.profiled_gain(obs, s, dof)
+    num = optimize.minimize_scalar(lambda lg: whittle.whittle_nll(obs, np.exp(lg) * s, dof), bounds=(-3, 3),
+                                   method="bounded", options={"xatol": 1e-10})
+    assert g == pytest.approx(np.exp(num.x), rel=1e-6)
+    assert g == pytest.approx(3.7, rel=0.05)
+    assert whittle.whittle_deviance(obs, g * s, dof) / s.size == pytest.approx(1.0, abs=0.15)
+
+
+def test_hann_bin_redundancy_and_spectral_window():
+    # Hann: w^2 has DFT weights 3/8, -1/4, 1/16 -> 1 + 2 ((2/3)^2 + (1/6)^2)
+    assert whittle.bin_redundancy("hann", 1000) == pytest.approx(1 + 2 * (4 / 9 + 1 / 36), rel=1e-12)
+    off, wts = whittle.spectral_window("hann", 512)
+    assert wts.sum() == pytest.approx(1.0) and off[np.argmax(wts)] == 0.0
+    # a white PSD is unchanged by the window; a linear one too (symmetric window)
+    spec = whittle.measured_spectrum(np.random.default_rng(1).standard_normal(20000), 100.0, band=(2.0, 20.0),
+                                     resolution_hz=0.25, name="x", point="frame:0:0", speed_m_s=1.0)
+    grid = whittle.fine_grid(spec)
+    np.testing.assert_allclose(whittle.expected_welch(spec, 1 + 0.1 * grid), 1 + 0.1 * spec.freq_hz, rtol=1e-9)
+    # white noise of variance 1 at 100 Hz: one-sided PSD 2/fs, and its interval holds it
+    assert np.mean(spec.psd_m2_s4_hz) == pytest.approx(0.02, rel=0.05)
+
+
+def test_bad_input_names_what_is_wrong():
+    model = load_model(PAPER_MODEL_PATH)
+    with pytest.raises(HarvibError, match="unknown in"):
+        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k99", low=1, high=2)])
+    with pytest.raises(HarvibError, match="physical"):
+        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=-5, high=2)])
+    with pytest.raises(HarvibError, match="low < high"):
+        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=5, high=2)])
+    with pytest.raises(HarvibError, match="NAME=LOW:HIGH"):
+        calibrate.parse_range("k4=1000")
+    with pytest.raises(HarvibError, match="below twice"):
+        whittle.measured_spectrum(np.zeros(1000), 40.0, band=(1.0, 25.0), resolution_hz=0.1, name="rec", point="p",
+                                  speed_m_s=1.0)
