@@ -10,8 +10,11 @@ runs may cross different ground), or one shared by all runs (``road="shared"``).
 
 Search: ``scipy.optimize.differential_evolution`` on the unit cube of the parameter ranges
 (log-scaled ranges map log-uniformly), then L-BFGS-B. Intervals: 95 % Wald intervals from the
-observed Fisher information (the Hessian of -log L at the optimum, by central differences in the
-unit coordinates) times the bin redundancy of the window (``toolkit.whittle.bin_redundancy``);
+observed Fisher information H (the Hessian of -log L at the optimum, by central differences in the
+unit coordinates) in the sandwich H^-1 J H^-1, with J the empirical covariance of the per-bin score
+summed over neighbouring-bin lags (the Welch bins are correlated: tapered, overlapping segments;
+Godambe information, White 1982). The likelihood-ratio scale r_i = (H^-1 J H^-1)_ii / (H^-1)_ii
+replaces 1 in parameter i's profile statistic 2 dlogL / r_i (without J it falls back to the window's ``whittle.bin_redundancy``);
 where the profile likelihood at the Wald ends departs from the quadratic by more than 25 %, the
 interval is the profile-likelihood one (2 dlogL / r = chi^2_1(0.95)), clipped to the range.
 ``identifiable`` is false when the interval spans more than half the (unit) range or the
@@ -37,6 +40,7 @@ from toolkit.whittle import MeasuredSpectrum
 
 CHI2_95 = float(scipy.stats.chi2.ppf(0.95, 1))
 WIDE_FRACTION = 0.5
+SCORE_LAGS = 3
 STRONG_CORRELATION = 0.95
 
 
@@ -226,6 +230,36 @@ class _Problem:
             total += whittle.whittle_nll(s.psd_m2_s4_hz[s.used], g * m[s.used], s.dof)
         return total
 
+    def log_model_bins(self, u) -> list[np.ndarray]:
+        """log S (road gain profiled) at each run's fitted bins."""
+        unit = self.unit_psd(self.model_at(u))
+        return [np.log(g * m[s.used]) for s, m, g in zip(self.spectra, unit, self.gains(unit), strict=True)]
+
+    def score_covariance(self, u, h: float = 1e-3, max_lag: int = SCORE_LAGS) -> np.ndarray:
+        """Empirical covariance J of the Whittle score, summed over bin lags <= ``max_lag`` within a run.
+
+        Per-bin score (nu/2)(1 - P/S) d log S / du; neighbouring Welch bins are correlated
+        (tapered, overlapping segments), so J = sum_k sum_|l|<=L s_k s_(k+l)^T (Newey & West 1987,
+        unweighted truncation), the middle of the sandwich H^-1 J H^-1 (Godambe information).
+        """
+        p = len(u)
+        base = self.log_model_bins(u)
+        jac = [np.zeros((b.size, p)) for b in base]
+        for i in range(p):
+            e = np.zeros(p)
+            e[i] = h
+            up, dn = self.log_model_bins(u + e), self.log_model_bins(u - e)
+            for r in range(len(base)):
+                jac[r][:, i] = (up[r] - dn[r]) / (2 * h)
+        J = np.zeros((p, p))
+        for s, b, d in zip(self.spectra, base, jac, strict=True):
+            sc = (0.5 * s.dof) * (1 - s.psd_m2_s4_hz[s.used] / np.exp(b))[:, None] * d
+            J += sc.T @ sc
+            for lag in range(1, max_lag + 1):
+                cross = sc[:-lag].T @ sc[lag:]
+                J += cross + cross.T
+        return J
+
     def fits(self, model: Model) -> tuple[RunFit, ...]:
         unit = self.unit_psd(model)
         out = []
@@ -314,11 +348,17 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
     say("intervals (Fisher information, profile likelihood where not quadratic)")
     H = _hessian(problem.nll, u_hat)
     try:
-        evals = np.linalg.eigvalsh(H)
-        pd_ok = bool(np.all(evals > 0))
-        cov = r * np.linalg.inv(H) if pd_ok else np.full((p, p), np.nan)
+        pd_ok = bool(np.all(np.linalg.eigvalsh(H) > 0))
+        Hinv = np.linalg.inv(H) if pd_ok else None
     except np.linalg.LinAlgError:
-        pd_ok, cov = False, np.full((p, p), np.nan)
+        pd_ok, Hinv = False, None
+    cov, scale = np.full((p, p), np.nan), np.full(p, r)
+    if pd_ok:
+        J = problem.score_covariance(u_hat)
+        sandwich = Hinv @ J @ Hinv
+        cov = sandwich if np.all(np.linalg.eigvalsh(sandwich) > 0) else r * Hinv
+        # per parameter, the likelihood-ratio scale that matches the sandwich variance (profile checks)
+        scale = np.clip(np.diag(cov) / np.diag(Hinv), 1.0, 10.0)
     sd = np.sqrt(np.diag(cov)) if pd_ok else np.full(p, np.nan)
     corr = cov / np.outer(sd, sd) if pd_ok else np.full((p, p), np.nan)
     estimates = []
@@ -331,12 +371,12 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
                 if 0.0 <= end <= 1.0:
                     start = u_hat + cov[:, i] / cov[i, i] * (end - u_hat[i])
                     val, _ = _profile(problem, i, end, np.clip(start, 0, 1))
-                    stat = 2 * (val - nll_hat) / r
+                    stat = 2 * (val - nll_hat) / scale[i]
                     if not 0.75 * CHI2_95 <= stat <= 1.25 * CHI2_95:
                         quadratic = False
         if not quadratic:
             method = "profile"
-            lo_u, hi_u = _profile_interval(problem, i, u_hat, nll_hat, r)
+            lo_u, hi_u = _profile_interval(problem, i, u_hat, nll_hat, float(scale[i]))
         lo_u, hi_u = max(lo_u, 0.0), min(hi_u, 1.0)
         width = hi_u - lo_u
         if width > WIDE_FRACTION:
@@ -360,7 +400,9 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         "neg_log_likelihood": float(nll_hat),
         "deviance_per_bin_before": float(np.mean([f.deviance_per_bin for f in before])),
         "deviance_per_bin_after": float(np.mean([f.deviance_per_bin for f in after])),
-        "n_bins": n_bins, "bin_redundancy": r, "evaluations": problem.evaluations,
+        "n_bins": n_bins, "bin_redundancy": r, "likelihood_ratio_scale": dict(zip([g.name for g in ranges], scale.tolist())),
+        "covariance": "sandwich H^-1 J H^-1 (observed Hessian H, score covariance J over bin lags <= "
+                      f"{SCORE_LAGS})", "evaluations": problem.evaluations,
         "global": "scipy.optimize.differential_evolution", "local": "scipy.optimize.minimize L-BFGS-B",
         "elapsed_s": time.perf_counter() - t0,
     }

@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "harvib.cli.ingest_cmds",  # ingest, list
     "harvib.cli.signal_cmds",  # stats, spectrum, fit-sines, compare
     "harvib.cli.optimize_cmds",  # optimize
+    "harvib.cli.calibrate_cmds",  # calibrate
     "harvib.cli.report_cmds",  # report
     "harvib.cli.dashboard_cmds",  # dashboard
     "harvib.cli.demo_cmds",  # demo

@@ -1,0 +1,124 @@
+"""``harvib calibrate``: fit model stiffness/damping to recordings' spectra (issue 14)."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+
+from harvib.base.errors import HarvibError, HarvibWarning
+from harvib.cli.common import add_json_flag, emit, format_table
+
+
+def register(sub) -> None:
+    p = sub.add_parser("calibrate", help="fit model parameters to the recordings' PSDs (Whittle likelihood, "
+                                         "95 % intervals, identifiability) and write an updated model copy")
+    p.add_argument("model", help="model file (TOML); never overwritten")
+    p.add_argument("--store", required=True, metavar="STORE.h5")
+    p.add_argument("--recording", action="append", required=True, metavar="R", help="recording name (repeat)")
+    p.add_argument("--point", default=None, metavar="BODY:LONG:LAT",
+                   help="sensor point, e.g. frame:3.5:0 (used where the recording's metadata has none)")
+    p.add_argument("--speed", type=float, default=None, metavar="M_S",
+                   help="forward speed in m/s (used where the recording's metadata has none)")
+    p.add_argument("--channel", default="Z", metavar="CH", help="vertical acceleration channel or axis (default Z)")
+    p.add_argument("--param", action="append", required=True, metavar="NAME=LOW:HIGH[:log]",
+                   help="parameter to fit and its range, e.g. k4=1000:8000:log (repeat)")
+    p.add_argument("--band", default="0.5:25", metavar="FMIN:FMAX", help="fitted band in Hz (default 0.5:25)")
+    p.add_argument("--resolution", type=float, default=0.1, metavar="HZ", help="Welch bin spacing (default 0.1 Hz)")
+    p.add_argument("--road", choices=["per-run", "shared"], default="per-run",
+                   help="road roughness G_q(n0): one per recording (default) or one shared")
+    p.add_argument("--psd-model", choices=["sampled", "continuous"], default="sampled",
+                   help="model PSD of the simulation sampled at the recording's fs (default) or continuous")
+    p.add_argument("--tracks", choices=["same", "independent"], default="same", help="wheel tracks (paper: same)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the global search")
+    p.add_argument("--out", default=None, metavar="UPDATED.toml", help="write the calibrated model copy here")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out (never the input model)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_calibrate)
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise HarvibError(f"--band {text!r}: expected FMIN:FMAX in Hz, e.g. 0.5:25") from None
+    if not 0 < lo < hi:
+        raise HarvibError(f"--band {text!r}: expected 0 < FMIN < FMAX")
+    return lo, hi
+
+
+def recording_context(store, name: str, point_flag: str | None, speed_flag: float | None) -> tuple[str, float]:
+    """Point and speed of a recording: its metadata (``Store.recording_metadata``, issue 12) when
+    present, else the flags, else an error naming what is missing."""
+    from toolkit.response import point_label
+
+    meta = {}
+    get = getattr(store, "recording_metadata", None)  # hook: added by issue 12's run metadata
+    if callable(get):
+        meta = get(name) or {}
+    point, speed = meta.get("point") or point_flag, meta.get("speed_m_s") or speed_flag
+    for key, flag, val in (("point", point_flag, meta.get("point")), ("speed_m_s", speed_flag, meta.get("speed_m_s"))):
+        if val and flag is not None and str(flag) != str(val):
+            warnings.warn(f"recording {name!r}: metadata {key} {val} used, not the flag's {flag}", HarvibWarning,
+                          stacklevel=2)
+    if not point:
+        raise HarvibError(f"{store.path}: recording {name!r}: no point known (no metadata point); "
+                          "give --point BODY:LONG:LAT, e.g. frame:3.5:0")
+    if speed is None:
+        raise HarvibError(f"{store.path}: recording {name!r}: no speed known (no metadata speed_m_s); give --speed M_S")
+    if not float(speed) > 0:
+        raise HarvibError(f"--speed {speed}: expected a positive speed in m/s")
+    return point_label(point), float(speed)
+
+
+def cmd_calibrate(args) -> int:
+    from harvib.base.units import acceleration_in_si
+    from ingest import Store
+    from toolkit import calibrate, whittle
+    from toolkit.model import load_model, parse_point
+    from toolkit.model_update import write_updated_model
+
+    from pathlib import Path
+
+    model = load_model(args.model)
+    if args.out and Path(args.out).resolve() == Path(args.model).resolve():
+        raise HarvibError(f"--out {args.out}: is the input model file; write the calibrated copy elsewhere")
+    if args.out and Path(args.out).exists() and not args.overwrite:
+        raise HarvibError(f"--out {args.out}: exists; give --overwrite or another name")
+    if args.point is not None:
+        parse_point(args.point)
+    ranges = [calibrate.parse_range(t, option="--param") for t in args.param]
+    calibrate.check_ranges(model, ranges)
+    band = _band(args.band)
+    store = Store(args.store, create=False)
+    lines = tuple(t.frequency_hz for s in model.sources for t in s.terms if t.frequency_hz > 0)
+    spectra = []
+    for name in args.recording:
+        rec = store.read_recording(name)
+        point, speed = recording_context(store, name, args.point, args.speed)
+        if rec.fs < 2 * band[1]:
+            raise HarvibError(f"{args.store}: recording {name!r}: fs {rec.fs:g} Hz is below twice --band's upper "
+                              f"edge {band[1]:g} Hz")
+        ch = rec.channel(args.channel)
+        data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{args.store}: recording {name!r}")
+        spectra.append(whittle.measured_spectrum(data, rec.fs, band=band, resolution_hz=args.resolution, name=name,
+                                                 point=point, speed_m_s=speed, sha256=rec.sha256,
+                                                 exclude_hz=lines))
+    progress = None if args.json else (lambda m: print(f"calibrate: {m}", file=sys.stderr, flush=True))
+    result = calibrate.calibrate(model, spectra, ranges, road=args.road.replace("-", "_"),
+                                 psd_model=args.psd_model, tracks=args.tracks, seed=args.seed, progress=progress)
+    payload = result.to_json()
+    if args.out:
+        payload["updated_model"] = str(write_updated_model(result, args.out, overwrite=args.overwrite))
+    rows = [[e.name, e.initial, e.value, e.ci95[0], e.ci95[1], "yes" if e.identifiable else f"no ({e.reason})"]
+            for e in result.estimates]
+    fits = [[b.name, b.gq_n0_m3 * 1e6, b.rms_error_pct, a.gq_n0_m3 * 1e6, a.rms_error_pct, b.deviance_per_bin,
+             a.deviance_per_bin] for b, a in zip(result.before, result.after, strict=True)]
+    human = "\n".join([
+        format_table(rows, ["parameter", "before", "after", "ci95 low", "ci95 high", "identifiable"]), "",
+        format_table(fits, ["recording", "Gq before (1e-6 m^3)", "RMS err before %", "Gq after (1e-6 m^3)",
+                            "RMS err after %", "deviance/bin before", "after"]),
+        f"\nobjective: -log L {result.objective['neg_log_likelihood']:.6g} over {result.objective['n_bins']} bins, "
+        f"{result.objective['evaluations']} evaluations, {result.objective['elapsed_s']:.1f} s",
+    ] + ([f"updated model written to {payload['updated_model']}"] if args.out else []))
+    emit(args, payload, human)
+    return 0
