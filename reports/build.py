@@ -13,7 +13,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import sections
+from reports import section_calibration, sections
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -86,6 +86,7 @@ def build_report(
     spectrogram_resolution_hz: float = 1.0,
     sine_fit_max_s: float = 60.0,
     generated_at: datetime | None = None,
+    calibration_path=None,
 ) -> ReportSummary:
     """Validate every input, compute the numbers, lay out and write the PDF atomically; return its summary."""
     if not (isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0):
@@ -109,6 +110,7 @@ def build_report(
         verdict = "pass" if comparison["rms_error_percent"] <= tolerance_percent else "fail"
 
     fit = sections.measured_sine_fit(inp, sine_fit_max_s)
+    calibration = section_calibration.load_calibration(calibration_path) if calibration_path else None
 
     numbers = iter(range(1, 10))
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
@@ -118,6 +120,8 @@ def build_report(
     plan.append(("excitation", next(numbers), "Excitation fits: sine components, internal sources of the model"))
     if opt_numbers is not None:
         plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
+    if calibration is not None:
+        plan.append(("calibration", next(numbers), section_calibration.TITLE))
     titles = [f"{n}. {text}" for _, n, text in plan]
     number = {key: n for key, n, _ in plan}
 
@@ -143,6 +147,8 @@ def build_report(
     sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
     if opt_numbers is not None:
         sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
+    if calibration is not None:
+        section_calibration.calibration_section(doc, calibration, st, number=number["calibration"])
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)

@@ -11,14 +11,16 @@ runs may cross different ground), or one shared by all runs (``road="shared"``).
 Search: ``scipy.optimize.differential_evolution`` on the unit cube of the parameter ranges
 (log-scaled ranges map log-uniformly), then L-BFGS-B. Intervals: 95 % Wald intervals from the
 observed Fisher information H (the Hessian of -log L at the optimum, by central differences in the
-unit coordinates) in the sandwich H^-1 J H^-1, with J the empirical covariance of the per-bin score
-summed over neighbouring-bin lags (the Welch bins are correlated: tapered, overlapping segments;
-Godambe information, White 1982). The likelihood-ratio scale r_i = (H^-1 J H^-1)_ii / (H^-1)_ii
-replaces 1 in parameter i's profile statistic 2 dlogL / r_i (without J it falls back to the window's ``whittle.bin_redundancy``);
+unit coordinates), times the bin redundancy r: neighbouring Welch bins are correlated (tapered,
+overlapping segments), which multiplies the score variance by r = 1 + 2 sum_l rho_l; r is the
+larger of the window's theoretical value (``whittle.bin_redundancy``, about 2 for Hann at 50 %)
+and the residuals' autocorrelation at lags <= 3 (``whittle.residual_redundancy``). The same r
+scales the profile statistic 2 dlogL / r (a composite-likelihood adjustment, Varin et al. 2011);
 where the profile likelihood at the Wald ends departs from the quadratic by more than 25 %, the
 interval is the profile-likelihood one (2 dlogL / r = chi^2_1(0.95)), clipped to the range.
 ``identifiable`` is false when the interval spans more than half the (unit) range or the
-parameter's correlation with another exceeds 0.95 in magnitude.
+parameter's correlation with another exceeds 0.95 in magnitude; such a parameter keeps its value
+in the updated model (its estimate and interval are still reported).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from toolkit.whittle import MeasuredSpectrum
 
 CHI2_95 = float(scipy.stats.chi2.ppf(0.95, 1))
 WIDE_FRACTION = 0.5
-SCORE_LAGS = 3
+RESIDUAL_LAGS = 3
 STRONG_CORRELATION = 0.95
 
 
@@ -166,7 +168,15 @@ class CalibrationResult:
     def values(self) -> dict[str, float]:
         return {e.name: e.value for e in self.estimates}
 
-    def to_json(self) -> dict:
+    def curves(self) -> dict:
+        """Per recording: ``freq_hz``, measured ``psd`` with its 95 % ``lower``/``upper`` band, and the
+        expected Welch estimate of the model ``before`` and ``after`` ((m/s^2)^2/Hz), fitted bins ``used``."""
+        return {s.name: {"freq_hz": s.freq_hz.tolist(), "psd": s.psd_m2_s4_hz.tolist(),
+                         "lower": s.lower_m2_s4_hz.tolist(), "upper": s.upper_m2_s4_hz.tolist(),
+                         "before": b.model_psd.tolist(), "after": a.model_psd.tolist(), "used": s.used.tolist()}
+                for s, b, a in zip(self.spectra, self.before, self.after, strict=True)}
+
+    def to_json(self, *, curves: bool = False) -> dict:
         names = [e.name for e in self.estimates]
         return {
             "parameters": {e.name: e.to_json() for e in self.estimates},
@@ -178,7 +188,8 @@ class CalibrationResult:
             "recordings": [{"name": s.name, "sha256": s.sha256, "fs": s.fs, "point": s.point,
                             "speed_m_s": s.speed_m_s, "duration_s": s.duration_s, "dof": s.dof,
                             "resolution_hz": s.resolution_hz} for s in self.spectra],
-            "settings": self.settings,
+            "settings": {**self.settings, "model": self.model.source_path, "model_sha256": self.model.sha256},
+            **({"curves": self.curves()} if curves else {}),
         }
 
 
@@ -234,31 +245,6 @@ class _Problem:
         """log S (road gain profiled) at each run's fitted bins."""
         unit = self.unit_psd(self.model_at(u))
         return [np.log(g * m[s.used]) for s, m, g in zip(self.spectra, unit, self.gains(unit), strict=True)]
-
-    def score_covariance(self, u, h: float = 1e-3, max_lag: int = SCORE_LAGS) -> np.ndarray:
-        """Empirical covariance J of the Whittle score, summed over bin lags <= ``max_lag`` within a run.
-
-        Per-bin score (nu/2)(1 - P/S) d log S / du; neighbouring Welch bins are correlated
-        (tapered, overlapping segments), so J = sum_k sum_|l|<=L s_k s_(k+l)^T (Newey & West 1987,
-        unweighted truncation), the middle of the sandwich H^-1 J H^-1 (Godambe information).
-        """
-        p = len(u)
-        base = self.log_model_bins(u)
-        jac = [np.zeros((b.size, p)) for b in base]
-        for i in range(p):
-            e = np.zeros(p)
-            e[i] = h
-            up, dn = self.log_model_bins(u + e), self.log_model_bins(u - e)
-            for r in range(len(base)):
-                jac[r][:, i] = (up[r] - dn[r]) / (2 * h)
-        J = np.zeros((p, p))
-        for s, b, d in zip(self.spectra, base, jac, strict=True):
-            sc = (0.5 * s.dof) * (1 - s.psd_m2_s4_hz[s.used] / np.exp(b))[:, None] * d
-            J += sc.T @ sc
-            for lag in range(1, max_lag + 1):
-                cross = sc[:-lag].T @ sc[lag:]
-                J += cross + cross.T
-        return J
 
     def fits(self, model: Model) -> tuple[RunFit, ...]:
         unit = self.unit_psd(model)
@@ -344,7 +330,10 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
                                   options={"ftol": 1e-12, "gtol": 1e-7})
     u_hat = loc.x if loc.fun <= de.fun else de.x
     nll_hat = min(loc.fun, de.fun)
-    r = float(np.mean([whittle.bin_redundancy(s.window, s.nperseg) for s in spectra]))
+    r_theory = float(np.mean([whittle.bin_redundancy(s.window, s.nperseg, s.step, s.n_segments) for s in spectra]))
+    resid = [s.psd_m2_s4_hz[s.used] / np.exp(b) for s, b in zip(spectra, problem.log_model_bins(u_hat), strict=True)]
+    r_resid = float(np.mean([whittle.residual_redundancy(x, RESIDUAL_LAGS) for x in resid]))
+    r = max(r_theory, r_resid)
     say("intervals (Fisher information, profile likelihood where not quadratic)")
     H = _hessian(problem.nll, u_hat)
     try:
@@ -352,13 +341,7 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         Hinv = np.linalg.inv(H) if pd_ok else None
     except np.linalg.LinAlgError:
         pd_ok, Hinv = False, None
-    cov, scale = np.full((p, p), np.nan), np.full(p, r)
-    if pd_ok:
-        J = problem.score_covariance(u_hat)
-        sandwich = Hinv @ J @ Hinv
-        cov = sandwich if np.all(np.linalg.eigvalsh(sandwich) > 0) else r * Hinv
-        # per parameter, the likelihood-ratio scale that matches the sandwich variance (profile checks)
-        scale = np.clip(np.diag(cov) / np.diag(Hinv), 1.0, 10.0)
+    cov = r * Hinv if pd_ok else np.full((p, p), np.nan)
     sd = np.sqrt(np.diag(cov)) if pd_ok else np.full(p, np.nan)
     corr = cov / np.outer(sd, sd) if pd_ok else np.full((p, p), np.nan)
     estimates = []
@@ -371,12 +354,12 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
                 if 0.0 <= end <= 1.0:
                     start = u_hat + cov[:, i] / cov[i, i] * (end - u_hat[i])
                     val, _ = _profile(problem, i, end, np.clip(start, 0, 1))
-                    stat = 2 * (val - nll_hat) / scale[i]
+                    stat = 2 * (val - nll_hat) / r
                     if not 0.75 * CHI2_95 <= stat <= 1.25 * CHI2_95:
                         quadratic = False
         if not quadratic:
             method = "profile"
-            lo_u, hi_u = _profile_interval(problem, i, u_hat, nll_hat, float(scale[i]))
+            lo_u, hi_u = _profile_interval(problem, i, u_hat, nll_hat, r)
         lo_u, hi_u = max(lo_u, 0.0), min(hi_u, 1.0)
         width = hi_u - lo_u
         if width > WIDE_FRACTION:
@@ -391,7 +374,8 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
             ci95=(float(rg.to_value(lo_u)), float(rg.to_value(hi_u))), identifiable=not reason,
             initial=float(model.parameters[rg.name].value), low=rg.low, high=rg.high, log=rg.log,
             interval_method=method, std_unit=float(sd[i]), reason=reason))
-    updated = model.with_params({e.name: e.value for e in estimates})
+    # A parameter the data cannot pin keeps its value: a point of a flat likelihood is not an update.
+    updated = model.with_params({e.name: e.value for e in estimates if e.identifiable})
     before, after = problem.fits(model), problem.fits(updated)
     gq = {f.name: f.gq_n0_m3 for f in after} if road == "per_run" else {"shared": after[0].gq_n0_m3}
     n_bins = int(sum(s.used.sum() for s in spectra))
@@ -400,9 +384,9 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         "neg_log_likelihood": float(nll_hat),
         "deviance_per_bin_before": float(np.mean([f.deviance_per_bin for f in before])),
         "deviance_per_bin_after": float(np.mean([f.deviance_per_bin for f in after])),
-        "n_bins": n_bins, "bin_redundancy": r, "likelihood_ratio_scale": dict(zip([g.name for g in ranges], scale.tolist())),
-        "covariance": "sandwich H^-1 J H^-1 (observed Hessian H, score covariance J over bin lags <= "
-                      f"{SCORE_LAGS})", "evaluations": problem.evaluations,
+        "n_bins": n_bins, "bin_redundancy": r, "bin_redundancy_theory": r_theory,
+        "bin_redundancy_residuals": r_resid,
+        "covariance": "r H^-1 (observed Fisher information H, bin redundancy r)", "evaluations": problem.evaluations,
         "global": "scipy.optimize.differential_evolution", "local": "scipy.optimize.minimize L-BFGS-B",
         "elapsed_s": time.perf_counter() - t0,
     }

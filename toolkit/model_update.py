@@ -24,15 +24,17 @@ def updated_model_text(result, *, date: str | None = None) -> str:
     text = result.model.text
     date = date or _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     for e in result.estimates:
+        new_value = float(result.updated.parameters[e.name].value)
         pat = re.compile(rf"^(\s*{re.escape(e.name)}\s*=\s*\{{[^\n}}]*?\bvalue\s*=\s*)([-+0-9.eE_]+)([^\n]*)$", re.M)
         m = pat.search(text)
         if m is None:
             raise HarvibError(f"{result.model.source_path}: parameters.{e.name}: not written as NAME = {{ value = ... }} "
                               "on one line; cannot write the calibrated copy")
-        note = (f"  # calibrated {date}: was {e.initial:.6g}, 95 % CI [{e.ci95[0]:.6g}, {e.ci95[1]:.6g}], "
+        kept = "" if e.identifiable else f" (not identifiable: kept; estimate {e.value:.6g})"
+        note = (f"  # calibrated {date}: was {e.initial:.6g}{kept}, 95 % CI [{e.ci95[0]:.6g}, {e.ci95[1]:.6g}], "
                 f"identifiable={str(e.identifiable).lower()}")
         tail = m.group(3).split("  # calibrated")[0]
-        text = text[:m.start()] + m.group(1) + repr(float(e.value)) + tail + note + text[m.end():]
+        text = text[:m.start()] + m.group(1) + repr(new_value) + tail + note + text[m.end():]
     header = [f"# Calibrated by harvib calibrate on {date} from {result.model.source_path}",
               f"# (model SHA-256 {result.model.sha256}); {result.objective['estimator']};",
               f"# road G_q(n0) {result.road} nuisance; band {result.settings.get('band_hz')} Hz; recordings:"]
@@ -41,7 +43,7 @@ def updated_model_text(result, *, date: str | None = None) -> str:
     out = "\n".join(header) + "\n" + text
     check = load_model_text(out, source="<calibrated copy>")
     for e in result.estimates:
-        if check.parameters[e.name].value != float(e.value):
+        if check.parameters[e.name].value != float(result.updated.parameters[e.name].value):
             raise HarvibError(f"calibrated copy: parameters.{e.name} reads back {check.parameters[e.name].value}")
     return out
 
@@ -54,7 +56,11 @@ def write_updated_model(result, out_path, *, overwrite: bool = False, date: str 
         raise HarvibError(f"out_path {out}: is the input model file; write the calibrated copy elsewhere")
     if out.exists() and not overwrite:
         raise HarvibError(f"out_path {out}: exists; choose another name or allow overwrite")
-    text = updated_model_text(result, date=date)
+    _write_atomically(updated_model_text(result, date=date), out)
+    return out
+
+
+def _write_atomically(text: str, out: Path) -> None:
     fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -63,4 +69,17 @@ def write_updated_model(result, out_path, *, overwrite: bool = False, date: str 
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return out
+
+
+def save_result(result, path, *, updated_model: str | None = None) -> str:
+    """Write ``result.to_json(curves=True)`` (plus the updated model path) as JSON, atomically."""
+    import json
+
+    from harvib.base.jsonable import jsonable
+
+    out = Path(path)
+    if out.resolve() == Path(result.model.source_path).resolve():
+        raise HarvibError(f"save path {out}: is the input model file")
+    payload = result.to_json(curves=True) | {"updated_model": updated_model}
+    _write_atomically(json.dumps(jsonable(payload)), out)
+    return str(out)

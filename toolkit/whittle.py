@@ -5,8 +5,9 @@ by bin, S(f) chi^2_nu / nu with nu the equivalent degrees of freedom (Welch 1967
 without overlap; Bendat & Piersol, Random Data, 8.5). Treating the bins as independent gives the
 Whittle likelihood (Whittle 1953, "Estimation and information in stationary time series"):
 -log L = sum_k (nu/2) (log S_k + P_k / S_k) + const. Neighbouring bins of a tapered periodogram
-are correlated; :func:`bin_redundancy` is the factor by which that inflates the score variance
-(sum over lags of the squared spectral-window correlation), applied to the Fisher covariance.
+are correlated; the sum of their correlations over bin lags (:func:`bin_redundancy` in theory,
+:func:`residual_redundancy` from the fit's residuals) is the factor by which that inflates the
+score variance, applied to the Fisher covariance (a composite-likelihood adjustment).
 The expectation of a Welch estimate is the PSD convolved with the window's spectral window
 (Bendat & Piersol 11.5.2); :func:`expected_welch` applies it to a model PSD on a sub-bin grid.
 """
@@ -40,6 +41,8 @@ class MeasuredSpectrum:
     resolution_hz: float
     nperseg: int
     window: str
+    step: int
+    n_segments: int
     point: str
     speed_m_s: float
     sha256: str = ""
@@ -77,7 +80,8 @@ def measured_spectrum(x, fs: float, *, band: tuple[float, float], resolution_hz:
         name=name, freq_hz=f[sel], psd_m2_s4_hz=est["psd"].to_numpy()[sel],
         lower_m2_s4_hz=est["psd_lower"].to_numpy()[sel], upper_m2_s4_hz=est["psd_upper"].to_numpy()[sel],
         dof=float(est.attrs["dof"]), fs=float(fs), resolution_hz=float(res), nperseg=int(est.attrs["nperseg"]),
-        window=window, point=point, speed_m_s=float(speed_m_s), sha256=sha256,
+        window=window, step=int(est.attrs["nperseg"]) - int(round(est.attrs["overlap"] * est.attrs["nperseg"])),
+        n_segments=int(est.attrs["n_segments"]), point=point, speed_m_s=float(speed_m_s), sha256=sha256,
         duration_s=len(np.asarray(x)) / fs, mask=mask)
 
 
@@ -97,16 +101,35 @@ def spectral_window(window: str, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @lru_cache(maxsize=32)
-def bin_redundancy(window: str, nperseg: int) -> float:
-    """sum_l rho_l over bin lags l, rho_l = |sum w^2 e^(-2 pi i l n / N)|^2 / (sum w^2)^2 (Hann: 1.94).
+def bin_redundancy(window: str, nperseg: int, step: int | None = None, n_segments: int = 1, max_lag: int = 6) -> float:
+    """sum over bin lags l of rho_l, the correlation of two Welch ordinates l bins apart (Hann, one segment: 1.94).
 
-    The correlation of two periodogram ordinates l bins apart of Gaussian noise (Percival & Walden,
-    Spectral Analysis for Physical Applications, 6.6); it multiplies the variance of the score.
+    For Gaussian noise, rho_l = sum_m (1 - |m|/K) |c_m(l)|^2 / sum_m (1 - |m|/K) |c_m(0)|^2 with
+    c_m(l) = sum_n w_n w_(n + m step) e^(-2 pi i l n / N) / sum w^2 over the K segments (Percival &
+    Walden, Spectral Analysis for Physical Applications, 6.6 and 6.17; Welch 1967 for l = 0).
     """
     w = scipy.signal.get_window(window, nperseg, fftbins=True)
-    W = np.fft.fft(w**2)
-    rho = np.abs(W) ** 2 / np.abs(W[0]) ** 2
-    return float(rho.sum())
+    norm = float(np.dot(w, w))
+    step = step or nperseg
+    n = np.arange(nperseg)
+    phase = np.exp(-2j * np.pi * np.outer(np.arange(max_lag + 1), n) / nperseg)
+    cov = np.zeros(max_lag + 1)
+    for m in range(-(n_segments - 1), n_segments):
+        lag = abs(m) * step
+        if lag >= nperseg:
+            continue
+        prod = np.zeros(nperseg)
+        prod[: nperseg - lag] = w[: nperseg - lag] * w[lag:]
+        cov += (1 - abs(m) / n_segments) * np.abs(phase @ prod / norm) ** 2
+    rho = cov / cov[0]
+    return float(rho[0] + 2 * rho[1:].sum())
+
+
+def residual_redundancy(ratios: np.ndarray, max_lag: int = 3) -> float:
+    """1 + 2 sum_(l <= max_lag) of the autocorrelation of the standardised residuals P/S over bins."""
+    x = np.asarray(ratios, float) - np.mean(ratios)
+    v = float(np.dot(x, x))
+    return 1.0 + 2.0 * sum(float(np.dot(x[:-l], x[l:])) / v for l in range(1, max_lag + 1) if x.size > l)
 
 
 def fine_grid(spec: MeasuredSpectrum) -> np.ndarray:

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import sys
-import warnings
 
-from harvib.base.errors import HarvibError, HarvibWarning
+from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table
 
 
@@ -32,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the global search")
     p.add_argument("--out", default=None, metavar="UPDATED.toml", help="write the calibrated model copy here")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out (never the input model)")
+    p.add_argument("--save", default=None, metavar="CAL.json",
+                   help="write the full result with the spectra (for harvib report --calibration and the dashboard); "
+                        "default with --out: UPDATED.calibration.json next to it")
     add_json_flag(p)
     p.set_defaults(func=cmd_calibrate)
 
@@ -46,38 +48,13 @@ def _band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def recording_context(store, name: str, point_flag: str | None, speed_flag: float | None) -> tuple[str, float]:
-    """Point and speed of a recording: its metadata (``Store.recording_metadata``, issue 12) when
-    present, else the flags, else an error naming what is missing."""
-    from toolkit.response import point_label
-
-    meta = {}
-    get = getattr(store, "recording_metadata", None)  # hook: added by issue 12's run metadata
-    if callable(get):
-        meta = get(name) or {}
-    point, speed = meta.get("point") or point_flag, meta.get("speed_m_s") or speed_flag
-    for key, flag, val in (("point", point_flag, meta.get("point")), ("speed_m_s", speed_flag, meta.get("speed_m_s"))):
-        if val and flag is not None and str(flag) != str(val):
-            warnings.warn(f"recording {name!r}: metadata {key} {val} used, not the flag's {flag}", HarvibWarning,
-                          stacklevel=2)
-    if not point:
-        raise HarvibError(f"{store.path}: recording {name!r}: no point known (no metadata point); "
-                          "give --point BODY:LONG:LAT, e.g. frame:3.5:0")
-    if speed is None:
-        raise HarvibError(f"{store.path}: recording {name!r}: no speed known (no metadata speed_m_s); give --speed M_S")
-    if not float(speed) > 0:
-        raise HarvibError(f"--speed {speed}: expected a positive speed in m/s")
-    return point_label(point), float(speed)
-
-
 def cmd_calibrate(args) -> int:
-    from harvib.base.units import acceleration_in_si
-    from ingest import Store
-    from toolkit import calibrate, whittle
-    from toolkit.model import load_model, parse_point
-    from toolkit.model_update import write_updated_model
-
     from pathlib import Path
+
+    from toolkit import calibrate
+    from toolkit.calibrate_inputs import MissingContextError, spectra_from_store
+    from toolkit.model import load_model, parse_point
+    from toolkit.model_update import save_result, write_updated_model
 
     model = load_model(args.model)
     if args.out and Path(args.out).resolve() == Path(args.model).resolve():
@@ -89,26 +66,24 @@ def cmd_calibrate(args) -> int:
     ranges = [calibrate.parse_range(t, option="--param") for t in args.param]
     calibrate.check_ranges(model, ranges)
     band = _band(args.band)
-    store = Store(args.store, create=False)
-    lines = tuple(t.frequency_hz for s in model.sources for t in s.terms if t.frequency_hz > 0)
-    spectra = []
-    for name in args.recording:
-        rec = store.read_recording(name)
-        point, speed = recording_context(store, name, args.point, args.speed)
-        if rec.fs < 2 * band[1]:
-            raise HarvibError(f"{args.store}: recording {name!r}: fs {rec.fs:g} Hz is below twice --band's upper "
-                              f"edge {band[1]:g} Hz")
-        ch = rec.channel(args.channel)
-        data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{args.store}: recording {name!r}")
-        spectra.append(whittle.measured_spectrum(data, rec.fs, band=band, resolution_hz=args.resolution, name=name,
-                                                 point=point, speed_m_s=speed, sha256=rec.sha256,
-                                                 exclude_hz=lines))
+    try:
+        spectra = spectra_from_store(args.store, args.recording, model, channel=args.channel, point=args.point,
+                                     speed_m_s=args.speed, band=band, resolution_hz=args.resolution)
+    except MissingContextError as exc:  # name the flag, not the API argument
+        flag = {"point": "--point BODY:LONG:LAT, e.g. frame:3.5:0", "speed_m_s": "--speed M_S"}[exc.field]
+        raise HarvibError(f"{exc.store}: recording {exc.recording!r}: no {exc.field.replace('_m_s', '')} known "
+                          f"(not in its metadata); give {flag}") from None
+    except HarvibError as exc:
+        raise HarvibError(str(exc).replace("the band's upper edge", "--band's upper edge")) from None
     progress = None if args.json else (lambda m: print(f"calibrate: {m}", file=sys.stderr, flush=True))
     result = calibrate.calibrate(model, spectra, ranges, road=args.road.replace("-", "_"),
                                  psd_model=args.psd_model, tracks=args.tracks, seed=args.seed, progress=progress)
     payload = result.to_json()
     if args.out:
         payload["updated_model"] = str(write_updated_model(result, args.out, overwrite=args.overwrite))
+    save = args.save or (str(Path(args.out).with_suffix(".calibration.json")) if args.out else None)
+    if save:
+        payload["saved"] = save_result(result, save, updated_model=payload.get("updated_model"))
     rows = [[e.name, e.initial, e.value, e.ci95[0], e.ci95[1], "yes" if e.identifiable else f"no ({e.reason})"]
             for e in result.estimates]
     fits = [[b.name, b.gq_n0_m3 * 1e6, b.rms_error_pct, a.gq_n0_m3 * 1e6, a.rms_error_pct, b.deviance_per_bin,
@@ -119,6 +94,7 @@ def cmd_calibrate(args) -> int:
                             "RMS err after %", "deviance/bin before", "after"]),
         f"\nobjective: -log L {result.objective['neg_log_likelihood']:.6g} over {result.objective['n_bins']} bins, "
         f"{result.objective['evaluations']} evaluations, {result.objective['elapsed_s']:.1f} s",
-    ] + ([f"updated model written to {payload['updated_model']}"] if args.out else []))
+    ] + ([f"updated model written to {payload['updated_model']}"] if args.out else [])
+      + ([f"result with spectra written to {payload['saved']}"] if save else []))
     emit(args, payload, human)
     return 0

@@ -25,6 +25,8 @@ def register(sub) -> None:
     p.add_argument("--bo", help="optimisation run file (harvib optimize --out BO.h5)")
     p.add_argument("--bo-name", help="run name inside --bo (needed when it holds several)")
     p.add_argument("--model", help="model file (TOML) the report is about; --sim and --bo must be of this model")
+    p.add_argument("--calibration", metavar="CAL.json",
+                   help="add the model-calibration section (the JSON harvib calibrate --out/--save writes)")
     add_json_flag(p)
     p.set_defaults(func=cmd_report)
 
@@ -35,7 +37,7 @@ def cmd_report(args) -> int:
     summary = build_report(
         args.store, args.recording, out_path=args.out, channel=args.channel, sim_path=args.sim,
         sim_name=args.sim_name, dof=args.dof, tolerance_percent=args.tolerance, bo_path=args.bo,
-        bo_name=args.bo_name, model_path=args.model,
+        bo_name=args.bo_name, model_path=args.model, calibration_path=args.calibration,
     )  # fmt: skip
     lines = [f"wrote {summary.path}: {summary.pages} pages, {len(summary.figures)} figures, {len(summary.tables)} tables"]
     lines += [f"  {s}" for s in summary.sections]

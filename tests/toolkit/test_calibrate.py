@@ -55,7 +55,8 @@ def test_json_keys_and_updated_copy(synthetic_result, tmp_path):
     assert "run2  sha256 " + "2".rjust(64, "0") in text and "2026-01-01" in text
     copy = load_model_text(text)
     assert copy.parameters["ka1"].value == pytest.approx(synthetic_result.values["ka1"])
-    assert copy.parameters["k4"].value == pytest.approx(synthetic_result.values["k4"])
+    assert copy.parameters["k4"].value == 2320.0  # not identifiable: kept, with its estimate in the comment
+    assert "not identifiable: kept" in text
     out = write_updated_model(synthetic_result, tmp_path / "updated.toml")
     assert load_model(out).parameters["ca1"].value == pytest.approx(synthetic_result.values["ca1"])
     with pytest.raises(HarvibError, match="exists"):
@@ -91,6 +92,15 @@ def test_whittle_gain_is_the_likelihood_maximum():
 def test_hann_bin_redundancy_and_spectral_window():
     # Hann: w^2 has DFT weights 3/8, -1/4, 1/16 -> 1 + 2 ((2/3)^2 + (1/6)^2)
     assert whittle.bin_redundancy("hann", 1000) == pytest.approx(1 + 2 * (4 / 9 + 1 / 36), rel=1e-12)
+    # 50 % overlap adds cross-segment correlation; the residuals of white noise show the same number
+    rng = np.random.default_rng(2)
+    specs = [whittle.measured_spectrum(rng.standard_normal(60_000), 100.0, band=(1.0, 49.0), resolution_hz=0.1,
+                                       name="x", point="frame:0:0", speed_m_s=1.0) for _ in range(12)]
+    theory = whittle.bin_redundancy("hann", specs[0].nperseg, specs[0].step, specs[0].n_segments)
+    assert theory == pytest.approx(2.0, abs=0.01)
+    # one record's estimate scatters by ~0.2 (480 bins); the mean of twelve is sharp
+    resid = np.mean([whittle.residual_redundancy(s.psd_m2_s4_hz / 0.02) for s in specs])
+    assert resid == pytest.approx(theory, abs=0.15)
     off, wts = whittle.spectral_window("hann", 512)
     assert wts.sum() == pytest.approx(1.0) and off[np.argmax(wts)] == 0.0
     # a white PSD is unchanged by the window; a linear one too (symmetric window)
