@@ -25,6 +25,7 @@ PAGES = [
     ("model", "model", ":material/precision_manufacturing:"),
     ("excitation", "excitation", ":material/waves:"),
     ("optimisation", "optimisation", ":material/tune:"),
+    ("calibration", "calibration", ":material/model_training:"),
     ("report", "report", ":material/picture_as_pdf:"),
 ]
 

@@ -1,0 +1,132 @@
+"""Calibration page: fit stiffness/damping to the recordings' spectra, or open a saved result.
+
+Runs ``toolkit.calibrate`` on chosen recordings (point and speed from the form where the store
+has no metadata) or shows a CAL.json written by ``harvib calibrate --out/--save``: parameter
+table with 95 % intervals and identifiability, road roughness, correlation, before/after and the
+PSD figure; the updated model file can be downloaded.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import streamlit as st
+
+from dashboard import state
+from dashboard.figures_calibration import calibration_psd_figure
+from dashboard.views.model import model_picker
+
+TITLE = "Calibration"
+RESULT_KEY = "cal_result"
+
+
+def parse_ranges(text: str) -> list:
+    """One ``NAME=LOW:HIGH[:log]`` per line or comma-separated (``toolkit.calibrate.parse_range``)."""
+    from toolkit.calibrate import CalibrationError, parse_range
+
+    items = [p.strip() for line in text.splitlines() for p in line.split(",") if p.strip()]
+    if not items:
+        raise CalibrationError("parameters: expected at least one NAME=LOW:HIGH[:log], e.g. k4=1000:8000:log")
+    return [parse_range(p, option="parameter") for p in items]
+
+
+def _run_form(store: str) -> None:
+    from toolkit import calibrate
+    from toolkit.calibrate_inputs import spectra_from_store
+    from toolkit.model_update import updated_model_text
+
+    model = model_picker("cal_model")
+    if model is None:
+        return
+    names = [r["name"] for r in state.list_recordings(store)]
+    if not names:
+        st.warning(f"{store}: the store holds no recordings yet.")
+        return
+    recs = st.multiselect("Recordings", names, default=names[:1], key="cal_recordings")
+    c1, c2, c3, c4 = st.columns(4)
+    channel = c1.text_input("Channel (name or axis)", value="Z", key="cal_channel")
+    point = c2.text_input("Point BODY:LONG:LAT (if not in metadata)", value="frame:3.5:0", key="cal_point")
+    speed = c3.number_input("Speed (m/s, if not in metadata)", min_value=0.01, value=0.58, key="cal_speed")
+    band = c4.text_input("Band FMIN:FMAX (Hz)", value="0.5:25", key="cal_band")
+    ranges_text = st.text_area("Parameters and ranges (NAME=LOW:HIGH[:log], one per line)",
+                               value="ka1=300000:2000000:log\nca1=1000:12000:log\nk4=1000:8000:log", key="cal_ranges")
+    d1, d2 = st.columns(2)
+    road = d1.radio("Road roughness G_q(n0)", ["per_run", "shared"], horizontal=True, key="cal_road")
+    resolution = d2.number_input("Welch resolution (Hz)", min_value=0.02, value=0.1, key="cal_resolution")
+    if not st.button("Run calibration", type="primary", key="cal_run"):
+        return
+    with state.shown_errors("calibration"):
+        try:
+            lo, hi = (float(x) for x in band.split(":"))
+        except ValueError:
+            raise calibrate.CalibrationError(f"band {band!r}: expected FMIN:FMAX in Hz, e.g. 0.5:25") from None
+        ranges = parse_ranges(ranges_text)
+        calibrate.check_ranges(model, ranges)
+        if not recs:
+            raise calibrate.CalibrationError("recordings: choose at least one")
+        spectra = spectra_from_store(store, recs, model, channel=channel, point=point or None, speed_m_s=speed,
+                                     band=(lo, hi), resolution_hz=resolution)
+        status = st.status("Calibrating…", expanded=False)
+        result = calibrate.calibrate(model, spectra, ranges, road=road, progress=status.write)
+        status.update(label=f"Done in {result.objective['elapsed_s']:.1f} s", state="complete")
+        payload = result.to_json(curves=True)
+        payload["updated_model_text"] = updated_model_text(result)
+        st.session_state[RESULT_KEY] = payload
+
+
+def _open_saved() -> None:
+    up = st.file_uploader("…or open a result (CAL.json from harvib calibrate --out/--save)", type=["json"],
+                          key="cal_upload")
+    if up is not None:
+        with state.shown_errors(up.name):
+            data = json.loads(up.getvalue().decode("utf-8"))
+            missing = [k for k in ("parameters", "correlation", "before", "after", "curves") if k not in data]
+            if missing:
+                st.error(f"{up.name}: keys {missing} missing; expected a file written by harvib calibrate")
+                return
+            st.session_state[RESULT_KEY] = data
+
+
+def _show(res: dict) -> None:
+    st.subheader("Parameters")
+    rows = pd.DataFrame({n: {"before": p.get("initial"), "estimate": p["value"], "ci95 low": p["ci95"][0],
+                             "ci95 high": p["ci95"][1], "identifiable": "yes" if p["identifiable"] else "no",
+                             "interval": p.get("interval_method", ""), "why not": p.get("reason", "")}
+                         for n, p in res["parameters"].items()}).T
+    rows.index.name = "parameter"
+    st.dataframe(rows, width="stretch")
+    c = res["correlation"]
+    st.caption("Correlation of the estimates")
+    st.dataframe(pd.DataFrame(c["matrix"], index=c["names"], columns=c["names"]).round(3))
+    fits = pd.DataFrame({n: {"G_q(n0) (1e-6 m³)": 1e6 * b["gq_n0_m3"], "RMS measured (m/s²)": b["rms_measured_m_s2"],
+                             "RMS error before (%)": b["rms_error_pct"],
+                             "RMS error after (%)": res["after"][n]["rms_error_pct"],
+                             "deviance/bin before": b["deviance_per_bin"],
+                             "deviance/bin after": res["after"][n]["deviance_per_bin"]}
+                         for n, b in res["before"].items()}).T
+    st.subheader("Before and after")
+    st.dataframe(fits, width="stretch")
+    obj = res["objective"]
+    st.caption(f"{obj.get('estimator', '')}; {obj.get('evaluations', '?')} evaluations; road G_q(n0) "
+               f"{res['road_gq'].get('mode', '')}; bin redundancy {obj.get('bin_redundancy', float('nan')):.3g}.")
+    for i, (name, curve) in enumerate(res["curves"].items()):
+        st.plotly_chart(calibration_psd_figure(curve, title=name), width="stretch", key=f"cal_psd_{i}")
+    if res.get("updated_model_text"):
+        st.download_button("Download the updated model (TOML)", res["updated_model_text"], file_name="calibrated.toml",
+                           key="cal_download")
+
+
+def render() -> None:
+    st.title(TITLE)
+    st.caption("Fit connection stiffness/damping to the measured PSDs (Whittle likelihood, road roughness as a "
+               "nuisance parameter); 95 % intervals and identifiability for every parameter.")
+    store = state.open_store()
+    if store is not None:
+        _run_form(store)
+    _open_saved()
+    res = st.session_state.get(RESULT_KEY)
+    if res is None:
+        st.info("Choose recordings and parameters, then press Run calibration (or open a saved result).")
+        return
+    _show(res)
