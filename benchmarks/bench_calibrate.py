@@ -18,6 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "toolkit"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_simulate import best_time as best_of  # noqa: E402
 from coverage_calibrate import run_seed  # noqa: E402
 from model_files import shared_wheel_paper_model  # noqa: E402
 
@@ -26,15 +27,6 @@ from toolkit.excitation import RoadExcitation  # noqa: E402
 from toolkit.model import load_model_text  # noqa: E402
 from toolkit.simulate import simulate  # noqa: E402
 from toolkit.spectra import welch_psd  # noqa: E402
-
-
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
