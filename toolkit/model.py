@@ -18,9 +18,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+import sample_data
 from harvib.base.errors import HarvibError
 
-PAPER_MODEL_PATH = Path(__file__).resolve().parent.parent / "sample_data" / "harvester_paper.toml"
+PAPER_MODEL_PATH = sample_data.PAPER_MODEL  # the paper's model, shipped as package data
 
 # The paper's DOF order (DESIGN.md, JSON keys).
 PAPER_DOF_ORDER = ("x1", "alpha", "beta", "x2", "gamma", "delta", "x3", "x4", "x5", "x6", "x7", "x8")

@@ -7,8 +7,6 @@ simulation or used to find a road class. g is the standard acceleration of gravi
 
 from __future__ import annotations
 
-import numpy as np
-
 from harvib.base.errors import HarvibError
 
 SI_ACCELERATION = "m/s²"
@@ -21,12 +19,14 @@ ACCELERATION_TO_SI = {
 _BY_KEY = {k.lower(): v for k, v in ACCELERATION_TO_SI.items()}
 
 
-def acceleration_in_si(data, unit: str, *, channel: str, where: str) -> tuple[np.ndarray, str]:
+def acceleration_in_si(data, unit: str, *, channel: str, where: str) -> tuple:
     """``data`` in m/s² and a note saying what was converted or assumed ("" when nothing was).
 
     A channel without a unit is taken to be in m/s² (and the note says so). Any other unit that is
     not an acceleration raises a HarvibError naming ``where`` (file and recording) and ``channel``.
     """
+    import numpy as np
+
     key = unit.strip().lower().replace(" ", "")
     if not key:
         return np.asarray(data), f"Channel {channel} carries no unit; it is taken to be in {SI_ACCELERATION}."

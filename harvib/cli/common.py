@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
+import numbers
 import sys
 from typing import Any
 
-import numpy as np
-
 from harvib.base.errors import HarvibError
-from harvib.base.jsonable import jsonable
 
 
 def add_json_flag(parser) -> None:
@@ -19,6 +17,8 @@ def add_json_flag(parser) -> None:
 def emit(args, payload: dict, human: str) -> None:
     """Print ``payload`` as JSON when ``--json`` was given, else the human-readable text."""
     if getattr(args, "json", False):
+        from harvib.base.jsonable import jsonable
+
         json.dump(jsonable(payload), sys.stdout)
         sys.stdout.write("\n")
     else:
@@ -46,7 +46,7 @@ def format_table(rows: list[list[Any]], header: list[str]) -> str:
     """A plain fixed-width text table (numbers with 4 significant digits)."""
 
     def cell(v: Any) -> str:
-        if isinstance(v, (float, np.floating)):
+        if isinstance(v, numbers.Real) and not isinstance(v, numbers.Integral):
             return f"{v:.4g}"
         return str(v)
 

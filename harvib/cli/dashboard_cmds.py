@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-import dashboard
 from harvib.base.errors import HarvibError
 
-APP_PATH = Path(dashboard.__file__).resolve().parent / "app.py"
+# Found without importing the package (streamlit is loaded only by the server process).
+APP_PATH = Path(importlib.util.find_spec("dashboard").origin).parent / "app.py"
 
 
 def streamlit_command(store: str | None, *, port: int = 8501, address: str = "127.0.0.1",

@@ -16,10 +16,9 @@ from pathlib import Path
 
 from harvib.base.errors import HarvibError
 from harvib.cli.common import format_table
+from sample_data import CAMPAIGN
+from sample_data import PAPER_MODEL as MODEL
 
-SAMPLE_DATA = Path(__file__).resolve().parents[2] / "sample_data"
-MODEL = SAMPLE_DATA / "harvester_paper.toml"
-CAMPAIGN = SAMPLE_DATA / "campaign"
 RECORDING = "2025-09-14_field3_run01_frontframe"
 SENSOR = "frame:3.5:0"  # the paper's accelerometer at the front end of the frame
 OUTPUTS = ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "spectrum_Z.csv",

@@ -4,22 +4,17 @@ from __future__ import annotations
 
 from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from toolkit.excitation import NoExcitation, PulseExcitation, RoadExcitation
-from toolkit.model import load_model
-from toolkit.modes import modal_analysis
-from toolkit.simulate import save_simulation, simulate
-from toolkit.stationary import expected_rms
 
 
 def register(sub) -> None:
     p = sub.add_parser("modes", help="natural frequencies, damping ratios, dominant DOFs, rigid-body modes")
-    p.add_argument("model", help="model file (TOML)")
+    _model_argument(p)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
     add_json_flag(p)
     p.set_defaults(func=cmd_modes)
 
     p = sub.add_parser("simulate", help="simulate the model under road/pulse excitation and internal sources")
-    p.add_argument("model")
+    _model_argument(p)
     p.add_argument("--excitation", choices=["road", "pulse", "none"], default="road")
     _road_options(p)
     p.add_argument("--duration", type=float, default=None, help="seconds (default 30 road, 10 pulse)")
@@ -32,11 +27,16 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("expected-rms", help="exact stationary RMS under the random road (no Monte Carlo)")
-    p.add_argument("model")
+    _model_argument(p)
     _road_options(p)
     p.add_argument("--internal", action="store_true", help="add the internal sources' steady-state response")
     add_json_flag(p)
     p.set_defaults(func=cmd_expected_rms)
+
+
+def _model_argument(p) -> None:
+    p.add_argument("model", nargs="?", default=None,
+                   help="model file (TOML); default: the paper's model shipped with harvib (harvib reproduce uses it)")
 
 
 def _road_options(p) -> None:
@@ -51,20 +51,27 @@ def _road_options(p) -> None:
 
 
 def _model(args):
-    model = load_model(args.model)
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+
+    model = load_model(args.model or PAPER_MODEL_PATH)
     return model.with_params(parse_assignments(args.set, "--set"))
 
 
-def _road(args, **extra) -> RoadExcitation:
+def _road(args, **extra):
+    from toolkit.excitation import RoadExcitation
+
     return RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed,
                           tracks=args.tracks, track_correlation=args.track_correlation, **extra)
 
 
 def cmd_modes(args) -> int:
-    ma = modal_analysis(_model(args))
+    from toolkit.modes import modal_analysis
+
+    model = _model(args)
+    ma = modal_analysis(model)
     rows = [[i, r.frequency_hz, r.damped_frequency_hz, r.damping_ratio, r.dominant_dof]
             for i, r in ma.modes.iterrows()]
-    text = format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
+    text = f"{model.name}: modes\n" + format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
     for rb in ma.rigid_body_modes:
         text += f"\nrigid-body mode (0 Hz): {rb['description']}"
     if ma.hint:
@@ -80,6 +87,9 @@ def _rms_text(rms, title: str) -> str:
 
 
 def cmd_simulate(args) -> int:
+    from toolkit.excitation import NoExcitation, PulseExcitation
+    from toolkit.simulate import save_simulation, simulate
+
     model = _model(args)
     if args.excitation == "road":
         exc = _road(args, method=args.road_method)
@@ -102,6 +112,8 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_expected_rms(args) -> int:
+    from toolkit.stationary import expected_rms
+
     model = _model(args)
     road = _road(args)
     if args.fs <= 0:

@@ -4,23 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from tqdm import tqdm
-
 from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from toolkit.excitation import PulseExcitation, RoadExcitation
-from toolkit.model import load_model
-from toolkit.optimize import (
-    ObjectiveSpec,
-    grid_search,
-    list_optimizations,
-    load_optimization,
-    optimize,
-    parse_param_spec,
-    random_search,
-    save_optimization,
-    space_from_model,
-)
 
 
 def register(sub) -> None:
@@ -65,6 +50,8 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 
 def _resume_from(args):
+    from toolkit.optimize import list_optimizations, load_optimization
+
     if not args.out:
         raise HarvibError("--resume needs --out STORE.h5 (the store the interrupted run was written to)")
     name = args.name
@@ -77,6 +64,20 @@ def _resume_from(args):
 
 
 def cmd_optimize(args) -> int:
+    from tqdm import tqdm
+
+    from toolkit.excitation import PulseExcitation, RoadExcitation
+    from toolkit.model import load_model
+    from toolkit.optimize import (
+        ObjectiveSpec,
+        grid_search,
+        optimize,
+        parse_param_spec,
+        random_search,
+        save_optimization,
+        space_from_model,
+    )
+
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     space = [parse_param_spec(t) for t in args.param] if args.param else space_from_model(model)
     spec = ObjectiveSpec.parse(args.weights)

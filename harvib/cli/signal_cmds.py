@@ -7,10 +7,7 @@ import math
 import sys
 import warnings
 
-import numpy as np
-
 from harvib.base.errors import HarvibError, HarvibWarning
-from harvib.base.units import SI_ACCELERATION
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
 
 
@@ -172,6 +169,8 @@ def _channel_segment(args):
 
 
 def cmd_spectrum(args) -> int:
+    import numpy as np
+
     from toolkit.signals import rms
     from toolkit.spectra import amplitude_spectrum, welch_psd
 
@@ -209,6 +208,8 @@ def cmd_spectrum(args) -> int:
 
 
 def cmd_fit_sines(args) -> int:
+    import numpy as np
+
     from toolkit.sines import fit_sines, peak_interval_fit, save_fit_as_source
 
     notes: list[str] = []
@@ -246,7 +247,7 @@ def cmd_fit_sines(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from harvib.base.units import acceleration_in_si
+    from harvib.base.units import SI_ACCELERATION, acceleration_in_si
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
