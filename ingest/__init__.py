@@ -1,10 +1,25 @@
-"""Ingest DHDAS (and UFF/CSV) exports into one ``Recording`` type and a campaign HDF5 ``Store``."""
+"""Ingest DHDAS (and UFF/CSV) exports into one ``Recording`` type and a campaign HDF5 ``Store``.
 
-from ingest.errors import IngestError, IngestWarning
-from ingest.merge import group_channel_files, merge_recordings
-from ingest.recording import Channel, Recording
-from ingest.sniff import read_file, sniff_format
-from ingest.store import Store
+The names below are loaded on first use (PEP 562), so ``import ingest`` stays cheap for commands
+that need only the store.
+"""
 
-__all__ = ["Channel", "IngestError", "IngestWarning", "Recording", "Store", "group_channel_files",
-           "merge_recordings", "read_file", "sniff_format"]
+from importlib import import_module
+
+_EXPORTS = {
+    "Channel": "ingest.recording", "Recording": "ingest.recording",
+    "IngestError": "ingest.errors", "IngestWarning": "ingest.errors",
+    "group_channel_files": "ingest.merge", "merge_recordings": "ingest.merge",
+    "read_file": "ingest.sniff", "sniff_format": "ingest.sniff",
+    "Store": "ingest.store",
+}  # fmt: skip
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'ingest' has no attribute {name!r}")
+    value = getattr(import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value

@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 from datetime import datetime
 
 import numpy as np
-import pandas as pd
 
 from ingest.errors import IngestError
 
@@ -115,8 +114,10 @@ class Recording:
         """Sample times t = i/fs in seconds from the record start."""
         return np.arange(self.n_samples) / self.fs
 
-    def to_dataframe(self) -> pd.DataFrame:
+    def to_dataframe(self):
         """Time-indexed frame (index ``time (s)``), one column per channel."""
+        import pandas as pd  # only here: pandas costs ~0.3 s to import, and `harvib list` never needs it
+
         index = pd.Index(self.time(), name="time (s)")
         return pd.DataFrame({c.name: np.array(c.data) for c in self.channels}, index=index)
 

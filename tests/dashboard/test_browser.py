@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 from dashboard_helpers import SAMPLE_SENSOR, build_field_store, build_sample_store
+from needs import require
 
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,10 +35,12 @@ STEP_TIMEOUT_MS = 60_000
 VIEWPORT = {"width": 1400, "height": 1000}
 MAX_SHOT_HEIGHT = 5000
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)"),
-]
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    require(os.path.exists(CHROMIUM), f"{CHROMIUM} is missing (apt-get install chromium)")
 
 
 def _free_port() -> int:

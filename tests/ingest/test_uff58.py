@@ -7,6 +7,7 @@ import os
 import numpy as np
 import pytest
 from ingest_helpers import START, xyz_channels
+from needs import SHARED, require
 
 from ingest import IngestError, read_file
 from ingest.checks import snap_rate
@@ -15,8 +16,15 @@ from ingest.writers import write_dhdas_uff
 
 pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
 
-REAL = "/work/shared/realdata/uff"
-needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason="real UFF files not present")
+REAL = str(SHARED / "realdata" / "uff")
+
+
+@pytest.fixture
+def real_uff_dir():
+    require(os.path.isdir(REAL), f"real UFF files not present in {REAL}")
+
+
+needs_real = pytest.mark.usefixtures("real_uff_dir")
 
 
 def real(name: str) -> str:
@@ -42,7 +50,8 @@ def test_catman_export_with_short_last_line_and_non_ascii_unit():
 @pytest.mark.parametrize("name", ["Sample_UFF58_ascii.uff", "Sample_UFF58b_bin.uff"])
 def test_printed_increment_gives_the_round_rate(name):
     rec = read_file(real(name))
-    assert abs(1 / 1.52588e-05 - 65536.0) > 0.04  # what a naive reader would report
+    printed_increment = pyuff_sets(real(name))[0]["abscissa_inc"]
+    assert abs(1 / printed_increment - 65536.0) > 0.04  # the file's own increment gives no round rate
     assert rec.fs == 65536.0
     assert rec.n_samples == 79292 and rec.channels[0].unit == "Pa" and rec.channels[0].axis == ""
     assert rec.start_time.isoformat() == "2016-04-18T13:49:58"

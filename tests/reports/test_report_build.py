@@ -12,6 +12,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from needs import require
 from pypdf import PdfReader
 from report_fixtures import (
     DURATION_S,
@@ -175,8 +176,8 @@ def test_figures_are_vector(campaign):
     assert sum(drawn.values()) == drawn[spectro_page], drawn
 
 
-@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm (Debian poppler-utils) is not installed")
 def test_pdftoppm_renders_every_page(campaign, tmp_path):
+    require(shutil.which("pdftoppm") is not None, "pdftoppm (Debian poppler-utils) is not installed")
     from matplotlib.image import imread
 
     proc = subprocess.run(["pdftoppm", "-r", "30", "-png", str(campaign["out"]), str(tmp_path / "page")],

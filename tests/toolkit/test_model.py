@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from harvib.base.errors import HarvibError
 from toolkit.model import PAPER_MODEL_PATH, ModelFileError, load_model, load_model_text
 
 PAPER = PAPER_MODEL_PATH.read_text()
@@ -62,7 +63,7 @@ def test_with_params_changes_matrices_and_hash():
     i = m.dofs.index("x4")
     assert m2.matrices().K[i, i] == 3949.0 and m.matrices().K[i, i] == 2320.0
     assert m2.sha256 != m.sha256
-    with pytest.raises(Exception, match="unknown parameter 'k44'"):
+    with pytest.raises(HarvibError, match="unknown parameter 'k44'"):
         m.with_params({"k44": 1.0})
 
 

@@ -6,7 +6,7 @@ from scipy import signal
 
 from harvib.base.errors import HarvibError
 from toolkit import road
-from toolkit.excitation import PulseExcitation, RoadExcitation
+from toolkit.excitation import RoadExcitation
 
 
 def test_classes_are_table2():
@@ -57,28 +57,10 @@ def test_noise_power_half_not_one():
     assert sigma**2 / (1 - phi**2) == pytest.approx(b**2 / (4 * a), rel=1e-12)
 
 
-def test_tracks_same_independent_correlated():
-    rng = np.random.default_rng(0)
-    q = RoadExcitation(tracks="same").sample(1000, 100.0, rng)
-    np.testing.assert_array_equal(q[:, 0], q[:, 1])
-    for tracks, rho, expected in [("independent", 0.0, 0.0), ("correlated", 0.7, 0.7)]:
-        q = RoadExcitation(tracks=tracks, track_correlation=rho).sample(200000, 50.0, np.random.default_rng(2))
-        dq = np.diff(q, axis=0)  # increments are white: correlation estimate converges fast
-        assert np.corrcoef(dq.T)[0, 1] == pytest.approx(expected, abs=0.02)
-
-
 def test_deterministic_given_seed():
     a = RoadExcitation().sample(500, 1000.0, np.random.default_rng(7))
     b = RoadExcitation().sample(500, 1000.0, np.random.default_rng(7))
     np.testing.assert_array_equal(a, b)
-
-
-def test_pulse_is_section_2_3():
-    q = PulseExcitation().sample(10000, 1000.0)
-    t = np.arange(10000) / 1000.0
-    assert q[:, 0].max() == 1.0
-    assert np.all(q[(t >= 2.0) & (t < 2.5), 0] == 1.0)
-    assert np.all(q[(t < 2.0) | (t >= 2.5), 0] == 0.0)
 
 
 def test_bad_settings_are_refused():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from harvib.base.errors import HarvibError
+from toolkit import sines
 from toolkit.signals import SignalError, SignalWarning
 from toolkit.sines import (
     SineFit,
@@ -211,15 +212,18 @@ def test_save_fit_as_source_loads_with_the_model(tmp_path):
     assert not (tmp_path / "y.toml").exists()
 
 
-def test_long_record_many_tones_uses_cluster_refits():
+def test_long_record_many_tones_uses_cluster_refits(monkeypatch):
     """200 s at 1 kHz, 8 tones (two of them 2/T apart): past the joint-fit budget, terms are refitted by cluster."""
     n = 200_000
     t = np.arange(n) / FS
     tones = [(1.0, 3.3), (0.8, 12.5), (0.6, 12.51), (0.5, 33.0), (0.4, 61.2), (0.3, 97.7), (0.25, 150.1), (0.2, 222.2)]
     x = sum(a * np.sin(2 * np.pi * f * t + 0.1 * k) for k, (a, f) in enumerate(tones))
     x = x + 0.1 * np.random.default_rng(8).standard_normal(n)
+    calls = []
+    real_clusters = sines._clusters
+    monkeypatch.setattr(sines, "_clusters", lambda *a: calls.append(a) or real_clusters(*a))
     fit = quiet_fit(x, FS)
-    assert n * (3 * len(tones) + 1) ** 2 > 5e7  # the cluster path is exercised
+    assert calls  # past the joint-fit budget the cluster refits ran
     got = sorted((c.frequency_hz, c.amplitude, c.frequency_se_hz) for c in fit.components)
     assert len(got) == len(tones)
     for (f, a, se), (a0, f0) in zip(got, sorted(tones, key=lambda af: af[1]), strict=True):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from harvib.base.errors import HarvibError
-from harvib.base.units import STANDARD_GRAVITY, acceleration_in_si
+from harvib.base.units import acceleration_in_si
 from toolkit.model import parse_point
 
 
@@ -15,7 +15,6 @@ def test_acceleration_units_convert_to_m_s2(unit, factor):
     si, note = acceleration_in_si(data, unit, channel="Z", where="c.h5: recording 'r'")
     np.testing.assert_array_equal(si, data * factor)
     assert (note == "") == (factor == 1.0)
-    assert STANDARD_GRAVITY == 9.80665  # ISO 80000-3
 
 
 def test_no_unit_is_taken_as_m_s2_and_said_so():

@@ -1,0 +1,1 @@
+"""Root of the tests: its presence puts ``tests/`` on sys.path, so every folder can import ``needs``."""
