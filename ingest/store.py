@@ -1,4 +1,4 @@
-"""The campaign store: one HDF5 file per campaign, layout of DESIGN.md, readable with plain h5py.
+"""The campaign store: one HDF5 file per campaign, layout of docs/ingest_and_store.md, readable with plain h5py.
 
 Every change is copy-on-write: the store is copied to a hidden temporary file next to it, the
 change is written and flushed there, and ``os.replace`` swaps it in. A crash, Ctrl-C or kill -9

@@ -367,9 +367,13 @@ def optimisation_numbers(opt) -> dict:
         low, high = ranges.get(p, (math.nan, math.nan))
         params[p] = {"before": before, "after": float(after), "low": low, "high": high,
                      "change_percent": 100 * (float(after) - before) / before if before else math.nan}  # fmt: skip
+    from toolkit.optimize import bound_diagnostics
+
+    diag = bound_diagnostics(opt)
     return {"params": params, "rms": rms_rows, "best_objective": float(opt.best_objective),
             "baseline_objective": float(opt.baseline_objective), "n_calls": int(opt.n_calls),
-            "objective": opt.spec.describe()}  # fmt: skip
+            "objective": opt.spec.describe(), "on_bounds": list(diag.on_bounds), "bound_message": diag.message,
+            "sensitivity": diag.sensitivity.to_dict(orient="records"), "objective_unit": diag.objective_unit}
 
 
 def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Mapping, *, number: int) -> None:
@@ -389,6 +393,14 @@ def optimisation_section(doc: ReportDocument, inp: ReportInputs, st, numbers: Ma
     doc.add(KeepTogether([doc.table_heading("Connection parameters before and after optimisation", st),
                           table(["parameter", "unit", "search range", "baseline", "optimised", "change (%)"], rows, st,
                                 numeric_from=2)]))  # fmt: skip
+    if numbers.get("bound_message"):
+        doc.add(_p(f"<b>Warning:</b> {markup(numbers['bound_message'])}.", st))
+    if numbers.get("sensitivity"):
+        dj = f"ΔJ per +10 % of range ({numbers['objective_unit']})"
+        rows = [[r["parameter"], r["unit"], r["on bound"] or "-", fmt(r[dj]), r["difference"]]
+                for r in numbers["sensitivity"]]
+        doc.add(KeepTogether([doc.table_heading("Sensitivity of J at the best point", st),
+                              table(["parameter", "unit", "on bound", dj, "difference"], rows, st, numeric_from=3)]))
     rows = [[DOF_LABELS.get(d, d), fmt(v["before"]), fmt(v["after"]), fmt(v["change"]), fmt(v["change_percent"])]
             for d, v in numbers["rms"].items()]  # fmt: skip
     doc.add(KeepTogether([doc.table_heading("RMS acceleration before and after optimisation", st),

@@ -88,7 +88,7 @@ class Comparison:
         return self.measured.n / self.fs
 
     def to_dict(self) -> dict:
-        """The DESIGN.md ``compare`` JSON plus labels, the common fs and what the simulated side is."""
+        """The docs/cli.md ``compare`` JSON plus labels, the common fs and what the simulated side is."""
         return {
             "measured": self.measured.to_dict(),
             "simulated": self.simulated.to_dict(),

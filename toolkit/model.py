@@ -1,6 +1,6 @@
 """Model file (TOML) loading, validation and assembly of M, C, K from connections.
 
-A machine is data (DESIGN.md, "Model file"): bodies with heave/pitch/roll DOFs, connections
+A machine is data (docs/model_and_simulation.md, "Model file"): bodies with heave/pitch/roll DOFs, connections
 between attachment points (or the ground) with stiffness and damping, internal sine sources, and
 named parameters. Matrices are assembled as K = sum k g g^T and C = sum c g g^T with g the gradient
 of the connection's deflection, so they are symmetric by construction.
@@ -20,10 +20,11 @@ import numpy as np
 
 import sample_data
 from harvib.base.errors import HarvibError
+from toolkit.ranges import ParameterRange, RangeError
 
 PAPER_MODEL_PATH = sample_data.PAPER_MODEL  # the paper's model, shipped as package data
 
-# The paper's DOF order (DESIGN.md, JSON keys).
+# The paper's DOF order (docs/cli.md, JSON keys).
 PAPER_DOF_ORDER = ("x1", "alpha", "beta", "x2", "gamma", "delta", "x3", "x4", "x5", "x6", "x7", "x8")
 
 GROUND_TRACKS = ("left_track", "right_track", "fixed")
@@ -44,19 +45,29 @@ class ModelFileError(HarvibError):
 
 @dataclass(frozen=True, kw_only=True)
 class Parameter:
-    """A named number of the model (e.g. ``k4``, N/m); ``low``/``high`` mark it tunable."""
+    """A named number of the model (e.g. ``k4``, N/m); a ``range`` marks it tunable."""
 
     name: str
     value: float
     unit: str
     description: str = ""
-    low: float | None = None
-    high: float | None = None
-    scale: str = "linear"
+    range: ParameterRange | None = None
 
     @property
     def tunable(self) -> bool:
-        return self.low is not None
+        return self.range is not None
+
+    @property
+    def low(self) -> float | None:
+        return None if self.range is None else self.range.low
+
+    @property
+    def high(self) -> float | None:
+        return None if self.range is None else self.range.high
+
+    @property
+    def scale(self) -> str:
+        return "linear" if self.range is None else self.range.scale
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -171,6 +182,15 @@ class Model:
             return PAPER_DOF_ORDER
         return tuple(names)
 
+    def acceleration_unit(self, dof: str) -> str:
+        """m/s² for a heave DOF, rad/s² for a pitch or roll DOF."""
+        for b in self.bodies:
+            if dof == b.heave:
+                return "m/s²"
+            if dof in (b.pitch, b.roll):
+                return "rad/s²"
+        raise HarvibError(f"{self.source_path}: unknown DOF {dof!r}; DOFs: {', '.join(self.dofs)}")
+
     @property
     def tunable(self) -> dict[str, Parameter]:
         return {k: p for k, p in self.parameters.items() if p.tunable}
@@ -230,7 +250,7 @@ class Model:
         return self.point_gradient(conn.b) - self.point_gradient(conn.a)
 
     def matrices(self) -> Matrices:
-        """Assemble M, C, K and the input matrices (DESIGN.md: K = sum k g g^T)."""
+        """Assemble M, C, K and the input matrices (docs/model_and_simulation.md: K = sum k g g^T)."""
         dofs = self.dofs
         idx = self._dof_index()
         n = len(dofs)
@@ -368,22 +388,21 @@ class _Parser:
             if unit not in _UNIT_KIND:
                 self.fail(f"{path}.unit", f"unknown unit {unit!r}; expected one of {sorted(_UNIT_KIND)}")
             value = self.number(p, "value", path, nonneg=True)
-            low = high = None
+            scale = self.string(p, "scale", path, default="linear")
+            span = None
             if "range" in p:
                 r = p["range"]
                 if (not isinstance(r, list) or len(r) != 2
                         or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in r)):
                     self.fail(f"{path}.range", f"expected [low, high], got {r!r}")
-                low, high = float(r[0]), float(r[1])
-                if not 0 <= low < high:
-                    self.fail(f"{path}.range", f"expected 0 <= low < high, got {r!r}")
-            scale = self.string(p, "scale", path, default="linear")
-            if scale not in ("linear", "log"):
-                self.fail(f"{path}.scale", f"expected 'linear' or 'log', got {scale!r}")
-            if scale == "log" and (low or 0) <= 0:
-                self.fail(f"{path}.scale", "a log-scaled parameter needs a range with low > 0")
+                try:
+                    span = ParameterRange(name=name, low=r[0], high=r[1], scale=scale)
+                except RangeError as exc:
+                    self.fail(f"{path}.scale" if "scale" in str(exc) else f"{path}.range", str(exc))
+            elif "scale" in p:
+                self.fail(f"{path}.scale", "a scale needs a range = [low, high] to apply to")
             out[name] = Parameter(name=name, value=value, unit=unit, description=str(p.get("description", "")),
-                                  low=low, high=high, scale=scale)
+                                  range=span)
         return out
 
     def bodies(self, obj: Any) -> tuple[Body, ...]:

@@ -86,11 +86,14 @@ class ParetoResult:
 def pareto_search(model, space=None, *, senses: Mapping[str, str] | None = None, n_calls: int = 100, seed: int = 0,
                   method: str = "random", **kwargs) -> ParetoResult:
     """Sample the box and return the Pareto front: ``random`` (uniform) or ``nsga2`` (Optuna, optional)."""
-    from toolkit import optimize as opt
+    from toolkit.optimize.objective import Problem
+    from toolkit.optimize.search import random_search
+    from toolkit.optimize.settings import search_settings
+    from toolkit.optimize.space import check_space
 
     senses = _check_senses(senses if senses is not None else DEFAULT_SENSES)
     if method == "random":
-        res = opt.random_search(model, space, n_calls=n_calls, seed=seed, **kwargs)
+        res = random_search(model, space, n_calls=n_calls, seed=seed, **kwargs)
         return ParetoResult(front=pareto_front(res, senses), samples=res.history, senses=senses,
                             settings={**res.settings, "pareto_method": "random"})
     if method != "nsga2":
@@ -99,10 +102,8 @@ def pareto_search(model, space=None, *, senses: Mapping[str, str] | None = None,
         import optuna
     except ImportError:
         raise HarvibError("Pareto method nsga2 needs Optuna (pip install optuna); method random does not") from None
-    space = opt._check_space(model, space if space is not None else opt.space_from_model(model))
-    problem = opt._problem(model, kwargs.get("spec") or opt.ObjectiveSpec(), kwargs.get("excitation", "pulse"),
-                           kwargs.get("road_method", "expected"), kwargs.get("fs", 1000.0),
-                           kwargs.get("duration_s"), kwargs.get("seeds", (0,)), kwargs.get("internal_sources", False))
+    space = check_space(model, space)
+    problem = Problem.of(model, search_settings(None, {**kwargs, "n_calls": n_calls, "seed": seed}))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(directions=["minimize" if s == "min" else "maximize" for s in senses.values()],
                                 sampler=optuna.samplers.NSGAIISampler(seed=seed))
@@ -118,6 +119,6 @@ def pareto_search(model, space=None, *, senses: Mapping[str, str] | None = None,
     study.optimize(trial_fn, n_trials=int(n_calls))
     samples = pd.DataFrame(rows)
     settings = {"method": "nsga2", "pareto_method": "nsga2", "space": [r.to_dict() for r in space],
-                "excitation": problem.excitation, "fs": problem.fs, "seed": int(seed), "n_calls": int(n_calls),
+                "excitation": problem.settings.excitation, "fs": problem.settings.fs, "seed": int(seed), "n_calls": int(n_calls),
                 "engine": f"optuna {optuna.__version__}"}
     return ParetoResult(front=pareto_front(samples, senses), samples=samples, senses=senses, settings=settings)

@@ -52,7 +52,7 @@ def filtered_white_noise_coefficients(speed_m_s: float, gq_n0_m3: float, fs: flo
     """Exact AR(1) update q[k+1] = phi q[k] + sigma e[k] of q' = -2 pi n_min v q + 2 pi n0 sqrt(G v) w.
 
     w is unit white noise of two-sided density 1/2 (one-sided 1), which makes the PSD of q equal
-    G_q(n0) (n/n0)^-2 above n_min (DESIGN.md). The OU process has this exact discrete update.
+    G_q(n0) (n/n0)^-2 above n_min (docs/model_and_simulation.md). The OU process has this exact discrete update.
     """
     if speed_m_s <= 0:
         raise HarvibError(f"speed {speed_m_s} m/s: expected a positive speed")

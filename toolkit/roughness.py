@@ -4,7 +4,7 @@ The road enters the model linearly and its PSD is proportional to G_q(n0) (ISO 8
 road part of the response variance is proportional to G_q(n0): with one evaluation at a reference
 roughness, G_q = G_ref (rms_meas² − ms_sines) / rms_ref², where ms_sines is the mean square the
 internal sources add (uncorrelated with the road). The RMS is that of records sampled at ``fs``
-(the frame acceleration's variance depends on the bandwidth; DESIGN.md): pass the recording's fs.
+(the frame acceleration's variance depends on the bandwidth; docs/model_and_simulation.md): pass the recording's fs.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import math
 import warnings
 from dataclasses import asdict, dataclass
 
+from toolkit.defaults import INTERNAL_SOURCES
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
 from toolkit.road import ISO8608_CLASSES, iso8608_class, road_coefficient
@@ -50,7 +51,7 @@ def road_coefficient_from_rms(
     fs: float,
     dof: str = "x1",
     point: tuple[str, float, float] | None = None,
-    internal_sources: bool = True,
+    internal_sources: bool = INTERNAL_SOURCES,
 ) -> RoadEstimate:
     """Invert rms² = (G_q/G_ref)·rms_ref² + ms_sines for G_q(n0) (model linear in the road amplitude).
 
@@ -65,7 +66,7 @@ def road_coefficient_from_rms(
     road = RoadExcitation(speed_m_s=float(speed_m_s), gq_n0_m3=g_ref)
     if point is None:
         if dof not in model.dofs:
-            raise SignalError(f"--dof {dof!r}: expected one of {', '.join(model.dofs)}")
+            raise SignalError(f"dof {dof!r}: expected one of {', '.join(model.dofs)}")
         key, points, response = dof, None, f"dof {dof}"
     else:
         body, lon, lat = point

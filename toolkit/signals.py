@@ -73,9 +73,9 @@ def window_slice(n: int, fs: float, start_s: float | None, end_s: float | None) 
     i0 = 0 if start_s is None else int(round(float(start_s) * fs))
     i1 = n if end_s is None else int(round(float(end_s) * fs))
     if start_s is not None and not (0 <= float(start_s) < duration):
-        raise SignalError(f"--start {start_s:g} s: expected 0 <= start < record duration {duration:g} s")
+        raise SignalError(f"start_s {start_s:g} s: expected 0 <= start_s < record duration {duration:g} s")
     if end_s is not None and not (0 < float(end_s) <= duration + 0.5 / fs):
-        raise SignalError(f"--end {end_s:g} s: expected 0 < end <= record duration {duration:g} s")
+        raise SignalError(f"end_s {end_s:g} s: expected 0 < end_s <= record duration {duration:g} s")
     i1 = min(i1, n)
     if i1 - i0 < 2:
         raise SignalError(
@@ -150,7 +150,7 @@ class TimeStats:
             raise SignalError(f"TimeStats: expected n >= 2 and fs > 0, got n={self.n}, fs={self.fs}")
 
     def to_dict(self) -> dict:
-        """The DESIGN.md ``stats`` keys (max … fs) followed by the extras (times, unit, conditioning)."""
+        """The docs/cli.md ``stats`` keys (max … fs) followed by the extras (times, unit, conditioning)."""
         return asdict(self)
 
 

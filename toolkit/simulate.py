@@ -3,7 +3,7 @@
 Inputs are sampled at ``fs`` and held first-order between samples; the response at the samples
 is then exact (``toolkit.lti``). The wheel damping sees q', taken as the slope of the hold
 ending at each sample (what a fixed-step derivative block reports), so the frame acceleration
-includes c q'/m and its RMS is defined only for a stated sample rate (DESIGN.md).
+includes c q'/m and its RMS is defined only for a stated sample rate (docs/model_and_simulation.md).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import pandas as pd
 from harvib import __version__
 from harvib.base.errors import HarvibError
 from toolkit import lti
+from toolkit.defaults import INTERNAL_SOURCES
 from toolkit.excitation import (
     Excitation,
     NoExcitation,
@@ -98,7 +99,7 @@ def _check_rate(fs: float, duration_s: float) -> int:
 
 
 def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: float = 30.0,
-             fs: float = 1000.0, internal_sources: bool = True, seed: int | None = 0,
+             fs: float = 1000.0, internal_sources: bool = INTERNAL_SOURCES, seed: int | None = 0,
              solver: str = "modal") -> SimulationResult:
     """Simulate ``model``; deterministic given ``seed``. ``solver="lsim"`` uses scipy as a reference."""
     excitation = excitation if excitation is not None else RoadExcitation()

@@ -81,7 +81,7 @@ class SineFit:
 
     @property
     def table(self) -> pd.DataFrame:
-        """Components as a DataFrame (one row per term, the DESIGN.md fit-sines columns)."""
+        """Components as a DataFrame (one row per term, the docs/cli.md fit-sines columns)."""
         return pd.DataFrame([c.to_dict() for c in self.components], columns=list(COMPONENT_COLUMNS))
 
     def evaluate(self, t) -> np.ndarray:
@@ -93,7 +93,7 @@ class SineFit:
         return out
 
     def to_dict(self) -> dict:
-        """The DESIGN.md ``fit-sines`` JSON (plus fs, n, duration_s, method)."""
+        """The docs/cli.md ``fit-sines`` JSON (plus fs, n, duration_s, method)."""
         return {
             "sines": [c.to_dict() for c in self.components],
             "offset": self.offset,
@@ -364,9 +364,9 @@ def _fit_sines(
     f_lo = 0.0 if fmin_hz is None else float(fmin_hz)
     f_hi = nyq if fmax_hz is None else min(float(fmax_hz), nyq)
     if not (0 <= f_lo < f_hi):
-        raise SignalError(f"--fmin {f_lo:g} / --fmax {f_hi:g}: expected 0 <= fmin < fmax <= fs/2 = {nyq:g} Hz")
+        raise SignalError(f"fmin_hz {f_lo:g} / fmax_hz {f_hi:g}: expected 0 <= fmin_hz < fmax_hz <= fs/2 = {nyq:g} Hz")
     if n_sines is not None and not (0 <= int(n_sines) <= n // 4):
-        raise SignalError(f"--n-sines {n_sines}: expected a count between 0 and {n // 4}")
+        raise SignalError(f"n_sines {n_sines}: expected a count between 0 and {n // 4}")
     # Frequencies are bounded away from 0 (where A and f trade off without limit) and from Nyquist.
     bound_lo = max(f_lo, 0.02 / duration)
     bound_hi = f_hi if f_hi < nyq else nyq * (1 - 1e-9)
@@ -565,7 +565,7 @@ def save_fit_as_source(
     new_text = text.rstrip("\n") + "\n" + table
     model = load_model_text(new_text, source=str(out))  # raises ModelFileError (unknown body, bad number, ...)
     if sum(s.name == name for s in model.sources) > 1:
-        raise SignalError(f"{src}: already has a source named {name!r}; choose another --name")
+        raise SignalError(f"{src}: already has a source named {name!r}; choose another name")
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(new_text, encoding="utf-8")
     tmp.replace(out)

@@ -16,6 +16,7 @@ import scipy.linalg as sla
 
 from harvib.base.errors import HarvibError
 from toolkit import lti
+from toolkit.defaults import INTERNAL_SOURCES
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Attachment, Model
 from toolkit.road import filtered_white_noise_coefficients
@@ -94,7 +95,7 @@ def sine_acceleration_mean_square(model: Model) -> np.ndarray:
 
 
 def expected_rms(model: Model, road: RoadExcitation | None = None, *, fs: float = 1000.0,
-                 internal_sources: bool = False,
+                 internal_sources: bool = INTERNAL_SOURCES,
                  points: dict[str, tuple[str, float, float]] | None = None) -> pd.Series:
     """Exact stationary RMS acceleration per DOF (m/s^2, rad/s^2) of records sampled at ``fs``.
 

@@ -132,9 +132,18 @@ def _show_result(result, store) -> None:
     m3.metric("Evaluations", result.n_calls)
     st.caption(f"J = {result.spec.describe()} (minimised; RMS accelerations at {result.settings['fs']:g} Hz, "
                f"{result.settings['excitation']['kind']} excitation, method {result.method}).")
+    diag = opt.bound_diagnostics(result)
+    if diag.message:
+        st.warning(diag.message)
     st.dataframe(_params_table(result), width="stretch")
-    rms = pd.DataFrame({"model": result.baseline_rms, "best": result.best_rms})
-    st.dataframe(rms.T, width="stretch")
+    st.caption("Sensitivity at the best point: the change of J per +10 % of each parameter's range "
+               "(one-sided at a bound).")
+    st.dataframe(diag.sensitivity.set_index("parameter"), width="stretch")
+    unit = result.model.acceleration_unit if result.model is not None else (lambda d: "")
+    rms = pd.DataFrame({"unit": {d: unit(d) for d in result.best_rms}, "model's RMS": result.baseline_rms,
+                        "best RMS": result.best_rms})
+    rms.index.name = "DOF"
+    st.dataframe(rms, width="stretch")
     st.plotly_chart(fig_mod.convergence_figure(result), width="stretch",
                     key="opt_convergence")
     _maps_and_curves(result)

@@ -4,10 +4,27 @@ from __future__ import annotations
 
 import json
 import numbers
+import re
 import sys
 from typing import Any
 
 from harvib.base.errors import HarvibError
+
+# Library errors name API parameters (docs/architecture.md); the CLI says which flag that was.
+API_FLAGS = {
+    "start_s": "--start", "end_s": "--end", "fmin_hz": "--fmin", "fmax_hz": "--fmax", "n_sines": "--n-sines",
+    "n_calls": "--n-calls", "n_initial_points": "--n-initial-points", "n_parallel": "--n-parallel",
+    "points_per_dim": "--points-per-dim", "acq_func": "--acq-func", "road_method": "--road-method",
+    "duration_s": "--duration", "max_n_calls": "--max-n-calls", "weights": "--weights",
+    "parameter range": "--param",
+}  # fmt: skip
+_API_WORDS = re.compile(r"(?<![\w-])(" + "|".join(re.escape(k) for k in sorted(API_FLAGS, key=len, reverse=True))
+                        + r")(?![\w-])")
+
+
+def in_cli_terms(message: str) -> str:
+    """``message`` with the API parameter names it mentions replaced by the CLI's flags."""
+    return _API_WORDS.sub(lambda m: API_FLAGS[m.group(1)], message)
 
 
 def add_json_flag(parser) -> None:

@@ -1,7 +1,7 @@
 """The ``harvib`` command line: a thin layer that parses options, calls the API and prints.
 
 Each command group lives in its own module with a ``register(subparsers)`` function; this
-module only assembles them and maps ``HarvibError`` to exit code 2 (DESIGN.md, CLI contract).
+module only assembles them and maps ``HarvibError`` to exit code 2 (docs/cli.md).
 """
 
 from __future__ import annotations
@@ -42,7 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except HarvibError as exc:
-        print(f"harvib {args.command}: error: {exc}", file=sys.stderr)
+        from harvib.cli.common import in_cli_terms
+
+        print(f"harvib {args.command}: error: {in_cli_terms(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `harvib list STORE.h5 | head`: the reader left, not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -19,7 +19,8 @@ def register(sub) -> None:
     _road_options(p)
     p.add_argument("--duration", type=float, default=None, help="seconds (default 30 road, 10 pulse)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-internal", action="store_true", help="switch the internal sine sources off")
+    p.add_argument("--no-internal", action="store_true",
+                   help="switch the model's internal sine sources off (on by default, as in every command)")
     p.add_argument("--road-method", choices=["filtered_white_noise", "harmonic"], default="filtered_white_noise")
     p.add_argument("--out", help="write the run (with all inputs) to this HDF5 file")
     p.add_argument("--name", help="name of the run in --out (default from excitation and seed)")
@@ -29,7 +30,8 @@ def register(sub) -> None:
     p = sub.add_parser("expected-rms", help="exact stationary RMS under the random road (no Monte Carlo)")
     _model_argument(p)
     _road_options(p)
-    p.add_argument("--internal", action="store_true", help="add the internal sources' steady-state response")
+    p.add_argument("--no-internal", action="store_true",
+                   help="leave out the internal sources' steady-state response (on by default, as in every command)")
     add_json_flag(p)
     p.set_defaults(func=cmd_expected_rms)
 
@@ -80,9 +82,8 @@ def cmd_modes(args) -> int:
     return 0
 
 
-def _rms_text(rms, title: str) -> str:
-    unit = {"alpha": "rad/s²", "beta": "rad/s²", "gamma": "rad/s²", "delta": "rad/s²"}
-    rows = [[d, float(v), unit.get(d, "m/s²")] for d, v in rms.items()]
+def _rms_text(model, rms, title: str) -> str:
+    rows = [[d, float(v), model.acceleration_unit(d)] for d, v in rms.items()]
     return title + "\n" + format_table(rows, ["DOF", "RMS acceleration", "unit"])
 
 
@@ -107,7 +108,7 @@ def cmd_simulate(args) -> int:
         name = save_simulation(result, args.out, args.name)
         payload["out"], payload["name"] = args.out, name
         title += f"\nwritten to {args.out} as simulations/{name}"
-    emit(args, payload, _rms_text(result.rms_acceleration, title))
+    emit(args, payload, _rms_text(model, result.rms_acceleration, title))
     return 0
 
 
@@ -118,10 +119,10 @@ def cmd_expected_rms(args) -> int:
     road = _road(args)
     if args.fs <= 0:
         raise HarvibError(f"--fs {args.fs}: expected a positive sample rate")
-    rms = expected_rms(model, road, fs=args.fs, internal_sources=args.internal)
+    rms = expected_rms(model, road, fs=args.fs, internal_sources=not args.no_internal)
     payload = {"rms": rms.to_dict(), "excitation": road.to_dict(), "fs": args.fs, "duration": None,
-               "internal_sources": args.internal}
+               "internal_sources": not args.no_internal}
     title = (f"{model.name}: stationary RMS, ISO 8608 class {road.road_class} (G_q(n0) = {road.gq_n0:.3g} m³), "
              f"{road.speed_m_s:g} m/s, records sampled at {args.fs:g} Hz")
-    emit(args, payload, _rms_text(rms, title))
+    emit(args, payload, _rms_text(model, rms, title))
     return 0

@@ -9,28 +9,37 @@ from harvib.cli.common import add_json_flag, emit, format_table, parse_assignmen
 
 
 def register(sub) -> None:
+    from toolkit.defaults import ROAD_CLASS, SPEED_M_S
+    from toolkit.optimize.settings import DEFAULTS as D
+
+    weights = ",".join(f"{k}={v:g}" for k, v in D.weights.items())
     p = sub.add_parser("optimize", help="tune connection parameters to a weighted RMS objective (Bayesian optimisation)")
-    p.add_argument("model", help="model file (TOML)")
+    p.add_argument("model", nargs="?", default=None,
+                   help="model file (TOML); default: the paper's model shipped with harvib")
     p.add_argument("--param", action="append", metavar="NAME=LOW:HIGH[:log]",
                    help="a parameter to search (repeat); default: the model file's parameters with a range")
-    p.add_argument("--weights", default="x1=0.46,x4=-0.16,x6=-0.38",
-                   help="objective sum w*rms(DOF), minimised; negative weights raise a DOF's RMS")
-    p.add_argument("--excitation", choices=["pulse", "road"], default="pulse")
-    p.add_argument("--road-method", choices=["expected", "simulated"], default="expected",
+    p.add_argument("--weights", default=weights,
+                   help=f"objective sum w*rms(DOF), minimised; negative weights raise a DOF's RMS (default {weights})")
+    p.add_argument("--excitation", choices=["pulse", "road"], default=D.excitation)
+    p.add_argument("--road-method", choices=["expected", "simulated"], default=D.road_method,
                    help="road objective: exact stationary RMS (noise-free) or simulations with fixed --seeds")
-    p.add_argument("--road-class", default="D", help="ISO 8608 class A..H")
-    p.add_argument("--speed", type=float, default=0.58, help="forward speed, m/s (paper: 0.58)")
-    p.add_argument("--seeds", default="0", help="road seeds pooled by --road-method simulated, e.g. 0,1,2")
-    p.add_argument("--fs", type=float, default=1000.0, help="sample rate, Hz (the RMS depends on it)")
+    p.add_argument("--road-class", default=ROAD_CLASS, help="ISO 8608 class A..H")
+    p.add_argument("--speed", type=float, default=SPEED_M_S, help="forward speed, m/s (paper: 0.58)")
+    p.add_argument("--seeds", default=",".join(map(str, D.seeds)), help="road seeds pooled by --road-method simulated")
+    p.add_argument("--fs", type=float, default=D.fs, help="sample rate, Hz (the RMS depends on it)")
     p.add_argument("--duration", type=float, default=None, help="seconds simulated (default 10 pulse, 30 road)")
+    p.add_argument("--no-internal", action="store_true",
+                   help="switch the model's internal sine sources off (on by default, as in every command)")
     p.add_argument("--method", choices=["bo", "random", "grid"], default="bo",
                    help="bo (GP + expected improvement), or a random / full-grid baseline on the same budget")
-    p.add_argument("--n-calls", type=int, default=30, help="objective evaluations (grid: largest grid within it)")
-    p.add_argument("--n-initial-points", type=int, default=8, help="Latin-hypercube points before the GP")
+    p.add_argument("--n-calls", type=int, default=D.n_calls, help="objective evaluations (grid: largest grid within it)")
+    p.add_argument("--max-n-calls", type=int, default=D.max_n_calls, help="refuse a larger --n-calls than this")
+    p.add_argument("--n-initial-points", type=int, default=D.n_initial_points,
+                   help="Latin-hypercube points before the GP (at most --n-calls)")
     p.add_argument("--points-per-dim", type=int, default=None, help="grid points per parameter (overrides --n-calls)")
-    p.add_argument("--acq-func", choices=["EI", "PI", "LCB", "gp_hedge"], default="EI")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n-parallel", type=int, default=1, help="evaluations at a time (process pool)")
+    p.add_argument("--acq-func", choices=["EI", "PI", "LCB", "gp_hedge"], default=D.acq_func)
+    p.add_argument("--seed", type=int, default=D.seed)
+    p.add_argument("--n-parallel", type=int, default=D.n_parallel, help="evaluations at a time (process pool)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter, e.g. k5=70000")
     p.add_argument("--out", help="write the run (history and all inputs) to this HDF5 store")
     p.add_argument("--name", help="name of the run in --out (default METHOD_EXCITATION_seedN)")
@@ -67,9 +76,10 @@ def cmd_optimize(args) -> int:
     from tqdm import tqdm
 
     from toolkit.excitation import PulseExcitation, RoadExcitation
-    from toolkit.model import load_model
+    from toolkit.model import PAPER_MODEL_PATH, load_model
     from toolkit.optimize import (
         ObjectiveSpec,
+        SearchSettings,
         grid_search,
         optimize,
         parse_param_spec,
@@ -78,17 +88,18 @@ def cmd_optimize(args) -> int:
         space_from_model,
     )
 
-    model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
+    model = load_model(args.model or PAPER_MODEL_PATH).with_params(parse_assignments(args.set, "--set"))
     space = [parse_param_spec(t) for t in args.param] if args.param else space_from_model(model)
-    spec = ObjectiveSpec.parse(args.weights)
-    if args.excitation == "road":
-        excitation = RoadExcitation(road_class=args.road_class, speed_m_s=args.speed)
-    else:
-        excitation = PulseExcitation()
+    excitation = (RoadExcitation(road_class=args.road_class, speed_m_s=args.speed) if args.excitation == "road"
+                  else PulseExcitation())
+    settings = SearchSettings(
+        weights=ObjectiveSpec.parse(args.weights).weights, excitation=excitation, road_method=args.road_method,
+        fs=args.fs, duration_s=args.duration, seeds=_seeds(args.seeds), internal_sources=not args.no_internal,
+        n_calls=args.n_calls, n_initial_points=args.n_initial_points, acq_func=args.acq_func, seed=args.seed,
+        n_parallel=args.n_parallel, points_per_dim=args.points_per_dim, max_n_calls=args.max_n_calls)
+    if args.method == "bo":
+        settings.check_bo_budget()
     previous, name = _resume_from(args) if args.resume else (None, args.name)
-    common = dict(spec=spec, excitation=excitation, road_method=args.road_method, fs=args.fs,
-                  duration_s=args.duration, seeds=_seeds(args.seeds), n_parallel=args.n_parallel,
-                  resume_from=previous)
     if args.method == "grid":
         total = args.points_per_dim ** len(space) if args.points_per_dim else None
     else:
@@ -102,15 +113,9 @@ def cmd_optimize(args) -> int:
         bar.set_postfix(best=f"{partial.best_objective:.4g}", refresh=False)
         bar.update(1)
 
-    common["callback"] = progress
+    search = {"bo": optimize, "random": random_search, "grid": grid_search}[args.method]
     try:
-        if args.method == "bo":
-            result = optimize(model, space, n_calls=args.n_calls, n_initial_points=args.n_initial_points,
-                              seed=args.seed, acq_func=args.acq_func, **common)
-        elif args.method == "random":
-            result = random_search(model, space, n_calls=args.n_calls, seed=args.seed, **common)
-        else:
-            result = grid_search(model, space, n_calls=args.n_calls, points_per_dim=args.points_per_dim, **common)
+        result = search(model, space, settings, callback=progress, resume_from=previous)
     except KeyboardInterrupt:
         bar.close()
         partial = latest["result"]
@@ -122,8 +127,11 @@ def cmd_optimize(args) -> int:
             print("harvib optimize: interrupted; nothing was saved (give --out to keep partial runs)", file=sys.stderr)
         return 130
     bar.close()
-    payload = result.to_dict()
-    text = _summary(result)
+    from toolkit.optimize import bound_diagnostics
+
+    diag = bound_diagnostics(result)
+    payload = {**result.to_dict(), "bound_diagnostics": diag.to_dict()}
+    text = _summary(result, diag)
     if args.out:
         saved = save_optimization(result, args.out, name, overwrite=args.overwrite or args.resume)
         payload["out"], payload["name"] = args.out, saved
@@ -132,7 +140,7 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def _summary(result) -> str:
+def _summary(result, diag) -> str:
     s = result.settings
     exc = s["excitation"]["kind"] + (f" ({s['road_method']} RMS)" if s["excitation"]["kind"] == "road" else "")
     lines = [f"{s['model_name']}: {result.method} search, {result.n_calls} calls, {exc} excitation at {s['fs']:g} Hz",
@@ -140,11 +148,18 @@ def _summary(result) -> str:
              f"baseline {result.baseline_objective:.5g} -> best {result.best_objective:.5g}"]
     rows = [[r.name, result.baseline_params[r.name], result.best[r.name], r.low, r.high, r.scale] for r in result.space]
     lines.append(format_table(rows, ["parameter", "baseline", "best", "low", "high", "scale"]))
+    sens = diag.sensitivity
+    dj = [c for c in sens.columns if c.startswith("ΔJ")][0]
+    lines.append(format_table([[r["parameter"], r["unit"], r["on bound"] or "-", r[dj], r["difference"]]
+                               for _, r in sens.iterrows()], ["parameter", "unit", "on bound", dj, "difference"]))
+    if diag.message:
+        lines.append(f"warning: {diag.message}")
     dofs = list(result.spec.weights) + [d for d in result.best_rms if d not in result.spec.weights]
-    rows = [[d, result.baseline_rms[d], result.best_rms[d],
+    unit = result.model.acceleration_unit if result.model is not None else (lambda d: "")
+    rows = [[d, unit(d), result.baseline_rms[d], result.best_rms[d],
              f"{100 * (result.best_rms[d] / result.baseline_rms[d] - 1):+.1f} %" if result.baseline_rms[d] else "-"]
             for d in dofs]
-    lines.append(format_table(rows, ["DOF", "RMS baseline", "RMS best", "change"]))
+    lines.append(format_table(rows, ["DOF", "unit", "RMS baseline", "RMS best", "change"]))
     if result.stopped_early:
         lines.append("stopped early")
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""``harvib optimize``: DESIGN.md JSON keys, exit code 2 on bad input, stored and resumed runs."""
+"""``harvib optimize``: docs/cli.md JSON keys, exit code 2 on bad input, stored and resumed runs."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""``harvib ingest`` and ``harvib list``: JSON keys of DESIGN.md, folders and globs, exit 2 with nothing written."""
+"""``harvib ingest`` and ``harvib list``: JSON keys of docs/cli.md, folders and globs, exit 2 with nothing written."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The campaign store: layout of DESIGN.md, bit-exact round trips, idempotence, names, lock, atomicity."""
+"""The campaign store: layout of docs/ingest_and_store.md, bit-exact round trips, idempotence, names, lock, atomicity."""
 
 from __future__ import annotations
 

@@ -30,7 +30,7 @@ def test_matrices_symmetric_and_rank_11():
 
 
 def test_connection_deflections_match_paper_equations():
-    """Gradients reproduce the sign-restored deflections of DESIGN.md."""
+    """Gradients reproduce the sign-restored deflections of docs/model_and_simulation.md."""
     m = load_model(PAPER_MODEL_PATH)
     idx = {d: i for i, d in enumerate(m.dofs)}
     conn = {c.name: m.connection_gradient(c) for c in m.connections}

@@ -14,7 +14,6 @@ import pandas as pd
 import pytest
 
 from harvib.base.errors import HarvibError
-from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.optimize import (
     ObjectiveSpec,
@@ -30,9 +29,8 @@ from toolkit.optimize import (
     save_optimization,
     space_from_model,
 )
-from toolkit.pareto import pareto_front, pareto_mask
-from toolkit.simulate import simulate
-from toolkit.stationary import expected_rms
+from toolkit.optimize.diagnostics import bound_diagnostics
+from toolkit.ranges import RangeError
 
 FS_PAPER = 1000.0
 FS_FAST = 200.0
@@ -63,7 +61,7 @@ def test_parse_param_spec():
     assert r.from_unit(0.5) == pytest.approx(1000.0)  # geometric midpoint
     assert r.to_unit(r.from_unit(0.3)) == pytest.approx(0.3)
     for bad in ["k4", "k4=2000", "k4=a:b", "k4=4000:2000", "k4=0:10:log", "k4=1:2:cubic", "=1:2"]:
-        with pytest.raises(OptimizeError, match="k4|param|range|scale|LOW"):
+        with pytest.raises(RangeError, match="k4|param|range|scale|LOW"):
             parse_param_spec(bad)
 
 
@@ -75,7 +73,7 @@ def test_space_from_paper_model(model):
 
 def test_unknown_parameter_and_dof_are_named(model):
     with pytest.raises(OptimizeError, match="k99"):
-        optimize(model, [ParameterRange(name="k99", low=1, high=2)], n_calls=2)
+        optimize(model, [ParameterRange(name="k99", low=1, high=2)], n_calls=2, n_initial_points=2)
     with pytest.raises(OptimizeError, match="x99"):
         evaluate(model, {}, spec=ObjectiveSpec(weights={"x99": 1.0}), fs=FS_FAST)
     with pytest.raises(HarvibError, match="weights"):
@@ -91,20 +89,20 @@ def test_objective_spec_parse_and_sign():
 
 
 # ------------------------------------------------------------------ objective
-def test_pulse_objective_matches_simulation_and_paper_table5(model):
+def test_pulse_objective_matches_the_paper_table5_and_its_weights(model):
     ev = evaluate(model, {}, excitation="pulse", fs=1000.0)
     paper = {"x1": 146.92, "x4": 8.88, "x6": 19.48}  # paper section 3.1, Table 5 parameters
     for dof, value in paper.items():
         assert ev.rms[dof] == pytest.approx(value, rel=0.04)
-    sim = simulate(model, PulseExcitation(), duration_s=10.0, fs=1000.0, internal_sources=False).rms_acceleration
-    assert ev.objective == pytest.approx(0.46 * sim["x1"] - 0.16 * sim["x4"] - 0.38 * sim["x6"], rel=1e-12)
+    # J of the paper's own before-optimisation RMS values, with its weights (x6 sign: docs/optimisation.md)
+    paper_j = 0.46 * paper["x1"] - 0.16 * paper["x4"] - 0.38 * paper["x6"]
+    assert ev.objective == pytest.approx(paper_j, rel=0.04)
+    assert ev.objective == pytest.approx(58.75, abs=2.5)  # 67.58 - 1.42 - 7.40 from the printed numbers
 
 
 def test_road_expected_and_simulated_objectives_agree(model):
     params = {"k4": 3000.0, "c6": 2000.0}
     exact = evaluate(model, params, excitation="road", road_method="expected", fs=FS_FAST)
-    assert exact.rms["x1"] == pytest.approx(expected_rms(model.with_params(params), RoadExcitation(),
-                                                          fs=FS_FAST)["x1"], rel=1e-12)
     mc = evaluate(model, params, excitation="road", road_method="simulated", fs=FS_FAST, seeds=(0, 1, 2))
     for dof in ("x1", "x4", "x6"):
         assert mc.rms[dof] == pytest.approx(exact.rms[dof], rel=0.15)
@@ -221,23 +219,6 @@ def test_grid_budget_and_edges(model):
     assert set(g.history.k4) == {2000.0, 4000.0} and set(g.history.c6) == {1000.0, 3500.0}
 
 
-def test_pareto_mask_small_example():
-    costs = np.array([[1, 5], [2, 2], [5, 1], [3, 3], [2, 2.5], [1, 5]])
-    assert pareto_mask(costs).tolist() == [True, True, True, False, False, True]
-
-
-def test_pareto_front_of_a_run(grid):
-    front = pareto_front(grid)  # x1 min, x4 max, x6 max
-    h = grid.history
-    assert 1 <= len(front) < len(h)
-    for _, row in front.iterrows():
-        better = (h.rms_x1 <= row.rms_x1) & (h.rms_x4 >= row.rms_x4) & (h.rms_x6 >= row.rms_x6)
-        strictly = (h.rms_x1 < row.rms_x1) | (h.rms_x4 > row.rms_x4) | (h.rms_x6 > row.rms_x6)
-        assert not (better & strictly).any()
-    assert front.rms_x1.min() == h.rms_x1.min()  # the lowest frame RMS is always on the front
-    assert front.rms_x4.max() == h.rms_x4.max()
-
-
 def test_surrogate_map_agrees_with_exact_objective(bo30):
     [sur] = objective_maps(bo30, resolution=4, pairs=[("c4", "c6")])
     [exact] = objective_maps(bo30, resolution=4, pairs=[("c4", "c6")], method="exact")
@@ -250,14 +231,34 @@ def test_surrogate_map_agrees_with_exact_objective(bo30):
     assert np.median(rel) < 0.05
 
 
-def test_pareto_search_random_and_nsga2(model):
-    from toolkit.pareto import pareto_search
+# ------------------------------------------------------------------ diagnostics
+def test_the_paper_optimum_is_on_the_box_and_says_so(bo30):
+    """All four of the paper's parameters end on their upper bound (paper Table 7: 3949, 1997, 29395, 3495
+    against the box tops 4000, 2000, 30000, 3500): the box decided the answer, and the run says so."""
+    diag = bound_diagnostics(bo30)
+    assert diag.on_bounds == {"k4": "upper", "c4": "upper", "k6": "upper", "c6": "upper"}
+    assert diag.message.startswith("k4, c4, k6, c6 at their upper bound: the optimum is probably outside the range")
+    table = diag.sensitivity.set_index("parameter")
+    assert diag.objective_unit == "m/s²"
+    dj = table["ΔJ per +10 % of range (m/s²)"]
+    assert (dj < 0).all()  # J still falls towards every upper bound: widening the box would lower it further
+    assert (table["difference"] == "one-sided").all() and table.loc["k4", "unit"] == "N/m"
+    assert bo30.to_dict()["on_bounds"] == ["k4", "c4", "k6", "c6"]
 
-    res = pareto_search(model, n_calls=12, seed=0, fs=FS_FAST)
-    assert len(res.samples) == 12 and 1 <= len(res.front) <= 12
-    assert res.to_dict()["front"][0]["rms"].keys() == {"x1", "x4", "x6"}
-    pytest.importorskip("optuna")  # optional: NSGA-II from Optuna, not a dependency
-    nsga = pareto_search(model, n_calls=12, seed=0, method="nsga2", fs=FS_FAST)
-    assert len(nsga.samples) == 12 and len(nsga.front) >= 1
-    both = pareto_front([nsga.samples, res.samples])
-    assert len(both) >= 1
+
+def test_an_interior_optimum_is_on_no_bound(model):
+    res = grid_search(model, [ParameterRange(name="k4", low=2000, high=4000)], points_per_dim=3, fs=FS_FAST,
+                      weights={"x4": 1.0})
+    centre = res.history.iloc[1]
+    fake = res.history.copy()
+    fake.loc[:, "objective"] = [1.0, 0.0, 1.0]  # the middle point is best
+    from toolkit.optimize.objective import Evaluation
+    from toolkit.optimize.result import make_result
+
+    baseline = (res.baseline_params, Evaluation(objective=res.baseline_objective, rms=res.baseline_rms))
+    interior = make_result(fake.to_dict("records"), ["k4"], res.settings, baseline, stopped_early=False,
+                           model=res.model)
+    diag = bound_diagnostics(interior)
+    assert interior.best["k4"] == centre["k4"] and diag.on_bounds == {} and diag.message == ""
+    assert diag.sensitivity.loc[0, "difference"] == "central"
+

@@ -49,7 +49,7 @@ def test_road_psd_matches_iso8608(method):
 
 
 def test_noise_power_half_not_one():
-    """Stationary variance of the exact OU road is b^2/(4a): two-sided noise density 1/2 (DESIGN.md)."""
+    """Stationary variance of the exact OU road is b^2/(4a): two-sided noise density 1/2 (docs/model_and_simulation.md)."""
     v, fs, G0 = 0.58, 100.0, road.road_coefficient("D")
     phi, sigma = road.filtered_white_noise_coefficients(v, G0, fs)
     a = 2 * np.pi * road.N_MIN_PER_M * v

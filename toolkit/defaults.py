@@ -1,0 +1,14 @@
+"""The defaults every command and API shares, in one place (stdlib only: the CLI reads them at start-up).
+
+- ``INTERNAL_SOURCES``: the model file's internal sine sources (F5-F8) are on unless switched off,
+  in simulations, the exact RMS, the road-class estimate and the optimiser alike. The paper's
+  simulation is multi-source; docs/paper_reproduction.md says how little they add at the frame.
+- ``FS_HZ``: records are sampled at 1 kHz (the DH5902N rate of the paper's measurements); the frame's
+  RMS depends on it through c·q'.
+- ``ROAD_CLASS`` and ``SPEED_M_S``: the paper's class-D field at 2.1 km/h.
+"""
+
+INTERNAL_SOURCES = True
+FS_HZ = 1000.0
+ROAD_CLASS = "D"
+SPEED_M_S = 0.58
