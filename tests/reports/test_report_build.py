@@ -74,7 +74,7 @@ def test_page_count_sections_and_every_figure(campaign):
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
     # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation.
-    assert s.pages == 7
+    assert s.pages == 8
     assert len(s.figures) == len(FIGURE_TITLES) == 8
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
@@ -141,8 +141,11 @@ def test_optimisation_numbers(campaign):
     assert set(o["rms"]) == {"x1", "x4", "x6"}
     for d in ("x1", "x4", "x6"):
         assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
-    text = _pages_text(campaign["out"])[-1].replace("\n", " ")
+    text = " ".join(_pages_text(campaign["out"])[-2:]).replace("\n", " ")
     assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
+    # the optimum's place in the box is stated with the run (the six-call fixture need not end on a bound)
+    assert o["on_bounds"] == list(opt.on_bounds())
+    assert "Sensitivity of J at the best point" in text
 
 
 def _figure_forms(reader) -> list[tuple[int, object]]:
