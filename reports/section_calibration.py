@@ -97,10 +97,13 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
     rows = []
     for name, b in cal["before"].items():
         a = cal["after"].get(name, {})
-        rows.append([name, _f(b["gq_n0_m3"] * 1e6), _f(b["rms_measured_m_s2"]), _f(b["rms_error_pct"]),
-                     _f(a.get("rms_error_pct")), _f(b["deviance_per_bin"]), _f(a.get("deviance_per_bin"))])
-    doc.add(KeepTogether([doc.table_heading("Before and after: band RMS error of the model and Whittle deviance "
-                                            "per bin (about 1 when the model explains the spectrum)", st),
+        rows.append([name, _f(b["gq_n0_m3"] * 1e6), _f(b["rms_measured_m_s2"]),
+                     f"{_f(b['rms_error_pct'])} {b.get('verdict', '')}",
+                     f"{_f(a.get('rms_error_pct'))} {a.get('verdict', '')}", _f(b["deviance_per_bin"]),
+                     _f(a.get("deviance_per_bin"))])
+    doc.add(KeepTogether([doc.table_heading("Before and after: band RMS error of the model with its verdict (pass "
+                                            "when |error| <= 5 %) and Whittle deviance per bin (about 1 when the "
+                                            "model explains the spectrum)", st),
                           table(["recording", "G_q(n0) (1e-6 m³)", "RMS measured (m/s²)", "RMS error before (%)",
                                  "after (%)", "deviance/bin before", "after"], rows, st)]))
     names = cal["correlation"]["names"]

@@ -35,9 +35,11 @@ import scipy.optimize
 import scipy.stats
 
 from harvib.base.errors import HarvibError
+from toolkit import ranges as ranges_mod
 from toolkit import response, whittle
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
+from toolkit.ranges import ParameterRange
 from toolkit.whittle import MeasuredSpectrum
 
 CHI2_95 = float(scipy.stats.chi2.ppf(0.95, 1))
@@ -50,43 +52,14 @@ class CalibrationError(HarvibError):
     """Bad calibration input; the message names the parameter, recording or API argument."""
 
 
-@dataclass(frozen=True, kw_only=True)
-class ParameterRange:
-    """A model parameter to fit within [low, high]; ``log`` maps the range log-uniformly."""
-
-    name: str
-    low: float
-    high: float
-    log: bool = False
-
-    def to_value(self, u):
-        u = np.asarray(u, float)
-        if self.log:
-            return self.low * (self.high / self.low) ** u
-        return self.low + u * (self.high - self.low)
-
-    def to_unit(self, value):
-        value = np.asarray(value, float)
-        if self.log:
-            return np.log(value / self.low) / np.log(self.high / self.low)
-        return (value - self.low) / (self.high - self.low)
-
-
-def parse_range(text: str, option: str = "param") -> ParameterRange:
-    """``NAME=LOW:HIGH[:log]`` -> ParameterRange (numbers checked by :func:`check_ranges`)."""
-    name, sep, rest = str(text).partition("=")
-    parts = rest.split(":")
-    try:
-        if not sep or not name.strip() or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] not in ("log", "lin")):
-            raise ValueError
-        return ParameterRange(name=name.strip(), low=float(parts[0]), high=float(parts[1]),
-                              log=len(parts) == 3 and parts[2] == "log")
-    except ValueError:
-        raise CalibrationError(f"{option} {text!r}: expected NAME=LOW:HIGH[:log], e.g. k4=1000:8000:log") from None
+def parse_range(text: str) -> ParameterRange:
+    """``NAME=LOW:HIGH[:log]`` -> ``toolkit.ranges.ParameterRange`` (validated there: finite, 0 <= low < high)."""
+    return ranges_mod.parse_range(str(text))
 
 
 def check_ranges(model: Model, ranges: Sequence[ParameterRange]) -> None:
-    """Unknown or unused parameters, non-physical or empty ranges are errors naming the parameter."""
+    """Unknown, repeated or unused parameters are errors naming the parameter (the numbers of a range
+    are checked when it is built, ``toolkit.ranges``: finite, 0 <= low < high, low > 0 on a log scale)."""
     if not ranges:
         raise CalibrationError("ranges: expected at least one parameter to calibrate")
     used = {v for c in model.connections for v in (c.stiffness, c.damping) if isinstance(v, str)}
@@ -100,11 +73,6 @@ def check_ranges(model: Model, ranges: Sequence[ParameterRange]) -> None:
         seen.add(r.name)
         if r.name not in used:
             raise CalibrationError(f"parameter {r.name!r}: no connection of {model.source_path} uses it")
-        if not (math.isfinite(r.low) and math.isfinite(r.high)) or r.low < 0 or (r.log and r.low <= 0):
-            raise CalibrationError(f"parameter {r.name!r}: range {r.low:g}:{r.high:g} is outside physical limits "
-                                   f"(a stiffness or damping is >= 0{', and > 0 on a log scale' if r.log else ''})")
-        if not r.low < r.high:
-            raise CalibrationError(f"parameter {r.name!r}: range {r.low:g}:{r.high:g}: expected low < high")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,7 +99,8 @@ class Estimate:
 
 @dataclass(frozen=True, kw_only=True)
 class RunFit:
-    """A recording against the model: band RMS, per-band power ratios and the deviance per bin."""
+    """A recording against the model: band RMS (model with its fitted road roughness), per-band power
+    ratios, the Whittle deviance per bin and the verdict of the RMS rule."""
 
     name: str
     gq_n0_m3: float
@@ -141,9 +110,15 @@ class RunFit:
     band_ratios: dict[str, float]
     deviance_per_bin: float
     model_psd: np.ndarray
+    tolerance_percent: float = 5.0
+
+    @property
+    def verdict(self) -> str:
+        """``pass`` when |RMS error| <= tolerance (the report's validation rule, ``toolkit.compare``), else ``fail``."""
+        return "pass" if abs(self.rms_error_pct) <= self.tolerance_percent else "fail"
 
     def to_json(self) -> dict:
-        return {"gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
+        return {"verdict": self.verdict, "tolerance_percent": self.tolerance_percent, "gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
                 "rms_model_m_s2": self.rms_model_m_s2, "rms_error_pct": self.rms_error_pct,
                 "band_power_ratio_model_over_measured": self.band_ratios, "deviance_per_bin": self.deviance_per_bin}
 
@@ -218,7 +193,7 @@ class _Problem:
         return out
 
     def model_at(self, u) -> Model:
-        return self.model.with_params({r.name: float(r.to_value(ui)) for r, ui in zip(self.ranges, u, strict=True)})
+        return self.model.with_params({r.name: float(r.from_unit(ui)) for r, ui in zip(self.ranges, u, strict=True)})
 
     def gains(self, unit: list[np.ndarray]) -> list[float]:
         if self.road == "shared":
@@ -370,9 +345,9 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         if not pd_ok and not reason:
             reason = "Fisher information not positive definite"
         estimates.append(Estimate(
-            name=rg.name, value=float(rg.to_value(u_hat[i])),
-            ci95=(float(rg.to_value(lo_u)), float(rg.to_value(hi_u))), identifiable=not reason,
-            initial=float(model.parameters[rg.name].value), low=rg.low, high=rg.high, log=rg.log,
+            name=rg.name, value=float(rg.from_unit(u_hat[i])),
+            ci95=(float(rg.from_unit(lo_u)), float(rg.from_unit(hi_u))), identifiable=not reason,
+            initial=float(model.parameters[rg.name].value), low=rg.low, high=rg.high, log=rg.scale == "log",
             interval_method=method, std_unit=float(sd[i]), reason=reason))
     # A parameter the data cannot pin keeps its value: a point of a flat likelihood is not an update.
     updated = model.with_params({e.name: e.value for e in estimates if e.identifiable})

@@ -28,7 +28,7 @@ def parse_ranges(text: str) -> list:
     items = [p.strip() for line in text.splitlines() for p in line.split(",") if p.strip()]
     if not items:
         raise CalibrationError("parameters: expected at least one NAME=LOW:HIGH[:log], e.g. k4=1000:8000:log")
-    return [parse_range(p, option="parameter") for p in items]
+    return [parse_range(p) for p in items]
 
 
 def _run_form(store: str) -> None:
@@ -100,8 +100,9 @@ def _show(res: dict) -> None:
     st.caption("Correlation of the estimates")
     st.dataframe(pd.DataFrame(c["matrix"], index=c["names"], columns=c["names"]).round(3))
     fits = pd.DataFrame({n: {"G_q(n0) (1e-6 m³)": 1e6 * b["gq_n0_m3"], "RMS measured (m/s²)": b["rms_measured_m_s2"],
-                             "RMS error before (%)": b["rms_error_pct"],
+                             "RMS error before (%)": b["rms_error_pct"], "verdict before": b.get("verdict", ""),
                              "RMS error after (%)": res["after"][n]["rms_error_pct"],
+                             "verdict after": res["after"][n].get("verdict", ""),
                              "deviance/bin before": b["deviance_per_bin"],
                              "deviance/bin after": res["after"][n]["deviance_per_bin"]}
                          for n, b in res["before"].items()}).T

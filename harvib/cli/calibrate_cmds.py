@@ -63,7 +63,7 @@ def cmd_calibrate(args) -> int:
         raise HarvibError(f"--out {args.out}: exists; give --overwrite or another name")
     if args.point is not None:
         parse_point(args.point)
-    ranges = [calibrate.parse_range(t, option="--param") for t in args.param]
+    ranges = [calibrate.parse_range(t) for t in args.param]
     calibrate.check_ranges(model, ranges)
     band = _band(args.band)
     try:
@@ -86,12 +86,13 @@ def cmd_calibrate(args) -> int:
         payload["saved"] = save_result(result, save, updated_model=payload.get("updated_model"))
     rows = [[e.name, e.initial, e.value, e.ci95[0], e.ci95[1], "yes" if e.identifiable else f"no ({e.reason})"]
             for e in result.estimates]
-    fits = [[b.name, b.gq_n0_m3 * 1e6, b.rms_error_pct, a.gq_n0_m3 * 1e6, a.rms_error_pct, b.deviance_per_bin,
-             a.deviance_per_bin] for b, a in zip(result.before, result.after, strict=True)]
+    fits = [[b.name, b.gq_n0_m3 * 1e6, f"{b.rms_error_pct:.3g} {b.verdict}", a.gq_n0_m3 * 1e6,
+             f"{a.rms_error_pct:.3g} {a.verdict}", b.deviance_per_bin, a.deviance_per_bin]
+            for b, a in zip(result.before, result.after, strict=True)]
     human = "\n".join([
         format_table(rows, ["parameter", "before", "after", "ci95 low", "ci95 high", "identifiable"]), "",
-        format_table(fits, ["recording", "Gq before (1e-6 m^3)", "RMS err before %", "Gq after (1e-6 m^3)",
-                            "RMS err after %", "deviance/bin before", "after"]),
+        format_table(fits, ["recording", "Gq before (1e-6 m^3)", "RMS err before % (verdict)",
+                            "Gq after (1e-6 m^3)", "RMS err after % (verdict)", "deviance/bin before", "after"]),
         f"\nobjective: -log L {result.objective['neg_log_likelihood']:.6g} over {result.objective['n_bins']} bins, "
         f"{result.objective['evaluations']} evaluations, {result.objective['elapsed_s']:.1f} s",
     ] + ([f"updated model written to {payload['updated_model']}"] if args.out else [])

@@ -43,7 +43,7 @@ def run(capsys, args):
 
 @pytest.mark.parametrize("extra, message", [
     (["--param", "k99=1:2"], "unknown in"),
-    (["--param", "k4=-1:2"], "outside physical limits"),
+    (["--param", "k4=-1:2"], "cannot be negative"),
     (["--param", "k4=1000"], "NAME=LOW:HIGH"),
     (["--param", "k4=1000:8000", "--band", "0.5:25", "--recording", "r1"], "below twice --band"),
     (["--param", "k4=1000:8000", "--no-point"], "no point known"),

@@ -43,4 +43,4 @@ def test_bad_range_is_an_error_message(sample_store):
     at.text_area(key="cal_ranges").input("k4=-1:2")
     at.button(key="cal_run").click().run()
     assert not at.exception
-    assert any("physical" in e.value for e in at.error)
+    assert any("cannot be negative" in e.value for e in at.error)

@@ -42,6 +42,9 @@ def test_synthetic_truth_wheel_pair_recovered_and_disc_not_identifiable(syntheti
     assert obj["deviance_per_bin_after"] < 1.2 < 1.5 < obj["deviance_per_bin_before"]
     assert all(abs(a.rms_error_pct) < abs(b.rms_error_pct) for a, b in
                zip(synthetic_result.after, synthetic_result.before, strict=True))
+    # the paper's wheel pair misses the true model's band RMS by > 5 % (fail); the calibrated one passes
+    assert [b.verdict for b in synthetic_result.before] == ["fail"] * 3
+    assert [a.verdict for a in synthetic_result.after] == ["pass"] * 3
     c = synthetic_result.correlation
     np.testing.assert_allclose(np.diag(c), 1.0)
     np.testing.assert_allclose(c, c.T)
@@ -116,10 +119,14 @@ def test_bad_input_names_what_is_wrong():
     model = load_model(PAPER_MODEL_PATH)
     with pytest.raises(HarvibError, match="unknown in"):
         calibrate.check_ranges(model, [calibrate.ParameterRange(name="k99", low=1, high=2)])
-    with pytest.raises(HarvibError, match="physical"):
-        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=-5, high=2)])
+    with pytest.raises(HarvibError, match="cannot be negative"):
+        calibrate.parse_range("k4=-5:2")
     with pytest.raises(HarvibError, match="low < high"):
-        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=5, high=2)])
+        calibrate.parse_range("k4=5:2")
+    with pytest.raises(HarvibError, match="given twice"):
+        calibrate.check_ranges(model, [calibrate.parse_range("k4=1:2"), calibrate.parse_range("k4=1:3")])
+    with pytest.raises(HarvibError, match="no connection"):
+        calibrate.check_ranges(load_model_text(shared_wheel_paper_model()), [calibrate.parse_range("ka2=1:3")])
     with pytest.raises(HarvibError, match="NAME=LOW:HIGH"):
         calibrate.parse_range("k4=1000")
     with pytest.raises(HarvibError, match="below twice"):
