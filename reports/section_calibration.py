@@ -20,6 +20,7 @@ from reports.pdf import ReportDocument, ReportError, markup, spacer, table
 
 TITLE = "Model calibration: fitted parameters, intervals, spectra before and after"
 REQUIRED = ("parameters", "road_gq", "correlation", "before", "after", "objective", "curves")
+PANELS_PER_FIGURE = 3
 BEFORE_STYLE = {"color": "0.35", "linestyle": ":", "linewidth": 0.9}
 
 
@@ -112,7 +113,10 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
     doc.add(KeepTogether([doc.table_heading("Correlation of the estimates (Fisher information)", st),
                           table([""] + names, rows, st)]))
     doc.add(spacer(3))
-    doc.add_figure("calibration_psd", calibration_figure(cal["curves"]),
-                   "Measured Welch PSD (solid) with its 95 % chi-square band (grey), the model's expected Welch "
-                   "estimate before (dotted) and after calibration (dashed), each with its fitted road roughness.",
-                   st)
+    names = list(cal["curves"])
+    for k in range(0, len(names), PANELS_PER_FIGURE):  # three recordings per figure fit a page
+        part = {n: cal["curves"][n] for n in names[k:k + PANELS_PER_FIGURE]}
+        doc.add_figure(f"calibration_psd_{k // PANELS_PER_FIGURE}", calibration_figure(part),
+                       "Measured Welch PSD (solid) with its 95 % chi-square band (grey), the model's expected Welch "
+                       "estimate before (dotted) and after calibration (dashed), each with its fitted road roughness.",
+                       st)

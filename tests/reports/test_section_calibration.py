@@ -1,0 +1,50 @@
+"""The report's calibration section from a real calibration's JSON: tables carry its numbers, a bad
+file is a ReportError naming the key."""
+
+import json
+
+import pytest
+from pypdf import PdfReader
+from report_fixtures import SAMPLE_RUN
+
+from ingest import Store, read_file
+from reports import build_report
+from reports.pdf import ReportError
+from toolkit import calibrate
+from toolkit.calibrate_inputs import spectra_from_store
+from toolkit.model import PAPER_MODEL_PATH, load_model
+from toolkit.model_update import save_result
+
+
+@pytest.fixture(scope="module")
+def cal(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cal_report")
+    store = d / "store.h5"
+    Store(store).write_recording(read_file(SAMPLE_RUN), "run01")
+    model = load_model(PAPER_MODEL_PATH)
+    spectra = spectra_from_store(store, ["run01"], model, point="frame:3.5:0", speed_m_s=0.58, band=(0.5, 20.0))
+    result = calibrate.calibrate(model, spectra, [calibrate.parse_range("ka1=300000:2000000:log")], maxiter=10)
+    path = save_result(result, d / "cal.json")
+    return {"store": store, "json": path, "result": result, "folder": d}
+
+
+def test_section_prints_the_estimate_and_its_interval(cal):
+    out = cal["folder"] / "report.pdf"
+    summary = build_report(cal["store"], "run01", out_path=out, calibration_path=cal["json"])
+    assert any("Model calibration" in s for s in summary.sections)
+    text = "\n".join(p.extract_text() for p in PdfReader(out).pages)
+    est = cal["result"].estimates[0]
+    assert f"{est.value:.4g}" in text and f"{est.ci95[0]:.4g} to {est.ci95[1]:.4g}" in text
+    verdict = cal["result"].after[0].verdict
+    assert f"{cal['result'].after[0].rms_error_pct:.4g} {verdict}" in text
+    assert any("expected Welch" in c for c in summary.figures)
+
+
+def test_bad_calibration_file_names_the_key(cal, tmp_path):
+    data = json.loads(open(cal["json"]).read())
+    del data["curves"]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    with pytest.raises(ReportError, match="'curves' missing"):
+        build_report(cal["store"], "run01", out_path=tmp_path / "r.pdf", calibration_path=bad)
+    assert not (tmp_path / "r.pdf").exists()
