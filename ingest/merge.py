@@ -222,7 +222,8 @@ class SourceIndex:
         """The index of what ``store`` (an ``ingest.Store``) holds now."""
         index = cls()
         for info in store.list_recordings():
-            index.add(info.name, info.source, info.sha256)
+            if not info.problem:  # a damaged recording's sources are unknown
+                index.add(info.name, info.source, info.sha256)
         return index
 
     def add(self, name: str, source_path: str, sha256: str) -> None:

@@ -2,13 +2,19 @@
 
 Every change is copy-on-write: the store is copied to a hidden temporary file next to it, the
 change is written and flushed there, and ``os.replace`` swaps it in. A crash, Ctrl-C or kill -9
-at any moment leaves either the old or the new store, never a half-written one. A lock file
-(``<store>.lock``) keeps a second writer out with a clear message.
+at any moment leaves either the old or the new store, never a half-written one. An OS lock on
+``<store>.lock`` (``ingest.lock``) keeps a second writer out with a clear message; it dies with its
+process and its file is removed when the writer ends. A temporary copy left by a killed writer is
+removed by the next writer, which says so (``Store.notes``). An OS error while writing (full disk,
+read-only folder or store) becomes a ``StoreWriteError`` naming the store; the old store is kept.
+Reads are validated by ``ingest.store_check``: a damaged recording gives a message naming the store,
+the recording and the field, and data stored outside the file is refused unless ``allow_external``.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import glob
 import json
 import os
@@ -21,16 +27,24 @@ from datetime import datetime
 
 import h5py
 import numpy as np
-from filelock import FileLock, Timeout
-
 import harvib
 from harvib.base.errors import HarvibError
+from ingest import lock as lock_module
+from ingest import store_check
 from ingest.recording import Channel, Recording
 
 LAYOUT_VERSION = 1
 RUN_KINDS = {"simulations": "simulations", "simulation": "simulations", "optimizations": "optimizations",
              "optimization": "optimizations"}
 _STR = h5py.string_dtype("utf-8")
+ENV_ALLOW_EXTERNAL = "HARVIB_ALLOW_EXTERNAL"  # "1": read data stored outside the file (``--allow-external``)
+_WRITE_ERRNOS = {errno.ENOSPC: "the file system is full", errno.EDQUOT: "the disk quota is exceeded",
+                 errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
+                 errno.EPERM: "operation not permitted", errno.EFBIG: "the file is too large for this file system"}
+
+
+class StoreWriteError(HarvibError):
+    """The OS refused a write to the store (full disk, read-only folder, permissions); the store is unchanged."""
 
 
 @dataclass(frozen=True)
@@ -55,11 +69,12 @@ class RecordingInfo:
     sha256: str
     source_format: str
     position: str = ""
+    problem: str = ""  # non-empty: the recording is damaged (what ``read_recording`` would refuse)
 
     def to_json(self) -> dict:
         return {"name": self.name, "fs": self.fs, "n": self.n, "start": self.start, "channels": self.channels,
                 "source": self.source, "sha256": self.sha256, "source_format": self.source_format,
-                "position": self.position}
+                "position": self.position, "problem": self.problem}
 
 
 def _clean_name(name: str) -> str:
@@ -89,12 +104,19 @@ def _attr(value):
 
 
 class Store:
-    """A campaign HDF5 store at ``path`` (created empty when missing and ``create``)."""
+    """A campaign HDF5 store at ``path`` (created empty when missing and ``create``).
 
-    def __init__(self, path, *, create: bool = True, lock_timeout_s: float = 1.0):
+    ``notes`` collects what the store cleaned up on the way (a stale temporary copy or lock of a killed
+    writer), for the caller to show. ``allow_external`` (default: ``HARVIB_ALLOW_EXTERNAL=1``) lets reads
+    follow external links and external or virtual storage, which a crafted store could point anywhere.
+    """
+
+    def __init__(self, path, *, create: bool = True, lock_timeout_s: float = 1.0, allow_external: bool | None = None):
         self.path = os.path.abspath(os.fspath(path))
         self.lock_path = self.path + ".lock"
         self.lock_timeout_s = lock_timeout_s
+        self.allow_external = (os.environ.get(ENV_ALLOW_EXTERNAL) == "1") if allow_external is None else allow_external
+        self.notes: list[str] = []
         if not os.path.exists(self.path):
             if not create:
                 raise HarvibError(f"{self.path}: no such store (create it with harvib ingest ... --store)")
@@ -107,22 +129,30 @@ class Store:
     def _check_readable(self) -> None:
         try:
             with h5py.File(self.path, "r") as f:
-                if "recordings" not in f:
-                    raise HarvibError(f"{self.path}: an HDF5 file but not a harvib store (no /recordings group)")
+                store_check.check_top(f, self.path, allow_external=self.allow_external)
         except OSError as exc:
             raise HarvibError(f"{self.path}: not a readable HDF5 store ({exc})") from None
 
+    def _write_error(self, exc: OSError, doing: str) -> StoreWriteError:
+        reason = _WRITE_ERRNOS.get(exc.errno) or (exc.strerror or str(exc))
+        if exc.errno is None and "No space left" in str(exc):
+            reason = _WRITE_ERRNOS[errno.ENOSPC]
+        where = os.path.dirname(self.path) or "."
+        return StoreWriteError(f"{self.path}: cannot write the store ({doing} in {where}: {reason}); "
+                               "the store is unchanged")
+
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:
-        lock = FileLock(self.lock_path, timeout=self.lock_timeout_s)
+        if os.path.exists(self.path) and not os.stat(self.path).st_mode & 0o222:
+            raise StoreWriteError(f"{self.path}: the store is read-only (mode {os.stat(self.path).st_mode & 0o777:04o});"
+                                  " make it writable (chmod u+w) to change it; the store is unchanged")
+        lock = lock_module.WriterLock(self.lock_path, timeout_s=self.lock_timeout_s, what=self.path)
         try:
             lock.acquire()
-        except Timeout:
-            raise HarvibError(
-                f"{self.path}: another process is writing this store (lock {self.lock_path} is held); "
-                "wait for it to finish and try again"
-            ) from None
+        except OSError as exc:
+            raise self._write_error(exc, "taking the lock file") from None
         try:
+            self.notes += lock.notes
             self._remove_stale_temps()
             yield
         finally:
@@ -132,11 +162,27 @@ class Store:
         d, base = os.path.split(self.path)
         return os.path.join(d, f".{base}.tmp-*")
 
+    def stale_temporaries(self) -> list[str]:
+        """Temporary copies left by a writer that died (none while a live writer holds the lock)."""
+        if lock_module.is_held(self.lock_path):
+            return []
+        out = []
+        for path in sorted(glob.glob(self._temp_pattern())):
+            with contextlib.suppress(OSError):
+                out.append(f"{path}: a temporary copy ({os.path.getsize(path) / 1e6:.3g} MB) left by a writer "
+                           "that was killed; the next write to the store removes it")
+        return out
+
     def _remove_stale_temps(self) -> None:
         """Temporary files of a writer that died (we hold the lock, so nobody else owns them)."""
         for stale in glob.glob(self._temp_pattern()):
-            with contextlib.suppress(OSError):
+            try:
+                size = os.path.getsize(stale)
                 os.remove(stale)
+            except OSError:
+                continue
+            self.notes.append(f"{self.path}: removed {os.path.basename(stale)} ({size / 1e6:.3g} MB), a temporary "
+                              "copy left by a writer that was killed")
 
     def _create_empty(self) -> None:
         with self._transaction(copy=False) as f:
@@ -147,22 +193,36 @@ class Store:
 
     @contextlib.contextmanager
     def _transaction(self, copy: bool = True) -> Iterator[h5py.File]:
-        """Open a private copy for writing; on success fsync and swap it in, on any failure drop it."""
+        """Open a private copy for writing; on success fsync and swap it in, on any failure drop it.
+
+        An OS error on the way (full disk, read-only folder) becomes a ``StoreWriteError``. The copy is
+        opened without a chunk cache, so a failed chunk write raises at once, while the file can still be
+        closed cleanly, instead of failing later inside HDF5's cleanup (which crashed the process)."""
         d, base = os.path.split(self.path)
-        tmp = os.path.join(d, f".{base}.tmp-{secrets.token_hex(8)}")
-        # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
-        # threaded); an existing store's own permissions are kept
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        tmp = os.path.join(d, f".{base}.tmp-{os.getpid()}-{secrets.token_hex(6)}")
+        step = "creating a temporary copy"
         try:
-            with contextlib.suppress(FileNotFoundError):
-                os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
+            # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
+            # threaded); an existing store's own permissions are applied before the swap
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666))
             if copy:
+                step = "copying the store"
                 shutil.copyfile(self.path, tmp)
-            with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
-                yield f
-                f.flush()
+            step = "writing the temporary copy"
+            with h5py.File(tmp, "r+" if copy else "w", track_order=True, rdcc_nbytes=0) as f:
+                try:
+                    yield f
+                    f.flush()
+                except OSError as exc:
+                    if exc.errno in _WRITE_ERRNOS or "write failed" in str(exc):
+                        raise self._write_error(exc, step) from None
+                    raise
+            step = "syncing the temporary copy"
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
+            with contextlib.suppress(FileNotFoundError):
+                os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
+            step = "replacing the store"
             os.replace(tmp, self.path)
             with contextlib.suppress(OSError):
                 dir_fd = os.open(d or ".", os.O_RDONLY)
@@ -170,9 +230,13 @@ class Store:
                     os.fsync(dir_fd)
                 finally:
                     os.close(dir_fd)
-        except BaseException:
+        except BaseException as exc:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
+            if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, HarvibError) and (
+                    step != "writing the temporary copy" or "write failed" in str(exc)):
+                err = exc if isinstance(exc, OSError) else OSError(None, str(exc))
+                raise self._write_error(err, step) from None
             raise
 
     def _read(self) -> h5py.File:
@@ -196,18 +260,23 @@ class Store:
             yield Batch(f)
 
     def list_recordings(self) -> list[RecordingInfo]:
+        """Every recording; a damaged one is listed with ``problem`` set and does not hide the healthy ones."""
         out = []
         with self._read() as f:
-            for name, g in f["recordings"].items():
-                order = json.loads(_attr(g.attrs.get("channel_order", "[]"))) or list(g.keys())
-                first = g[order[0]] if order else None
+            for name in f["recordings"].keys():
+                try:
+                    g, layout = store_check.recording(f, self.path, name, allow_external=self.allow_external)
+                except HarvibError as exc:
+                    out.append(RecordingInfo(name=name, fs=float("nan"), n=0, start="", channels=[], source="",
+                                             sha256="", source_format="", problem=str(exc)))
+                    continue
                 out.append(
                     RecordingInfo(
                         name=name,
-                        fs=float(g.attrs["fs"]),
-                        n=int(first.shape[0]) if first is not None else 0,
-                        start=_attr(g.attrs.get("start_time", "")),
-                        channels=[_attr(g[d].attrs.get("name", d)) for d in order],
+                        fs=layout.fs,
+                        n=layout.n,
+                        start=layout.start.isoformat() if layout.start else "",
+                        channels=[_attr(g[d].attrs.get("name", d)) for d in layout.keys],
                         source=_attr(g.attrs.get("source_file", "")),
                         sha256=_attr(g.attrs.get("source_sha256", "")),
                         source_format=_attr(g.attrs.get("source_format", "")),
@@ -217,15 +286,14 @@ class Store:
         return out
 
     def read_recording(self, name: str) -> Recording:
-        """The stored recording, bit-exact as it was written."""
+        """The stored recording, bit-exact as it was written (``StoreDamaged`` if it is damaged)."""
         with self._read() as f:
             if name not in f["recordings"]:
                 names = ", ".join(f["recordings"].keys()) or "none"
                 raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
-            g = f["recordings"][name]
-            order = json.loads(_attr(g.attrs["channel_order"]))
+            g, layout = store_check.recording(f, self.path, name, allow_external=self.allow_external)
             channels = []
-            for key in order:
+            for key in layout.keys:
                 ds = g[key]
                 channels.append(
                     Channel(
@@ -233,19 +301,18 @@ class Store:
                         unit=_attr(ds.attrs.get("unit", "")),
                         axis=_attr(ds.attrs.get("axis", "")),
                         description=_attr(ds.attrs.get("description", "")),
-                        data=ds[()],
+                        data=store_check.read_samples(ds, f"{self.path}: recording {name!r}: channel {key!r}"),
                     )
                 )
-            start = _attr(g.attrs.get("start_time", ""))
             return Recording(
-                fs=float(g.attrs["fs"]),
-                start_time=datetime.fromisoformat(start) if start else None,
+                fs=layout.fs,
+                start_time=layout.start,
                 channels=tuple(channels),
                 raw_header=_attr(g.attrs.get("raw_header", "")),
                 source_path=_attr(g.attrs.get("source_file", "")),
                 sha256=_attr(g.attrs.get("source_sha256", "")),
                 source_format=_attr(g.attrs.get("source_format", "")),
-                warnings=tuple(json.loads(_attr(g.attrs.get("warnings", "[]")))),
+                warnings=layout.warnings,
             )
 
     def discard_if_empty(self) -> bool:
@@ -324,10 +391,10 @@ class Store:
             if group_name not in f or name not in f[group_name]:
                 have = ", ".join(f[group_name].keys()) if group_name in f else ""
                 raise HarvibError(f"{self.path}: no {group_name[:-1]} run {name!r} (runs: {have or 'none'})")
-            g = f[group_name][name]
+            g = store_check.run_group(f, self.path, group_name, name, allow_external=self.allow_external)
             arrays = {}
             for key, ds in g.items():
-                value = ds[()]
+                value = store_check.read_samples(ds, f"{self.path}: /{group_name}/{name}/{key}")
                 if ds.dtype.kind == "O":
                     value = np.array([v.decode() if isinstance(v, bytes) else v for v in np.ravel(value)]).reshape(
                         ds.shape
@@ -355,8 +422,11 @@ class Batch:
 
 
 def _find_sha(f: h5py.File, sha256: str) -> str | None:
-    for existing, group in f["recordings"].items():
-        if _attr(group.attrs.get("source_sha256", "")) == sha256:
+    recordings = f["recordings"]
+    for existing in recordings.keys():
+        if not isinstance(recordings.get(existing, getlink=True), h5py.HardLink):
+            continue  # never follow a link (it could point outside the file) to compare a checksum
+        if _attr(recordings[existing].attrs.get("source_sha256", "")) == sha256:
             return existing
     return None
 

@@ -32,6 +32,13 @@ def register(sub) -> None:
     add_json_flag(p)
     p.set_defaults(func=cmd_list)
 
+    p = sub.add_parser("check", help="verify every recording and run of a store (attributes, shapes, every chunk)",
+                       description="Read every recording and run of the store and report the damaged ones "
+                                   "(exit 2 if any).")
+    p.add_argument("store", metavar="STORE.h5")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_check)
+
 
 def expand_inputs(items: list[str]) -> tuple[list[str], list[str]]:
     """Files named directly, the exports in a folder (recursively), and glob matches; sorted, no repeats.
@@ -97,6 +104,8 @@ def cmd_ingest(args) -> int:
             _ingest_files(run, bar, args)
     except BaseException as exc:
         bar.close()
+        for note in store.notes:
+            print(f"harvib ingest: {note}", file=sys.stderr)
         if not existed:  # do not leave behind the empty store (and lock file) this command created
             with contextlib.suppress(OSError, HarvibError):
                 store.discard_if_empty()
@@ -104,8 +113,10 @@ def cmd_ingest(args) -> int:
             raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
         raise
     bar.close()
+    for note in store.notes:  # what the store cleaned up (a killed writer's temporary copy or lock)
+        print(f"harvib ingest: {note}", file=sys.stderr)
     payload = {"store": os.path.abspath(args.store), "recordings": run.payload, "not_exports": skipped,
-               "notes": run.notes}
+               "notes": run.notes, "cleanup": store.notes}
     emit(args, payload, _ingest_text(run, skipped))
     return 0
 
@@ -237,15 +248,38 @@ def cmd_list(args) -> int:
     from ingest import Store
     from ingest.merge import split_sources
 
-    infos = Store(args.store, create=False).list_recordings()
+    store = Store(args.store, create=False)
+    infos = store.list_recordings()
+    stale = store.stale_temporaries()
     sources = [split_sources(i.source, i.sha256) for i in infos]
     rows = [
         [i.name, i.source_format, f"{i.fs:g}", i.n, f"{i.n / i.fs:g}", i.start, ",".join(i.channels),
-         ", ".join(os.path.basename(p) for p, _ in src)]
+         ", ".join(os.path.basename(p) for p, _ in src)] if not i.problem else
+        [i.name, "DAMAGED", "", "", "", "", "", "see below"]
         for i, src in zip(infos, sources, strict=True)
     ]
     human = format_table(rows, ["name", "format", "fs (Hz)", "n", "duration (s)", "start", "channels", "source"])
+    human = human if infos else "the store holds no recordings"
+    damaged = [f"  {i.name}: {i.problem}" for i in infos if i.problem]
+    if damaged:
+        human += "\n\ndamaged recordings (harvib check STORE verifies every recording):\n" + "\n".join(damaged)
+    if stale:
+        human += "\n\nstale files:\n" + "\n".join(f"  {s}" for s in stale)
     listing = [{**i.to_json(), "sources": [{"path": p, "sha256": h} for p, h in src]}
                for i, src in zip(infos, sources, strict=True)]
-    emit(args, {"recordings": listing}, human if infos else "the store holds no recordings")
+    emit(args, {"recordings": listing, "stale": stale}, human)
     return 0
+
+
+def cmd_check(args) -> int:
+    from ingest.store_check import check_store
+
+    if not os.path.exists(args.store):
+        raise HarvibError(f"{args.store}: no such store")
+    report = check_store(os.path.abspath(args.store), allow_external=os.environ.get("HARVIB_ALLOW_EXTERNAL") == "1")
+    lines = [f"{'ok     ' if v == 'ok' else 'DAMAGED'}  {k}" + ("" if v == "ok" else f"\n         {v}")
+             for k, v in report.results.items()]
+    bad = sum(v != "ok" for v in report.results.values())
+    summary = f"{len(report.results) - bad} of {len(report.results)} recordings and runs are sound"
+    emit(args, report.to_json(), "\n".join([*lines, summary]))
+    return 0 if report.ok else 2

@@ -84,7 +84,7 @@ def test_bad_file_exits_2_and_writes_nothing(tmp_path, field_day, capsys):
     fresh = tmp_path / "new.h5"
     assert run(capsys, "ingest", str(field_day / "2025-09-14_run05.txt"), "--store", str(fresh))[0] == 2
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("new.h5", ".new.h5"))) == []  # no lock either
-    assert (tmp_path / "c.h5.lock").exists() and digest(store) == before  # the existing store's lock stays
+    assert not (tmp_path / "c.h5.lock").exists() and digest(store) == before  # the lock goes with its command
 
 
 def test_missing_inputs_exit_2(tmp_path, capsys):

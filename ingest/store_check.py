@@ -1,0 +1,215 @@
+"""Validation of what the store reader reads, and ``harvib check STORE`` (every recording, every chunk).
+
+A store may come from someone else, so nothing read from it is trusted:
+- each recording is a group under ``/recordings`` with a positive finite ``fs`` (Hz), a JSON
+  ``channel_order`` naming 1-D numeric datasets of one length, an ISO 8601 ``start_time`` (or empty) and a
+  JSON list of ``warnings``; a damaged one gives ``StoreDamaged`` naming the store, the recording and the field;
+- data stored outside the file -- an external link, a dataset with HDF5 external storage, a virtual dataset
+  whose sources are in another file -- is refused unless ``allow_external``: a crafted store could
+  otherwise make harvib read any local file (``/etc/passwd``) as samples.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from datetime import datetime
+
+import h5py
+import numpy as np
+
+from harvib.base.errors import HarvibError
+
+RUN_GROUPS = ("simulations", "optimizations")
+EXTERNAL_HINT = "refused: data outside the store file is read only with --allow-external"
+
+
+class StoreDamaged(HarvibError):
+    """A recording or run in the store is damaged or crafted: the message names store, recording and field."""
+
+
+def _text(value) -> str:
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _text(value[()])
+    return value if isinstance(value, str) else str(value)
+
+
+def child(group: h5py.Group, name: str, where: str, *, allow_external: bool):
+    """``group[name]`` after checking its link: an external link is refused; a dangling link is a message."""
+    link = group.get(name, getlink=True)
+    if link is None:
+        raise StoreDamaged(f"{where}: {name!r} is missing")
+    if isinstance(link, h5py.ExternalLink) and not allow_external:
+        raise StoreDamaged(f"{where}: {name!r} is an external link to {link.filename}:{link.path} ({EXTERNAL_HINT})")
+    try:
+        return group[name]
+    except (KeyError, OSError) as exc:
+        raise StoreDamaged(f"{where}: {name!r} is a link that cannot be followed ({exc})") from None
+
+
+def check_storage(ds: h5py.Dataset, where: str, *, allow_external: bool) -> None:
+    """Refuse a dataset whose bytes live outside the store file (external storage, outside virtual sources)."""
+    if allow_external:
+        return
+    external = ds.external
+    if external:
+        files = ", ".join(_text(e[0]) for e in external)
+        raise StoreDamaged(f"{where}: the data are stored in another file ({files}) ({EXTERNAL_HINT})")
+    if ds.is_virtual:
+        outside = sorted({s.file_name for s in ds.virtual_sources() if s.file_name != "."})
+        if outside:
+            raise StoreDamaged(f"{where}: a virtual dataset reading from {', '.join(outside)} ({EXTERNAL_HINT})")
+
+
+def check_top(f: h5py.File, path: str, *, allow_external: bool) -> None:
+    """The file is a harvib store: ``/recordings`` is a group in this file."""
+    if f.get("recordings", getlink=True) is None:
+        raise HarvibError(f"{path}: an HDF5 file but not a harvib store (no /recordings group)")
+    for top in ("recordings", *RUN_GROUPS):
+        if top in f.keys() and not isinstance(child(f, top, path, allow_external=allow_external), h5py.Group):
+            raise StoreDamaged(f"{path}: /{top} is not a group")
+
+
+@dataclass(frozen=True)
+class RecordingLayout:
+    """A validated recording group: fs (Hz), dataset keys in channel order, sample count, start time."""
+
+    fs: float
+    keys: tuple[str, ...]
+    n: int
+    start: datetime | None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def recording(f: h5py.File, path: str, name: str, *, allow_external: bool) -> tuple[h5py.Group, RecordingLayout]:
+    """The group of recording ``name`` and its validated layout, or ``StoreDamaged`` saying what is wrong."""
+    where = f"{path}: recording {name!r}"
+    g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external)
+    if not isinstance(g, h5py.Group):
+        raise StoreDamaged(f"{where}: a dataset directly under /recordings, not a recording group")
+    fs = _fs(g, where)
+    raw_order = g.attrs.get("channel_order")
+    if raw_order is None:
+        raise StoreDamaged(f"{where}: attribute 'channel_order' is missing")
+    try:
+        keys = json.loads(_text(raw_order))
+    except (json.JSONDecodeError, RecursionError):
+        raise StoreDamaged(f"{where}: attribute 'channel_order' is not JSON ({_text(raw_order)[:60]!r})") from None
+    if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
+        raise StoreDamaged(f"{where}: attribute 'channel_order': expected a JSON list of dataset names")
+    n = None
+    for key in keys:
+        ds = child(g, key, f"{where}: attribute 'channel_order'", allow_external=allow_external)
+        cwhere = f"{where}: channel {key!r}"
+        if not isinstance(ds, h5py.Dataset):
+            raise StoreDamaged(f"{cwhere}: a group, expected a dataset of samples")
+        if ds.ndim != 1 or ds.dtype.kind not in "fiu":
+            raise StoreDamaged(f"{cwhere}: expected 1-D numbers, got shape {ds.shape} of {ds.dtype}")
+        check_storage(ds, cwhere, allow_external=allow_external)
+        if n is not None and ds.shape[0] != n:
+            raise StoreDamaged(f"{cwhere}: {ds.shape[0]} samples, the other channels have {n}")
+        n = ds.shape[0]
+    start = _start(g, where)
+    try:
+        warnings = json.loads(_text(g.attrs.get("warnings", "[]")))
+    except (json.JSONDecodeError, RecursionError):
+        raise StoreDamaged(f"{where}: attribute 'warnings' is not JSON") from None
+    if not isinstance(warnings, list):
+        raise StoreDamaged(f"{where}: attribute 'warnings': expected a JSON list")
+    return g, RecordingLayout(fs, tuple(keys), int(n or 0), start, tuple(str(w) for w in warnings))
+
+
+def _fs(g: h5py.Group, where: str) -> float:
+    raw = g.attrs.get("fs")
+    if raw is None:
+        raise StoreDamaged(f"{where}: attribute 'fs' (sample rate) is missing")
+    try:
+        fs = float(np.asarray(raw).item())
+    except (TypeError, ValueError):
+        raise StoreDamaged(f"{where}: attribute 'fs': expected a sample rate in Hz, got {_text(raw)[:40]!r}") from None
+    if not math.isfinite(fs) or fs <= 0:
+        raise StoreDamaged(f"{where}: attribute 'fs': expected a positive sample rate in Hz, got {fs:g}")
+    return fs
+
+
+def _start(g: h5py.Group, where: str) -> datetime | None:
+    text = _text(g.attrs.get("start_time", ""))
+    if not text:
+        return None
+    try:
+        return datetime.fromisoformat(text)
+    except ValueError:
+        raise StoreDamaged(f"{where}: attribute 'start_time': expected an ISO 8601 time, got {text[:40]!r}") from None
+
+
+def read_samples(ds: h5py.Dataset, where: str) -> np.ndarray:
+    """All samples of a validated dataset; an undecodable chunk (flipped bytes) is a message."""
+    try:
+        return ds[()]
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here ({exc})") from None
+
+
+def run_group(f: h5py.File, path: str, kind: str, name: str, *, allow_external: bool) -> h5py.Group:
+    """A run group whose datasets are all stored in the file (checked before any is read)."""
+    where = f"{path}: /{kind}/{name}"
+    g = child(f[kind], name, f"{path}: /{kind}", allow_external=allow_external)
+    if not isinstance(g, h5py.Group):
+        raise StoreDamaged(f"{where}: expected a run group, got a dataset")
+    for key in g.keys():
+        ds = child(g, key, where, allow_external=allow_external)
+        if isinstance(ds, h5py.Dataset):
+            check_storage(ds, f"{where}/{key}", allow_external=allow_external)
+    return g
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """``harvib check``: per recording/run, "ok" or the problem found."""
+
+    path: str
+    results: dict[str, str]
+
+    @property
+    def ok(self) -> bool:
+        return all(v == "ok" for v in self.results.values())
+
+    def to_json(self) -> dict:
+        return {"store": self.path, "ok": self.ok, "results": self.results}
+
+
+def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
+    """Validate every recording (attributes, shapes, every chunk decoded) and every run's storage."""
+    results: dict[str, str] = {}
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise HarvibError(f"{path}: not a readable HDF5 store ({exc})") from None
+    with f:
+        check_top(f, path, allow_external=allow_external)
+        for name in f["recordings"].keys():
+            try:
+                g, layout = recording(f, path, name, allow_external=allow_external)
+                for key in layout.keys:
+                    data = read_samples(g[key], f"{path}: recording {name!r}: channel {key!r}")
+                    if not np.all(np.isfinite(data)):
+                        raise StoreDamaged(f"{path}: recording {name!r}: channel {key!r}: holds NaN or inf samples")
+                results[f"recordings/{name}"] = "ok"
+            except HarvibError as exc:
+                results[f"recordings/{name}"] = str(exc)
+        for kind in RUN_GROUPS:
+            if kind not in f.keys():
+                continue
+            for name in f[kind].keys():
+                try:
+                    g = run_group(f, path, kind, name, allow_external=allow_external)
+                    for key in g.keys():
+                        if isinstance(g[key], h5py.Dataset):
+                            read_samples(g[key], f"{path}: /{kind}/{name}/{key}")
+                    results[f"{kind}/{name}"] = "ok"
+                except HarvibError as exc:
+                    results[f"{kind}/{name}"] = str(exc)
+    return CheckReport(path, results)
