@@ -87,7 +87,10 @@ class RecordingLayout:
 def recording(f: h5py.File, path: str, name: str, *, allow_external: bool) -> tuple[h5py.Group, RecordingLayout]:
     """The group of recording ``name`` and its validated layout, or ``StoreDamaged`` saying what is wrong."""
     where = f"{path}: recording {name!r}"
-    g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external)
+    try:
+        g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external)
+    except StoreDamaged as exc:
+        raise StoreDamaged(str(exc).replace(f"{path}: /recordings: {name!r}", f"{where}:", 1)) from None
     if not isinstance(g, h5py.Group):
         raise StoreDamaged(f"{where}: a dataset directly under /recordings, not a recording group")
     fs = _fs(g, where)

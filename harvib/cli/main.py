@@ -42,8 +42,20 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = os.environ.get("HARVIB_ALLOW_EXTERNAL")
     if args.allow_external:
         os.environ["HARVIB_ALLOW_EXTERNAL"] = "1"  # read by ingest.Store (and inherited by the dashboard)
+    try:
+        return _run(args)
+    finally:
+        if args.allow_external:  # main() may be called again in the same process (tests)
+            if previous is None:
+                os.environ.pop("HARVIB_ALLOW_EXTERNAL", None)
+            else:
+                os.environ["HARVIB_ALLOW_EXTERNAL"] = previous
+
+
+def _run(args) -> int:
     try:
         return int(args.func(args) or 0)
     except HarvibError as exc:

@@ -1,0 +1,187 @@
+"""A damaged- and crafted-store corpus, generated here: every case gets exit 2 with a message naming the store,
+the recording and the field, or a marked recording in ``list``; healthy recordings stay visible; the bytes of
+a file that a crafted store points at are never returned (unless ``--allow-external``)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from harvib.base.errors import HarvibError
+from harvib.cli.main import main
+from ingest import Channel, Recording, Store
+from ingest.store_check import check_store
+
+N = 512
+SECRET = np.arange(N, dtype="<f8") * 1e6 + 7.25  # the known content of the "local file" a store points at
+
+
+def _rec(name: str, seed: int) -> Recording:
+    rng = np.random.default_rng(seed)
+    return Recording(fs=1000.0, start_time=None, source_format="dhdas-txt", raw_header="",
+                     channels=(Channel(name="Z", unit="m/s²", axis="Z", description="", data=rng.normal(size=N)),),
+                     source_path=f"/field/{name}.txt", sha256=hashlib.sha256(name.encode()).hexdigest())
+
+
+def _flip_first_chunk(path, dataset: str) -> None:
+    with h5py.File(path, "r") as f:
+        info = f[dataset].id.get_chunk_info(0)
+    with open(path, "r+b") as fh:
+        fh.seek(info.byte_offset)
+        fh.write(b"\xff" * 16)
+
+
+def _external_storage(f, secret) -> None:
+    g = f["recordings/bad"]
+    del g["Z"]
+    g.create_dataset("Z", shape=(N,), dtype="<f8", external=[(str(secret), 0, h5py.h5f.UNLIMITED)])
+
+
+def _external_link(f, secret_h5) -> None:
+    del f["recordings/bad"]
+    f["recordings/bad"] = h5py.ExternalLink(str(secret_h5), "/recordings/good")
+
+
+def _external_channel_link(f, secret_h5) -> None:
+    g = f["recordings/bad"]
+    del g["Z"]
+    g["Z"] = h5py.ExternalLink(str(secret_h5), "/recordings/good/Z")
+
+
+def _virtual(f, secret_h5) -> None:
+    g = f["recordings/bad"]
+    del g["Z"]
+    layout = h5py.VirtualLayout(shape=(N,), dtype="<f8")
+    layout[:] = h5py.VirtualSource(str(secret_h5), "/recordings/good/Z", shape=(N,))
+    g.create_virtual_dataset("Z", layout)
+
+
+def _attr(key, value):
+    def damage(f, _):
+        if value is None:
+            del f["recordings/bad"].attrs[key]
+        else:
+            f["recordings/bad"].attrs[key] = value
+    return damage
+
+
+def _dataset_in_place(f, _):
+    del f["recordings/bad"]
+    f["recordings"].create_dataset("bad", data=np.zeros(4))
+
+
+# case: (damage, what the message names)
+CASES = {
+    "fs missing": (_attr("fs", None), "attribute 'fs' (sample rate) is missing"),
+    "fs text": (_attr("fs", "fast"), "attribute 'fs': expected a sample rate in Hz, got 'fast'"),
+    "fs zero": (_attr("fs", 0.0), "attribute 'fs': expected a positive sample rate in Hz, got 0"),
+    "channel_order not JSON": (_attr("channel_order", "[Z"), "attribute 'channel_order' is not JSON"),
+    "channel_order names a missing dataset": (_attr("channel_order", json.dumps(["Z", "nope"])),
+                                              "attribute 'channel_order': 'nope' is missing"),
+    "dataset under /recordings": (_dataset_in_place, "a dataset directly under /recordings"),
+    "start_time yesterday": (_attr("start_time", "yesterday"), "attribute 'start_time': expected an ISO 8601 time"),
+    "external storage": (_external_storage, "the data are stored in another file"),
+    "external link (recording)": (_external_link, "is an external link to"),
+    "external link (channel)": (_external_channel_link, "is an external link to"),
+    "virtual dataset": (_virtual, "a virtual dataset reading from"),
+    "flipped chunk bytes": (None, "channel 'Z': the samples cannot be read, the file is damaged here"),
+}
+ERROR_ONLY_WHEN_READ = {"flipped chunk bytes"}  # list shows it (the layout is sound); reading the samples fails
+
+
+@pytest.fixture
+def secret(tmp_path):
+    """A 'local file' (raw float64) and an HDF5 file holding the same bytes, which a crafted store points at."""
+    raw = tmp_path / "secret.bin"
+    raw.write_bytes(SECRET.tobytes())
+    h5 = tmp_path / "secret.h5"
+    with h5py.File(h5, "w") as f:
+        f.create_dataset("recordings/good/Z", data=SECRET)
+    return raw, h5
+
+
+def _make(tmp_path, case, secret) -> str:
+    path = str(tmp_path / "c.h5")
+    store = Store(path)
+    store.write_recording(_rec("good", 1), "good")
+    store.write_recording(_rec("bad", 2), "bad")
+    damage, _ = CASES[case]
+    if damage is None:
+        _flip_first_chunk(path, "recordings/bad/Z")
+    else:
+        with h5py.File(path, "r+") as f:
+            damage(f, secret[1] if "link" in case or "virtual" in case else secret[0])
+    return path
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_damaged_store_corpus(tmp_path, capsys, secret, case):
+    path = _make(tmp_path, case, secret)
+    expected = CASES[case][1]
+    secret_text = {f"{SECRET[k]:.4g}" for k in (1, 100, 511)}
+
+    code, out, err = _run(capsys, "list", path, "--json")
+    assert code == 0, err
+    rows = {r["name"]: r for r in json.loads(out)["recordings"]}
+    assert rows["good"]["problem"] == "" and rows["good"]["n"] == N  # the healthy one is not hidden
+    if case not in ERROR_ONLY_WHEN_READ:
+        assert expected in rows["bad"]["problem"] and path in rows["bad"]["problem"]
+        assert "'bad'" in rows["bad"]["problem"]
+        code, out, _ = _run(capsys, "list", path)
+        assert code == 0 and "DAMAGED" in out and expected in out
+
+    code, out, err = _run(capsys, "stats", path, "bad")
+    assert code == 2 and out == "" and f"{path}: recording 'bad'" in err and expected in err, err
+    assert not any(s in err for s in secret_text)
+    code, out, err = _run(capsys, "stats", path, "good", "--json")
+    assert code == 0, err
+
+    code, out, err = _run(capsys, "check", path)
+    assert code == 2 and "DAMAGED  recordings/bad" in out and "ok       recordings/good" in out and expected in out
+
+    with pytest.raises(HarvibError, match="recording 'bad'"):
+        Store(path, create=False).read_recording("bad")
+
+
+@pytest.mark.parametrize("case", ["external storage", "external link (channel)", "virtual dataset"])
+def test_allow_external_reads_what_the_crafted_store_points_at(tmp_path, capsys, secret, case):
+    """The refusal above is what keeps the bytes out: with --allow-external they are read, as the user asked."""
+    path = _make(tmp_path, case, secret)
+    np.testing.assert_array_equal(Store(path, create=False, allow_external=True).read_recording("bad").channel("Z").data,
+                                  SECRET)
+    code, out, err = _run(capsys, "--allow-external", "stats", path, "bad", "--json")
+    assert code == 0, err
+
+
+def test_a_damaged_recording_does_not_block_an_ingest(tmp_path, secret):
+    path = _make(tmp_path, "fs text", secret)
+    store = Store(path)
+    store.write_recording(_rec("new", 3), "new")
+    assert [i.name for i in store.list_recordings()] == ["good", "bad", "new"]
+
+
+def test_check_a_sound_store(tmp_path, capsys):
+    path = str(tmp_path / "c.h5")
+    Store(path).write_recording(_rec("good", 1), "good")
+    report = check_store(path)
+    assert report.ok and report.results == {"recordings/good": "ok"}
+    code, out, _ = _run(capsys, "check", path, "--json")
+    assert code == 0 and json.loads(out)["ok"] is True
+
+
+def test_an_external_link_in_place_of_recordings_is_refused(tmp_path, capsys, secret):
+    path = str(tmp_path / "c.h5")
+    with h5py.File(path, "w") as f:
+        f["recordings"] = h5py.ExternalLink(str(secret[1]), "/recordings")
+    code, _, err = _run(capsys, "list", path)
+    assert code == 2 and "'recordings' is an external link" in err
