@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import streamlit as st
 
-from dashboard import state
+from dashboard import safety, state
 
 UPLOAD_TYPES = ["txt", "asc", "mat", "uff", "unv", "csv"]
 
@@ -24,18 +24,18 @@ def render() -> None:
         fs = st.number_input("Sample rate if the file lacks one (Hz, 0 = from file)", min_value=0.0, value=0.0,
                              step=100.0, key="upload_fs")
         if uploads and st.button("Ingest uploads", key="ingest_uploads"):
-            target = state.current_store() or state.upload_store_path()
-            files = [(u.name, u.getvalue()) for u in uploads]
             # A bad file is an outcome; a store that cannot be opened or written is an error message.
-            with st.spinner(f"Ingesting {len(files)} file(s)…"), state.shown_errors("ingest"):
-                st.session_state["_ingest_outcomes"] = state.ingest_bytes(files, target, fs=fs or None)
-            if not state.current_store():
-                st.session_state["_pending_store"] = target
-                st.rerun()
-        for o in st.session_state.get("_ingest_outcomes", []):
+            with st.spinner(f"Ingesting {len(uploads)} file(s)…"), state.shown_errors("ingest"):
+                chosen = state.current_store()  # refused (a message) if outside the root folder
+                target = chosen or state.upload_store_path()
+                st.session_state["_ingest_outcomes"] = state.ingest_bytes(uploads, target, fs=fs or None)
+                if not chosen:
+                    st.session_state["_pending_store"] = target
+                    st.rerun()
+        for o in st.session_state.get("_ingest_outcomes", []):  # names as text: an upload name is not Markdown
             if o.ok:
-                st.success(o.message)
+                st.success(safety.plain(o.message))
                 for w in o.warnings:
-                    st.warning(w)
+                    st.warning(safety.plain(w))
             else:
-                st.error(o.message)
+                st.error(safety.plain(o.message))

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import streamlit as st
 
+from dashboard import safety
 from harvib.base.errors import HarvibError
 
 STORE_KEY = "store_path"
@@ -42,11 +43,23 @@ def initial_store_path() -> str:
 
 
 def current_store() -> str | None:
-    """The store path the user chose (may not exist yet: pages check it)."""
+    """The store path the user chose, made absolute under the root folder (may not exist yet: pages check it).
+
+    ``HarvibError`` if it lies outside the root folder (``dashboard.safety.resolve_store``)."""
     if STORE_KEY not in st.session_state:
         st.session_state[STORE_KEY] = initial_store_path()
     path = (st.session_state.get(STORE_KEY) or "").strip()
-    return path or None
+    if not path:
+        return None
+    return safety.resolve_store(path, also_allowed=(st.session_state.get("_upload_store", ""),))
+
+
+def allowed_store() -> str | None:
+    """``current_store()``, or None when it lies outside the root folder (``open_store`` says why)."""
+    try:
+        return current_store()
+    except HarvibError:
+        return None
 
 
 # -------------------------------------------------------------------------------- errors
@@ -56,9 +69,9 @@ def shown_errors(what: str = "") -> Iterator[None]:
     try:
         yield
     except HarvibError as exc:
-        st.error(f"{what + ': ' if what else ''}{exc}")
+        st.error(safety.plain(f"{what + ': ' if what else ''}{exc}"))
     except (ValueError, OSError, KeyError, TypeError, RuntimeError, ArithmeticError) as exc:
-        st.error(f"{what + ': ' if what else ''}{type(exc).__name__}: {exc}")
+        st.error(safety.plain(f"{what + ': ' if what else ''}{type(exc).__name__}: {exc}"))
 
 
 # -------------------------------------------------------------------------------- uploads
@@ -73,37 +86,39 @@ class IngestOutcome:
     warnings: tuple[str, ...] = ()
 
 
-def ingest_bytes(
-    files: Sequence[tuple[str, bytes]], store_path: str | os.PathLike, *, fs: float | None = None
-) -> list[IngestOutcome]:
-    """Ingest uploaded exports (filename, content) into the store; each bad file gives a message, not an exception.
+def ingest_bytes(files: Sequence, store_path: str | os.PathLike, *, fs: float | None = None) -> list[IngestOutcome]:
+    """Ingest uploaded exports into the store; each bad file gives a message, not an exception.
 
-    Files are written under their own name in a temporary folder (format sniffing reads the
-    name and the content) and read with ``ingest.read_file``; the recording is named after the
-    uploaded file's stem.
+    ``files`` are uploads (``name``/``size``/``read``, as Streamlit's) or ``(filename, bytes)`` pairs. They
+    are copied to disk in blocks under short safe names in a temporary folder (format sniffing reads the
+    name and the content), within ``safety.UPLOAD_TOTAL_MB``, and read one at a time with
+    ``ingest.read_file``; the recording is named after the uploaded file's stem. Sessions of one server
+    queue on ``safety.WRITE_LOCK``.
     """
     import ingest
 
     out: list[IngestOutcome] = []
-    store = ingest.Store(store_path)
     with tempfile.TemporaryDirectory(prefix="harvib-upload-") as tmp:
-        for filename, content in files:
-            safe = os.path.basename(filename) or "upload"
-            path = Path(tmp) / safe
-            path.write_bytes(content)
-            try:
-                with warnings.catch_warnings(record=True) as caught:
-                    warnings.simplefilter("always")
-                    rec = ingest.read_file(path, fs=fs)
-                    result = store.write_recording(rec, name=Path(safe).stem)
-            except HarvibError as exc:
-                out.append(IngestOutcome(safe, False, str(exc).replace(str(tmp) + os.sep, "")))
-                continue
-            except Exception as exc:  # noqa: BLE001 - any unreadable upload becomes a message, not a traceback
-                out.append(IngestOutcome(safe, False, f"{safe}: cannot be read ({type(exc).__name__}: {exc})"))
-                continue
-            notes = tuple(str(w.message) for w in caught)
-            out.append(IngestOutcome(safe, True, result.message, result.name, notes))
+        saved = safety.save_uploads(files, tmp)
+        with safety.WRITE_LOCK:
+            store = ingest.Store(store_path)
+            for upload in saved:
+                safe, path = upload.path.name, upload.path
+                try:
+                    with warnings.catch_warnings(record=True) as caught:
+                        warnings.simplefilter("always")
+                        rec = ingest.read_file(path, fs=fs)
+                        result = store.write_recording(rec, name=Path(safe).stem)
+                except HarvibError as exc:
+                    out.append(IngestOutcome(upload.filename, False, str(exc).replace(str(tmp) + os.sep, "")))
+                    continue
+                except Exception as exc:  # noqa: BLE001 - any unreadable upload becomes a message, not a traceback
+                    out.append(IngestOutcome(upload.filename, False,
+                                             f"{upload.filename}: cannot be read ({type(exc).__name__}: {exc})"))
+                    continue
+                notes = tuple(str(w.message) for w in caught) + tuple(store.notes)
+                store.notes.clear()
+                out.append(IngestOutcome(upload.filename, True, result.message, result.name, notes))
     list_recordings.clear()
     return out
 
@@ -166,17 +181,22 @@ def list_runs(path: str, kind: str) -> list[str]:
 # -------------------------------------------------------------------------------- selections shared by pages
 def open_store() -> str | None:
     """The open store if it exists and is readable, else None after saying why on the page."""
-    path = current_store()
+    try:
+        path = current_store()
+    except HarvibError as exc:
+        st.error(safety.plain(exc))
+        return None
     if path is None:
         st.info("No store open. Type a store path in the sidebar, or upload DHDAS exports there.")
         return None
     if not os.path.exists(path):
-        st.error(f"{path}: no such store file. Check the path in the sidebar, or upload exports to create it.")
+        st.error(safety.plain(f"{path}: no such store file. Check the path in the sidebar, or upload exports to "
+                              "create it."))
         return None
     try:
         list_recordings(path)
     except HarvibError as exc:
-        st.error(str(exc))
+        st.error(safety.plain(exc))
         return None
     return path
 

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures, state
+from dashboard import figures, safety, state
 from dashboard.views.model import model_picker
+from harvib.base.errors import HarvibError
 from toolkit.sines import fit_sines, save_fit_as_source, source_toml
 
 TITLE = "Excitation fitting"
@@ -92,12 +92,26 @@ def _save_controls(fit, unit: str) -> None:
         st.download_button("Download model file with this source", (model.text.rstrip("\n") + "\n" + text).encode(),
                            file_name=f"{Path(model.source_path).stem}_{source_name}.toml", mime="application/toml",
                            key="excitation_download")
-    default_out = str(Path(tempfile.gettempdir()) / f"{Path(model.source_path).stem}_{source_name}.toml")
-    out = st.text_input("Write model file to", value=default_out, key="excitation_out")
-    if st.button("Save model file", key="excitation_save"):
+    folder = safety.session_folder(st.session_state)  # private (mkdtemp), not a predictable /tmp name
+    default_out = str(folder / safety.safe_name(f"{Path(model.source_path).stem}_{source_name}.toml"))
+    out = st.text_input("Write model file to", value=default_out, key="excitation_out",
+                        help="A path under the dashboard's root folder, or in this session's temporary folder.")
+    try:
+        out_path = safety.resolve_store(out, also_allowed=()) if not _in(out, folder) else out
+    except HarvibError as exc:
+        st.error(safety.plain(exc))
+        return
+    exists = os.path.lexists(out_path)
+    overwrite = exists and st.checkbox(safety.plain(f"{out_path} exists: overwrite it"), key="excitation_overwrite")
+    if st.button("Save model file", key="excitation_save", disabled=exists and not overwrite):
         with state.shown_errors("save"):
             if not os.path.exists(model.source_path):
                 raise ValueError(f"{model.source_path}: the model was uploaded; download it instead, or give a path")
-            path = save_fit_as_source(fit, model.source_path, body=body, name=source_name, out_path=out,
+            path = save_fit_as_source(fit, model.source_path, body=body, name=source_name, out_path=out_path,
                                       force_per_unit=float(force_per_unit), resolvable_only=resolvable_only)
-            st.success(f"Wrote {path} (checked: it loads as a model).")
+            st.success(safety.plain(f"Wrote {path} (checked: it loads as a model)."))
+
+
+def _in(path: str, folder: Path) -> bool:
+    real, top = os.path.realpath(path), os.path.realpath(folder)
+    return os.path.commonpath([real, top]) == top

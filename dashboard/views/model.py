@@ -8,7 +8,7 @@ from pathlib import Path
 
 import streamlit as st
 
-from dashboard import figures, state
+from dashboard import figures, safety, state
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
 from toolkit import compare
@@ -86,7 +86,7 @@ def render() -> None:
     with state.shown_errors("excitation"):
         exc = excitation_picker("model")
     c1, c2, c3, c4 = st.columns(4)
-    store = state.current_store()
+    store = state.allowed_store()
     rec = None
     name = None
     if store and os.path.exists(store):
@@ -197,12 +197,15 @@ def _save_controls(result, store: str | None) -> None:
     from toolkit.simulate import save_simulation
 
     with st.expander("Save or download this simulation"):
-        run_name = st.text_input("Run name", value=f"{result.excitation.kind}_seed{result.seed}", key="model_run_name")
+        typed = st.text_input("Run name", value=f"{result.excitation.kind}_seed{result.seed}", key="model_run_name")
+        run_name = safety.safe_name(typed)  # a name, never a path: separators and '..' become '_'
+        if run_name != typed:
+            st.caption(safety.plain(f"Saved and downloaded as {run_name!r}."))
         c1, c2 = st.columns(2)
         if store and c1.button("Save to the open store", key="model_save"):
-            with state.shown_errors("save"):
+            with state.shown_errors("save"), safety.WRITE_LOCK:
                 used = save_simulation(result, store, run_name)
-                st.success(f"Saved as /simulations/{used} in {store}")
+                st.success(safety.plain(f"Saved as /simulations/{used} in {store}"))
         if c2.button("Prepare HDF5 download", key="model_prepare"):
             with state.shown_errors("download"), tempfile.TemporaryDirectory(prefix="harvib-sim-") as tmp_dir:
                 tmp = Path(tmp_dir) / f"{run_name}.h5"

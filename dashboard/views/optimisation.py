@@ -81,7 +81,7 @@ def render() -> None:
     if result is None:
         st.info("Set the parameters, weights and excitation, then press Run optimisation.")
         return
-    _show_result(result, state.current_store())
+    _show_result(result, state.allowed_store())
 
 
 def _run(model, s) -> None:

@@ -70,7 +70,7 @@ def server(tmp_path_factory):
     first = ingest.Store(store, create=False).list_recordings()[0]
     port = _free_port()
     log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONPATH=str(ROOT), HARVIB_ROOT=str(d))
     cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
            "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
            "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]

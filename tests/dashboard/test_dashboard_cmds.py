@@ -8,7 +8,7 @@ def test_command_binds_localhost_and_passes_the_store(tmp_path):
     store = tmp_path / "c.h5"
     cmd = dashboard_cmds.streamlit_command(str(store), port=8765)
     assert cmd[1:4] == ["-m", "streamlit", "run"]
-    assert cmd[4].endswith("dashboard/app.py") and dashboard_cmds.APP_PATH.exists()
+    assert cmd[4].endswith("dashboard/app.py") and dashboard_cmds.app_path().exists()
     assert cmd[cmd.index("--server.address") + 1] == "127.0.0.1"
     assert cmd[cmd.index("--server.port") + 1] == "8765"
     assert cmd[-3:] == ["--", "--store", str(store)]

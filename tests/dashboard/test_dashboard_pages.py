@@ -26,6 +26,13 @@ def no_exception(at: AppTest) -> None:
     assert not at.exception, [e.value for e in at.exception]
 
 
+def txt(element) -> str:
+    """The text a message element shows: its Markdown body with the backslash escapes of names removed."""
+    import re
+
+    return re.sub(r"\\(.)", r"\1", element.value)
+
+
 def figure_json(at: AppTest, i: int = 0) -> dict:
     return json.loads(at.get("plotly_chart")[i].proto.spec)
 
@@ -53,12 +60,12 @@ def test_a_bad_store_path_shows_an_error(tmp_path):
     at.run()
     at.sidebar.text_input(key="store_path").input(str(tmp_path / "missing.h5")).run()
     no_exception(at)
-    assert any("no such store" in e.value for e in at.error)
+    assert any("no such store" in txt(e) for e in at.error)
     not_a_store = tmp_path / "notes.h5"
     not_a_store.write_text("not hdf5")
     at.sidebar.text_input(key="store_path").input(str(not_a_store)).run()
     no_exception(at)
-    assert any("not a readable HDF5 store" in e.value for e in at.error)
+    assert any("not a readable HDF5 store" in txt(e) for e in at.error)
 
 
 def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
@@ -68,7 +75,7 @@ def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
     write_export(good, duration_s=3.0)
     at = AppTest.from_file(APP, default_timeout=TIMEOUT_S)
     at.run()
-    assert any("No store open" in i.value for i in at.info)
+    assert any("No store open" in txt(i) for i in at.info)
     at.sidebar.file_uploader[0].set_value([("run_a.txt", good.read_bytes(), "text/plain"),
                                            ("broken.txt", b"Fs: lots\nnot numbers at all\n", "text/plain")])
     at.run()
@@ -76,8 +83,8 @@ def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
     no_exception(at)
     store = at.sidebar.text_input(key="store_path").value
     assert store.endswith("uploads.h5")  # no store was open: a temporary one was made and opened
-    assert any("stored as 'run_a'" in s.value for s in at.sidebar.success)
-    assert any("broken.txt" in e.value for e in at.sidebar.error)
+    assert any("stored as 'run_a'" in txt(s) for s in at.sidebar.success)
+    assert any("broken.txt" in txt(e) for e in at.sidebar.error)
     assert at.dataframe[0].value.index.tolist() == ["run_a"]
     assert at.dataframe[0].value.loc["run_a", "samples"] == 600
 
@@ -96,7 +103,7 @@ def test_upload_into_a_file_that_is_not_a_store_is_an_error_message(tmp_path):
     at.run()
     at.sidebar.button(key="ingest_uploads").click().run()
     no_exception(at)
-    assert any(f"{target}: not a readable HDF5 store" in e.value for e in at.sidebar.error)
+    assert any(f"{target}: not a readable HDF5 store" in txt(e) for e in at.sidebar.error)
 
 
 # ---------------------------------------------------------------------------------- Recordings
@@ -129,7 +136,7 @@ def test_recordings_without_a_store_says_how_to_open_one():
     at = page_app("recordings", None)
     at.run()
     no_exception(at)
-    assert any("No store open" in i.value for i in at.info)
+    assert any("No store open" in txt(i) for i in at.info)
 
 
 # ---------------------------------------------------------------------------------- Spectra
@@ -161,10 +168,10 @@ def test_spectra_bad_band_text_is_an_error_message(small_store):
     at.run()
     at.text_input(key="spectra_bands").input("2-5, nonsense").run()
     no_exception(at)
-    assert any("nonsense" in e.value for e in at.error)
+    assert any("nonsense" in txt(e) for e in at.error)
     at.number_input(key="spectra_resolution").set_value(40.0).run()  # 5 samples per segment: too coarse
     no_exception(at)
-    assert any("samples per segment" in e.value for e in at.error)
+    assert any("samples per segment" in txt(e) for e in at.error)
 
 
 # ---------------------------------------------------------------------------------- Model vs measurement
@@ -178,7 +185,7 @@ def test_model_page_simulates_and_compares(small_store):
     at.number_input(key="model_fs").set_value(100.0)
     at.button(key="model_run").click().run()
     no_exception(at)
-    assert not at.error, [e.value for e in at.error]
+    assert not at.error, [txt(e) for e in at.error]
     rms = at.dataframe[1].value  # modes table first, then the simulated RMS row
     assert list(rms.columns[:3]) == ["x1", "alpha", "beta"]
     assert (rms.iloc[0] > 0).all()
@@ -215,13 +222,13 @@ def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_pat
     at.number_input(key="model_fs").set_value(100.0)
     at.button(key="model_run").click().run()
     no_exception(at)
-    assert not at.error, [e.value for e in at.error]
+    assert not at.error, [txt(e) for e in at.error]
     table6 = at.dataframe[2].value
     assert table6.loc["RMS", "measured"] == pytest.approx(1.5 / np.sqrt(2), rel=0.01)  # m/s², not g
     assert any("× 9.80665" in c.value for c in at.caption)
     at.selectbox(key="model_channel").set_value("V").run()
     no_exception(at)
-    assert any("not an acceleration" in e.value for e in at.error)
+    assert any("not an acceleration" in txt(e) for e in at.error)
 
 
 def test_model_page_bad_model_file_is_an_error(small_store, tmp_path):
@@ -231,10 +238,10 @@ def test_model_page_bad_model_file_is_an_error(small_store, tmp_path):
     at.run()
     at.text_input(key="model_path").input(str(bad)).run()
     no_exception(at)
-    assert at.error and str(bad) in at.error[0].value
+    assert at.error and str(bad) in txt(at.error[0])
     at.text_input(key="model_path").input(str(tmp_path / "none.toml")).run()
     no_exception(at)
-    assert any("no such model file" in e.value for e in at.error)
+    assert any("no such model file" in txt(e) for e in at.error)
 
 
 # ---------------------------------------------------------------------------------- Excitation fitting
@@ -242,10 +249,10 @@ def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp
     at = page_app("excitation", small_store)
     at.run()
     no_exception(at)
-    assert any("Fit sines" in i.value for i in at.info)
+    assert any("Fit sines" in txt(i) for i in at.info)
     at.button(key="excitation_run").click().run()
     no_exception(at)
-    assert not at.error, [e.value for e in at.error]
+    assert not at.error, [txt(e) for e in at.error]
     table = at.dataframe[0].value
     assert len(table) == 2
     assert table["frequency_hz"].tolist() == pytest.approx([2.0, 7.5], abs=1e-3)
@@ -262,7 +269,7 @@ def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp
     at.number_input(key="excitation_force_per_unit").set_value(2.0)
     at.button(key="excitation_save").click().run()
     no_exception(at)
-    assert any(str(out) in s.value for s in at.success)
+    assert any(str(out) in txt(s) for s in at.success)
     from toolkit.model import load_model
 
     model = load_model(out)
@@ -278,7 +285,7 @@ def test_excitation_bad_range_is_an_error(small_store):
     at.number_input(key="excitation_fmax").set_value(10.0)
     at.button(key="excitation_run").click().run()
     no_exception(at)
-    assert any("fmin" in e.value for e in at.error)
+    assert any("fmin" in txt(e) for e in at.error)
 
 
 # ---------------------------------------------------------------------------------- Optimisation
@@ -298,7 +305,7 @@ def test_optimisation_page_runs_a_short_bo(small_store):
     _short_run(at)
     at.button(key="opt_run").click().run()
     no_exception(at)
-    assert not at.error, [e.value for e in at.error]
+    assert not at.error, [txt(e) for e in at.error]
     params = at.dataframe[0].value
     assert list(params.index) == ["k4", "c4", "k6", "c6"]
     assert ((params["best"] >= params["low"]) & (params["best"] <= params["high"])).all()
@@ -334,12 +341,12 @@ def test_optimisation_bad_settings_are_errors(small_store):
     at.text_area(key="opt_space").input("k4=4000:2000")
     at.button(key="opt_run").click().run()
     no_exception(at)
-    assert any("k4" in e.value and "low < high" in e.value for e in at.error)
+    assert any("k4" in txt(e) and "low < high" in txt(e) for e in at.error)
     at.text_area(key="opt_space").input("k4=2000:4000")
     at.text_input(key="opt_weights").input("x1=0.46, nonsense")
     at.button(key="opt_run").click().run()
     no_exception(at)
-    assert any("nonsense" in e.value for e in at.error)
+    assert any("nonsense" in txt(e) for e in at.error)
 
 
 # ---------------------------------------------------------------------------------- Report
@@ -367,7 +374,7 @@ def test_report_page_builds_a_pdf_with_the_current_simulation(small_store, tmp_p
     assert at.selectbox(key="channel_select").value == "Z"
     at.button(key="report_build").click().run()
     no_exception(at)
-    assert not at.error, [e.value for e in at.error]
+    assert not at.error, [txt(e) for e in at.error]
     pages = next(m for m in at.metric if m.label == "Pages")
     verdict = next(m for m in at.metric if m.label == "Verdict")
     assert int(pages.value) >= 2
@@ -386,7 +393,7 @@ def test_report_page_bad_dof_is_an_error(small_store):
     at.text_input(key="report_dof").input("frame:nonsense").run()
     at.button(key="report_build").click().run()
     no_exception(at)
-    assert any("frame:nonsense" in e.value for e in at.error)
+    assert any("frame:nonsense" in txt(e) for e in at.error)
 
 
 def test_a_box_drawn_on_the_plot_is_the_window():
@@ -432,6 +439,6 @@ def test_optimisation_interrupted_by_stop_keeps_its_evaluations(small_store):
     at.session_state["opt_partial"] = partial
     at.run()
     no_exception(at)
-    assert any("Stopped early after 3 evaluation(s)" in w.value for w in at.warning)
+    assert any("Stopped early after 3 evaluation(s)" in txt(w) for w in at.warning)
     assert len(at.dataframe[-1].value) == 3
     assert "opt_partial" not in at.session_state
