@@ -17,6 +17,8 @@ def test_demo_runs_every_step(tmp_path, capsys):
     for name in ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "paper_reproduction.csv"):
         assert (out / name).exists(), name
     assert len(PdfReader(out / "report.pdf").pages) >= 4
+    # every lock goes with the command that took it (issue 11): no empty .lock file, no temporary copy
+    assert sorted(p.name for p in out.iterdir() if p.name.endswith(".lock") or ".tmp-" in p.name) == []
     # every sample export was ingested; run 03's three one-channel files are one recording
     assert main(["list", str(out / "campaign.h5"), "--json"]) == 0
     listing = json.loads(capsys.readouterr().out)["recordings"]
