@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import fcntl
 import os
 import time
 from collections.abc import Iterator
-
-import fcntl
 
 from harvib.base.errors import HarvibError
 

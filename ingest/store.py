@@ -23,10 +23,10 @@ import secrets
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass
-from datetime import datetime
 
 import h5py
 import numpy as np
+
 import harvib
 from harvib.base.errors import HarvibError
 from ingest import lock as lock_module

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
+import stat
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -31,6 +33,29 @@ _STIFFNESS_UNITS = {"N/m"}
 _DAMPING_UNITS = {"N*s/m", "N·s/m", "Ns/m", "N s/m"}
 _UNIT_KIND = {u: "stiffness" for u in _STIFFNESS_UNITS} | {u: "damping" for u in _DAMPING_UNITS}
 _UNIT_KIND |= {"kg": "mass", "kg*m^2": "inertia", "kg·m²": "inertia", "m": "length", "N": "force"}
+
+
+MAX_MODEL_BYTES = 1 << 20  # a model file is a few kB; anything above 1 MiB is not one
+# Physically meaningful ranges per unit kind (values outside are typos or crafted files): below 1 g no body of a
+# harvester, above 1e12 N/m no spring (a steel bar's axial stiffness is ~1e9 N/m), and so on.
+PHYSICAL_RANGE = {"mass": (1e-3, 1e7), "inertia": (1e-6, 1e8), "stiffness": (0.0, 1e12), "damping": (0.0, 1e10),
+                  "length": (0.0, 1e3), "force": (0.0, 1e9)}
+_UNIT_SYMBOL = {"mass": "kg", "inertia": "kg·m²", "stiffness": "N/m", "damping": "N·s/m", "length": "m", "force": "N"}
+MAX_FREQUENCY_HZ = 1e5  # a mode above this is a numerically stiff, ill-conditioned system, not a machine
+MAX_MASS_CONDITION = 1e12
+
+
+def physical_problem(kind: str, value: float) -> str | None:
+    """Why ``value`` is not a plausible ``kind`` (mass, stiffness, ...) of a machine, or None."""
+    low, high = PHYSICAL_RANGE.get(kind, (-math.inf, math.inf))
+    unit = _UNIT_SYMBOL.get(kind, "")
+    if kind == "length":
+        value = abs(value)
+    if value < low:
+        return f"{value:g} {unit} is below {low:g} {unit}, not a physical {kind} of a machine"
+    if value > high:
+        return f"{value:g} {unit} is above {high:g} {unit}, not a physical {kind} of a machine"
+    return None
 
 
 class ModelFileError(HarvibError):
@@ -197,9 +222,15 @@ class Model:
             val = float(val)
             if not math.isfinite(val) or val < 0:
                 raise HarvibError(f"parameter {name}={val}: expected a finite, non-negative value")
+            problem = physical_problem(_UNIT_KIND[params[name].unit], val)
+            if problem:
+                raise HarvibError(f"parameter {name}={val:g}: {problem}")
             params[name] = replace(params[name], value=val)
         merged = dict(self.overrides) | {k: float(v) for k, v in values.items()}
-        return replace(self, parameters=MappingProxyType(params), overrides=MappingProxyType(merged))
+        model = replace(self, parameters=MappingProxyType(params), overrides=MappingProxyType(merged))
+        if values:
+            check_conditioning(model)
+        return model
 
     # -------------------------------------------------------------------- assembly
     def _dof_index(self) -> dict[str, int]:
@@ -282,21 +313,71 @@ def parse_point(text: str, option: str = "--point") -> tuple[str, float, float]:
 
 
 def load_model(path: str | Path) -> Model:
-    """Read and validate a model file; errors name the file and the key."""
+    """Read and validate a model file; errors name the file and the key.
+
+    Only a regular file is opened (a FIFO or ``/dev/zero`` is refused before any read), and at most
+    ``MAX_MODEL_BYTES`` are read."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise ModelFileError(str(path), "(file)", "not a regular file (a device, FIFO or folder); give a .toml file")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):  # swapped between stat and open
+                raise ModelFileError(str(path), "(file)", "not a regular file")
+            raw = fh.read(MAX_MODEL_BYTES + 1)
     except OSError as exc:
         raise ModelFileError(str(path), "(file)", f"cannot be read: {exc.strerror}") from None
+    if len(raw) > MAX_MODEL_BYTES:
+        raise ModelFileError(str(path), "(file)", f"larger than {MAX_MODEL_BYTES // 1024} KiB; not a model file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(str(path), "(file)", f"not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
     return load_model_text(text, source=str(path))
 
 
 def load_model_text(text: str, source: str = "<model text>") -> Model:
+    if len(text) > MAX_MODEL_BYTES:
+        raise ModelFileError(source, "(file)", f"larger than {MAX_MODEL_BYTES // 1024} KiB; not a model file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(source, "(syntax)", f"not valid TOML: {exc}") from None
-    return _Parser(source).model(data, text)
+    except RecursionError:
+        raise ModelFileError(source, "(syntax)", "tables or arrays nested too deeply") from None
+    model = _Parser(source).model(data, text)
+    check_conditioning(model)
+    return model
+
+
+def check_conditioning(model: Model) -> None:
+    """Refuse a model whose M, K make an unstable or ill-conditioned system (ModelFileError naming the cause)."""
+    import numpy.linalg as la
+
+    try:
+        mats = model.matrices()
+        masses = np.diag(mats.M)
+        if not (np.all(np.isfinite(mats.M)) and np.all(np.isfinite(mats.K)) and np.all(np.isfinite(mats.C))):
+            raise ModelFileError(model.source_path, "(model)", "M, C or K holds an inf or NaN")
+        if masses.min() <= 0 or masses.max() / masses.min() > MAX_MASS_CONDITION:
+            raise ModelFileError(model.source_path, "bodies", f"masses and inertias span {masses.min():g} to "
+                                 f"{masses.max():g}: an ill-conditioned mass matrix (ratio above {MAX_MASS_CONDITION:g})")
+        scale = 1.0 / np.sqrt(masses)
+        lam = la.eigvalsh(mats.K * np.outer(scale, scale))
+    except la.LinAlgError as exc:
+        raise ModelFileError(model.source_path, "(model)", f"the eigenproblem K x = w² M x fails ({exc})") from None
+    if lam.min() < -1e-9 * max(lam.max(), 1.0):
+        raise ModelFileError(model.source_path, "connections", "K is not positive semi-definite: the system is unstable")
+    f_max = math.sqrt(max(lam.max(), 0.0)) / (2 * math.pi)
+    if f_max > MAX_FREQUENCY_HZ:
+        lightest = min(model.bodies, key=lambda b: b.mass_kg)
+        stiffest = max(model.connections, key=lambda c: model.value(c.stiffness))
+        raise ModelFileError(model.source_path, f"connections.{stiffest.name}",
+                             f"a mode at {f_max:.3g} Hz (above {MAX_FREQUENCY_HZ:g} Hz): stiffness "
+                             f"{model.value(stiffest.stiffness):g} N/m against the lightest body {lightest.name!r} "
+                             f"({lightest.mass_kg:g} kg) is an ill-conditioned system")
 
 
 class _Parser:
@@ -316,7 +397,8 @@ class _Parser:
             self.fail(f"{key}.{k}", "missing")
         return obj
 
-    def number(self, obj: dict, key: str, path: str, *, positive=False, nonneg=False, default=None) -> float:
+    def number(self, obj: dict, key: str, path: str, *, positive=False, nonneg=False, default=None,
+               kind: str | None = None) -> float:
         if key not in obj:
             if default is None:
                 self.fail(f"{path}.{key}", "missing")
@@ -328,6 +410,9 @@ class _Parser:
             self.fail(f"{path}.{key}", f"must be positive, got {v}")
         if nonneg and v < 0:
             self.fail(f"{path}.{key}", f"must not be negative, got {v}")
+        problem = physical_problem(kind, float(v)) if kind else None
+        if problem:
+            self.fail(f"{path}.{key}", problem)
         return float(v)
 
     def string(self, obj: dict, key: str, path: str, default: str | None = None) -> str:
@@ -366,7 +451,7 @@ class _Parser:
             unit = self.string(p, "unit", path)
             if unit not in _UNIT_KIND:
                 self.fail(f"{path}.unit", f"unknown unit {unit!r}; expected one of {sorted(_UNIT_KIND)}")
-            value = self.number(p, "value", path, nonneg=True)
+            value = self.number(p, "value", path, nonneg=True, kind=_UNIT_KIND[unit])
             low = high = None
             if "range" in p:
                 r = p["range"]
@@ -376,6 +461,9 @@ class _Parser:
                 low, high = float(r[0]), float(r[1])
                 if not 0 <= low < high:
                     self.fail(f"{path}.range", f"expected 0 <= low < high, got {r!r}")
+                problem = physical_problem(_UNIT_KIND[unit], high)
+                if problem:
+                    self.fail(f"{path}.range", f"high end {problem}")
             scale = self.string(p, "scale", path, default="linear")
             if scale not in ("linear", "log"):
                 self.fail(f"{path}.scale", f"expected 'linear' or 'log', got {scale!r}")
@@ -397,12 +485,13 @@ class _Parser:
             path = f"bodies.{name}"
             if any(x.name == name for x in out):
                 self.fail(path, "duplicate body name")
-            mass = self.number(b, "mass_kg", path, positive=True)
+            mass = self.number(b, "mass_kg", path, positive=True, kind="mass")
             kw = {}
             for rot in ("pitch", "roll"):
                 if rot in b:
                     kw[rot] = self.string(b, rot, path)
-                    kw[f"{rot}_inertia_kg_m2"] = self.number(b, f"{rot}_inertia_kg_m2", path, positive=True)
+                    kw[f"{rot}_inertia_kg_m2"] = self.number(b, f"{rot}_inertia_kg_m2", path, positive=True,
+                                                             kind="inertia")
                 elif f"{rot}_inertia_kg_m2" in b:
                     self.fail(f"{path}.{rot}_inertia_kg_m2", f"given but the body has no {rot} DOF")
             heave = self.string(b, "heave", path)
@@ -425,7 +514,7 @@ class _Parser:
             if _UNIT_KIND[params[v].unit] != kind:
                 self.fail(f"{path}.{key}", f"parameter {v!r} has unit {params[v].unit!r}, expected a {kind} unit")
             return v
-        return self.number(c, key, path, nonneg=True)
+        return self.number(c, key, path, nonneg=True, kind=kind)
 
     def attachment(self, obj: Any, path: str, body_names: set[str]) -> Attachment:
         self.table(obj, path, {"body", "ground", "longitudinal_m", "lateral_m", "rotations_relative_to"}, set())

@@ -86,6 +86,41 @@ def system_inputs(model: Model):
     return mats, B0, B1
 
 
+MAX_FS_HZ = 1e6  # above any DH5902N rate: an analysis at a higher rate is a typo, not a measurement
+MAX_RUN_BYTES = 2 * 2**30  # default memory cap of one run's arrays; HARVIB_MAX_RUN_BYTES (bytes) overrides it
+
+
+def max_run_bytes() -> int:
+    import os
+
+    try:
+        return int(float(os.environ.get("HARVIB_MAX_RUN_BYTES", MAX_RUN_BYTES)))
+    except ValueError:
+        raise HarvibError(f"HARVIB_MAX_RUN_BYTES={os.environ['HARVIB_MAX_RUN_BYTES']!r}: expected a number of bytes") from None
+
+
+def check_run_size(n_samples: int, n_dofs: int, n_inputs: int, *, fs: float, duration_s: float,
+                   warmup_s: float, max_bytes: int | None = None) -> None:
+    """Refuse a run whose arrays (warm-up included) would exceed the memory cap, before allocating any.
+
+    Estimate: per sample 8 bytes x (x, v, a and the solver's modal copies: 4 per DOF; inputs and their
+    derivative: 3 per input; time: 2), about 1.3x the peak measured for the paper's model."""
+    cap = max_run_bytes() if max_bytes is None else max_bytes
+    need = float(n_samples) * 8.0 * (4 * n_dofs + 3 * n_inputs + 2)
+    if need > cap:
+        raise HarvibError(
+            f"fs {fs:g} Hz, duration {duration_s:g} s (+ {warmup_s:g} s warm-up): {n_samples:.3g} samples would "
+            f"need about {need / 2**30:.3g} GiB, more than the {cap / 2**30:.3g} GiB cap (HARVIB_MAX_RUN_BYTES); "
+            "lower fs or duration_s")
+
+
+def check_finite(values, what: str) -> None:
+    """A NaN or inf in an output is an error (an ill-conditioned model or an extreme input), never a number."""
+    if not np.all(np.isfinite(np.asarray(values, dtype=float))):
+        raise HarvibError(f"{what}: the result holds NaN or inf; the model or the inputs are numerically extreme "
+                          "(check the stiffness, mass and fs values)")
+
+
 def _check_rate(fs: float, duration_s: float) -> int:
     if not (fs > 0 and np.isfinite(fs)):
         raise HarvibError(f"fs {fs} Hz: expected a positive sample rate")
@@ -103,7 +138,13 @@ def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: 
     """Simulate ``model``; deterministic given ``seed``. ``solver="lsim"`` uses scipy as a reference."""
     excitation = excitation if excitation is not None else RoadExcitation()
     n = _check_rate(fs, duration_s)
-    n_warm = int(round(excitation.warmup_s * fs))
+    warmup_s = float(excitation.warmup_s)
+    if not (np.isfinite(warmup_s) and warmup_s >= 0):
+        raise HarvibError(f"excitation warm-up {warmup_s} s: expected a finite, non-negative time")
+    n_dofs = len(model.dofs)
+    check_run_size(float(duration_s) * fs + warmup_s * fs, n_dofs, 2 + len(model.sources), fs=fs,
+                   duration_s=duration_s, warmup_s=warmup_s)
+    n_warm = int(round(warmup_s * fs))
     rng = np.random.default_rng(seed)
     q = excitation.sample(n + n_warm, fs, rng)
     t_all = (np.arange(n + n_warm) - n_warm) / fs
@@ -120,6 +161,7 @@ def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: 
         x, v, a = lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u, h)
     else:
         raise HarvibError(f"solver {solver!r}: expected modal or lsim")
+    check_finite(a, f"simulation of {model.name} at {fs:g} Hz")
     keep = slice(n_warm, None)
     index = pd.Index(t_all[keep], name="time (s)")
 

@@ -19,7 +19,7 @@ from toolkit import lti
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Attachment, Model
 from toolkit.road import filtered_white_noise_coefficients
-from toolkit.simulate import system_inputs
+from toolkit.simulate import MAX_FS_HZ, check_finite, system_inputs
 
 
 def foh_discretisation(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -104,6 +104,8 @@ def expected_rms(model: Model, road: RoadExcitation | None = None, *, fs: float 
     (body, longitudinal_m, lateral_m).
     """
     road = road if road is not None else RoadExcitation()
+    if not (np.isfinite(fs) and 0 < fs <= MAX_FS_HZ):
+        raise HarvibError(f"fs {fs:g} Hz: expected a sample rate above 0 and at most {MAX_FS_HZ:g} Hz")
     cov = road_acceleration_covariance(model, road, fs)
     if internal_sources:
         cov = cov + sine_acceleration_covariance(model)
@@ -112,4 +114,5 @@ def expected_rms(model: Model, road: RoadExcitation | None = None, *, fs: float 
         g = model.point_gradient(Attachment(body=body, longitudinal_m=lon, lateral_m=lat))
         names.append(label)
         var.append(g @ cov @ g)
+    check_finite(var, f"expected RMS of {model.name} at {fs:g} Hz")
     return pd.Series(np.sqrt(np.maximum(var, 0.0)), index=names, name="expected rms acceleration")

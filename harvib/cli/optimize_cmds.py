@@ -22,6 +22,8 @@ from toolkit.optimize import (
     space_from_model,
 )
 
+MAX_CALLS = 2000  # default cap on objective evaluations (a 30-call BO takes about a minute)
+
 
 def register(sub) -> None:
     p = sub.add_parser("optimize", help="tune connection parameters to a weighted RMS objective (Bayesian optimisation)")
@@ -40,7 +42,10 @@ def register(sub) -> None:
     p.add_argument("--duration", type=float, default=None, help="seconds simulated (default 10 pulse, 30 road)")
     p.add_argument("--method", choices=["bo", "random", "grid"], default="bo",
                    help="bo (GP + expected improvement), or a random / full-grid baseline on the same budget")
-    p.add_argument("--n-calls", type=int, default=30, help="objective evaluations (grid: largest grid within it)")
+    p.add_argument("--n-calls", type=int, default=30,
+                   help="objective evaluations (grid: largest grid within it); at most --max-calls")
+    p.add_argument("--max-calls", type=int, default=MAX_CALLS,
+                   help=f"cap on --n-calls and on a grid's size (default {MAX_CALLS}), against runs without end")
     p.add_argument("--n-initial-points", type=int, default=8, help="Latin-hypercube points before the GP")
     p.add_argument("--points-per-dim", type=int, default=None, help="grid points per parameter (overrides --n-calls)")
     p.add_argument("--acq-func", choices=["EI", "PI", "LCB", "gp_hedge"], default="EI")
@@ -76,9 +81,33 @@ def _resume_from(args):
     return load_optimization(args.out, name), name
 
 
+def check_budget(args, n_params: int) -> None:
+    """Refuse a call budget above the cap, and more initial points than calls (the GP would never run)."""
+    if args.max_calls < 1:
+        raise HarvibError(f"--max-calls {args.max_calls}: expected a positive number of calls")
+    if args.n_calls < 1:
+        raise HarvibError(f"--n-calls {args.n_calls}: expected a positive number of calls")
+    if args.n_calls > args.max_calls:
+        raise HarvibError(f"--n-calls {args.n_calls}: more than the cap of {args.max_calls} evaluations; "
+                          f"raise --max-calls if you mean it")
+    if args.method == "grid" and args.points_per_dim is not None:
+        if args.points_per_dim < 1:
+            raise HarvibError(f"--points-per-dim {args.points_per_dim}: expected a positive number")
+        if float(args.points_per_dim) ** n_params > args.max_calls:
+            raise HarvibError(f"--points-per-dim {args.points_per_dim} over {n_params} parameters: "
+                              f"{float(args.points_per_dim) ** n_params:.3g} evaluations, more than the cap of "
+                              f"{args.max_calls}; raise --max-calls if you mean it")
+    if args.method == "bo" and args.n_initial_points > args.n_calls:
+        raise HarvibError(f"--n-initial-points {args.n_initial_points}: more than --n-calls {args.n_calls}; "
+                          "the Gaussian process would never be used")
+    if args.n_initial_points < 1:
+        raise HarvibError(f"--n-initial-points {args.n_initial_points}: expected a positive number")
+
+
 def cmd_optimize(args) -> int:
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     space = [parse_param_spec(t) for t in args.param] if args.param else space_from_model(model)
+    check_budget(args, len(space))
     spec = ObjectiveSpec.parse(args.weights)
     if args.excitation == "road":
         excitation = RoadExcitation(road_class=args.road_class, speed_m_s=args.speed)
