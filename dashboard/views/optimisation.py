@@ -10,7 +10,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import figures_optimize as fig_mod
-from dashboard import state
+from dashboard import safety, state
 from dashboard.views.model import ROAD_CLASSES, model_picker
 from toolkit import optimize as opt
 
@@ -170,6 +170,6 @@ def _downloads(result, store) -> None:
         c2.download_button("Download run (HDF5)", st.session_state["_opt_download"], file_name="optimisation.h5",
                            mime="application/x-hdf5", key="opt_h5")
     if store and c3.button("Save to the open store", key="opt_save"):
-        with state.shown_errors("save"):
+        with state.shown_errors("save"), safety.WRITE_LOCK:  # sessions of this server queue
             used = opt.save_optimization(result, store)
-            st.success(f"Saved as /optimizations/{used} in {store}")
+            st.success(safety.plain(f"Saved as /optimizations/{used} in {store}"))

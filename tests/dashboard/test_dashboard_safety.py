@@ -145,6 +145,27 @@ def test_uploads_over_the_total_cap_are_refused(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_excitation_page_asks_before_overwriting_and_stays_under_the_root(small_store, tmp_path, monkeypatch):
+    at = AppTest.from_string("from dashboard.app import main\nmain(page='excitation')", default_timeout=60)
+    at.session_state["store_path"] = small_store
+    at.run()
+    at.button(key="excitation_run").click().run()
+    default = at.text_input(key="excitation_out").value
+    assert default.startswith(tempfile.gettempdir()) and "harvib-session-" in default  # private, not /tmp/<name>
+    out = tmp_path / "existing.toml"
+    out.write_text("old")
+    at.text_input(key="excitation_out").input(str(out)).run()
+    assert at.button(key="excitation_save").disabled  # exists: the overwrite box must be ticked first
+    at.checkbox(key="excitation_overwrite").check().run()
+    at.button(key="excitation_save").click().run()
+    assert not at.exception and "[[sources]]" in out.read_text()
+    monkeypatch.setenv("HARVIB_ROOT", str(tmp_path / "elsewhere"))
+    (tmp_path / "elsewhere").mkdir()
+    at.text_input(key="excitation_out").input(str(tmp_path / "outside.toml")).run()
+    assert any("outside the dashboard's root folder" in txt(e) for e in at.error)
+    assert not (tmp_path / "outside.toml").exists()
+
+
 # ---------------------------------------------------------------------------------- harvib dashboard
 def test_remote_address_needs_allow_remote(capsys):
     assert main(["dashboard", "--address", "0.0.0.0"]) == 2

@@ -211,6 +211,25 @@ def test_save_fit_as_source_loads_with_the_model(tmp_path):
     assert not (tmp_path / "y.toml").exists()
 
 
+def test_save_fit_as_source_never_follows_a_planted_symlink(tmp_path):
+    """The temporary file is made with mkstemp (O_EXCL): a symlink at the old predictable <out>.tmp name, or
+    the target itself being a symlink, never makes it write into another file."""
+    import os
+
+    fit = quiet_fit(_paper_signal(PAPER_SOURCES["F8"], 3), FS)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    out = tmp_path / "refit.toml"
+    os.symlink(victim, tmp_path / "refit.toml.tmp")
+    save_fit_as_source(fit, PAPER_MODEL, body="seedling_removal_device", name="F8_refit", out_path=out)
+    assert victim.read_text() == "keep me" and "F8_refit" in out.read_text()
+    out.unlink()
+    os.symlink(victim, out)  # the target is a symlink: it is replaced, not written through
+    save_fit_as_source(fit, PAPER_MODEL, body="seedling_removal_device", name="F8_refit", out_path=out)
+    assert victim.read_text() == "keep me" and not out.is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["refit.toml", "refit.toml.tmp", "victim.txt"]
+
+
 def test_long_record_many_tones_uses_cluster_refits():
     """200 s at 1 kHz, 8 tones (two of them 2/T apart): past the joint-fit budget, terms are refitted by cluster."""
     n = 200_000
