@@ -207,7 +207,8 @@ def test_every_page_in_a_real_browser(server):
             page.get_by_role("button", name="Run optimisation", exact=True).click()
             # any progress line at or past the third evaluation (the text changes with every evaluation)
             page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
-            page.get_by_role("button", name="Stop", exact=True).click()
+            # the page's own Stop button (Streamlit's header shows another "Stop" while the script runs)
+            page.get_by_test_id("stMainBlockContainer").get_by_role("button", name="Stop", exact=True).click()
             _settle(page)
             stopped = page.get_by_text("Stopped early after")
             assert stopped.count() == 1
