@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import html
+
 import numpy as np
 import plotly.graph_objects as go
 
@@ -22,7 +24,8 @@ def calibration_psd_figure(curve: dict, *, title: str) -> go.Figure:
                              line=dict(color="#7f7f7f", width=1.5, dash="dot")))
     fig.add_trace(go.Scatter(x=f, y=curve["after"], mode="lines", name="model after",
                              line=dict(color="#d62728", width=1.8, dash="dash")))
-    fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title="PSD ((m/s²)²/Hz)", **_LAYOUT)
+    # plotly renders a subset of HTML in titles: a recording name is shown as text
+    fig.update_layout(title=html.escape(title), xaxis_title="frequency (Hz)", yaxis_title="PSD ((m/s²)²/Hz)", **_LAYOUT)
     fig.update_xaxes(type="log")
     fig.update_yaxes(type="log")
     return fig

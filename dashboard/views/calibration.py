@@ -14,6 +14,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import state
+from dashboard.safety import plain
 from dashboard.figures_calibration import calibration_psd_figure
 from dashboard.views.model import model_picker
 
@@ -83,7 +84,7 @@ def _open_saved() -> None:
             data = json.loads(up.getvalue().decode("utf-8"))
             missing = [k for k in ("parameters", "correlation", "before", "after", "curves") if k not in data]
             if missing:
-                st.error(f"{up.name}: keys {missing} missing; expected a file written by harvib calibrate")
+                st.error(plain(f"{up.name}: keys {missing} missing; expected a file written by harvib calibrate"))
                 return
             st.session_state[RESULT_KEY] = data
 
@@ -109,8 +110,8 @@ def _show(res: dict) -> None:
     st.subheader("Before and after")
     st.dataframe(fits, width="stretch")
     obj = res["objective"]
-    st.caption(f"{obj.get('estimator', '')}; {obj.get('evaluations', '?')} evaluations; road G_q(n0) "
-               f"{res['road_gq'].get('mode', '')}; bin redundancy {obj.get('bin_redundancy', float('nan')):.3g}.")
+    st.caption(plain(f"{obj.get('estimator', '')}; {obj.get('evaluations', '?')} evaluations; road G_q(n0) "
+                     f"{res['road_gq'].get('mode', '')}; bin redundancy {obj.get('bin_redundancy', float('nan')):.3g}."))
     for i, (name, curve) in enumerate(res["curves"].items()):
         st.plotly_chart(calibration_psd_figure(curve, title=name), width="stretch", key=f"cal_psd_{i}")
     if res.get("updated_model_text"):
