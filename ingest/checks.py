@@ -145,9 +145,11 @@ def time_column_warnings(
 def rate_from_time_column(t: np.ndarray, decimals: int | None) -> float:
     """fs from a time column's span, snapped to a round rate (used only when no header gives fs)."""
     span = float(t[-1] - t[0])
-    if t.size < 2 or span <= 0:
-        raise ValueError("time column does not advance")
+    if t.size < 2 or not span > 0:
+        raise ValueError("does not advance")
     raw = (t.size - 1) / span
+    if not math.isfinite(raw) or raw > 1e12:
+        raise ValueError(f"gives no usable rate ({t.size} samples in {span:g} s)")
     rel = (0.5 * 10.0 ** -decimals / span) if decimals is not None else 1e-9
     for cand in [float(round(raw))] + list(KNOWN_RATES_HZ):
         if cand > 0 and abs(cand - raw) <= max(rel * raw * 2, 1e-9 * raw):

@@ -17,6 +17,7 @@ from ingest.checks import (
     unit_warning,
 )
 from ingest.dhdas_txt import locate_data, name_and_unit
+from ingest import limits
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording, file_sha256
 from ingest.table import Layout, read_table, sniff_layout, split_fields
@@ -57,9 +58,12 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
     m = re.match(r"^([0-9.eE+-]+)", d_text.replace(",", "."))
     try:
         delta = float(m.group(1)) if m else float("nan")
-        rate = snap_rate(delta, printed_digits(m.group(1)))
-    except (ValueError, AttributeError):
-        raise IngestError(path, d_line, f"Delta: expected a sample interval in seconds, got {d_text!r}") from None
+    except ValueError:
+        delta = float("nan")
+    if not delta > 0:
+        raise IngestError(path, d_line, f"Delta: expected a sample interval in seconds, got {d_text!r}")
+    limits.check_interval(delta, path, d_line, "Delta")
+    rate = limits.check_fs(snap_rate(delta, printed_digits(m.group(1))), path, d_line)
     if fs is not None and abs(fs - rate) > 1e-9 * rate:
         raise IngestError(path, d_line, f"header says fs={rate:g} Hz (Delta {d_text}) but fs={fs:g} Hz was given")
     start = _start(entries.get("recording date", (0, ""))[1])

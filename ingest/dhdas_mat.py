@@ -11,6 +11,7 @@ import hashlib
 import numpy as np
 
 from ingest.checks import guess_axis, length_warnings
+from ingest import limits
 from ingest.errors import IngestError
 from ingest.mat5 import read_mat5
 from ingest.recording import Channel, Recording
@@ -36,6 +37,8 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
     """Read a DHDAS MAT export; names and units are not stored, so ``channels`` names the columns."""
     path = str(path)
     warnings: list[str] = []
+    size = limits.check_regular_file(path).st_size
+    limits.check_decoded(path, size, "the MAT file (read whole)")
     with open(path, "rb") as fh:
         raw = fh.read()
     if raw.startswith(b"MATLAB 7.3 MAT-file"):
@@ -47,9 +50,7 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
     if missing:
         found = sorted(k for k in mat if not k.startswith("__"))
         raise IngestError(path, None, f"missing variable(s) {', '.join(missing)}; the file holds {found}")
-    rate = _scalar(path, mat, "SampleFrequency")
-    if not rate > 0:
-        raise IngestError(path, None, f"SampleFrequency must be positive, got {rate:g}")
+    rate = limits.check_fs(_scalar(path, mat, "SampleFrequency"), path, None, "SampleFrequency")
     if fs is not None and abs(fs - rate) > 1e-9 * rate:
         raise IngestError(path, None, f"SampleFrequency is {rate:g} Hz but fs={fs:g} Hz was given")
     count, lines = int(_scalar(path, mat, "DataCount")), int(_scalar(path, mat, "LineCount"))

@@ -22,6 +22,7 @@ from ingest.checks import (
     unique_names,
     unit_warning,
 )
+from ingest import limits
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording, sha256_in_background
 from ingest.table import Layout, read_table, sniff_layout, split_fields
@@ -89,7 +90,11 @@ def _decode(raw: bytes, path: str, warnings: list[str]) -> tuple[str, str]:
 
 
 def locate_data(path: str) -> tuple[list[bytes], int, int, list[str]]:
-    """Header lines (bytes), byte offset and line number of the first data row, and sample data lines."""
+    """Header lines (bytes), byte offset and line number of the first data row, and sample data lines.
+
+    Lines are read at most ``limits.MAX_LINE_BYTES`` at a time and checked for ``limits.MAX_FIELDS``
+    before they are split, so a hostile line (10 million fields, 100 MB of digits) ends here at once.
+    """
     head: list[bytes] = []
     offset = 0
     with open(path, "rb") as fh:
@@ -97,17 +102,17 @@ def locate_data(path: str) -> tuple[list[bytes], int, int, list[str]]:
         if b"\r" in start and b"\n" not in start:
             raise IngestError(path, None, "line ends are CR only (classic Mac): convert the file to CRLF or LF")
         fh.seek(0)
-        for raw in fh:
+        while raw := limits.read_line(fh, path, len(head) + 1):
             if offset == 0 and not head and raw.startswith(b"\xef\xbb\xbf"):
                 raw = raw[3:]  # the BOM belongs to the header, the row after it may be data
                 offset = 3
             text = raw.decode("latin-1")
+            limits.check_fields(text, path, len(head) + 1)
             if text.strip() and sniff_layout([text]) is not None:
                 sample = [text]
-                for more in fh:
-                    if len(sample) >= 50:
-                        break
+                while len(sample) < 50 and (more := limits.read_line(fh, path, len(head) + 1 + len(sample))):
                     sample.append(more.decode("latin-1"))
+                    limits.check_fields(sample[-1], path, len(head) + len(sample))
                 if len(sample) > 1:
                     sample = sample[:-1]  # the last sampled line may be the cut-off end of the file
                 return head, offset, len(head) + 1, sample
@@ -157,7 +162,7 @@ def parse_fs(path: str, line: int, fields: list[str]) -> float:
     fs = value * (1000.0 if m.group(2) else 1.0)
     if fs <= 0:
         raise IngestError(path, line, f"sample rate must be positive, got {text!r}")
-    return fs
+    return limits.check_fs(fs, path, line)
 
 
 def parse_start(text: str) -> datetime | None:
@@ -263,14 +268,13 @@ def read_dhdas_txt(
     if header_fs is not None:
         rate = header_fs
     elif fs is not None:
-        rate = float(fs)
+        rate = limits.check_fs(fs, path, None, "fs")
     elif table.time is not None and n > 1:
         try:
             rate = rate_from_time_column(table.time, table.time_decimals)
-        except ValueError:
-            raise IngestError(
-                path, first_line, "no sample rate in the header and the time column does not advance"
-            ) from None
+        except ValueError as exc:
+            raise IngestError(path, first_line, f"no sample rate in the header and the time column {exc}") from None
+        rate = limits.check_fs(rate, path, first_line, "sample rate from the time column")
         warnings.append(f"no sample rate in the header: fs={rate:g} Hz derived from the time column")
     else:
         raise IngestError(path, None, "no sample rate in the header (采样频率/Fs): give it (fs=..., --fs HZ)")

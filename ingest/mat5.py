@@ -6,21 +6,26 @@ size before it reads, so a damaged file is an ``IngestError`` (MAT-File Format, 
 
 from __future__ import annotations
 
+import math
 import struct
-import zlib
 
 import numpy as np
 
+from ingest import limits
 from ingest.errors import IngestError
 
 MI_MATRIX, MI_COMPRESSED = 14, 15
 MI_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
 NUMERIC_CLASSES = set(range(6, 16))  # mxDOUBLE .. mxUINT64
-MAX_DECOMPRESSED = 1 << 34
+MAX_DIMS = 32
 
 
 def read_mat5(path: str, raw: bytes) -> tuple[dict[str, np.ndarray], list[str]]:
-    """Numeric real matrices of a level-5 MAT file (its bytes ``raw``) by name, and the names of variables skipped."""
+    """Numeric real matrices of a level-5 MAT file (its bytes ``raw``) by name, and the names of variables skipped.
+
+    Compressed variables are inflated in chunks up to the size their inner tag declares, which must
+    fit ``limits.max_bytes()`` (``limits.inflate_element``); element bodies are memoryviews, not copies.
+    """
     if len(raw) < 128 or not raw.startswith(b"MATLAB 5.0 MAT-file"):
         raise IngestError(path, None, "not a MATLAB level-5 MAT file (no 'MATLAB 5.0 MAT-file' header)")
     order = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
@@ -29,17 +34,12 @@ def read_mat5(path: str, raw: bytes) -> tuple[dict[str, np.ndarray], list[str]]:
     out: dict[str, np.ndarray] = {}
     skipped: list[str] = []
     pos = 128
+    view = memoryview(raw)
     while pos + 8 <= len(raw):
-        kind, body, pos = _element(path, raw, pos, order, top=True)
+        kind, body, pos = _element(path, view, pos, order, top=True)
         if kind == MI_COMPRESSED:
-            try:
-                z = zlib.decompressobj()
-                body = z.decompress(body, MAX_DECOMPRESSED)
-            except zlib.error as exc:
-                raise IngestError(path, None, f"damaged compressed variable ({exc})") from None
-            if len(body) < 8:
-                raise IngestError(path, None, "compressed variable holds no data element")
-            kind, body, _ = _element(path, body, 0, order, top=True)
+            inflated = limits.inflate_element(path, body, order, limits.max_bytes())
+            kind, body, _ = _element(path, memoryview(inflated), 0, order, top=True)
         if kind != MI_MATRIX:
             continue
         name, value = _matrix(path, body, order)
@@ -77,23 +77,24 @@ def _matrix(path: str, body: bytes, order: str) -> tuple[str, np.ndarray | None]
     flag_word = struct.unpack_from(order + "I", flags, 0)[0]
     mx_class, is_complex = flag_word & 0xFF, bool(flag_word & 0x0800)
     kind, dims_raw, pos = _element(path, body, pos, order)
-    if kind != 5 or len(dims_raw) % 4 or not dims_raw:
-        raise IngestError(path, None, "MAT matrix without valid dimensions")
+    if kind != 5 or len(dims_raw) % 4 or not dims_raw or len(dims_raw) > 4 * MAX_DIMS:
+        raise IngestError(path, None, f"MAT matrix without valid dimensions (1 to {MAX_DIMS} int32 values)")
     dims = struct.unpack(order + f"{len(dims_raw) // 4}i", dims_raw)
     if any(d < 0 for d in dims):
         raise IngestError(path, None, f"MAT matrix with negative dimensions {dims}")
     kind, name_raw, pos = _element(path, body, pos, order)
-    name = name_raw.decode("latin-1")
+    name = bytes(name_raw).decode("latin-1")
     if mx_class not in NUMERIC_CLASSES or is_complex:
         return name, None
     kind, data, pos = _element(path, body, pos, order)
     if kind not in MI_TYPES:
         raise IngestError(path, None, f"variable {name!r}: unsupported MAT data type {kind}")
     dtype = np.dtype(order + MI_TYPES[kind])
-    count = int(np.prod(dims, dtype=np.int64))
+    count = math.prod(dims)
     if len(data) != count * dtype.itemsize:
         raise IngestError(
             path, None, f"variable {name!r}: {dims} needs {count} values, the file holds {len(data) // dtype.itemsize}"
         )
+    limits.check_decoded(path, count * 8.0, f"variable {name!r} {dims}")
     values = np.frombuffer(data, dtype=dtype).astype(np.float64).reshape(dims, order="F")
     return name, values

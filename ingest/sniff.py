@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import warnings as pywarnings
@@ -9,6 +10,7 @@ import warnings as pywarnings
 from ingest.dasylab_asc import read_dasylab_asc
 from ingest.dhdas_mat import read_dhdas_mat
 from ingest.dhdas_txt import read_dhdas_txt
+from ingest import limits
 from ingest.errors import IngestError, IngestWarning
 from ingest.plain_csv import read_csv
 from ingest.recording import SOURCE_FORMATS, Recording
@@ -48,6 +50,7 @@ def looks_like_export(path: str | os.PathLike) -> bool:
 
 def _sniff(path: str | os.PathLike) -> tuple[str, bool]:
     path = os.fspath(path)
+    limits.check_regular_file(path)  # a FIFO would block open(), a device never end
     try:
         with open(path, "rb") as fh:
             head = fh.read(4096)
@@ -86,19 +89,37 @@ def _channel_list(channels) -> list[str] | None:
 
 
 def read_file(
-    path: str | os.PathLike, *, fs: float | None = None, channels=None, fmt: str | None = None
+    path: str | os.PathLike, *, fs: float | None = None, channels=None, fmt: str | None = None,
+    max_bytes: int | None = None,
 ) -> Recording:
-    """Read any supported export into a ``Recording``; each accepted oddity is also issued as ``IngestWarning``."""
+    """Read any supported export into a ``Recording``; each accepted oddity is also issued as ``IngestWarning``.
+
+    Only regular files are opened; ``fs`` (and any rate a file states) must lie in
+    ``limits.FS_MIN_HZ .. FS_MAX_HZ``; a file whose decoded data would exceed ``max_bytes`` (default
+    ``limits.default_max_bytes()``, sized for this machine) is refused before it is decoded. A path
+    with non-UTF-8 bytes is kept as ``source_path`` with ``\\xNN`` escapes (``limits.printable_path``).
+    """
     path = os.fspath(path)
     if fmt is not None and fmt not in SOURCE_FORMATS:
         raise IngestError(path, None, f"unknown format {fmt!r}; expected one of {', '.join(SOURCE_FORMATS)}")
-    if fs is not None and not (fs > 0):
-        raise IngestError(path, None, f"fs must be a positive number of Hz, got {fs!r}")
+    if fs is not None:
+        limits.check_fs(fs, path, None, "fs")
+    if max_bytes is not None and not max_bytes > 0:
+        raise IngestError(path, None, f"max_bytes must be a positive number of bytes, got {max_bytes!r}")
+    limits.check_regular_file(path)
     fmt = fmt or sniff_format(path)
     try:
-        rec = READERS[fmt](path, fs=fs, channels=_channel_list(channels))
+        with limits.use_max_bytes(max_bytes):
+            rec = READERS[fmt](path, fs=fs, channels=_channel_list(channels))
     except UnicodeError as exc:  # keep the promise: bad input gives IngestError
         raise IngestError(path, None, f"cannot read as {fmt} ({type(exc).__name__}: {exc})") from None
+    except MemoryError:  # the last guard: the size checks should refuse such a file first
+        raise IngestError(path, None, f"not enough memory to read this {fmt} file (a smaller max_bytes refuses "
+                          "such files before decoding)") from None
+    limits.check_fs(rec.fs, path, None)
+    printable = limits.printable_path(rec.source_path)
+    if printable != rec.source_path:
+        rec = dataclasses.replace(rec, source_path=printable)
     for text in rec.warnings:
         pywarnings.warn(f"{os.path.basename(path)}: {text}", IngestWarning, stacklevel=2)
     return rec

@@ -20,6 +20,7 @@ from datetime import datetime
 import numpy as np
 import pandas as pd
 
+from ingest import limits
 from ingest.errors import IngestError
 
 _NUMBER = r"[+-]?(?:\d+(?:{d}\d*)?|{d}\d+)(?:[eE][+-]?\d+)?"
@@ -170,6 +171,9 @@ def read_table(path: str, data_offset: int, first_line: int, layout: Layout, *, 
             _time_seconds(layout, pd.Series([first_time_text]), origin)
         except ValueError as exc:
             raise _diagnose(path, data_offset, first_line, layout, 0, str(exc)) from None
+    rows_estimate = (end - data_offset) / max(row_bytes or 2.0, 2.0)
+    limits.check_decoded(path, rows_estimate * layout.n_fields * 8.0,
+                         f"about {rows_estimate:.3g} rows × {layout.n_fields} columns of float64")
     if end - data_offset <= WHOLE_READ_BYTES and not cut:
         columns = _read_whole(path, data_offset, first_line, layout, n_total, origin)
     else:
@@ -214,6 +218,9 @@ def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, ro
     capacity = int((end - data_offset) / max(0.5 * (row_bytes or 8.0), 2.0)) + 64
     columns = [np.empty(capacity, dtype=np.float64) for _ in range(layout.n_fields)]
     ranges = _split(path, data_offset, end, RANGE_BYTES)
+    for a, b in ranges:  # a range this long holds a line no export has: report it, do not parse it
+        if b - a > RANGE_BYTES + limits.MAX_LINE_BYTES:
+            raise _long_line_error(path, data_offset, first_line, a, b)
     workers = min(_cpus(), MAX_THREADS) if len(ranges) > 1 else 1
     rows = 0
     with _RangeParser(path, layout, n_total, origin) as parser, ThreadPoolExecutor(
@@ -224,7 +231,8 @@ def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, ro
         for r in itertools.islice(todo, 2 * workers):  # a few ranges in flight bound the memory
             pending.append(pool.submit(parser.parse, r))
         while pending:
-            result = pending.popleft().result()
+            future = pending.popleft()
+            result = future.result()
             nxt = next(todo, None)
             if nxt is not None:
                 pending.append(pool.submit(parser.parse, nxt))
@@ -245,6 +253,39 @@ def _read_ranges(path, data_offset, first_line, layout, n_total, origin, end, ro
     return [c[:rows] for c in columns]
 
 
+def _long_line_error(path: str, data_offset: int, first_line: int, a: int, b: int) -> IngestError:
+    """The error for the first line longer than ``limits.MAX_LINE_BYTES`` in bytes [a, b), with its number."""
+    newlines, line_start, pos = 0, a, a
+    with open(path, "rb") as fh:
+        fh.seek(data_offset)
+        left = a - data_offset
+        while left > 0:  # physical lines before the range, counted in C
+            block = fh.read(min(left, 1 << 20))
+            if not block:
+                break
+            newlines += block.count(b"\n")
+            left -= len(block)
+        fh.seek(a)
+        while pos < b:
+            block = fh.read(min(b - pos, 1 << 16))
+            if not block:
+                break
+            start = 0
+            while (nl := block.find(b"\n", start)) >= 0:
+                if pos + nl + 1 - line_start > limits.MAX_LINE_BYTES:
+                    break
+                newlines += 1
+                line_start, start = pos + nl + 1, nl + 1
+            else:
+                pos += len(block)
+                if pos - line_start > limits.MAX_LINE_BYTES:
+                    break
+                continue
+            break
+    return IngestError(path, first_line + newlines,
+                       f"line longer than {limits.format_bytes(limits.MAX_LINE_BYTES)} (not an export line)")
+
+
 def _cpus() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -257,13 +298,28 @@ class _BadRow(Exception):
 
 
 def _split(path: str, start: int, end: int, step: int) -> list[tuple[int, int]]:
-    """Byte ranges of about ``step`` bytes that begin at line starts."""
+    """Byte ranges of about ``step`` bytes that begin at line starts.
+
+    A line end is looked for in 64 KiB blocks and at most ``limits.MAX_LINE_BYTES`` past the cut, so
+    a range is never longer than ``step + MAX_LINE_BYTES`` unless it holds a line longer than that
+    (which ``_read_ranges`` then reports without parsing it).
+    """
     cuts = [start]
     with open(path, "rb") as fh:
         while cuts[-1] + step < end:
-            fh.seek(cuts[-1] + step)
-            fh.readline()
-            pos = fh.tell()
+            pos = cuts[-1] + step
+            fh.seek(pos)
+            limit = pos + limits.MAX_LINE_BYTES + 1
+            while pos < min(end, limit):
+                block = fh.read(65536)
+                if not block:
+                    pos = end
+                    break
+                nl = block.find(b"\n")
+                if nl >= 0:
+                    pos += nl + 1
+                    break
+                pos += len(block)
             if pos >= end:
                 break
             cuts.append(pos)
@@ -528,7 +584,7 @@ def _diagnose(path, data_offset, first_line, layout, start_row, detail) -> Inges
             fh.seek(data_offset)
             line_no = first_line - 1
             row = -1
-            for raw in fh:
+            while raw := limits.read_line(fh, path, line_no + 1):  # a line over MAX_LINE_BYTES is the error
                 line_no += 1
                 line = raw.decode("latin-1")
                 if _is_blank(line, layout):
@@ -552,6 +608,8 @@ def describe_row(line: str, layout: Layout) -> str:
     """What is wrong with one data row, or '' when it is a good row."""
     if m := NOT_ROW_TEXT.search(line.rstrip("\r\n")):  # pandas refuses it, split_fields could strip it away
         return f"unexpected byte {ord(m.group()):#04x} ({m.group()!r}) in the row (expected delimited numbers only)"
+    if (most := limits.most_fields(line)) > max(limits.MAX_FIELDS, layout.n_fields + 1) and layout.delimiter != " ":
+        return f"expected {layout.n_fields} fields (as in the first data row), got up to {most}"
     fields, _ = split_fields(line, layout.delimiter)
     if len(fields) != layout.n_fields:
         return f"expected {layout.n_fields} fields (as in the first data row), got {len(fields)}"

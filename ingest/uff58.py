@@ -17,6 +17,7 @@ from datetime import datetime
 import numpy as np
 
 from ingest.checks import guess_axis, length_warnings, printed_digits, snap_rate, unit_warning
+from ingest import limits
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording
 
@@ -34,19 +35,31 @@ class Block:
     kind: str
     line: int
     header: list[str]
-    values: bytes
+    values: memoryview  # a view of the file's bytes
     binary: bool
     byte_order: str = "<"
 
 
+_DELIMITER_LINE = re.compile(rb"^[ \t]*-1[ \t]*\r?$", re.MULTILINE)
+
+
 def walk_blocks(path: str, raw: bytes) -> list[Block]:
-    """Split a UFF file into its ``-1``-framed datasets (binary 58b payloads skipped by byte count)."""
+    """Split a UFF file into its ``-1``-framed datasets (binary 58b payloads skipped by byte count).
+
+    Every count a header declares is checked against the bytes that are there before it is used:
+    a 58b header may declare at most ``limits.MAX_UFF_HEADER_LINES`` lines and they must all be in the
+    file, its byte count must fit what is left; an ASCII dataset's end is found by one regex scan.
+    """
     blocks: list[Block] = []
     pos, line_no, size = 0, 0, len(raw)
+    view = memoryview(raw)
 
     def next_line() -> tuple[bytes, int]:
         nonlocal pos, line_no
-        end = raw.find(b"\n", pos)
+        end = raw.find(b"\n", pos, pos + limits.MAX_LINE_BYTES + 1)
+        if end < 0 and size - pos > limits.MAX_LINE_BYTES:
+            raise IngestError(path, line_no + 1, f"line longer than {limits.format_bytes(limits.MAX_LINE_BYTES)} "
+                              "(not a UFF line)")
         end = size if end < 0 else end + 1
         line, pos = raw[pos:end], end
         line_no += 1
@@ -73,12 +86,23 @@ def walk_blocks(path: str, raw: bytes) -> list[Block]:
                 raise IngestError(path, type_no, "58b line: expected byte order, format, line and byte counts") from None
             if n_ascii < 0 or n_bytes < 0:  # a negative byte count would walk back (and loop for ever)
                 raise IngestError(path, type_no, f"58b line: negative line or byte count ({n_ascii}, {n_bytes})")
-            header = [next_line()[0].decode("utf-8", errors="replace").rstrip("\r\n") for _ in range(n_ascii)]
-            payload = raw[pos : pos + n_bytes]
+            if n_ascii > limits.MAX_UFF_HEADER_LINES:
+                raise IngestError(path, type_no, f"58b line declares {n_ascii} header lines; a dataset 58 header "
+                                  f"has 11 (at most {limits.MAX_UFF_HEADER_LINES} are read)")
+            if n_bytes > size - pos:
+                raise IngestError(path, type_no, f"binary dataset cut off: it declares {n_bytes} bytes, "
+                                  f"{size - pos} remain in the file")
+            header = []
+            for _ in range(n_ascii):
+                if pos >= size:
+                    raise IngestError(path, type_no, f"58b line declares {n_ascii} header lines, the file ends "
+                                      f"after {len(header)}")
+                header.append(next_line()[0].decode("utf-8", errors="replace").rstrip("\r\n"))
+            payload = view[pos : pos + n_bytes]
             if len(payload) < n_bytes:
                 raise IngestError(path, type_no, f"binary dataset cut off: {len(payload)} of {n_bytes} bytes")
+            line_no += raw.count(b"\n", pos, pos + n_bytes)
             pos += n_bytes
-            line_no += payload.count(b"\n")
             blocks.append(Block("58", type_no, header, payload, True, order))
             while pos < size:  # the closing '-1' after the payload
                 line, number = next_line()
@@ -87,16 +111,18 @@ def walk_blocks(path: str, raw: bytes) -> list[Block]:
                         raise IngestError(path, number, f"expected '    -1' after the binary data, got {line[:20]!r}")
                     break
             continue
-        body: list[bytes] = []
-        while True:
-            if pos >= size:
-                raise IngestError(path, type_no, f"dataset {kind} is not closed by '    -1' (file cut off?)")
-            line, _ = next_line()
-            if line.strip() == b"-1":
-                break
-            body.append(line)
-        header = [b.decode("utf-8", errors="replace").rstrip("\r\n") for b in body[:11]]
-        blocks.append(Block(kind, type_no, header, b"".join(body[11:]), False))
+        closing = _DELIMITER_LINE.search(raw, pos)
+        if closing is None:
+            raise IngestError(path, type_no, f"dataset {kind} is not closed by '    -1' (file cut off?)")
+        body_end = closing.start()
+        header = []
+        while len(header) < 11 and pos < body_end:
+            header.append(next_line()[0].decode("utf-8", errors="replace").rstrip("\r\n"))
+        values_start = min(pos, body_end)
+        line_no += raw.count(b"\n", values_start, body_end)
+        pos = body_end
+        next_line()  # the closing '-1'
+        blocks.append(Block(kind, type_no, header, view[values_start:body_end], False))
     return blocks
 
 
@@ -130,21 +156,39 @@ def _parse_header(path: str, block: Block) -> dict:
     if not inc > 0:  # also NaN
         raise IngestError(path, block.line + 7, f"record 7: abscissa increment must be a positive number of seconds, "
                           f"got {r7[4]!r}")
+    limits.check_interval(inc, path, block.line + 7, "record 7: abscissa increment")
+    n = out["num_pts"]
+    per_value = (4 if out["ord_data_type"] == 2 else 8) if block.binary else 1  # ASCII: a digit at least
+    if n < 0 or n * per_value > len(block.values) + (0 if block.binary else 1):
+        raise IngestError(path, block.line + 7, f"record 7: declares {n} values, the dataset holds "
+                          f"{len(block.values)} bytes of data")
     return out
 
 
+_EXPONENT_D = bytes.maketrans(b"Dd", b"Ee")
+
+
 def _values(path: str, block: Block, info: dict) -> np.ndarray:
-    """Values of one dataset: binary by byte count, ASCII by whitespace (any column width)."""
+    """Values of one dataset: binary by byte count, ASCII by whitespace (any column width).
+
+    ASCII is parsed by ``np.fromstring`` (no list of Python strings: memory is the text plus the
+    float64 result); only a failure splits the text, to name the first value that is not a number.
+    """
     if block.binary:
         dtype = np.dtype(block.byte_order + ("f8" if info["ord_data_type"] == 4 else "f4"))
-        n = len(block.values) // dtype.itemsize
+        n = min(len(block.values) // dtype.itemsize, info["num_pts"] + 1)
         return np.frombuffer(block.values[: n * dtype.itemsize], dtype=dtype).astype(np.float64)
-    text = block.values.decode("latin-1").replace("D", "E").replace("d", "e")
-    try:
-        return np.array(text.split(), dtype=np.float64)
-    except ValueError:
-        bad = next(t for t in text.split() if not _is_float(t))
-        raise IngestError(path, block.line + 12, f"dataset values: expected numbers, got {bad!r}") from None
+    text = bytes(block.values).translate(_EXPONENT_D)
+    if not text.strip():
+        return np.empty(0)
+    with pywarnings.catch_warnings():
+        pywarnings.simplefilter("error", DeprecationWarning)  # numpy's "could not be read to its end"
+        try:
+            return np.fromstring(text, dtype=np.float64, sep=" ")
+        except ValueError:
+            pass
+    bad = next((t for t in text.split() if not _is_float(t)), b"?")
+    raise IngestError(path, block.line + 12, f"dataset values: expected numbers, got {bad.decode('latin-1')[:40]!r}")
 
 
 def _is_float(text: str) -> bool:
@@ -201,6 +245,8 @@ def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None
     """Read the dataset-58 time histories of a UFF file as one recording (one channel per dataset)."""
     path = str(path)
     warnings: list[str] = []
+    size = limits.check_regular_file(path).st_size
+    limits.check_decoded(path, size, "the UFF file (read whole)")
     with open(path, "rb") as fh:
         raw = fh.read()
     blocks = walk_blocks(path, raw)
@@ -211,6 +257,7 @@ def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None
     if others:
         warnings.append(f"dataset types {', '.join(others)} ignored (only 58 time histories are read)")
     infos = [_parse_header(path, b) for b in ours]
+    limits.check_decoded(path, 8.0 * sum(i["num_pts"] for i in infos), f"{len(ours)} datasets of float64")
     from_pyuff = _pyuff_values(path)
     values = []
     for k, (block, info) in enumerate(zip(ours, infos, strict=True)):
@@ -236,7 +283,8 @@ def read_uff58(path: str, *, fs: float | None = None, channels: list[str] | None
         described = "; ".join(f"{n} values at {d:g} s from {m:g} s" for n, d, m in sorted(bases))
         raise IngestError(path, None, f"datasets do not share one time base ({described}): split the file")
     info0 = infos[0]
-    rate = snap_rate(info0["abscissa_inc"], printed_digits(info0["inc_text"]))
+    rate = limits.check_fs(snap_rate(info0["abscissa_inc"], printed_digits(info0["inc_text"])), path,
+                           ours[0].line + 7)
     if fs is not None and abs(fs - rate) > 1e-6 * rate:
         raise IngestError(path, ours[0].line + 7, f"increment gives fs={rate:g} Hz but fs={fs:g} Hz was given")
     is_dhdas = info0["id1"].startswith(DHDAS_ID)

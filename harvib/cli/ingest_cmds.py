@@ -21,6 +21,9 @@ def register(sub) -> None:
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate for files without one")
     p.add_argument("--channels", default=None, metavar="X,Y,Z", help="names of the data columns, in order")
     p.add_argument("--position", default=None, metavar="NAME", help="sensor position stored with each recording")
+    p.add_argument("--max-bytes", default=None, metavar="SIZE",
+                   help="refuse a file whose decoded data would exceed SIZE (e.g. 512M, 4G; default: a quarter of "
+                        "the memory this process may use)")
     p.add_argument("--merge-channels", action="store_true",
                    help="store one-file-per-channel exports of one test (run03_X/_Y/_Z.txt: same name apart from "
                         "the channel, same fs, length and start) as one recording")
@@ -85,6 +88,7 @@ def cmd_ingest(args) -> int:
     from ingest import IngestError, IngestWarning, Store
     from ingest.merge import SourceIndex
 
+    _check_limits(args)
     files, skipped = expand_inputs(args.files)
     existed = os.path.exists(args.store)
     store = Store(args.store)
@@ -101,13 +105,30 @@ def cmd_ingest(args) -> int:
             with contextlib.suppress(OSError, HarvibError):
                 store.discard_if_empty()
         if isinstance(exc, IngestError):
-            raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
+            text = str(exc).replace("(max_bytes)", "(--max-bytes)").replace("smaller max_bytes", "smaller --max-bytes")
+            raise HarvibError(f"{text}; nothing was written to {args.store}") from None
         raise
     bar.close()
     payload = {"store": os.path.abspath(args.store), "recordings": run.payload, "not_exports": skipped,
                "notes": run.notes}
     emit(args, payload, _ingest_text(run, skipped))
     return 0
+
+
+def _check_limits(args) -> None:
+    """``--fs`` inside the range the readers accept, ``--max-bytes`` a size (kept as bytes in args)."""
+    from ingest import limits
+
+    if args.fs is not None:
+        try:
+            limits.check_fs(args.fs, what="--fs")
+        except HarvibError as exc:
+            raise HarvibError(str(exc).removeprefix("<input>: ")) from None
+    if args.max_bytes is not None:
+        try:
+            args.max_bytes = limits.parse_size(args.max_bytes)
+        except ValueError:
+            raise HarvibError(f"--max-bytes {args.max_bytes!r}: expected a size like 512M, 4G or 1000000") from None
 
 
 def _ingest_files(run: IngestRun, paths, args) -> None:
@@ -119,7 +140,7 @@ def _ingest_files(run: IngestRun, paths, args) -> None:
     single: list = []
     for path in paths:
         paths.set_postfix_str(os.path.basename(path))
-        rec = read_file(path, fs=args.fs, channels=args.channels)
+        rec = read_file(path, fs=args.fs, channels=args.channels, max_bytes=getattr(args, "max_bytes", None))
         if args.merge_channels and len(rec.channels) == 1:
             single.append(rec)
             continue

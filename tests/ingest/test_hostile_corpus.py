@@ -1,0 +1,128 @@
+"""Every hostile input of ``hostile_corpus`` through ``harvib ingest`` in a subprocess (30 s timeout, 2 GiB
+address space): exit 2, a message naming the file and the problem, no traceback, the store unchanged,
+and a peak resident size far below the limit. Cases run a few at a time to keep the suite fast."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+from hostile_corpus import CASES, Case, good_txt
+
+TIMEOUT_S = 30.0
+ADDRESS_SPACE = 2 << 30
+PEAK_RSS_LIMIT = 512 << 20  # the interpreter with numpy/pandas/h5py is ~200 MB; a hostile file may not add much
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="resource limits and FIFOs are POSIX")
+
+
+def _limit_address_space():
+    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+
+def run_ingest(args: list[str], cwd: str) -> dict:
+    """``harvib ingest ARGS`` under the limits: exit code, stdout, stderr, seconds, peak RSS (bytes)."""
+    out_path, err_path = os.path.join(cwd, ".stdout"), os.path.join(cwd, ".stderr")
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    with open(out_path, "wb") as out, open(err_path, "wb") as err:
+        t0 = time.monotonic()
+        proc = subprocess.Popen([sys.executable, "-m", "harvib.cli.main", "ingest", *args], cwd=cwd, stdout=out,
+                                stderr=err, stdin=subprocess.DEVNULL, preexec_fn=_limit_address_space, env=env)
+        status = rusage = None
+        while time.monotonic() - t0 < TIMEOUT_S:
+            pid, status, rusage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            time.sleep(0.02)
+        else:
+            proc.kill()
+            _, status, rusage = os.wait4(proc.pid, 0)
+            status = None
+        proc.returncode = -9 if status is None else os.waitstatus_to_exitcode(status)
+        seconds = time.monotonic() - t0
+    with open(out_path, "rb") as fh:
+        stdout = fh.read().decode("utf-8", "replace")
+    with open(err_path, "rb") as fh:
+        stderr = fh.read().decode("utf-8", "replace")
+    return {"code": None if status is None else proc.returncode, "stdout": stdout, "stderr": stderr,
+            "seconds": seconds, "peak_rss": rusage.ru_maxrss * 1024}
+
+
+def _sha(path: str) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory):
+    """Run every case once (four at a time) against its own copy of a store holding one recording."""
+    base = tmp_path_factory.mktemp("base")
+    good = base / "good.txt"
+    good.write_bytes(good_txt())
+    made = run_ingest([str(good), "--store", str(base / "c.h5")], str(base))
+    assert made["code"] == 0, made["stderr"]
+
+    def one(case: Case):
+        folder = str(tmp_path_factory.mktemp(case.name))
+        store = os.path.join(folder, "c.h5")
+        shutil.copyfile(base / "c.h5", store)
+        paths = case.make(folder)
+        result = run_ingest([*paths, "--store", store, *case.args], folder)
+        result.update(paths=paths, store=store, sha_before=_sha(base / "c.h5"), sha_after=_sha(store),
+                      leftovers=[n for n in os.listdir(folder) if ".tmp-" in n])
+        return case.name, result
+
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        return dict(pool.map(one, CASES))
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_hostile_input_is_refused_cleanly(outcomes, case):
+    r = outcomes[case.name]
+    assert r["code"] is not None, f"still running after {TIMEOUT_S:g} s (killed)"
+    assert r["code"] == 2, f"exit {r['code']}: {r['stderr'][-2000:]}"
+    message = r["stderr"]
+    assert "Traceback" not in message and "Error:" not in message.replace("error:", ""), message
+    assert message.startswith("harvib ingest: error: "), message
+    if case.names_file:
+        assert os.path.basename(r["paths"][0]) in message, message
+    assert re.search(case.expect, message), f"{case.expect!r} not in {message!r}"
+    assert r["sha_after"] == r["sha_before"], "the store changed"
+    assert not r["leftovers"], r["leftovers"]
+    assert r["peak_rss"] < PEAK_RSS_LIMIT, f"peak resident {r['peak_rss'] / 2**20:.0f} MiB"
+
+
+def test_the_corpus_covers_the_issue_cases():
+    names = {c.name for c in CASES}
+    assert {"uff58b_1e9_lines", "fifo_named_txt", "mat_zip_bomb_3gib", "txt_10m_fields_one_line",
+            "txt_100mb_line_of_numbers", "txt_fs_1e-320", "asc_delta_1e-320", "uff_increment_1e-320",
+            "cli_fs_1e-320", "txt_fs_1e12", "asc_delta_1e-12"} <= names
+    assert len(CASES) >= 30
+
+
+def test_non_utf8_file_name_is_stored_with_an_escape(tmp_path):
+    """A name that is not UTF-8 (bytes 0xff 0xfe) is stored with backslash-x escapes, not a UnicodeEncodeError."""
+    import h5py
+
+    folder = os.fsencode(tmp_path)
+    path = os.path.join(folder, b"run\xff\xfe01.txt")
+    with open(path, "wb") as fh:
+        fh.write(good_txt())
+    store = str(tmp_path / "c.h5")
+    r = run_ingest([os.fsdecode(path), "--store", store, "--json"], str(tmp_path))
+    assert r["code"] == 0, r["stderr"]
+    with h5py.File(store, "r") as f:
+        (name,) = list(f["recordings"])
+        source = f["recordings"][name].attrs["source_file"]
+    assert name == "run\\xff\\xfe01"
+    assert source.endswith("run\\xff\\xfe01.txt")
+    # lossless: the escape gives the original bytes back
+    assert source.encode().decode("unicode_escape").encode("latin-1").endswith(b"run\xff\xfe01.txt")
