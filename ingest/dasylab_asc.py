@@ -7,6 +7,7 @@ from datetime import datetime
 
 import numpy as np
 
+from ingest import limits
 from ingest.checks import (
     guess_axis,
     length_warnings,
@@ -17,7 +18,6 @@ from ingest.checks import (
     unit_warning,
 )
 from ingest.dhdas_txt import locate_data, name_and_unit
-from ingest import limits
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording, file_sha256
 from ingest.table import Layout, read_table, sniff_layout, split_fields

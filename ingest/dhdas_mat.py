@@ -10,8 +10,8 @@ import hashlib
 
 import numpy as np
 
-from ingest.checks import guess_axis, length_warnings
 from ingest import limits
+from ingest.checks import guess_axis, length_warnings
 from ingest.errors import IngestError
 from ingest.mat5 import read_mat5
 from ingest.recording import Channel, Recording

@@ -14,6 +14,7 @@ from datetime import datetime
 import numpy as np
 
 from harvib.base.numeric import rms
+from ingest import limits
 from ingest.checks import (
     guess_axis,
     length_warnings,
@@ -22,7 +23,6 @@ from ingest.checks import (
     unique_names,
     unit_warning,
 )
-from ingest import limits
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording, sha256_in_background
 from ingest.table import Layout, read_table, sniff_layout, split_fields

@@ -7,10 +7,10 @@ import os
 import re
 import warnings as pywarnings
 
+from ingest import limits
 from ingest.dasylab_asc import read_dasylab_asc
 from ingest.dhdas_mat import read_dhdas_mat
 from ingest.dhdas_txt import read_dhdas_txt
-from ingest import limits
 from ingest.errors import IngestError, IngestWarning
 from ingest.plain_csv import read_csv
 from ingest.recording import SOURCE_FORMATS, Recording

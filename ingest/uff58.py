@@ -16,8 +16,8 @@ from datetime import datetime
 
 import numpy as np
 
-from ingest.checks import guess_axis, length_warnings, printed_digits, snap_rate, unit_warning
 from ingest import limits
+from ingest.checks import guess_axis, length_warnings, printed_digits, snap_rate, unit_warning
 from ingest.errors import IngestError
 from ingest.recording import Channel, Recording
 
