@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import re
@@ -109,7 +110,7 @@ def read_file(
     limits.check_regular_file(path)
     fmt = fmt or sniff_format(path)
     try:
-        with limits.use_max_bytes(max_bytes):
+        with limits.use_max_bytes(max_bytes) if max_bytes is not None else contextlib.nullcontext():
             rec = READERS[fmt](path, fs=fs, channels=_channel_list(channels))
     except UnicodeError as exc:  # keep the promise: bad input gives IngestError
         raise IngestError(path, None, f"cannot read as {fmt} ({type(exc).__name__}: {exc})") from None

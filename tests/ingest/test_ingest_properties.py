@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import warnings
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -127,3 +128,95 @@ def _write(path, data: bytes):
     with open(path, "wb") as fh:
         fh.write(data)
     return path
+
+
+# -- compressed MAT elements and binary UFF 58b headers (issue 16: counts checked before they are used) --
+@pytest.fixture(scope="module")
+def corpus():
+    import hostile_corpus
+
+    return hostile_corpus
+
+
+@pytest.mark.timeout(120)
+def test_compressed_mat_elements_are_inflated_only_to_their_declared_size(tmp_path, corpus):
+    """Oracle: a declared size over the cap is refused before inflating, a stream shorter than declared is
+    refused, and an element that holds what it declares is read exactly (extra inflated bytes are ignored)."""
+    import struct
+    import zlib
+
+    from ingest import limits
+
+    values = [float(i % 13) / 8 for i in range(40)]
+    good = corpus.mat_matrix("Data", values, (20, 2))
+    others = [corpus.mat_matrix(k, [v], (1, 1)) for k, v in (("SampleFrequency", 1000.0), ("DataCount", 20.0),
+                                                              ("LineCount", 2.0))]
+    plain = [struct.pack("<II", 14, len(m)) + m for m in others]
+    seen = {"read": 0, "over the cap": 0, "short": 0}
+
+    @settings(max_examples=80, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(declared=st.one_of(st.just(len(good)), st.integers(0, 2**32 - 1), st.integers(0, 4 * len(good))),
+           keep=st.integers(0, len(good) + 64), extra=st.integers(0, 1 << 20),
+           cap=st.sampled_from([1 << 10, 1 << 16, 1 << 30]), level=st.integers(0, 9))
+    def check(declared, keep, extra, cap, level):
+        inner = struct.pack("<II", 14, declared) + (good + bytes(extra))[:keep]
+        z = zlib.compress(inner, level)
+        path = _write(tmp_path / "z.mat", corpus.mat_file([*plain, struct.pack("<II", 15, len(z)) + z]))
+        try:
+            with limits.use_max_bytes(cap):
+                rec = read_file(path)
+        except IngestError as exc:
+            text = str(exc)
+            if 8 + declared > cap:
+                assert "more than the limit" in text, text
+                seen["over the cap"] += 1
+            elif keep < declared:
+                assert "inflates to" in text, text
+                seen["short"] += 1
+            return
+        assert 8 + declared <= cap and declared >= len(good) and keep >= declared  # zeros after Data are ignored
+        np.testing.assert_array_equal(np.column_stack([c.data for c in rec.channels]),
+                                      np.reshape(values, (20, 2), order="F"))
+        seen["read"] += 1
+
+    check()
+    assert all(seen.values()), seen
+
+
+@pytest.mark.timeout(120)
+def test_binary_uff58b_headers_are_checked_against_the_bytes_present(tmp_path, corpus):
+    """Oracle: only a 58b dataset whose line count, byte count, value count and increment are all what the
+    file holds is read (values bit-exact); every other header is an IngestError, and none runs long."""
+    rng = np.random.default_rng(7)
+    values = np.round(rng.normal(size=24), 4).tolist()
+    seen = {"read": 0, "refused": 0}
+
+    @settings(max_examples=120, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(n_ascii=st.one_of(st.just(11), st.integers(-3, 10**12)),
+           n_bytes=st.one_of(st.just(None), st.integers(-3, 10**15), st.integers(0, 400)),
+           n=st.one_of(st.just(None), st.integers(0, 10**12), st.integers(0, 60)),
+           increment=st.sampled_from(["1.00000E-03", "7.81250E-04", "1.0E-320", "0.0", "NaN", "1.0E-12", "2.0E+00",
+                                      "-1.0E-03", "1.0E+300"]),
+           double=st.booleans(), cut=st.one_of(st.just(None), st.integers(0, 600)))
+    def check(n_ascii, n_bytes, n, increment, double, cut):
+        data = corpus.uff58b(values, increment, n=n, n_ascii=n_ascii, n_bytes=n_bytes, double=double)
+        if cut is not None:
+            data = data[:cut]
+        path = _write(tmp_path / "b.uff", data)
+        try:
+            rec = read_file(path)
+        except IngestError as exc:
+            assert exc.path.endswith("b.uff") and str(exc)
+            seen["refused"] += 1
+            return
+        payload = len(values) * (8 if double else 4)
+        assert cut is None and n_ascii == 11 and n_bytes in (None, payload) and n in (None, len(values))
+        assert increment in ("1.00000E-03", "7.81250E-04", "2.0E+00")
+        want = np.asarray(values, dtype=np.float64 if double else np.float32).astype(np.float64)
+        np.testing.assert_array_equal(rec.channels[0].data, want)
+        seen["read"] += 1
+
+    check()
+    assert all(seen.values()), seen
