@@ -4,27 +4,23 @@ from __future__ import annotations
 
 from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
-from toolkit.excitation import NoExcitation, PulseExcitation, RoadExcitation
-from toolkit.model import load_model
-from toolkit.modes import modal_analysis
-from toolkit.simulate import save_simulation, simulate
-from toolkit.stationary import expected_rms
 
 
 def register(sub) -> None:
     p = sub.add_parser("modes", help="natural frequencies, damping ratios, dominant DOFs, rigid-body modes")
-    p.add_argument("model", help="model file (TOML)")
+    _model_argument(p)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
     add_json_flag(p)
     p.set_defaults(func=cmd_modes)
 
     p = sub.add_parser("simulate", help="simulate the model under road/pulse excitation and internal sources")
-    p.add_argument("model")
+    _model_argument(p)
     p.add_argument("--excitation", choices=["road", "pulse", "none"], default="road")
     _road_options(p)
     p.add_argument("--duration", type=float, default=None, help="seconds (default 30 road, 10 pulse)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-internal", action="store_true", help="switch the internal sine sources off")
+    p.add_argument("--no-internal", action="store_true",
+                   help="switch the model's internal sine sources off (on by default, as in every command)")
     p.add_argument("--road-method", choices=["filtered_white_noise", "harmonic"], default="filtered_white_noise")
     p.add_argument("--out", help="write the run (with all inputs) to this HDF5 file")
     p.add_argument("--name", help="name of the run in --out (default from excitation and seed)")
@@ -32,11 +28,17 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("expected-rms", help="exact stationary RMS under the random road (no Monte Carlo)")
-    p.add_argument("model")
+    _model_argument(p)
     _road_options(p)
-    p.add_argument("--internal", action="store_true", help="add the internal sources' steady-state response")
+    p.add_argument("--no-internal", action="store_true",
+                   help="leave out the internal sources' steady-state response (on by default, as in every command)")
     add_json_flag(p)
     p.set_defaults(func=cmd_expected_rms)
+
+
+def _model_argument(p) -> None:
+    p.add_argument("model", nargs="?", default=None,
+                   help="model file (TOML); default: the paper's model shipped with harvib (harvib reproduce uses it)")
 
 
 def _road_options(p) -> None:
@@ -51,20 +53,27 @@ def _road_options(p) -> None:
 
 
 def _model(args):
-    model = load_model(args.model)
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+
+    model = load_model(args.model or PAPER_MODEL_PATH)
     return model.with_params(parse_assignments(args.set, "--set"))
 
 
-def _road(args, **extra) -> RoadExcitation:
+def _road(args, **extra):
+    from toolkit.excitation import RoadExcitation
+
     return RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed,
                           tracks=args.tracks, track_correlation=args.track_correlation, **extra)
 
 
 def cmd_modes(args) -> int:
-    ma = modal_analysis(_model(args))
+    from toolkit.modes import modal_analysis
+
+    model = _model(args)
+    ma = modal_analysis(model)
     rows = [[i, r.frequency_hz, r.damped_frequency_hz, r.damping_ratio, r.dominant_dof]
             for i, r in ma.modes.iterrows()]
-    text = format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
+    text = f"{model.name}: modes\n" + format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
     for rb in ma.rigid_body_modes:
         text += f"\nrigid-body mode (0 Hz): {rb['description']}"
     if ma.hint:
@@ -73,13 +82,15 @@ def cmd_modes(args) -> int:
     return 0
 
 
-def _rms_text(rms, title: str) -> str:
-    unit = {"alpha": "rad/s²", "beta": "rad/s²", "gamma": "rad/s²", "delta": "rad/s²"}
-    rows = [[d, float(v), unit.get(d, "m/s²")] for d, v in rms.items()]
+def _rms_text(model, rms, title: str) -> str:
+    rows = [[d, float(v), model.acceleration_unit(d)] for d, v in rms.items()]
     return title + "\n" + format_table(rows, ["DOF", "RMS acceleration", "unit"])
 
 
 def cmd_simulate(args) -> int:
+    from toolkit.excitation import NoExcitation, PulseExcitation
+    from toolkit.simulate import save_simulation, simulate
+
     model = _model(args)
     if args.excitation == "road":
         exc = _road(args, method=args.road_method)
@@ -97,19 +108,21 @@ def cmd_simulate(args) -> int:
         name = save_simulation(result, args.out, args.name)
         payload["out"], payload["name"] = args.out, name
         title += f"\nwritten to {args.out} as simulations/{name}"
-    emit(args, payload, _rms_text(result.rms_acceleration, title))
+    emit(args, payload, _rms_text(model, result.rms_acceleration, title))
     return 0
 
 
 def cmd_expected_rms(args) -> int:
+    from toolkit.stationary import expected_rms
+
     model = _model(args)
     road = _road(args)
     if args.fs <= 0:
         raise HarvibError(f"--fs {args.fs}: expected a positive sample rate")
-    rms = expected_rms(model, road, fs=args.fs, internal_sources=args.internal)
+    rms = expected_rms(model, road, fs=args.fs, internal_sources=not args.no_internal)
     payload = {"rms": rms.to_dict(), "excitation": road.to_dict(), "fs": args.fs, "duration": None,
-               "internal_sources": args.internal}
+               "internal_sources": not args.no_internal}
     title = (f"{model.name}: stationary RMS, ISO 8608 class {road.road_class} (G_q(n0) = {road.gq_n0:.3g} m³), "
              f"{road.speed_m_s:g} m/s, records sampled at {args.fs:g} Hz")
-    emit(args, payload, _rms_text(rms, title))
+    emit(args, payload, _rms_text(model, rms, title))
     return 0
