@@ -73,3 +73,25 @@ def format_table(rows: list[list[Any]], header: list[str]) -> str:
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in text]
     return "\n".join(lines)
+
+
+def add_dask_option(parser, pieces: str = "the independent pieces") -> None:
+    """``--dask SCHEDULER``: run ``pieces`` as Dask tasks (``toolkit.parallel``; needs ``harvib[dask]``)."""
+    parser.add_argument("--dask", default=None, metavar="SCHEDULER",
+                        help=f"run {pieces} as Dask tasks: local[:N] starts a local cluster of N worker processes "
+                             "(default 2), or a scheduler address such as tcp://host:8786; the store is read by "
+                             "path on the workers (needs pip install 'harvib[dask]')")
+
+
+def dask_scheduler(args):
+    """The ``--dask`` value, checked here so a bad one is an error naming ``--dask`` before any work starts."""
+    value = getattr(args, "dask", None)
+    if value is None:
+        return None
+    from toolkit.parallel import check_scheduler
+
+    try:
+        check_scheduler(value)
+    except HarvibError as exc:
+        raise HarvibError(str(exc).replace(f"dask={value!r}", f"--dask {value}")) from None
+    return value

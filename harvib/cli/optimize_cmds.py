@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from harvib.base.errors import HarvibError
-from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
+from harvib.cli.common import add_dask_option, add_json_flag, dask_scheduler, emit, format_table, parse_assignments
 
 
 def register(sub) -> None:
@@ -39,7 +39,9 @@ def register(sub) -> None:
     p.add_argument("--points-per-dim", type=int, default=None, help="grid points per parameter (overrides --n-calls)")
     p.add_argument("--acq-func", choices=["EI", "PI", "LCB", "gp_hedge"], default=D.acq_func)
     p.add_argument("--seed", type=int, default=D.seed)
-    p.add_argument("--n-parallel", type=int, default=D.n_parallel, help="evaluations at a time (process pool)")
+    p.add_argument("--n-parallel", type=int, default=D.n_parallel,
+                   help="evaluations at a time (a batch; on a process pool, or on --dask)")
+    add_dask_option(p, "each batch's evaluations (--n-parallel at a time)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter, e.g. k5=70000")
     p.add_argument("--out", help="write the run (history and all inputs) to this HDF5 store")
     p.add_argument("--name", help="name of the run in --out (default METHOD_EXCITATION_seedN)")
@@ -114,8 +116,15 @@ def cmd_optimize(args) -> int:
         bar.update(1)
 
     search = {"bo": optimize, "random": random_search, "grid": grid_search}[args.method]
+    dask = dask_scheduler(args)
+    if dask and args.n_parallel == 1:
+        print("harvib optimize: note: --dask with --n-parallel 1 evaluates one point at a time; give --n-parallel "
+              "(the batch size, e.g. 2 x the workers) to use the workers", file=sys.stderr)
+    from toolkit.parallel import executor as dask_executor
+
     try:
-        result = search(model, space, settings, callback=progress, resume_from=previous)
+        with dask_executor(dask) as pool:  # None without --dask: the search's own process pool or serial
+            result = search(model, space, settings, callback=progress, resume_from=previous, executor=pool)
     except KeyboardInterrupt:
         bar.close()
         partial = latest["result"]

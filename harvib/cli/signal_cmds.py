@@ -8,7 +8,7 @@ import sys
 import warnings
 
 from harvib.base.errors import HarvibError, HarvibWarning
-from harvib.cli.common import add_json_flag, emit, format_table, parse_assignments
+from harvib.cli.common import add_dask_option, add_json_flag, emit, format_table, parse_assignments
 
 
 def register(sub) -> None:
@@ -22,8 +22,11 @@ def register(sub) -> None:
 
     p = sub.add_parser("spectrum", help="Welch PSD (with confidence bounds) or FFT amplitude spectrum of a channel")
     p.add_argument("store", metavar="STORE.h5")
-    p.add_argument("recording")
-    p.add_argument("--channel", required=True, metavar="CH")
+    p.add_argument("recording", nargs="?", default=None, help="recording name (not with --all)")
+    p.add_argument("--channel", default=None, metavar="CH", help="channel name or axis X/Y/Z (with --all: default all)")
+    p.add_argument("--all", action="store_true",
+                   help="Welch PSD of every channel of every recording (one task per recording, see --dask)")
+    add_dask_option(p, "the recordings (with --all)")
     p.add_argument("--method", choices=["welch", "fft"], default="welch")
     p.add_argument("--resolution", type=float, default=0.5, metavar="HZ", help="Welch bin spacing (default 0.5 Hz)")
     p.add_argument("--window", default="hann", help="window name (scipy.signal.get_window), default hann")
@@ -170,6 +173,15 @@ def _channel_segment(args):
 
 def cmd_spectrum(args) -> int:
     import numpy as np
+
+    if args.all:
+        from harvib.cli.spectrum_all import cmd_spectrum_all
+
+        return cmd_spectrum_all(args, _conditioning(args))
+    if args.dask:
+        raise HarvibError("--dask goes with --all (one task per recording)")
+    if args.recording is None or args.channel is None:
+        raise HarvibError("spectrum needs RECORDING and --channel CH (or --all for every recording)")
 
     from toolkit.signals import rms
     from toolkit.spectra import amplitude_spectrum, welch_psd
