@@ -5,7 +5,14 @@ from __future__ import annotations
 import sys
 
 from harvib.base.errors import HarvibError
-from harvib.cli.common import add_dask_option, add_json_flag, dask_scheduler, emit, format_table, parse_assignments
+from harvib.cli.common import (
+    add_dask_option,
+    add_json_flag,
+    dask_scheduler,
+    emit,
+    format_table,
+    parse_assignments,
+)
 
 
 def register(sub) -> None:
