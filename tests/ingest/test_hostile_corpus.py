@@ -122,7 +122,7 @@ def test_non_utf8_file_name_is_stored_with_an_escape(tmp_path):
     with h5py.File(store, "r") as f:
         (name,) = list(f["recordings"])
         source = f["recordings"][name].attrs["source_file"]
-    assert name == "run\\xff\\xfe01"
+    assert name == "run_xff_xfe01"  # the store's name rule turns a backslash into '_'; source_file keeps it
     assert source.endswith("run\\xff\\xfe01.txt")
     # lossless: the escape gives the original bytes back
     assert source.encode().decode("unicode_escape").encode("latin-1").endswith(b"run\xff\xfe01.txt")
