@@ -193,14 +193,30 @@ def check_fields(line: str, path, line_no: int) -> None:
 
 def inflate_element(path, compressed, order: str, cap: int) -> bytearray:
     """Inflate a MAT ``miCOMPRESSED`` element in chunks: the inner tag's declared size is checked against
-    ``cap`` first, and no more than tag + declared bytes are ever inflated (a zip bomb ends at the cap)."""
+    ``cap`` first, and no more than tag + declared bytes are ever inflated (a zip bomb ends at the cap).
+
+    The input is fed 1 MiB at a time (zlib's ``unconsumed_tail`` would otherwise copy all the rest of
+    it on every call) and the output grows in ``INFLATE_CHUNK`` steps.
+    """
     z = zlib.decompressobj()
+    src = memoryview(compressed)
+    out = bytearray()
+    state = {"at": 0, "tail": b""}
+
+    def inflate_to(want: int) -> None:
+        while len(out) < want:
+            if not state["tail"]:
+                if state["at"] >= len(src):
+                    return
+                state["tail"] = src[state["at"] : state["at"] + (1 << 20)]
+                state["at"] += 1 << 20
+            out.extend(z.decompress(state["tail"], min(INFLATE_CHUNK, want - len(out))))
+            state["tail"] = z.unconsumed_tail
+            if z.eof:
+                return
+
     try:
-        out = bytearray(z.decompress(compressed, 8))
-        tail = z.unconsumed_tail
-        while len(out) < 8 and tail:
-            out += z.decompress(tail, 8 - len(out))
-            tail = z.unconsumed_tail
+        inflate_to(8)
         if len(out) < 8:
             raise IngestError(path, None, "compressed variable holds no data element")
         first, declared = struct.unpack_from(order + "II", out, 0)
@@ -210,12 +226,7 @@ def inflate_element(path, compressed, order: str, cap: int) -> bytearray:
                 path, None, f"compressed variable declares {format_bytes(declared)} of data, more than the limit of "
                 f"{format_bytes(cap)} (max_bytes)"
             )
-        while len(out) < total:
-            chunk = z.decompress(tail, min(INFLATE_CHUNK, total - len(out)))
-            tail = z.unconsumed_tail
-            if not chunk:
-                break
-            out += chunk
+        inflate_to(total)
     except zlib.error as exc:
         raise IngestError(path, None, f"damaged compressed variable ({exc})") from None
     if len(out) < total:
