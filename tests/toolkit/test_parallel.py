@@ -144,3 +144,21 @@ def test_optimize_batches_on_dask_equal_the_process_pool_run(cluster):
     cols = [c for c in local.history.columns if not c.endswith("_s")]
     assert local.history[cols].equals(dist.history[cols])
     assert dist.best == local.best
+
+
+def test_cli_optimize_with_dask_equals_the_api_run(cluster, capsys):
+    import json
+    from concurrent.futures import ThreadPoolExecutor
+
+    from harvib.cli.main import main
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+    from toolkit.optimize import random_search
+
+    c, _ = cluster
+    assert main(["optimize", "--method", "random", "--n-calls", "4", "--n-parallel", "2", "--fs", "200", "--seed", "1",
+                 "--no-progress", "--json", "--dask", c.scheduler_address]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    with ThreadPoolExecutor(2) as pool:
+        api = random_search(load_model(PAPER_MODEL_PATH), n_calls=4, n_parallel=2, fs=200.0, seed=1, executor=pool)
+    assert payload["best_objective"] == api.best_objective
+    assert payload["best"] == api.best
