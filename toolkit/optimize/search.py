@@ -188,9 +188,12 @@ def grid_search(model: Model, space=None, settings: SearchSettings | None = None
     space = check_space(model, space)
     d = len(space)
     per_dim = s.points_per_dim or max(2, int(math.floor(s.n_calls ** (1.0 / d) + 1e-9)))
+    if float(per_dim) ** d > s.max_n_calls:  # checked before the grid is built
+        raise OptimizeError(f"points_per_dim {per_dim} over {d} parameters: {float(per_dim) ** d:.3g} evaluations, "
+                            f"more than the cap of {s.max_n_calls}; raise max_n_calls if you mean it")
     axis = np.linspace(0.0, 1.0, per_dim)
     points = to_values(space, np.array(list(itertools.product(axis, repeat=d))))
-    s = s.with_changes(n_calls=len(points), points_per_dim=per_dim, seed=0)
+    s = s.with_changes(n_calls=len(points), points_per_dim=per_dim, seed=0)  # len(points) <= the cap
     strategy = Strategy(method="grid", n_first=len(points), design=lambda start, size: points[start:start + size],
                         extra_settings={"points_per_dim": per_dim})
     return run_search(model, space, s, strategy, executor=executor, callback=callback, resume_from=resume_from)
