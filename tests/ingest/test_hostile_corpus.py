@@ -19,7 +19,7 @@ from hostile_corpus import CASES, Case, good_txt
 
 TIMEOUT_S = 30.0
 ADDRESS_SPACE = 2 << 30
-PEAK_RSS_LIMIT = 512 << 20  # the interpreter with numpy/pandas/h5py is ~200 MB; a hostile file may not add much
+PEAK_RSS_LIMIT = 384 << 20  # the interpreter with numpy/pandas/h5py is ~125 MB; a hostile file may not add much
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="resource limits and FIFOs are POSIX")
 
@@ -28,23 +28,40 @@ def _limit_address_space():
     resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
 
 
+# ``harvib ingest`` as ``harvib.cli.main`` runs it, plus the process's own peak resident size (VmHWM, which
+# starts afresh at exec; the rusage of a child forked from a large pytest process would count the parent's)
+# written at exit to the file named first.
+HARVIB_WITH_HWM = """
+import atexit, sys
+hwm_file = sys.argv.pop(1)
+def _hwm():
+    with open('/proc/self/status') as fh, open(hwm_file, 'w') as out:
+        out.write(fh.read().split('VmHWM:')[1].split()[0])
+atexit.register(_hwm)
+from harvib.cli.main import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def run_ingest(args: list[str], cwd: str) -> dict:
     """``harvib ingest ARGS`` under the limits: exit code, stdout, stderr, seconds, peak RSS (bytes)."""
     out_path, err_path = os.path.join(cwd, ".stdout"), os.path.join(cwd, ".stderr")
+    hwm_path = os.path.join(cwd, ".hwm")
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     with open(out_path, "wb") as out, open(err_path, "wb") as err:
         t0 = time.monotonic()
-        proc = subprocess.Popen([sys.executable, "-m", "harvib.cli.main", "ingest", *args], cwd=cwd, stdout=out,
-                                stderr=err, stdin=subprocess.DEVNULL, preexec_fn=_limit_address_space, env=env)
-        status = rusage = None
+        proc = subprocess.Popen([sys.executable, "-c", HARVIB_WITH_HWM, hwm_path, "ingest", *args], cwd=cwd,
+                                stdout=out, stderr=err, stdin=subprocess.DEVNULL, preexec_fn=_limit_address_space,
+                                env=env)
+        status = None
         while time.monotonic() - t0 < TIMEOUT_S:
-            pid, status, rusage = os.wait4(proc.pid, os.WNOHANG)
+            pid, status, _ = os.wait4(proc.pid, os.WNOHANG)
             if pid:
                 break
             time.sleep(0.02)
         else:
             proc.kill()
-            _, status, rusage = os.wait4(proc.pid, 0)
+            os.wait4(proc.pid, 0)
             status = None
         proc.returncode = -9 if status is None else os.waitstatus_to_exitcode(status)
         seconds = time.monotonic() - t0
@@ -52,8 +69,12 @@ def run_ingest(args: list[str], cwd: str) -> dict:
         stdout = fh.read().decode("utf-8", "replace")
     with open(err_path, "rb") as fh:
         stderr = fh.read().decode("utf-8", "replace")
+    peak = None
+    if os.path.exists(hwm_path):
+        with open(hwm_path) as fh:
+            peak = int(fh.read()) * 1024
     return {"code": None if status is None else proc.returncode, "stdout": stdout, "stderr": stderr,
-            "seconds": seconds, "peak_rss": rusage.ru_maxrss * 1024}
+            "seconds": seconds, "peak_rss": peak}
 
 
 def _sha(path: str) -> str:
@@ -97,7 +118,7 @@ def test_hostile_input_is_refused_cleanly(outcomes, case):
     assert re.search(case.expect, message), f"{case.expect!r} not in {message!r}"
     assert r["sha_after"] == r["sha_before"], "the store changed"
     assert not r["leftovers"], r["leftovers"]
-    assert r["peak_rss"] < PEAK_RSS_LIMIT, f"peak resident {r['peak_rss'] / 2**20:.0f} MiB"
+    assert r["peak_rss"] is not None and r["peak_rss"] < PEAK_RSS_LIMIT, f"peak resident {r['peak_rss']} bytes"
 
 
 def test_the_corpus_covers_the_issue_cases():
