@@ -69,6 +69,8 @@ def register(sub) -> None:
                       help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
     p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
+    p.add_argument("--validation", default=None, metavar="SPEC.toml",
+                   help="validation spec overriding the verdict's default thresholds (docs/validation.md)")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_compare)
@@ -250,7 +252,9 @@ def cmd_compare(args) -> int:
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
+    from toolkit.validation import ValidationSpec, load_validation_spec, validate, verdict_rows
 
+    spec = load_validation_spec(args.validation) if args.validation else ValidationSpec()
     name, rec = _recording(_store(args.store), args.recording)
     ch = rec.channel(args.channel)
     sim = load_simulation(args.sim, args.sim_name)
@@ -273,8 +277,10 @@ def cmd_compare(args) -> int:
                               label_simulated=f"{args.sim_name or 'simulation'} {source}",
                               simulated_source=source, **_conditioning(args))  # fmt: skip
         bands = cmp.by_band(args.bands, resolution_hz=args.resolution)
+        verdict = validate(cmp, spec)
     payload = cmp.to_dict()
     payload["bands"] = bands.reset_index().to_dict(orient="records")
+    payload["verdict"] = verdict.to_dict()
     payload["warnings"] = notes
     t6 = cmp.table()
     text = (f"measured {name}/{ch.name} ({rec.fs:g} Hz) vs simulated {source} ({sim.fs:g} Hz); common "
@@ -287,6 +293,9 @@ def cmd_compare(args) -> int:
                           for b, r in bands.iterrows()],
                          ["band", "measured RMS", "simulated RMS", "sim/meas (dB)", "% of measured power",
                           "coherence"])  # fmt: skip
+    text += (f"\n\nverdict: {verdict.summary()}\n"
+             + format_table(verdict_rows(verdict), ["criterion", "value", "threshold", "result"])
+             + "\n(coherence is information only: an independent road realisation has none)")  # fmt: skip
     _print_warnings(args, notes)
     emit(args, payload, text)
     return 0

@@ -1,0 +1,262 @@
+"""One validation rule: measured vs simulated judged by several criteria, each with value, threshold and pass.
+
+A model passes only when every criterion passes (docs/validation.md lists the keys and why the
+defaults are what they are):
+
+- the paper's Table 6 quantities (Meng et al. 2025 §3.1): RMS error, and optionally the
+  peak-to-peak, maximum and minimum errors, in percent of the measured value;
+- the band RMS ratio simulated/measured inside [1/r, r] in every band that matters: the bands
+  that together hold ``band_cumulative_share`` of the measured power (largest first) and any band
+  holding at least ``band_min_share`` of it;
+- the simulated Welch PSD inside the measured PSD's chi-square confidence band (Bendat & Piersol
+  8.5) over at least ``psd_min_fraction`` of the bins from ``psd_fmin_hz`` to ``psd_fmax_hz``.
+
+Coherence is reported as information only: a simulated road is a realisation independent of the
+measured one, so its coherence with the measurement is near zero even for a perfect model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from harvib.base.errors import HarvibError
+from toolkit.compare import Comparison
+from toolkit.spectra import welch_psd
+
+
+class ValidationSpecError(HarvibError):
+    """A validation spec (file or value) is malformed; the message names the file and the key."""
+
+
+OPTIONAL_KEYS = frozenset({"peak_to_peak_error_max_percent", "max_error_max_percent", "min_error_max_percent",
+                           "band_cumulative_share", "band_min_share"})  # None (TOML: "off") switches them off
+
+
+@dataclass(frozen=True, kw_only=True)
+class ValidationSpec:
+    """Thresholds of the verdict. ``None`` switches an optional criterion off.
+
+    Defaults are chosen so that a simulation compared with another 30 s realisation of the same
+    model at the same point passes (false-fail rate measured in tests/toolkit/test_validation.py
+    and stated in docs/validation.md), while power in the wrong band fails.
+    """
+
+    rms_error_max_percent: float = 15.0
+    peak_to_peak_error_max_percent: float | None = None
+    max_error_max_percent: float | None = None
+    min_error_max_percent: float | None = None
+    band_ratio_max: float = 1.5
+    band_cumulative_share: float | None = 0.9
+    band_min_share: float | None = None
+    bands: str = "octave"
+    resolution_hz: float = 0.25
+    psd_confidence: float = 0.95
+    psd_min_fraction: float = 0.7
+    psd_fmin_hz: float = 0.5
+    psd_fmax_hz: float = 32.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "bands":
+                if v not in ("octave", "third-octave"):
+                    raise ValidationSpecError(f"bands = {v!r}: expected 'octave' or 'third-octave'")
+                continue
+            if v is None and f.name in OPTIONAL_KEYS:
+                continue
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise ValidationSpecError(f"{f.name} = {v!r}: expected a positive number")
+        for name in ("band_cumulative_share", "band_min_share", "psd_confidence", "psd_min_fraction"):
+            v = getattr(self, name)
+            if v is not None and v > 1:
+                raise ValidationSpecError(f"{name} = {v!r}: expected a fraction in (0, 1]")
+        if self.band_cumulative_share is None and self.band_min_share is None:
+            raise ValidationSpecError("band_cumulative_share and band_min_share are both off: no band would be judged")
+        if self.band_ratio_max < 1:
+            raise ValidationSpecError(f"band_ratio_max = {self.band_ratio_max!r}: expected r >= 1 (ratio in [1/r, r])")
+        if self.psd_fmin_hz >= self.psd_fmax_hz:
+            raise ValidationSpecError(
+                f"psd_fmin_hz = {self.psd_fmin_hz!r}, psd_fmax_hz = {self.psd_fmax_hz!r}: expected fmin < fmax"
+            )
+
+    def with_overrides(self, **values) -> ValidationSpec:
+        """A copy with some keys replaced (unknown keys raise ValidationSpecError naming them)."""
+        known = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValidationSpecError(f"unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        return dataclasses.replace(self, **values)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def load_validation_spec(path, *, base: ValidationSpec | None = None) -> ValidationSpec:
+    """The defaults overridden by a TOML file's ``[validation]`` table (or its top-level keys)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValidationSpecError(f"{p}: cannot read the validation spec ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValidationSpecError(f"{p}: not valid TOML ({exc})") from None
+    table = data.get("validation", data)
+    if not isinstance(table, dict):
+        raise ValidationSpecError(f"{p}: validation: expected a table of keys")
+    values = {}
+    for key, v in table.items():
+        if isinstance(v, str) and v.lower() in ("off", "none"):
+            v = None  # TOML has no null: "off" switches an optional criterion off
+        values[key] = v
+    try:
+        return (base or ValidationSpec()).with_overrides(**values)
+    except ValidationSpecError as exc:
+        raise ValidationSpecError(f"{p}: validation: {exc}") from None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Criterion:
+    """One test of the verdict: ``value`` against ``threshold`` (a bound, or [low, high] for a ratio)."""
+
+    name: str
+    value: float
+    threshold: float | tuple[float, float]
+    passed: bool
+    unit: str = ""
+    rule: str = ""  # how value and threshold are compared, in words
+
+    def to_dict(self) -> dict:
+        th = list(self.threshold) if isinstance(self.threshold, tuple) else self.threshold
+        return {"name": self.name, "value": self.value, "threshold": th, "pass": self.passed, "unit": self.unit,
+                "rule": self.rule}  # fmt: skip
+
+    def threshold_text(self) -> str:
+        if isinstance(self.threshold, tuple):
+            return f"[{self.threshold[0]:.3g}, {self.threshold[1]:.3g}]"
+        return f"{self.rule.split(' ')[0]} {self.threshold:g}" if self.rule else f"{self.threshold:g}"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Verdict:
+    """The verdict: passes only when every criterion passes; coherence etc. as information."""
+
+    criteria: tuple[Criterion, ...]
+    spec: ValidationSpec
+    information: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.criteria)
+
+    @property
+    def failed(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.criteria if not c.passed)
+
+    def summary(self) -> str:
+        """One line: PASS, or FAIL and the failed criteria by name."""
+        if self.passed:
+            return f"PASS ({len(self.criteria)} criteria)"
+        return f"FAIL: {'; '.join(self.failed)}"
+
+    def to_dict(self) -> dict:
+        return {"pass": self.passed, "criteria": [c.to_dict() for c in self.criteria],
+                "information": self.information, "spec": self.spec.to_dict()}  # fmt: skip
+
+
+def _percent_error(measured: float, simulated: float) -> float:
+    return 100.0 * abs(simulated - measured) / abs(measured) if measured != 0 else math.inf
+
+
+def selected_bands(shares, spec: ValidationSpec) -> list:
+    """Band labels the ratio criterion applies to: the largest bands until their shares sum to
+    ``band_cumulative_share``, plus every band holding at least ``band_min_share``."""
+    order = sorted(shares.items(), key=lambda kv: kv[1], reverse=True)
+    chosen = []
+    if spec.band_cumulative_share is not None:
+        total = 0.0
+        for label, share in order:
+            if total >= spec.band_cumulative_share - 1e-12:
+                break
+            chosen.append(label)
+            total += share
+    if spec.band_min_share is not None:
+        chosen += [label for label, share in order if share >= spec.band_min_share and label not in chosen]
+    return chosen
+
+
+def validate(comparison: Comparison, spec: ValidationSpec | None = None) -> Verdict:
+    """Judge a :class:`toolkit.compare.Comparison` by every criterion of ``spec``."""
+    spec = spec or ValidationSpec()
+    m, s = comparison.measured, comparison.simulated
+    criteria = [Criterion(name="RMS error", value=comparison.rms_error_percent, threshold=spec.rms_error_max_percent,
+                          passed=comparison.rms_error_percent <= spec.rms_error_max_percent, unit="%",
+                          rule="<= threshold, |RMS sim - RMS meas| / RMS meas")]  # fmt: skip
+    for key, label, limit in (("peak_to_peak", "peak-to-peak error", spec.peak_to_peak_error_max_percent),
+                              ("max", "maximum error", spec.max_error_max_percent),
+                              ("min", "minimum error", spec.min_error_max_percent)):  # fmt: skip
+        if limit is not None:
+            err = _percent_error(getattr(m, key), getattr(s, key))
+            criteria.append(Criterion(name=label, value=err, threshold=limit, passed=err <= limit, unit="%",
+                                      rule="<= threshold, of the measured value"))  # fmt: skip
+
+    bands = comparison.by_band(spec.bands, resolution_hz=spec.resolution_hz)
+    r = spec.band_ratio_max
+    for label in selected_bands(bands["share_of_measured_power"].to_dict(), spec):
+        row = bands.loc[label]
+        ratio = float(row["rms_ratio"])
+        criteria.append(Criterion(
+            name=f"band RMS ratio {label} ({100 * row['share_of_measured_power']:.0f} % of measured power)",
+            value=ratio, threshold=(1.0 / r, r), passed=1.0 / r <= ratio <= r, unit="-",
+            rule="inside [1/r, r], simulated / measured",
+        ))  # fmt: skip
+
+    fraction, n_bins = psd_fraction_inside(comparison, spec)
+    criteria.append(Criterion(
+        name=f"PSD inside the measured {100 * spec.psd_confidence:g} % band, {spec.psd_fmin_hz:g}-{spec.psd_fmax_hz:g} Hz",
+        value=fraction, threshold=spec.psd_min_fraction, passed=fraction >= spec.psd_min_fraction, unit="-",
+        rule=">= threshold, fraction of bins",
+    ))  # fmt: skip
+    coh = bands["coherence"].to_numpy(dtype=float)
+    info = {
+        "coherence_mean": float(np.nanmean(coh)) if np.isfinite(coh).any() else math.nan,
+        "coherence_max": float(np.nanmax(coh)) if np.isfinite(coh).any() else math.nan,
+        "coherence_note": "information only: an independent road realisation has near-zero coherence even for a "
+                          "perfect model",
+        "psd_bins": n_bins,
+        "bands": bands.reset_index().to_dict(orient="records"),
+    }  # fmt: skip
+    return Verdict(criteria=tuple(criteria), spec=spec, information=info)
+
+
+def psd_fraction_inside(comparison: Comparison, spec: ValidationSpec) -> tuple[float, int]:
+    """(fraction of bins with psd_fmin_hz <= f <= psd_fmax_hz where the simulated PSD lies inside the
+    measured PSD's chi-square band, number of such bins); both PSDs with the same Welch settings."""
+    fs = comparison.fs
+    pm = welch_psd(comparison.measured_signal, fs, resolution_hz=spec.resolution_hz, confidence=spec.psd_confidence)
+    ps = welch_psd(comparison.simulated_signal, fs, resolution_hz=spec.resolution_hz)
+    f = pm.index.to_numpy()
+    sel = (f >= spec.psd_fmin_hz) & (f <= min(spec.psd_fmax_hz, fs / 2))
+    if not sel.any():
+        raise ValidationSpecError(
+            f"psd_fmin_hz = {spec.psd_fmin_hz:g} .. psd_fmax_hz = {spec.psd_fmax_hz:g}: no PSD bin at "
+            f"{pm.attrs['resolution_hz']:.3g} Hz resolution below fs/2 = {fs / 2:g} Hz"
+        )
+    sim = ps["psd"].to_numpy()[sel]
+    inside = (sim >= pm["psd_lower"].to_numpy()[sel]) & (sim <= pm["psd_upper"].to_numpy()[sel])
+    return float(inside.mean()), int(sel.sum())
+
+
+def verdict_rows(verdict: Verdict) -> list[list[str]]:
+    """[criterion, value, threshold, PASS/FAIL] rows, for the CLI, the report and the dashboard."""
+    rows = []
+    for c in verdict.criteria:
+        value = f"{c.value:.3g}" + (" %" if c.unit == "%" else "")
+        th = c.threshold_text() + (" %" if c.unit == "%" else "")
+        rows.append([c.name, value, th, "PASS" if c.passed else "FAIL"])
+    return rows
