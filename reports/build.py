@@ -13,7 +13,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import sections
+from reports import section_verdict, sections
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -32,7 +32,8 @@ class ReportSummary:
     figures: tuple[str, ...]
     tables: tuple[str, ...]
     measured: dict
-    verdict: str | None = None  # "pass" / "fail" when a simulation was given
+    verdict: str | None = None  # "pass" / "fail" when a simulation was given (toolkit.validation)
+    criteria: tuple[dict, ...] = ()  # the verdict's criteria: name, value, threshold, pass
     tolerance_percent: float | None = None
     rms_error_percent: float | None = None
     comparison: dict | None = None
@@ -43,7 +44,7 @@ class ReportSummary:
         return {
             "path": self.path, "pages": self.pages, "recording": self.recording, "channel": self.channel,
             "sections": list(self.sections), "figures": list(self.figures), "tables": list(self.tables),
-            "verdict": self.verdict,
+            "verdict": self.verdict, "criteria": list(self.criteria),
             "tolerance_percent": self.tolerance_percent, "rms_error_percent": self.rms_error_percent,
             "measured": self.measured, "comparison": self.comparison, "optimisation": self.optimisation,
             "sine_fit": self.sine_fit,
@@ -81,14 +82,21 @@ def build_report(
     model_path=None,
     channel: str = "Z",
     dof="x1",
-    tolerance_percent: float = 5.0,
+    tolerance_percent: float | None = None,
+    validation_spec=None,
     psd_resolution_hz: float = 0.5,
     spectrogram_resolution_hz: float = 1.0,
     sine_fit_max_s: float = 60.0,
     generated_at: datetime | None = None,
 ) -> ReportSummary:
-    """Validate every input, compute the numbers, lay out and write the PDF atomically; return its summary."""
-    if not (isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0):
+    """Validate every input, compute the numbers, lay out and write the PDF atomically; return its summary.
+
+    The verdict is toolkit.validation's (``validation_spec``, default thresholds in code);
+    ``tolerance_percent`` overrides its RMS-error limit.
+    """
+    if tolerance_percent is not None and not (
+        isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0
+    ):
         raise ReportError(f"--tolerance {tolerance_percent!r}: expected a positive percentage, e.g. 5")
     out = Path(out_path)
     if out.suffix.lower() != ".pdf":
@@ -106,7 +114,10 @@ def build_report(
     opt_numbers = sections.optimisation_numbers(inp.optimization) if inp.optimization is not None else None
     verdict = None
     if comparison is not None:
-        verdict = "pass" if comparison["rms_error_percent"] <= tolerance_percent else "fail"
+        comparison["verdict"] = section_verdict.compute_verdict(comparison["comparison"], spec=validation_spec,
+                                                                tolerance_percent=tolerance_percent)  # fmt: skip
+        verdict = "pass" if comparison["verdict"].passed else "fail"
+        tolerance_percent = comparison["verdict"].spec.rms_error_max_percent
 
     fit = sections.measured_sine_fit(inp, sine_fit_max_s)
 
@@ -114,7 +125,7 @@ def build_report(
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
     if comparison is not None:
         plan.append(("validation", next(numbers),
-                     f"Model validation: Table 6, overlays, PSD, verdict (tolerance {tolerance_percent:g} %)"))
+                     "Model validation: Table 6, overlays, PSD, verdict (toolkit.validation criteria)"))
     plan.append(("excitation", next(numbers), "Excitation fits: sine components, internal sources of the model"))
     if opt_numbers is not None:
         plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
@@ -127,7 +138,8 @@ def build_report(
         footer=f"harvib {sections.harvib.__version__} · {inp.campaign} / {inp.recording_name} · "
                f"source SHA-256 {inp.recording.sha256[:12]}",
     )  # fmt: skip
-    summary_head = {"verdict": verdict, "tolerance_percent": tolerance_percent, "sections": titles,
+    summary_head = {"verdict": verdict, "verdict_result": comparison["verdict"] if comparison else None,
+                    "tolerance_percent": tolerance_percent, "sections": titles,
                     "rms_error_percent": comparison["rms_error_percent"] if comparison else None,
                     "key_numbers": sections.key_numbers(inp, stats, comparison, opt_numbers, tolerance_percent)}  # fmt: skip
     command = sections.command_line(inp, out_path=out_path, tolerance_percent=tolerance_percent, dof=dof,
@@ -151,6 +163,7 @@ def build_report(
         path=os.fspath(out), pages=pages, recording=inp.recording_name, channel=inp.channel.name,
         sections=tuple(titles), figures=tuple(doc.captions), tables=tuple(doc.tables), measured=stats,
         verdict=verdict, sine_fit=fit.to_dict(),
+        criteria=tuple(c.to_dict() for c in comparison["verdict"].criteria) if comparison else (),
         tolerance_percent=tolerance_percent if comparison is not None else None,
         rms_error_percent=comparison["rms_error_percent"] if comparison else None,
         comparison=comparison["dict"] if comparison else None, optimisation=opt_numbers,

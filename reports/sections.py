@@ -15,7 +15,7 @@ from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 
 import harvib
 from harvib.base.units import SI_ACCELERATION
-from reports import figures
+from reports import figures, section_verdict
 from reports.inputs import ReportInputs, text_sha256
 from reports.pdf import TEXT_WIDTH, ReportDocument, markup, spacer, table
 from toolkit.signals import time_stats
@@ -118,20 +118,15 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
     rows.append(("command", command))
     doc.add(_kv_table(rows, st), spacer(4))
 
-    if summary.get("verdict") is not None:
-        verdict = summary["verdict"]
-        style = "verdict_pass" if verdict == "pass" else "verdict_fail"
-        doc.add(_p(
-            f"Model validation: {verdict.upper()}. RMS error {fmt(summary['rms_error_percent'])} % "
-            f"{'≤' if verdict == 'pass' else '>'} tolerance {summary['tolerance_percent']:g} % "
-            f"({markup(inp.channel.name)} measured vs {markup(inp.simulated.label)} simulated).", st, style))
+    if summary.get("verdict_result") is not None:
+        doc.add(*section_verdict.verdict_box(summary["verdict_result"], st, context=validation_context(inp), compact=True))
     else:
         doc.add(_p("No simulation given: measurement only, no model verdict.", st))
     if summary.get("key_numbers"):
-        rows = [[label, unit, value] for label, unit, value in summary["key_numbers"]]
-        doc.add(KeepTogether([_p("Key numbers", st, "h2"),
-                              table(["quantity", "unit", "value"], rows, st, numeric_from=2,
-                                    col_widths=[90 * mm, 25 * mm, TEXT_WIDTH - 115 * mm])]))  # fmt: skip
+        rows = [[label, context, unit, value] for label, context, unit, value in summary["key_numbers"]]
+        doc.add(_p("Key numbers", st, "h2"),
+                table(["quantity", "belongs to (excitation, point)", "unit", "value"], rows, st,
+                      numeric_from=3, col_widths=[50 * mm, 74 * mm, 12 * mm, TEXT_WIDTH - 136 * mm]))  # fmt: skip
     if rec.warnings:
         doc.add(_p("Warnings from ingest", st, "h2"))
         for w in rec.warnings:
@@ -141,26 +136,61 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
         doc.add(_p("• " + markup(line), st, "small"))
 
 
+def excitation_text(exc: Mapping) -> str:
+    """'road class D, 0.58 m/s' / 'pulse 1 m, 0.5 s at 2 s' / 'no ground input' from an excitation's to_dict."""
+    kind = exc.get("kind", "?")
+    if kind == "road":
+        return f"road class {exc.get('road_class', '?')}, {exc.get('speed_m_s', math.nan):g} m/s"
+    if kind == "pulse":
+        return f"pulse {exc.get('amplitude_m', math.nan):g} m, {exc.get('width_s', math.nan):g} s at {exc.get('delay_s', math.nan):g} s"
+    return "no ground input" if kind == "none" else str(kind)
+
+
+def measured_context(inp: ReportInputs) -> str:
+    where = f" at {inp.position}" if inp.position else ""
+    return f"measurement, channel {inp.channel.name}{where}"
+
+
+def validation_context(inp: ReportInputs, *, short: bool = False) -> str:
+    """Which excitation and which point the validation numbers belong to."""
+    sim = inp.simulation
+    exc = sim.excitation.to_dict()
+    what = "road validation" if exc.get("kind") == "road" else f"{exc.get('kind')} validation"
+    text = f"{what}: {excitation_text(exc)}; simulated {inp.simulated.label}"
+    return text if short else f"{text} vs measured {inp.channel.name}, {sim.fs:g} Hz, seed {sim.seed}"
+
+
+def optimisation_context(inp: ReportInputs) -> str:
+    """Which excitation and which points the optimisation numbers belong to."""
+    s = inp.optimization.settings
+    exc = s.get("excitation", {})
+    exc = exc if isinstance(exc, Mapping) else {"kind": str(exc)}
+    return f"{exc.get('kind', '?')} optimisation: {excitation_text(exc)}, {s.get('fs', math.nan):g} Hz; DOF at its centre of mass"
+
+
 def key_numbers(inp: ReportInputs, stats: Mapping, comparison: Mapping | None, opt: Mapping | None,
-                tolerance_percent: float) -> list[tuple[str, str, str]]:  # fmt: skip
-    """The handful of numbers a reader wants first: (quantity, unit, formatted value)."""
+                tolerance_percent: float | None) -> list[tuple[str, str, str, str]]:  # fmt: skip
+    """The handful of numbers a reader wants first: (quantity, what it belongs to, unit, formatted value)."""
     ch = inp.channel
     u = ch.unit or "-"
     st = stats[ch.name]
-    rows = [(f"RMS of measured {ch.name}", u, fmt(st["rms"])), (f"peak-to-peak of measured {ch.name}", u,
-            fmt(st["peak_to_peak"]))]  # fmt: skip
+    meas = measured_context(inp)
+    rows = [(f"RMS of measured {ch.name}", meas, u, fmt(st["rms"])),
+            (f"peak-to-peak of measured {ch.name}", meas, u, fmt(st["peak_to_peak"]))]  # fmt: skip
     if comparison is not None:
         cmp = comparison["comparison"]
+        val = validation_context(inp, short=True)
         rows += [
-            (f"RMS of simulated {inp.simulated.label}", SI_ACCELERATION, fmt(cmp.simulated.rms)),
-            ("RMS error (of measured)", "%", fmt(comparison["rms_error_percent"])),
-            ("tolerance", "%", f"{tolerance_percent:g}"),
+            (f"RMS of simulated {inp.simulated.label}", val, SI_ACCELERATION, fmt(cmp.simulated.rms)),
+            ("RMS error (of measured)", val, "%", fmt(comparison["rms_error_percent"])),
+            ("RMS error limit of the verdict", val, "%", f"{tolerance_percent:g}"),
         ]
     if opt is not None:
-        rows.append(("objective J, baseline → optimised", "m/s²", f"{fmt(opt['baseline_objective'])} → "
-                                                                   f"{fmt(opt['best_objective'])}"))  # fmt: skip
+        ctx = optimisation_context(inp)
+        rows.append(("objective J, baseline → optimised", ctx, "m/s²", f"{fmt(opt['baseline_objective'])} → "
+                                                                        f"{fmt(opt['best_objective'])}"))  # fmt: skip
         for d, v in opt["rms"].items():
-            rows.append((f"RMS of {DOF_LABELS.get(d, d)}, baseline → optimised", "m/s²",
+            rows.append((f"RMS of {DOF_LABELS.get(d, d)}, baseline → optimised", ctx, "m/s²",
                          f"{fmt(v['before'])} → {fmt(v['after'])} ({fmt(v['change_percent'])} %)"))  # fmt: skip
     return rows
 
@@ -256,9 +286,7 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
         table(["parameter", f"measured ({unit})", f"simulated ({unit})", f"difference ({unit})"], rows, st,
               col_widths=[50 * mm] + [(TEXT_WIDTH - 50 * mm) / 3] * 3),
     ]))  # fmt: skip
-    doc.add(_p(
-        f"Verdict: {verdict.upper()}. RMS error {fmt(comparison['rms_error_percent'])} % {'≤' if verdict == 'pass' else '>'} "
-        f"tolerance {tolerance_percent:g} %.", st, "verdict_pass" if verdict == "pass" else "verdict_fail"))
+    doc.add(KeepTogether(section_verdict.verdict_box(comparison["verdict"], st, context=validation_context(inp))))
 
     aligned = cmp.signals()
     doc.add_figure(

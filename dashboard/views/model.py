@@ -6,6 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
+import pandas as pd
 import streamlit as st
 
 from dashboard import figures, state
@@ -13,6 +14,7 @@ from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
 from toolkit import compare
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
+from toolkit.validation import ValidationSpec, validate, verdict_rows
 
 TITLE = "Model vs measurement"
 ROAD_CLASSES = list("ABCDEFGH")
@@ -111,7 +113,8 @@ def render() -> None:
                                    disabled=target != "frame point")
     lateral = d4.number_input("Sensor lateral offset (m)", value=0.0, key="model_lat",
                               disabled=target != "frame point")
-    tolerance = st.slider("Tolerance (%) for agreement", 1.0, 50.0, 5.0, 1.0, key="model_tolerance")
+    tolerance = st.slider("RMS-error limit (%) of the verdict", 1.0, 50.0,
+                          float(ValidationSpec().rms_error_max_percent), 1.0, key="model_tolerance")
     # Remembered for the Report page (widget values are dropped when the page changes).
     st.session_state[DOF_KEY] = target if target != "frame point" else f"frame:{longitudinal:g}:{lateral:g}"
     st.session_state[TOLERANCE_KEY] = float(tolerance)
@@ -171,9 +174,15 @@ def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolera
         err = cmp.rms_error_percent
         c1.metric("RMS measured", f"{cmp.measured.rms:.4g} {unit}")
         c2.metric("RMS simulated", f"{cmp.simulated.rms:.4g} {unit}")
-        c3.metric("RMS error", f"{err:.2f} %", delta=f"{'within' if err <= tolerance else 'outside'} {tolerance:g} %",
-                  delta_color="normal" if err <= tolerance else "inverse")
+        c3.metric("RMS error", f"{err:.2f} %")
         st.dataframe(cmp.table(), width="stretch")
+        # The one validation rule (toolkit.validation), as in harvib compare and the report.
+        verdict = validate(cmp, ValidationSpec(rms_error_max_percent=float(tolerance)))
+        (st.success if verdict.passed else st.warning)(f"Model validation: {verdict.summary()}")
+        st.dataframe(pd.DataFrame(verdict_rows(verdict), columns=["criterion", "value", "threshold", "result"]),
+                     width="stretch", hide_index=True)
+        st.caption(f"Coherence is information only (at most {verdict.information['coherence_max']:.2f}): an "
+                   "independent road realisation has none even for a right model.")
         st.caption(f"Both signals at {cmp.fs:g} Hz over {cmp.duration_s:.2f} s; the error is relative to the "
                    f"measured RMS ({cmp.rms_error_percent_of_simulated:.2f} % relative to the simulated one).")
         st.download_button("Download comparison (JSON)", _json(cmp.to_dict()), file_name="comparison.json",

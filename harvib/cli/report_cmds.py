@@ -20,8 +20,10 @@ def register(sub) -> None:
     p.add_argument("--sim-name", help="run name inside --sim (needed when it holds several)")
     p.add_argument("--dof", default="x1",
                    help="simulated signal: a DOF (x1) or a point BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0")
-    p.add_argument("--tolerance", type=float, default=5.0, metavar="PERCENT",
-                   help="pass when the RMS error is at most this many percent (default 5)")
+    p.add_argument("--tolerance", type=float, default=None, metavar="PERCENT",
+                   help="RMS-error limit of the verdict in percent (default: the validation spec's, 15)")
+    p.add_argument("--validation", default=None, metavar="SPEC.toml",
+                   help="validation spec overriding the verdict's default thresholds (docs/validation.md)")
     p.add_argument("--bo", help="optimisation run file (harvib optimize --out BO.h5)")
     p.add_argument("--bo-name", help="run name inside --bo (needed when it holds several)")
     p.add_argument("--model", help="model file (TOML) the report is about; --sim and --bo must be of this model")
@@ -31,18 +33,21 @@ def register(sub) -> None:
 
 def cmd_report(args) -> int:
     from reports import build_report
+    from toolkit.validation import load_validation_spec
 
+    spec = load_validation_spec(args.validation) if args.validation else None
     summary = build_report(
         args.store, args.recording, out_path=args.out, channel=args.channel, sim_path=args.sim,
         sim_name=args.sim_name, dof=args.dof, tolerance_percent=args.tolerance, bo_path=args.bo,
-        bo_name=args.bo_name, model_path=args.model,
+        bo_name=args.bo_name, model_path=args.model, validation_spec=spec,
     )  # fmt: skip
     lines = [f"wrote {summary.path}: {summary.pages} pages, {len(summary.figures)} figures, {len(summary.tables)} tables"]
     lines += [f"  {s}" for s in summary.sections]
     if summary.verdict is not None:
+        failed = [c["name"] for c in summary.criteria if not c["pass"]]
         lines.append(
-            f"model validation: {summary.verdict.upper()} (RMS error {summary.rms_error_percent:.3g} % vs "
-            f"tolerance {summary.tolerance_percent:g} %)"
+            f"model validation: {summary.verdict.upper()} ({len(summary.criteria)} criteria"
+            + (f"; failed: {'; '.join(failed)}" if failed else "") + f"; RMS error {summary.rms_error_percent:.3g} %)"
         )
     emit(args, summary.to_dict(), "\n".join(lines))
     return 0

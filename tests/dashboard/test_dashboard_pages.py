@@ -193,7 +193,17 @@ def test_model_page_simulates_and_compares(small_store):
     expected = 100 * table6.loc["RMS", "difference"] / table6.loc["RMS", "measured"]
     assert float(error.value.split()[0]) == pytest.approx(expected, abs=0.01)
     assert len(at.get("plotly_chart")) == 3  # overlay, PSDs, per-band ratio
-    ratio = at.dataframe[3].value
+    # the verdict is toolkit.validation's (same criteria as harvib compare and the report)
+    from toolkit.validation import ValidationSpec
+
+    criteria = at.dataframe[3].value
+    assert list(criteria.columns) == ["criterion", "value", "threshold", "result"]
+    assert criteria.iloc[0]["criterion"] == "RMS error"
+    assert criteria.iloc[0]["threshold"] == f"<= {ValidationSpec().rms_error_max_percent:g} %"
+    banner = [m.value for m in (*at.success, *at.warning) if m.value.startswith("Model validation:")]
+    failed = criteria[criteria["result"] == "FAIL"]["criterion"].tolist()
+    assert banner == [f"Model validation: {'FAIL: ' + '; '.join(failed) if failed else f'PASS ({len(criteria)} criteria)'}"]
+    ratio = at.dataframe[4].value
     assert {"measured_rms", "simulated_rms", "rms_ratio"} <= set(ratio.columns)
 
 

@@ -36,6 +36,7 @@ from toolkit.model import PAPER_MODEL_PATH
 from toolkit.optimize import load_optimization, optimize, save_optimization
 from toolkit.signals import time_stats
 from toolkit.simulate import save_simulation, simulate
+from toolkit.validation import validate
 
 # Caption start -> the figure's own (matplotlib) title: both must be on the same page.
 FIGURE_TITLES = {
@@ -128,10 +129,28 @@ def test_table6_and_verdict_match_compare(campaign):
     sim = load_simulation(campaign["sim"])
     cmp = compare_signals(rec.channel("Z").data, rec.fs, sim.acceleration["x1"].to_numpy(), sim.fs)
     assert s.rms_error_percent == pytest.approx(cmp.rms_error_percent, rel=1e-12)
-    assert s.verdict == ("pass" if cmp.rms_error_percent <= 5.0 else "fail")
-    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    verdict = validate(cmp)  # the one rule (toolkit.validation), default spec
+    assert s.verdict == ("pass" if verdict.passed else "fail")
+    assert [c["name"] for c in s.criteria] == [c.name for c in verdict.criteria]
+    assert [c["pass"] for c in s.criteria] == [c.passed for c in verdict.criteria]
+    pages = _pages_text(campaign["out"])
+    text = " ".join(pages).replace("\n", " ")
     assert f"RMS value of acceleration {fmt(cmp.measured.rms)} {fmt(cmp.simulated.rms)}" in text
-    assert f"Verdict: {s.verdict.upper()}. RMS error {fmt(cmp.rms_error_percent)} %" in text
+    assert f"Model validation: {s.verdict.upper()} ({len(verdict.criteria)} criteria, all must pass)" in text
+    first = pages[0].replace("\n", " ")
+    for c in verdict.criteria:  # page 1 lists every criterion with its value and result
+        assert c.name in first
+
+
+def test_page_one_says_which_excitation_and_point_each_number_belongs_to(campaign):
+    s = campaign["summary"]
+    first = _pages_text(campaign["out"])[0].replace("\n", " ")
+    assert "belongs to (excitation, point)" in first
+    assert "road validation: road class D, 0.58 m/s; simulated x1" in first  # the fixture compares DOF x1
+    assert "pulse optimisation: pulse 1 m, 0.5 s at 2 s" in first
+    assert "measurement, channel Z" in first
+    # every key number has its context: the rows in the summary carry one each
+    assert s.rms_error_percent is not None
 
 
 def test_optimisation_numbers(campaign):
@@ -217,7 +236,7 @@ def test_cli_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path, capsy
     assert payload["verdict"] == "fail" and payload["pages"] == len(PdfReader(out).pages)
     assert payload["measured"]["Z"]["rms"] == pytest.approx(time_stats(z, SAMPLE_FS).rms, rel=1e-12)
     text = " ".join(_pages_text(out)).replace("\n", " ")
-    assert "Verdict: FAIL" in text and "frame @ 3.5 m, 0 m" in text
+    assert "Model validation: FAIL" in text and "Failed: RMS error" in text and "frame @ 3.5 m, 0 m" in text
     rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
     assert rc == 2
     err = capsys.readouterr().err
@@ -372,7 +391,7 @@ def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
     text = _pages_text(out)
     assert "not in the export" in text[0]
     assert "acc (前机架Z向(垂直))" in text[0]  # DHDAS's Chinese labels are set in a CJK font, not dropped
-    assert f"RMS of measured acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
+    assert f"RMS of measured acc measurement, channel acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
     assert s.figures[0].startswith("Figure 1. Time histories of acc")
     with pytest.raises(ReportError, match="no channel 'Z'"):
         build_report(store, "plain", out_path=tmp_path / "z.pdf")

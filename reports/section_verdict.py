@@ -1,0 +1,50 @@
+"""The verdict box (page 1 and the validation section): toolkit.validation's criteria, one row each.
+
+The rule itself lives in toolkit.validation; this module only lays it out.
+"""
+
+from __future__ import annotations
+
+from reportlab.lib.units import mm
+from reportlab.platypus import Paragraph
+
+from reports.pdf import TEXT_WIDTH, markup, table
+
+
+def compute_verdict(comparison, *, tolerance_percent: float | None, spec=None):
+    """toolkit.validation.validate of the report's comparison; ``tolerance_percent`` (``--tolerance``)
+    overrides the spec's RMS-error limit."""
+    from toolkit.validation import ValidationSpec, validate
+
+    spec = spec or ValidationSpec()
+    if tolerance_percent is not None:
+        spec = spec.with_overrides(rms_error_max_percent=float(tolerance_percent))
+    return validate(comparison, spec)
+
+
+def verdict_box(verdict, st, *, context: str, compact: bool = False) -> list:
+    """PASS/FAIL line, what was compared (excitation, point), then the criteria table (value, threshold,
+    result), or with ``compact`` the criteria as one paragraph."""
+    from toolkit.validation import verdict_rows
+
+    word = "PASS" if verdict.passed else "FAIL"
+    failed = "" if verdict.passed else f" Failed: {markup('; '.join(verdict.failed))}."
+    head = Paragraph(f"Model validation: {word} ({len(verdict.criteria)} criteria, all must pass).{failed}",
+                     st["verdict_pass" if verdict.passed else "verdict_fail"])  # fmt: skip
+    where = Paragraph(markup(context[:1].upper() + context[1:]) + ".", st["small"])
+    rows = verdict_rows(verdict)
+    widths = [88 * mm, 24 * mm, 34 * mm, TEXT_WIDTH - 146 * mm]
+    info = verdict.information
+    coh = info.get("coherence_max")
+    note = Paragraph(
+        "Criteria and thresholds: toolkit.validation (docs/validation.md). "
+        + (f"Coherence (information only, at most {coh:.2f}): a simulated road realisation is independent of the "
+           "measured one, so coherence is near zero even for a right model." if coh == coh and coh is not None else ""),
+        st["small"],
+    )  # fmt: skip
+    listed = Paragraph("Criteria: " + markup("; ".join(f"{r[0]} {r[1]} (limit {r[2]}) {r[3]}" for r in rows)) + ".",
+                       st["small"])  # fmt: skip
+    if compact:  # page 1: the criteria as one paragraph (the table is in the validation section)
+        return [head, where, listed]
+    return [head, where, table(["criterion", "value", "threshold", "result"], rows, st, col_widths=widths,
+                               numeric_from=1), note]  # fmt: skip
