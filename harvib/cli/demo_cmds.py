@@ -31,26 +31,32 @@ def register(sub) -> None:
     p.add_argument("--out", default="demo_out", help="folder for the demo's stores, CSVs and PDF")
     p.add_argument("--quick", action="store_true", help="fewer optimisation calls (for tests)")
     p.set_defaults(func=cmd_demo)
-    p = sub.add_parser("reproduce", help="the paper's published RMS values next to harvib's")
+    p = sub.add_parser("reproduce", help="the paper's published RMS values next to harvib's, with the errata")
     p.add_argument("model", nargs="?", default=str(MODEL))
     p.add_argument("--csv", help="also write the table to this CSV file")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object: table, values implied by the paper's J, misses, notes")
     p.set_defaults(func=cmd_reproduce)
 
 
 def cmd_reproduce(args) -> int:
+    from harvib.cli.common import emit
     from toolkit.model import load_model
-    from toolkit.paper import PAPER_PULSE_OPTIMUM_OBJECTIVE, paper_implied_disc_rms_after, reproduction_table
+    from toolkit.paper import reproduction_report
 
-    table = reproduction_table(load_model(args.model))
+    report = reproduction_report(load_model(args.model))
     if args.csv:
-        table.to_csv(args.csv)
-    rows = [[*idx, r.paper, r.harvib, f"{r.difference_percent:+.1f} %",
-             "" if r.iloc[3] != r.iloc[3] else f"{r.iloc[3]:.3f}"] for idx, r in table.iterrows()]
-    print("RMS acceleration (m/s²): pulse 10 s at 1 kHz; class-D road at 0.58 m/s, exact stationary RMS")
-    print(format_table(rows, ["excitation", "parameters", "DOF", "paper", "harvib 1 kHz", "difference",
-                              "harvib 200 Hz"]))
-    print(f"pulse/after/x4: the paper's own objective J = {PAPER_PULSE_OPTIMUM_OBJECTIVE} with its x1 and x6 implies "
-          f"x4 = {paper_implied_disc_rms_after():.2f} m/s², not the printed 30.19")
+        import pandas as pd
+
+        pd.DataFrame(report["table"]).set_index(["excitation", "parameters", "dof"]).to_csv(args.csv)
+    alt = next((k for k in report["table"][0] if k.startswith("harvib_at_")), None)
+    rows = [[r["excitation"], r["parameters"], r["dof"], r["paper"], r["harvib"], f"{r['difference_percent']:+.1f} %",
+             "" if alt is None or r[alt] != r[alt] else f"{r[alt]:.3f}"] for r in report["table"]]  # fmt: skip
+    text = ("RMS acceleration (m/s²): pulse 10 s at 1 kHz; class-D road at 0.58 m/s, exact stationary RMS\n"
+            + format_table(rows, ["excitation", "parameters", "DOF", "paper", "harvib 1 kHz", "difference",
+                                  "harvib 200 Hz (assumed)"])
+            + "\n\nnotes (docs/paper_reproduction.md):\n" + "\n".join(f"- {n}" for n in report["notes"]))  # fmt: skip
+    emit(args, report, text)
     return 0
 
 

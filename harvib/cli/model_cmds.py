@@ -60,8 +60,21 @@ def _road(args, **extra) -> RoadExcitation:
                           tracks=args.tracks, track_correlation=args.track_correlation, **extra)
 
 
+def _sources_warning(args, model, payload: dict) -> None:
+    """The internal sources' force-unit caveat: on stderr, and in the JSON's ``warnings``."""
+    import sys
+
+    from toolkit.paper import internal_sources_note
+
+    note = internal_sources_note(model)
+    payload["warnings"] = [note] if note else []
+    if note and not getattr(args, "json", False):
+        print(f"warning: {note}", file=sys.stderr)
+
+
 def cmd_modes(args) -> int:
-    ma = modal_analysis(_model(args))
+    model = _model(args)
+    ma = modal_analysis(model)
     rows = [[i, r.frequency_hz, r.damped_frequency_hz, r.damping_ratio, r.dominant_dof]
             for i, r in ma.modes.iterrows()]
     text = format_table(rows, ["mode", "f_n (Hz)", "f_d (Hz)", "zeta", "dominant DOF"])
@@ -69,7 +82,9 @@ def cmd_modes(args) -> int:
         text += f"\nrigid-body mode (0 Hz): {rb['description']}"
     if ma.hint:
         text += f"\nhint: {ma.hint}"
-    emit(args, ma.to_dict(), text)
+    payload = ma.to_dict()
+    _sources_warning(args, model, payload)
+    emit(args, payload, text)
     return 0
 
 
@@ -97,6 +112,8 @@ def cmd_simulate(args) -> int:
         name = save_simulation(result, args.out, args.name)
         payload["out"], payload["name"] = args.out, name
         title += f"\nwritten to {args.out} as simulations/{name}"
+    if not args.no_internal:
+        _sources_warning(args, model, payload)
     emit(args, payload, _rms_text(result.rms_acceleration, title))
     return 0
 

@@ -25,6 +25,23 @@ def test_modes_json(capsys):
     assert out["rigid_body_modes"][0]["dominant_dof"] == "alpha"
 
 
+def test_modes_and_simulate_warn_about_the_source_force_units(capsys):
+    """The paper's sources are measured accelerations taken as newtons: said in modes and simulate output."""
+    from toolkit.model import load_model
+    from toolkit.paper import internal_sources_rms
+
+    added = internal_sources_rms(load_model(MODEL))["x1"]
+    assert 1e-4 < added < 2e-4  # 1.6e-4 m/s² at the frame: next to nothing
+    for argv in (["modes", MODEL], ["simulate", MODEL, "--duration", "1", "--fs", "200"]):
+        out = run_json(capsys, *argv)
+        assert len(out["warnings"]) == 1 and "taken as newtons" in out["warnings"][0]
+        assert f"{added:.2g} m/s^2 RMS at x1" in out["warnings"][0]
+        assert main(argv) == 0
+        assert "warning: internal sources F5, F6, F7, F8 act as forces in N" in capsys.readouterr().err
+    out = run_json(capsys, "simulate", MODEL, "--duration", "1", "--fs", "200", "--no-internal")
+    assert "warnings" not in out
+
+
 def test_expected_rms_json_and_set(capsys):
     base = run_json(capsys, "expected-rms", MODEL, "--road-class", "D", "--speed", "0.58")
     assert list(base["rms"]) == DOFS and base["fs"] == 1000.0
