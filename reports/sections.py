@@ -14,6 +14,7 @@ from reportlab.lib.units import mm
 from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 
 import harvib
+from harvib.base.numeric import format_se, format_with_se
 from harvib.base.units import SI_ACCELERATION
 from reports import figures, section_verdict
 from reports.inputs import ReportInputs, text_sha256
@@ -345,8 +346,10 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
         f"{fmt(fit.residual_rms)} {markup(ch.unit)}. A term whose period is not shorter than the {duration:g} s "
         f"record (f < 1/T = {fmt(1 / duration)} Hz) cannot be identified from it.", st))
     u = ch.unit or "-"
-    rows = [[str(i + 1), fmt(c.amplitude), fmt(c.amplitude_se), fmt(c.frequency_hz), fmt(c.frequency_se_hz),
-             fmt(c.period_s), fmt(c.phase_rad), "yes" if c.resolvable else "no"]
+    # each value to the digits its standard error supports (15.36200 ± 0.00012 Hz, not 15.36)
+    rows = [[str(i + 1), format_with_se(c.amplitude, c.amplitude_se), format_se(c.amplitude_se),
+             format_with_se(c.frequency_hz, c.frequency_se_hz), format_se(c.frequency_se_hz), fmt(c.period_s),
+             format_with_se(c.phase_rad, c.phase_se_rad), "yes" if c.resolvable else "no"]
             for i, c in enumerate(fit.components)]  # fmt: skip
     if rows:
         doc.add(KeepTogether([
@@ -367,7 +370,8 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
             f = term.frequency_hz
             # Model-file values are printed as written (inputs, not results); the period is computed.
             rows.append([s.name, s.body, f"{term.amplitude:g}", f"{f:g}", fmt(1 / f) if f > 0 else "inf",
-                         f"{term.phase_rad:g}", "yes" if f * duration > 1 else "no"])  # fmt: skip
+                         f"{term.phase_rad:g}" + (f" at t = {s.phase_reference_s:g} s" if s.phase_reference_s else ""),
+                         "yes" if f * duration > 1 else "no"])  # fmt: skip
     header = ["source", "body", f"amplitude ({model.sources[0].unit or 'N'})", "frequency (Hz)", "period (s)",
               "phase (rad)", "resolvable"]  # fmt: skip
     doc.add(spacer(3), KeepTogether([

@@ -103,7 +103,7 @@ class SineTerm:
 
 @dataclass(frozen=True, kw_only=True)
 class Source:
-    """An internal excitation F(t) = sum A sin(2 pi f t + phase) on a body's heave (paper 2.1.1)."""
+    """An internal excitation F(t) = sum A sin(2 pi f (t - t_ref) + phase) on a body's heave (paper 2.1.1)."""
 
     name: str
     body: str
@@ -111,12 +111,18 @@ class Source:
     unit: str = "N"
     longitudinal_m: float = 0.0
     lateral_m: float = 0.0
+    phase_reference_s: float = 0.0  # the phases hold at t = phase_reference_s (a fit's window start)
+
+    def phase_at_zero(self, term: SineTerm) -> float:
+        """The term's phase at t = 0: φ − 2π f t_ref."""
+        return term.phase_rad - 2 * np.pi * term.frequency_hz * self.phase_reference_s
 
     def force(self, t: np.ndarray) -> np.ndarray:
+        """F(t) = Σ A sin(2π f (t − t_ref) + φ), t in s on the simulation's (= the recording's) clock."""
         t = np.asarray(t, dtype=float)
         out = np.zeros_like(t)
         for term in self.terms:
-            out += term.amplitude * np.sin(2 * np.pi * term.frequency_hz * t + term.phase_rad)
+            out += term.amplitude * np.sin(2 * np.pi * term.frequency_hz * (t - self.phase_reference_s) + term.phase_rad)
         return out
 
 
@@ -476,8 +482,8 @@ class _Parser:
         out = []
         for i, s in enumerate(obj):
             path = f"sources[{i}]"
-            self.table(s, path, {"name", "body", "terms", "unit", "description", "longitudinal_m", "lateral_m"},
-                       {"name", "body", "terms"})
+            self.table(s, path, {"name", "body", "terms", "unit", "description", "longitudinal_m", "lateral_m",
+                                 "phase_reference_s"}, {"name", "body", "terms"})
             name = self.string(s, "name", path)
             path = f"sources.{name}"
             body = self.string(s, "body", path)
@@ -499,7 +505,8 @@ class _Parser:
                 ))
             out.append(Source(name=name, body=body, unit=unit, terms=tuple(terms),
                               longitudinal_m=self.number(s, "longitudinal_m", path, default=0.0),
-                              lateral_m=self.number(s, "lateral_m", path, default=0.0)))
+                              lateral_m=self.number(s, "lateral_m", path, default=0.0),
+                              phase_reference_s=self.number(s, "phase_reference_s", path, default=0.0)))
         return tuple(out)
 
     def check_parameters_used(self, model: Model) -> None:

@@ -74,6 +74,7 @@ class SineFit:
     method: str = "nls"
     offset_se: float = math.nan
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    t0_s: float = 0.0  # time of the fitted record's first sample on the recording's clock: the phases' reference
 
     @property
     def duration_s(self) -> float:
@@ -103,6 +104,7 @@ class SineFit:
             "n": self.n,
             "duration_s": self.duration_s,
             "method": self.method,
+            "t0_s": self.t0_s,
         }
 
 
@@ -507,7 +509,8 @@ def source_toml(
     resolvable_only: bool = False,
     description: str | None = None,
 ) -> str:
-    """A ``[[sources]]`` table of the model file (toolkit.model): terms A sin(2π f t + φ) in N.
+    """A ``[[sources]]`` table of the model file (toolkit.model): terms A sin(2π f (t − t_ref) + φ) in N,
+    with ``phase_reference_s`` = the fit's ``t0_s`` (the phases refer to the fitted window's start).
 
     Amplitudes are multiplied by ``force_per_unit`` (1 reproduces the paper, which used the measured
     amplitude as the force; a body mass in kg turns an acceleration fit into an inertial force).
@@ -524,7 +527,8 @@ def source_toml(
     )
     lines = ["", f"# {desc}"] + [f"# warning: {w}" for w in fit.warnings]
     lines += ["[[sources]]", f"name = {_toml_string(name)}", f"body = {_toml_string(body)}", 'unit = "N"',
-              f"description = {_toml_string(desc)}", "terms = ["]  # fmt: skip
+              f"description = {_toml_string(desc)}", f"phase_reference_s = {float(fit.t0_s)!r}",
+              "terms = ["]  # fmt: skip
     for c in terms:
         note = "" if c.resolvable else "  # not resolvable from the record"
         lines.append(

@@ -78,7 +78,7 @@ def sine_acceleration_covariance(model: Model) -> np.ndarray:
         for term in src.terms:
             if term.frequency_hz <= 0:
                 continue
-            amp = term.amplitude * np.exp(1j * (term.phase_rad - np.pi / 2))  # sin -> complex phasor
+            amp = term.amplitude * np.exp(1j * (src.phase_at_zero(term) - np.pi / 2))  # sin -> complex phasor
             by_freq[term.frequency_hz] = by_freq.get(term.frequency_hz, 0) + amp * mats.B_f[:, j]
     cov = np.zeros((len(mats.dofs), len(mats.dofs)))
     for freq, force in by_freq.items():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tempfile
 from pathlib import Path
@@ -48,6 +49,8 @@ def render() -> None:
         x = np.asarray(ch.data[int(round(t0 * rec.fs)):int(round(t1 * rec.fs))])
         with st.spinner("Fitting…"), state.shown_errors("fit"):
             fit = fit_sines(x, rec.fs, n_sines=int(n_sines) or None, fmin_hz=fmin or None, fmax_hz=fmax or None)
+            # the phases refer to the window's first sample; a saved source records it (phase_reference_s)
+            fit = dataclasses.replace(fit, t0_s=int(round(t0 * rec.fs)) / rec.fs)
             st.session_state[FIT_KEY] = {"fit": fit, "x": x, "label": f"{name}:{channel}", "unit": ch.unit,
                                          "t0": t0}
     done = st.session_state.get(FIT_KEY)

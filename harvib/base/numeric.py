@@ -18,3 +18,27 @@ def rms(x, axis=None):
             raise HarvibError("rms: empty array")
         return float(math.sqrt(float(np.dot(flat, flat)) / flat.size))
     return np.sqrt(np.mean(np.square(arr), axis=axis))
+
+
+def format_with_se(value, se, *, se_digits: int = 2, fallback_digits: int = 4, max_decimals: int = 12) -> str:
+    """``value`` printed to the decimal place of the ``se_digits``-th significant digit of its standard
+    error (15.362 ± 0.00012 -> "15.36200"); without a finite positive SE, ``fallback_digits``
+    significant digits. (The GUM's rule, JCGM 100:2008 7.2.6: an uncertainty with at most two
+    significant digits, the result rounded to match.)"""
+    v = float(value)
+    if not math.isfinite(v):
+        return "n/a"
+    s = float(se) if se is not None else math.nan
+    if not (math.isfinite(s) and s > 0):
+        return f"{v:.{fallback_digits}g}"
+    decimals = min(max_decimals, se_digits - 1 - math.floor(math.log10(s)))
+    if decimals >= 0:
+        return f"{v:.{decimals}f}"
+    step = 10.0 ** (-decimals)
+    return f"{round(v / step) * step:.0f}"
+
+
+def format_se(se, *, se_digits: int = 2) -> str:
+    """A standard error to ``se_digits`` significant digits ("n/a" when not finite)."""
+    s = float(se) if se is not None else math.nan
+    return f"{s:.{se_digits}g}" if math.isfinite(s) else "n/a"

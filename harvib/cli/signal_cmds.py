@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import sys
 import warnings
@@ -224,8 +225,14 @@ def cmd_fit_sines(args) -> int:
     explained = 100 * (1 - fit.residual_rms**2 / var) if var > 0 else math.nan
     payload = {**fit.to_dict(), "recording": name, "channel": ch.name, "unit": ch.unit, "t0_s": i0 / rec.fs,
                "explained_variance_percent": explained}  # fmt: skip
-    rows = [[c.amplitude, c.amplitude_se, c.frequency_hz, c.frequency_se_hz, c.period_s, c.phase_rad,
-             c.phase_se_rad, "yes" if c.resolvable else "NO"] for c in fit.components]  # fmt: skip
+    from harvib.base.numeric import format_se, format_with_se
+
+    fit = dataclasses.replace(fit, t0_s=i0 / rec.fs)  # the phases refer to the window's first sample
+    # each value to the digits its standard error supports (15.36200 ± 0.00012, not 15.36)
+    rows = [[format_with_se(c.amplitude, c.amplitude_se), format_se(c.amplitude_se),
+             format_with_se(c.frequency_hz, c.frequency_se_hz), format_se(c.frequency_se_hz), c.period_s,
+             format_with_se(c.phase_rad, c.phase_se_rad), format_se(c.phase_se_rad),
+             "yes" if c.resolvable else "NO"] for c in fit.components]  # fmt: skip
     text = (f"{name} / {ch.name}: {len(fit.components)} sine(s) by {fit.method}, record {fit.duration_s:g} s at "
             f"{fit.fs:g} Hz (phase at t = {i0 / rec.fs:g} s); offset {fit.offset:.4g}, residual RMS "
             f"{fit.residual_rms:.4g} {ch.unit} (the sines explain {explained:.1f} % of the variance)\n")  # fmt: skip

@@ -94,6 +94,25 @@ def test_fit_sines_json_and_save_source(capsys, campaign, tmp_path):
     assert len(paper["sines"]) == 1 and paper["sines"][0]["phase_rad"] == 0.0
 
 
+def test_fit_sines_prints_the_digits_the_standard_error_supports_and_saves_the_phase_reference(capsys, campaign,
+                                                                                                 tmp_path):  # fmt: skip
+    from harvib.base.numeric import format_with_se
+
+    store, _ = campaign
+    out = run_json(capsys, "fit-sines", str(store), "field", "--channel", "CH1", "--start", "5")
+    (s,) = out["sines"]
+    assert out["t0_s"] == 5.0 and s["frequency_se_hz"] < 1e-3
+    assert main(["fit-sines", str(store), "field", "--channel", "CH1", "--start", "5"]) == 0
+    text = capsys.readouterr().out
+    printed = format_with_se(s["frequency_hz"], s["frequency_se_hz"])
+    assert printed in text and len(printed.split(".")[1]) >= 5  # 15.36200-ish, not 15.36
+    model_out = tmp_path / "windowed.toml"
+    run_json(capsys, "fit-sines", str(store), "field", "--channel", "CH1", "--start", "5", "--save-source",
+             str(PAPER_MODEL_PATH), "--body", "potato_storage_bin", "--source-name", "F5_w", "--model-out",
+             str(model_out))  # fmt: skip
+    assert tomllib.loads(model_out.read_text())["sources"][-1]["phase_reference_s"] == 5.0
+
+
 def test_compare_prints_table6(capsys, campaign):
     store, sim = campaign
     out = run_json(capsys, "compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--dof", "x1")
@@ -105,6 +124,30 @@ def test_compare_prints_table6(capsys, campaign):
     assert main(["compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--point", "frame:3.0:0.0"]) == 0
     text = capsys.readouterr().out
     assert "peak-to-peak" in text and "RMS error" in text and "point on frame" in text
+    assert "verdict: " in text and "criterion" in text and "threshold" in text
+
+
+def test_compare_verdict_json_and_validation_spec(capsys, campaign, tmp_path):
+    from toolkit.validation import ValidationSpec
+
+    store, sim = campaign
+    argv = ["compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--point", "frame:3.5:0"]
+    out = run_json(capsys, *argv)
+    v = out["verdict"]
+    assert isinstance(v["pass"], bool) and v["pass"] == all(c["pass"] for c in v["criteria"])
+    for c in v["criteria"]:
+        assert {"name", "value", "threshold", "pass"} <= set(c)
+    assert v["criteria"][0]["name"] == "RMS error"
+    assert v["criteria"][0]["threshold"] == ValidationSpec().rms_error_max_percent
+    assert v["criteria"][0]["value"] == pytest.approx(out["rms_error_percent"], rel=1e-12)
+    spec = tmp_path / "strict.toml"
+    spec.write_text(f"[validation]\nrms_error_max_percent = {out['rms_error_percent'] / 2!r}\n")
+    strict = run_json(capsys, *argv, "--validation", str(spec))["verdict"]
+    assert strict["pass"] is False and strict["criteria"][0]["pass"] is False
+    spec.write_text("[validation]\nband_ratio = 2\n")
+    assert main([*argv, "--validation", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert str(spec) in err and "band_ratio" in err and "Traceback" not in err
 
 
 def test_road_class(capsys, campaign):

@@ -224,3 +224,58 @@ def test_long_record_many_tones_uses_cluster_refits():
     assert len(got) == len(tones)
     for (f, a, se), (a0, f0) in zip(got, sorted(tones, key=lambda af: af[1]), strict=True):
         assert abs(f - f0) < 5 * se and a == pytest.approx(a0, abs=5 * 0.1 * math.sqrt(2 / n))
+
+
+def test_fit_over_a_window_starting_at_t0_reproduces_the_measured_phase_in_simulation(tmp_path):
+    """A tone measured on the recording's clock, fitted over [t0, t0 + 8 s] only, saved as a source and
+    simulated: the simulated force has the measured phase over the whole record, not only in the window."""
+    import dataclasses
+
+    from toolkit.excitation import NoExcitation
+    from toolkit.model import load_model
+    from toolkit.simulate import simulate
+
+    amp, f, phase0 = 4.89, 15.362, 0.7  # x(t) = A sin(2π f t + φ0), t from the record start
+    t = np.arange(int(30 * FS)) / FS
+    x = amp * np.sin(2 * np.pi * f * t + phase0) + np.random.default_rng(3).normal(0, 0.05, t.size)
+    i0 = int(round(13.37 * FS))
+    fit = quiet_fit(x[i0 : i0 + int(8 * FS)], FS, n_sines=1)
+    # the fitted phase refers to the window's start: φ = φ0 + 2π f t0 (mod 2π), not φ0
+    assert math.remainder(fit.components[0].phase_rad - (phase0 + 2 * np.pi * f * i0 / FS), 2 * np.pi) == pytest.approx(
+        0, abs=0.01)  # fmt: skip
+    assert abs(math.remainder(fit.components[0].phase_rad - phase0, 2 * np.pi)) > 0.5  # so the reference matters
+    fit = dataclasses.replace(fit, t0_s=i0 / FS)
+    out = save_fit_as_source(fit, PAPER_MODEL, body="potato_storage_bin", name="F5_window", out_path=tmp_path / "m.toml")
+    assert f"phase_reference_s = {i0 / FS!r}" in out.read_text()
+    model = load_model(out)
+    src = {s.name: s for s in model.sources}["F5_window"]
+    assert src.phase_reference_s == i0 / FS
+    run = simulate(model, NoExcitation(), duration_s=30.0, fs=FS)
+    force = run.forces["F5_window"].to_numpy()
+    np.testing.assert_allclose(force, amp * np.sin(2 * np.pi * f * run.t + phase0), atol=0.02)
+    # ignoring the reference (the old file format) would put the tone out of phase with the measurement
+    wrong = amp * np.sin(2 * np.pi * f * run.t + fit.components[0].phase_rad)
+    assert np.max(np.abs(force - wrong)) > 1.0
+
+
+def test_stationary_sine_response_uses_the_phase_reference():
+    """Two sources at one frequency: their phases relative to each other set the steady-state RMS, and the
+    reference time shifts the phase by 2π f t_ref (here half a period: the forces then cancel)."""
+    from toolkit.model import load_model_text
+    from toolkit.stationary import sine_acceleration_mean_square
+
+    base = Path(PAPER_MODEL).read_text()
+    base = base[: base.index("[[sources]]")]
+
+    def model(ref):
+        text = base + (
+            '[[sources]]\nname = "a"\nbody = "potato_storage_bin"\nterms = [{ amplitude = 100.0, frequency_hz = 2.0 }]\n'
+            f'[[sources]]\nname = "b"\nbody = "potato_storage_bin"\nphase_reference_s = {ref}\n'
+            "terms = [{ amplitude = 100.0, frequency_hz = 2.0 }]\n"
+        )
+        return load_model_text(text, source="two.toml")
+
+    in_phase = sine_acceleration_mean_square(model(0.0))
+    opposed = sine_acceleration_mean_square(model(0.25))  # 2π · 2 Hz · 0.25 s = π
+    assert opposed.max() < 1e-20 * in_phase.max() + 1e-30
+    assert in_phase.max() > 0
