@@ -50,7 +50,7 @@ def cmd_reproduce(args) -> int:
 
         pd.DataFrame(report["table"]).set_index(["excitation", "parameters", "dof"]).to_csv(args.csv)
     alt = next((k for k in report["table"][0] if k.startswith("harvib_at_")), None)
-    rows = [[r["excitation"], r["parameters"], r["dof"], r["paper"], r["harvib"], f"{r['difference_percent']:+.1f} %",
+    rows = [[r["excitation"], r["parameters"], r["dof"], f"{r['paper']:g}", r["harvib"], f"{r['difference_percent']:+.1f} %",
              "" if alt is None or r[alt] != r[alt] else f"{r[alt]:.3f}"] for r in report["table"]]  # fmt: skip
     text = ("RMS acceleration (m/s²): pulse 10 s at 1 kHz; class-D road at 0.58 m/s, exact stationary RMS\n"
             + format_table(rows, ["excitation", "parameters", "DOF", "paper", "harvib 1 kHz", "difference",
