@@ -381,6 +381,9 @@ def excitation_section(doc: ReportDocument, inp: ReportInputs, st, fit, *, numbe
         _p(f"'resolvable': the term completes more than one period in the {duration:g} s record, so a record "
            "of this length could identify it.", st, "small"),
     ]))  # fmt: skip
+    from toolkit.paper import internal_sources_note
+
+    doc.add(_p("Force units: " + markup(internal_sources_note(model)) + ".", st, "small"))
 
 
 # ---------------------------------------------------------------------------------------- optimisation
