@@ -8,6 +8,7 @@ place (``os.replace``), so a failure never leaves a half-written report.
 
 from __future__ import annotations
 
+import copy
 import io
 import os
 import secrets
@@ -182,7 +183,10 @@ class ReportDocument:
             title=title, author="harvib", subject="vibration validation report", creator="harvib report",
             invariant=1, initialFontName=FONT, initialFontSize=9,
         )  # fmt: skip
-        doc.build(list(self.story), onFirstPage=on_page, onLaterPages=on_page)
+        # Each pass lays out a fresh copy: platypus mutates flowables it splits across pages, so reusing
+        # them in the second pass can fail ("too large on page 1"). The placements list stays shared.
+        story = copy.deepcopy(self.story, {id(self._placements): self._placements})
+        doc.build(story, onFirstPage=on_page, onLaterPages=on_page)
         return buf.getvalue(), pages[0]
 
     def render(self) -> bytes:
