@@ -95,8 +95,7 @@ def reproduction_table(model: Model, *, fs: float = 1000.0, road_fs_alt: float |
 
     Rows: (excitation, parameters, DOF); columns: paper, harvib, difference_percent, and the road
     RMS for records sampled at ``road_fs_alt`` (the frame's RMS depends on the sample rate).
-    The pulse simulation includes the internal sources, the road RMS does not (they change nothing
-    visible either way; see FORCE_UNITS_NOTE).
+    Internal sources as toolkit.defaults says (on); they change nothing visible (FORCE_UNITS_NOTE).
     """
     rows = []
     for label, params in (("before", {}), ("after", PAPER_OPTIMUM)):

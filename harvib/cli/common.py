@@ -3,13 +3,28 @@
 from __future__ import annotations
 
 import json
+import numbers
+import re
 import sys
 from typing import Any
 
-import numpy as np
-
 from harvib.base.errors import HarvibError
-from harvib.base.jsonable import jsonable
+
+# Library errors name API parameters (docs/architecture.md); the CLI says which flag that was.
+API_FLAGS = {
+    "start_s": "--start", "end_s": "--end", "fmin_hz": "--fmin", "fmax_hz": "--fmax", "n_sines": "--n-sines",
+    "n_calls": "--n-calls", "n_initial_points": "--n-initial-points", "n_parallel": "--n-parallel",
+    "points_per_dim": "--points-per-dim", "acq_func": "--acq-func", "road_method": "--road-method",
+    "duration_s": "--duration", "max_n_calls": "--max-n-calls", "weights": "--weights",
+    "parameter range": "--param",
+}  # fmt: skip
+_API_WORDS = re.compile(r"(?<![\w-])(" + "|".join(re.escape(k) for k in sorted(API_FLAGS, key=len, reverse=True))
+                        + r")(?![\w-])")
+
+
+def in_cli_terms(message: str) -> str:
+    """``message`` with the API parameter names it mentions replaced by the CLI's flags."""
+    return _API_WORDS.sub(lambda m: API_FLAGS[m.group(1)], message)
 
 
 def add_json_flag(parser) -> None:
@@ -19,6 +34,8 @@ def add_json_flag(parser) -> None:
 def emit(args, payload: dict, human: str) -> None:
     """Print ``payload`` as JSON when ``--json`` was given, else the human-readable text."""
     if getattr(args, "json", False):
+        from harvib.base.jsonable import jsonable
+
         json.dump(jsonable(payload), sys.stdout)
         sys.stdout.write("\n")
     else:
@@ -46,7 +63,7 @@ def format_table(rows: list[list[Any]], header: list[str]) -> str:
     """A plain fixed-width text table (numbers with 4 significant digits)."""
 
     def cell(v: Any) -> str:
-        if isinstance(v, (float, np.floating)):
+        if isinstance(v, numbers.Real) and not isinstance(v, numbers.Integral):
             return f"{v:.4g}"
         return str(v)
 
