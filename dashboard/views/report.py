@@ -55,7 +55,7 @@ def render() -> None:
     d1, d2 = st.columns(2)
     dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M)",
                         value=st.session_state.get(DOF_KEY, "x1"), key="report_dof")
-    tolerance = d2.number_input("Tolerance (%)", min_value=0.1, value=float(st.session_state.get(TOLERANCE_KEY, 15.0)),
+    tolerance = d2.number_input("RMS-error limit (%) of the verdict", min_value=0.1, value=float(st.session_state.get(TOLERANCE_KEY, 15.0)),
                                 key="report_tolerance")
     if st.button("Build PDF report", type="primary", key="report_build"):
         bar = st.progress(0.0, text="Collecting the inputs…")
