@@ -129,7 +129,7 @@ def residual_redundancy(ratios: np.ndarray, max_lag: int = 3) -> float:
     """1 + 2 sum_(l <= max_lag) of the autocorrelation of the standardised residuals P/S over bins."""
     x = np.asarray(ratios, float) - np.mean(ratios)
     v = float(np.dot(x, x))
-    return 1.0 + 2.0 * sum(float(np.dot(x[:-l], x[l:])) / v for l in range(1, max_lag + 1) if x.size > l)
+    return 1.0 + 2.0 * sum(float(np.dot(x[:-lag], x[lag:])) / v for lag in range(1, max_lag + 1) if x.size > lag)
 
 
 def fine_grid(spec: MeasuredSpectrum) -> np.ndarray:
