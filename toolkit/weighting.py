@@ -23,7 +23,7 @@ import scipy.signal
 from harvib.base.errors import HarvibError
 
 __all__ = ["WeightingParameters", "WEIGHTINGS", "analogue_response", "matched_biquad", "weighting_sos", "digital_response",
-           "apply_weighting"]  # fmt: skip
+           "settling_time_s", "apply_weighting"]  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -165,10 +165,38 @@ def weighting_sos(name: str, fs: float) -> np.ndarray:
 def digital_response(name: str, fs: float, freq_hz) -> np.ndarray:
     """Complex frequency response of the digital weighting at ``freq_hz``."""
     f = np.asarray(freq_hz, dtype=float)
-    _, h = scipy.signal.sosfreqz(weighting_sos(name, fs), worN=f.ravel(), fs=fs)
+    _, h = scipy.signal.sosfreqz(weighting_sos(name, fs).copy(), worN=f.ravel(), fs=fs)
     return h.reshape(f.shape)
 
 
-def apply_weighting(x, fs: float, name: str, *, axis: int = -1) -> np.ndarray:
-    """Frequency-weighted acceleration a_w(t) (ISO 2631-1 clause 6.1 / Annex A): the filter run from rest."""
-    return scipy.signal.sosfilt(weighting_sos(name, fs), np.asarray(x, dtype=float), axis=axis)
+def settling_time_s(name: str, n_time_constants: float = 8.0) -> float:
+    """``n_time_constants`` times the slowest decay time 1/|Re p| of the Annex A poles (s)."""
+    slowest = max(1.0 / abs(np.roots(a).real).min() for _, a, _ in _params(name).analogue_sections())
+    return n_time_constants * slowest
+
+
+def apply_weighting(x, fs: float, name: str, *, start: str = "reflect") -> np.ndarray:
+    """Frequency-weighted acceleration a_w(t) of a 1-D record (ISO 2631-1 clause 6.1 / Annex A).
+
+    ``start="reflect"`` runs the filter first over an odd reflection of the record's start
+    (2 x[0] - x[k], as ``scipy.signal.filtfilt`` pads; a sine continues as itself) lasting eight
+    time constants of the slowest pole, from the steady state of the first value, and discards it:
+    the weighting's start-up transient then does not enter a_w, MTVV or VDV. ``start="rest"``
+    filters from rest (the signal taken as zero before the record).
+    """
+    a = np.asarray(x, dtype=float)
+    sos = weighting_sos(name, fs).copy()
+    if start == "rest":
+        return scipy.signal.sosfilt(sos, a)
+    if start != "reflect":
+        raise HarvibError(f"start={start!r}: expected 'reflect' or 'rest'")
+    if a.ndim != 1:
+        raise HarvibError(f"x has shape {a.shape}: expected a 1-D record")
+    pad = min(a.size - 1, int(math.ceil(settling_time_s(name) * fs)))
+    if pad < 1:
+        return scipy.signal.sosfilt(sos, a)
+    head = 2 * a[0] - a[pad:0:-1]
+    zi = scipy.signal.sosfilt_zi(sos) * head[0]
+    _, zf = scipy.signal.sosfilt(sos, head, zi=zi)
+    out, _ = scipy.signal.sosfilt(sos, a, zi=zf)
+    return out

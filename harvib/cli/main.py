@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "harvib.cli.report_cmds",  # report
     "harvib.cli.dashboard_cmds",  # dashboard
     "harvib.cli.demo_cmds",  # demo
+    "harvib.cli.comfort_cmds",  # comfort
 ]
 
 

@@ -1,0 +1,66 @@
+"""``harvib comfort``: JSON keys, the numbers of the toolkit, flags named in errors."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from harvib.cli.main import main
+from ingest import Channel, Recording, Store
+from toolkit.comfort import comfort_metrics
+
+FS = 500.0
+
+
+@pytest.fixture(scope="module")
+def seat_store(tmp_path_factory):
+    rng = np.random.default_rng(3)
+    n = int(90 * FS)
+    t = np.arange(n) / FS
+    data = {"X": 0.2 * rng.standard_normal(n), "Y": 0.15 * rng.standard_normal(n),
+            "Z": 0.8 * np.sin(2 * np.pi * 4.0 * t) + 0.1 * rng.standard_normal(n) + 9.81}  # fmt: skip
+    chans = tuple(Channel(name=f"seat {a}", unit="m/s²", axis=a, description="", data=d) for a, d in data.items())
+    rec = Recording(fs=FS, start_time=None, raw_header="", source_path="seat.csv", sha256="1" * 64,
+                    source_format="csv", channels=chans)  # fmt: skip
+    path = tmp_path_factory.mktemp("comfort") / "seat.h5"
+    Store(path).write_recording(rec, "seat")
+    return path, data
+
+
+def test_comfort_json_matches_the_toolkit(capsys, seat_store):
+    path, data = seat_store
+    assert main(["comfort", str(path), "seat", "--posture", "standing", "--duration-h", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["axes"]) == {"X", "Y", "Z"}
+    for axis in out["axes"].values():
+        assert {"aw", "crest", "mtvv", "vdv"} <= set(axis)
+    ref = comfort_metrics(data, FS, posture="standing", exposure_h=4.0)
+    assert out["av"] == pytest.approx(ref.av_m_s2, rel=1e-12)
+    assert out["a8"] == pytest.approx(ref.a8_m_s2, rel=1e-12)
+    assert out["axes"]["Z"]["aw"] == pytest.approx(ref.axes["Z"].aw_m_s2, rel=1e-12)
+    # the 4 Hz tone dominates z: a_w ≈ 0.8/sqrt(2) * 0.967 (Table 3 at 4 Hz), gravity removed
+    assert out["axes"]["Z"]["aw"] == pytest.approx(math.hypot(0.8 / math.sqrt(2) * 0.967, 0.1 * 0.6), rel=0.05)
+    assert out["units"]["vdv"] == "m/s^1.75" and out["posture"] == "standing"
+
+
+def test_comfort_window_and_axes_option(capsys, seat_store):
+    path, data = seat_store
+    assert main(["comfort", str(path), "seat", "--axes", "Z=seat Z", "--start", "10", "--end", "70", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert list(out["axes"]) == ["Z"] and out["duration_s"] == pytest.approx(60.0)
+    assert any("only Z measured" in w for w in out["warnings"])
+    assert main(["comfort", str(path), "seat"]) == 0
+    assert "A(8)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--axes", "Q=seat X"], "--axes"),
+    (["--duration-h", "-1"], "--duration-h"),
+    (["--axes", "Z=nope"], "nope"),
+])  # fmt: skip
+def test_comfort_bad_input_exits_2(capsys, seat_store, argv, message):
+    path, _ = seat_store
+    assert main(["comfort", str(path), "seat", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err

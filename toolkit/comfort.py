@@ -1,0 +1,298 @@
+"""Whole-body vibration per ISO 2631-1:1997 (+ Amd 1:2010) and the EU directive 2002/44/EC.
+
+From the three translational accelerations (m/s²) at a seat surface or a standing floor: the
+frequency-weighted RMS a_w per axis (clause 6.1, weightings of ``toolkit.weighting``), its crest
+factor (6.2.1), the running RMS and its maximum MTVV (6.3.1, linear integration, tau = 1 s), the
+fourth-power vibration dose value VDV (6.3.2), the vector sum a_v with the multiplying factors k
+(6.5 and 8.2), the daily exposure A(8) and the daily VDV against the directive's action and limit
+values (0.5 / 1.15 m/s², 9.1 / 21 m/s^1.75; Art. 3 and Annex A, with the 1.4 factors on x, y).
+The numbers and clauses are collected in ``docs/iso2631.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harvib.base.errors import HarvibError
+from harvib.base.numeric import rms
+from toolkit.weighting import apply_weighting
+
+__all__ = ["AxisSpec", "POSTURES", "AxisComfort", "ComfortResult", "weighted_rms", "crest_factor", "running_rms",
+           "mtvv", "vdv", "vector_sum", "daily_exposure_a8", "daily_vdv", "axis_comfort", "comfort_metrics",
+           "comfort_reaction", "EU_A8_ACTION_M_S2", "EU_A8_LIMIT_M_S2", "EU_VDV_ACTION_M_S175",
+           "EU_VDV_LIMIT_M_S175"]  # fmt: skip
+
+# Directive 2002/44/EC, Article 3(2): whole-body daily exposure values.
+EU_A8_ACTION_M_S2 = 0.5
+EU_A8_LIMIT_M_S2 = 1.15
+EU_VDV_ACTION_M_S175 = 9.1
+EU_VDV_LIMIT_M_S175 = 21.0
+REFERENCE_DURATION_H = 8.0  # T0 of A(8)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AxisSpec:
+    """One measured axis: its weighting, the comfort factor k (clause 8.2) and the health factor
+    (clause 7.2.3 / directive Annex A.1: 1.4 on x and y, 1 on z)."""
+
+    axis: str
+    weighting: str
+    k_comfort: float
+    k_health: float
+
+
+# Clause 8.2.2.1 (seated, seat surface) and 8.2.3 (standing, floor): x, y with Wd, z with Wk, k = 1.
+POSTURES: dict[str, tuple[AxisSpec, ...]] = {
+    posture: (AxisSpec(axis="X", weighting="Wd", k_comfort=1.0, k_health=1.4),
+              AxisSpec(axis="Y", weighting="Wd", k_comfort=1.0, k_health=1.4),
+              AxisSpec(axis="Z", weighting="Wk", k_comfort=1.0, k_health=1.0))
+    for posture in ("seated", "standing")
+}  # fmt: skip
+
+# Annex C.2.3: approximate reactions to a_v in public transport (the ranges overlap on purpose).
+COMFORT_SCALE = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
+
+
+# ------------------------------------------------------------------------------- one signal
+def weighted_rms(aw) -> float:
+    """a_w = [1/T ∫ a_w²(t) dt]^(1/2) (ISO 2631-1 clause 6.1)."""
+    return rms(aw)
+
+
+def crest_factor(aw) -> float:
+    """Peak |a_w| over a_w RMS (clause 6.2.1); above 9 the basic method may underestimate (6.2.1)."""
+    a = np.asarray(aw, dtype=float)
+    r = weighted_rms(a)
+    return float(np.max(np.abs(a)) / r) if r > 0 else math.nan
+
+
+def running_rms(aw, fs: float, tau_s: float = 1.0) -> np.ndarray:
+    """a_w(t0) = [1/tau ∫_{t0-tau}^{t0} a_w²(t) dt]^(1/2), linear integration (clause 6.3.1).
+
+    Before t0 = tau the integral runs from the record start (the signal is zero before it).
+    """
+    n = max(1, int(round(tau_s * fs)))
+    sq = np.square(np.asarray(aw, dtype=float))
+    c = np.cumsum(sq)
+    window = c.copy()
+    window[n:] -= c[:-n]
+    return np.sqrt(np.maximum(window, 0.0) / n)
+
+
+def _max_window_sum(c: np.ndarray, n: int, scratch: np.ndarray | None = None) -> float:
+    """Largest sum of n consecutive squares, from their cumulative sum ``c`` (windows before n
+    samples start at the record start); ``scratch`` (len(c) - n floats) avoids an allocation."""
+    first = float(c[min(n, c.size) - 1])
+    if c.size <= n:
+        return first
+    d = np.subtract(c[n:], c[:-n], out=None if scratch is None else scratch[: c.size - n])
+    return max(first, float(d.max()))
+
+
+def mtvv(aw, fs: float, tau_s: float = 1.0) -> float:
+    """Maximum transient vibration value, the largest running RMS (clause 6.3.1)."""
+    n = max(1, int(round(tau_s * fs)))
+    c = np.cumsum(np.square(np.asarray(aw, dtype=float)))
+    return math.sqrt(max(_max_window_sum(c, n), 0.0) / n)
+
+
+def vdv(aw, fs: float) -> float:
+    """Vibration dose value VDV = [∫_0^T a_w⁴(t) dt]^(1/4), in m/s^1.75 (clause 6.3.2)."""
+    a = np.asarray(aw, dtype=float)
+    sq = a * a
+    return float((np.dot(sq, sq) / fs) ** 0.25)
+
+
+# ------------------------------------------------------------------------------- results
+@dataclass(frozen=True, kw_only=True)
+class AxisComfort:
+    """Metrics of one axis (m/s², m/s^1.75); ``aw_m_s2`` etc. are before the factor k."""
+
+    axis: str
+    weighting: str
+    k_comfort: float
+    k_health: float
+    aw_m_s2: float
+    crest: float
+    peak_m_s2: float
+    mtvv_m_s2: float
+    vdv_m_s175: float
+    duration_s: float
+
+    @property
+    def mtvv_ratio(self) -> float:
+        """MTVV / a_w; above 1.5 the additional methods apply (clause 6.3.3)."""
+        return self.mtvv_m_s2 / self.aw_m_s2 if self.aw_m_s2 > 0 else math.nan
+
+    @property
+    def vdv_ratio(self) -> float:
+        """VDV / (a_w T^(1/4)); above 1.75 the additional methods apply (clause 6.3.3)."""
+        d = self.aw_m_s2 * self.duration_s**0.25
+        return self.vdv_m_s175 / d if d > 0 else math.nan
+
+    def to_dict(self) -> dict:
+        return {"weighting": self.weighting, "k": self.k_comfort, "k_health": self.k_health, "aw": self.aw_m_s2,
+                "crest": self.crest, "peak": self.peak_m_s2, "mtvv": self.mtvv_m_s2, "vdv": self.vdv_m_s175,
+                "mtvv_ratio": self.mtvv_ratio, "vdv_ratio": self.vdv_ratio}  # fmt: skip
+
+
+UNITS = {"aw": "m/s²", "peak": "m/s²", "mtvv": "m/s²", "vdv": "m/s^1.75", "av": "m/s²", "a8": "m/s²",
+         "vdv_daily": "m/s^1.75", "duration_s": "s", "exposure_h": "h", "fs": "Hz"}  # fmt: skip
+
+
+@dataclass(frozen=True, kw_only=True)
+class ComfortResult:
+    """ISO 2631-1 evaluation of one record and the directive's daily exposure for ``exposure_h``."""
+
+    posture: str
+    fs: float
+    duration_s: float
+    exposure_h: float
+    tau_s: float
+    axes: Mapping[str, AxisComfort]
+    av_m_s2: float
+    a8_m_s2: float
+    a8_axis: str
+    vdv_daily_m_s175: float
+    vdv_daily_axis: str
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def a8_status(self) -> str:
+        """below action value / above action value / above limit value (directive 2002/44/EC Art. 3)."""
+        return _status(self.a8_m_s2, EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2)
+
+    @property
+    def vdv_status(self) -> str:
+        return _status(self.vdv_daily_m_s175, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175)
+
+    @property
+    def comfort(self) -> tuple[str, ...]:
+        return comfort_reaction(self.av_m_s2)
+
+    def to_dict(self) -> dict:
+        return {
+            "posture": self.posture, "fs": self.fs, "duration_s": self.duration_s, "exposure_h": self.exposure_h,
+            "tau_s": self.tau_s, "axes": {k: v.to_dict() for k, v in self.axes.items()}, "av": self.av_m_s2,
+            "a8": self.a8_m_s2, "a8_axis": self.a8_axis, "a8_status": self.a8_status,
+            "vdv_daily": self.vdv_daily_m_s175, "vdv_daily_axis": self.vdv_daily_axis,
+            "vdv_status": self.vdv_status, "comfort": list(self.comfort),
+            "eu_values": {"a8_action": EU_A8_ACTION_M_S2, "a8_limit": EU_A8_LIMIT_M_S2,
+                          "vdv_action": EU_VDV_ACTION_M_S175, "vdv_limit": EU_VDV_LIMIT_M_S175},
+            "units": UNITS, "warnings": list(self.warnings),
+        }  # fmt: skip
+
+
+def _status(value: float, action: float, limit: float) -> str:
+    if value > limit:
+        return "above limit value"
+    if value > action:
+        return "above action value"
+    return "below action value"
+
+
+def comfort_reaction(av_m_s2: float) -> tuple[str, ...]:
+    """The Annex C.2.3 reaction labels whose range holds a_v (overlapping ranges give two)."""
+    return tuple(label for lo, hi, label in COMFORT_SCALE if lo <= av_m_s2 < hi)
+
+
+# ------------------------------------------------------------------------------- combining axes
+def vector_sum(aw_by_axis: Mapping[str, float], k_by_axis: Mapping[str, float]) -> float:
+    """a_v = (k_x² a_wx² + k_y² a_wy² + k_z² a_wz²)^(1/2) (clause 6.5; k from clause 8.2)."""
+    return math.sqrt(sum((k_by_axis[a] * v) ** 2 for a, v in aw_by_axis.items()))
+
+
+def daily_exposure_a8(aw_by_axis: Mapping[str, float], k_by_axis: Mapping[str, float],
+                      exposure_h: float) -> tuple[float, str]:
+    """A(8) = max_axis(k a_w) (T/T0)^(1/2), T0 = 8 h (directive 2002/44/EC Annex A.1; ISO 2631-1 B.3.1)."""
+    axis = max(aw_by_axis, key=lambda a: k_by_axis[a] * aw_by_axis[a])
+    return k_by_axis[axis] * aw_by_axis[axis] * math.sqrt(exposure_h / REFERENCE_DURATION_H), axis
+
+
+def daily_vdv(vdv_by_axis: Mapping[str, float], k_by_axis: Mapping[str, float], measured_s: float,
+              exposure_h: float) -> tuple[float, str]:
+    """Daily VDV = max_axis(k VDV) (T_exp/T_meas)^(1/4) (clause 6.3.2's fourth-power dose; directive Annex A.1)."""
+    axis = max(vdv_by_axis, key=lambda a: k_by_axis[a] * vdv_by_axis[a])
+    return k_by_axis[axis] * vdv_by_axis[axis] * (exposure_h * 3600.0 / measured_s) ** 0.25, axis
+
+
+# ------------------------------------------------------------------------------- entry points
+def axis_comfort(x, fs: float, spec: AxisSpec, *, tau_s: float = 1.0) -> AxisComfort:
+    """Weight one axis (the filter started on a reflection of the record start, ``apply_weighting``) and take
+    its metrics: a_w (6.1), crest factor (6.2.1), MTVV (6.3.1), VDV (6.3.2)."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 1 or a.size < 2:
+        raise HarvibError(f"axis {spec.axis}: expected a 1-D acceleration record of at least 2 samples, got shape {a.shape}")
+    aw = apply_weighting(a, fs, spec.weighting)  # a constant offset (gravity) gives exactly 0 from the settled start
+    # one pass per quantity, buffers reused: peak, squares -> VDV, cumulative squares -> a_w and MTVV
+    peak = max(float(aw.max()), -float(aw.min()))
+    sq = np.multiply(aw, aw)
+    dose = float(np.dot(sq, sq))
+    np.cumsum(sq, out=sq)
+    total = float(sq[-1])
+    if not (math.isfinite(total) and math.isfinite(peak)):
+        raise HarvibError(f"axis {spec.axis}: the record holds NaN or infinite values")
+    n_tau = max(1, int(round(tau_s * fs)))
+    r = math.sqrt(total / a.size)
+    return AxisComfort(axis=spec.axis, weighting=spec.weighting, k_comfort=spec.k_comfort, k_health=spec.k_health,
+                       aw_m_s2=r, crest=peak / r if r > 0 else math.nan, peak_m_s2=peak,
+                       mtvv_m_s2=math.sqrt(max(_max_window_sum(sq, n_tau, scratch=aw), 0.0) / n_tau),
+                       vdv_m_s175=(dose / fs) ** 0.25, duration_s=a.size / fs)  # fmt: skip
+
+
+def comfort_metrics(axes: Mapping[str, np.ndarray], fs: float, *, posture: str = "seated", exposure_h: float = 8.0,
+                    tau_s: float = 1.0) -> ComfortResult:
+    """ISO 2631-1 evaluation of translational accelerations ``{"X": x, "Y": y, "Z": z}`` (m/s², any subset).
+
+    ``posture``: seated (seat surface, clause 8.2.2) or standing (floor, clause 8.2.3);
+    ``exposure_h``: the daily exposure time of A(8) and the daily VDV; ``tau_s``: the MTVV window.
+    """
+    if posture not in POSTURES:
+        raise HarvibError(f"posture={posture!r}: expected one of {', '.join(POSTURES)}")
+    if not (isinstance(fs, (int, float, np.floating)) and math.isfinite(fs) and fs > 0):
+        raise HarvibError(f"fs={fs!r}: expected a positive sample rate in Hz")
+    if not (math.isfinite(exposure_h) and exposure_h > 0):
+        raise HarvibError(f"exposure_h={exposure_h!r}: expected a positive number of hours")
+    if not (math.isfinite(tau_s) and tau_s > 0):
+        raise HarvibError(f"tau_s={tau_s!r}: expected a positive integration time in s")
+    specs = {s.axis: s for s in POSTURES[posture]}
+    unknown = [a for a in axes if a not in specs]
+    if unknown or not axes:
+        raise HarvibError(f"axes {sorted(axes)}: expected one or more of X, Y, Z")
+    lengths = {np.asarray(v).size for v in axes.values()}
+    if len(lengths) != 1:
+        raise HarvibError(f"axes have different lengths {sorted(lengths)}: expected one record")
+    per_axis = {a: axis_comfort(axes[a], fs, specs[a], tau_s=tau_s) for a in ("X", "Y", "Z") if a in axes}
+    notes = []
+    if len(per_axis) < 3:
+        notes.append(f"only {', '.join(per_axis)} measured: a_v, A(8) and the daily VDV cover those axes only")
+    for r in per_axis.values():
+        if r.crest > 9:
+            notes.append(f"{r.axis}: crest factor {r.crest:.3g} > 9, the basic method may underestimate (clause 6.2.1)")
+        if r.mtvv_ratio > 1.5 or r.vdv_ratio > 1.75:
+            notes.append(f"{r.axis}: MTVV/a_w = {r.mtvv_ratio:.3g}, VDV/(a_w T^1/4) = {r.vdv_ratio:.3g}: judge by MTVV "
+                         "and VDV too (clause 6.3.3)")
+    duration_s = next(iter(per_axis.values())).duration_s
+    if duration_s < 60 * tau_s:
+        notes.append(f"record of {duration_s:.3g} s: ISO 2631-1 clause 5.5 asks for enough time to be "
+                     "statistically representative (the weighting's start-up is part of it)")
+    aw = {a: r.aw_m_s2 for a, r in per_axis.items()}
+    a8, a8_axis = daily_exposure_a8(aw, {a: r.k_health for a, r in per_axis.items()}, exposure_h)
+    vdv_day, vdv_axis = daily_vdv({a: r.vdv_m_s175 for a, r in per_axis.items()},
+                                  {a: r.k_health for a, r in per_axis.items()}, duration_s, exposure_h)
+    return ComfortResult(posture=posture, fs=float(fs), duration_s=duration_s, exposure_h=float(exposure_h),
+                         tau_s=float(tau_s), axes=per_axis,
+                         av_m_s2=vector_sum(aw, {a: r.k_comfort for a, r in per_axis.items()}),
+                         a8_m_s2=a8, a8_axis=a8_axis, vdv_daily_m_s175=vdv_day, vdv_daily_axis=vdv_axis,
+                         warnings=tuple(notes))  # fmt: skip
