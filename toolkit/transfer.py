@@ -1,0 +1,257 @@
+"""Frequency-response functions between two measured channels, and their peaks against a model's modes.
+
+H1 = G_xy / G_xx (unbiased by noise on the output), H2 = G_yy / G_yx (unbiased by noise on the
+input) and the ordinary coherence gamma² = |G_xy|² / (G_xx G_yy) from Welch-averaged auto- and
+cross-spectra (Bendat & Piersol, *Random Data*, 4th ed., 9.1-9.2). The confidence interval of H1
+is Bendat & Piersol eq. 9.90: |H1| ± r and phase ± asin(r/|H1|) with
+r² = 2/(n_d - 2) F(2, n_d - 2; alpha) (1 - gamma²)/gamma² |H1|², n_d the number of independent
+averages (here the equivalent dof of the overlapped Welch average over 2, ``toolkit.spectra.welch_dof``).
+Peaks of |H1| (parabolic interpolation) carry a half-power damping estimate; ``mode_table`` puts
+them beside the model's modes visible at the same points and, with several output points, the MAC
+of the measured deflection shape against the model's mode shape.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import scipy.fft
+import scipy.signal
+import scipy.stats
+
+from harvib.base.errors import HarvibError
+from toolkit.spectra import FREQ_INDEX, welch_dof
+
+__all__ = ["FrequencyResponse", "frf", "FrfPeak", "frf_peaks", "mac", "mode_table"]
+
+_CHUNK_SAMPLES = 2_000_000
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class FrequencyResponse:
+    """H1, H2 (output unit per input unit), coherence and the H1 confidence band, one value per bin."""
+
+    freq_hz: np.ndarray
+    h1: np.ndarray
+    h2: np.ndarray
+    coherence: np.ndarray
+    h1_mag_lower: np.ndarray
+    h1_mag_upper: np.ndarray
+    h1_phase_ci_rad: np.ndarray
+    gxx: np.ndarray
+    gyy: np.ndarray
+    fs: float
+    resolution_hz: float
+    n_segments: int
+    n_independent: float
+    confidence: float
+    input_name: str = "input"
+    output_name: str = "output"
+    input_unit: str = ""
+    output_unit: str = ""
+
+    @property
+    def unit(self) -> str:
+        return f"({self.output_unit})/({self.input_unit})" if self.input_unit or self.output_unit else ""
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per bin, indexed by ``frequency (Hz)``."""
+        return pd.DataFrame({
+            "h1_mag": np.abs(self.h1), "h1_phase_rad": np.angle(self.h1), "h2_mag": np.abs(self.h2),
+            "h2_phase_rad": np.angle(self.h2), "coherence": self.coherence, "h1_mag_lower": self.h1_mag_lower,
+            "h1_mag_upper": self.h1_mag_upper, "h1_phase_ci_rad": self.h1_phase_ci_rad,
+        }, index=pd.Index(self.freq_hz, name=FREQ_INDEX))  # fmt: skip
+
+    def to_dict(self) -> dict:
+        return {"input": self.input_name, "output": self.output_name, "unit": self.unit, "fs": self.fs,
+                "resolution_hz": self.resolution_hz, "n_segments": self.n_segments,
+                "n_independent": self.n_independent, "confidence": self.confidence,
+                **{k: v.to_numpy() for k, v in self.to_frame().reset_index().items()}}  # fmt: skip
+
+
+def _spectra(x, y, nperseg, step, n_seg, w):
+    """Welch sums of |X|², |Y|², conj(X) Y over the segments (mean removed per segment)."""
+    nb = nperseg // 2 + 1
+    sxx, syy, sxy = np.zeros(nb), np.zeros(nb), np.zeros(nb, dtype=complex)
+    sx = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step][:n_seg]
+    sy = np.lib.stride_tricks.sliding_window_view(y, nperseg)[::step][:n_seg]
+    per = max(1, _CHUNK_SAMPLES // nperseg)
+    for i in range(0, n_seg, per):
+        bx, by = sx[i:i + per], sy[i:i + per]
+        X = scipy.fft.rfft((bx - bx.mean(axis=1, keepdims=True)) * w, axis=1)
+        Y = scipy.fft.rfft((by - by.mean(axis=1, keepdims=True)) * w, axis=1)
+        sxx += (X.real**2 + X.imag**2).sum(axis=0)
+        syy += (Y.real**2 + Y.imag**2).sum(axis=0)
+        sxy += (X.conj() * Y).sum(axis=0)
+    return sxx, syy, sxy
+
+
+def frf(x, y, fs: float, *, resolution_hz: float = 0.25, window: str = "hann", overlap: float = 0.5,
+        confidence: float = 0.95, input_name: str = "input", output_name: str = "output", input_unit: str = "",
+        output_unit: str = "") -> FrequencyResponse:
+    """H1, H2, coherence and the H1 confidence band of output ``y`` per input ``x`` (Bendat & Piersol 9.1-9.2)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.ndim != 1 or y.ndim != 1 or x.size != y.size:
+        raise HarvibError(f"x and y: expected two 1-D records of one length, got shapes {x.shape} and {y.shape}")
+    if not (math.isfinite(fs) and fs > 0):
+        raise HarvibError(f"fs={fs!r}: expected a positive sample rate in Hz")
+    if not (resolution_hz > 0 and math.isfinite(resolution_hz)):
+        raise HarvibError(f"resolution_hz={resolution_hz!r}: expected a positive bin spacing in Hz")
+    if not 0 <= overlap < 1:
+        raise HarvibError(f"overlap={overlap!r}: expected 0 <= overlap < 1")
+    if not 0 < confidence < 1:
+        raise HarvibError(f"confidence={confidence!r}: expected 0 < confidence < 1")
+    nperseg = int(round(fs / resolution_hz))
+    step = max(1, int(round(nperseg * (1 - overlap))))
+    n_seg = 0 if nperseg > x.size else 1 + (x.size - nperseg) // step
+    if n_seg < 3:
+        raise HarvibError(f"resolution_hz={resolution_hz:g}: a record of {x.size / fs:g} s holds {n_seg} segments of "
+                          f"{nperseg / fs:g} s; an FRF needs at least 3 averages (coarser resolution or a longer record)")
+    try:
+        w = scipy.signal.get_window(window, nperseg, fftbins=True)
+    except (ValueError, TypeError) as exc:
+        raise HarvibError(f"window={window!r}: not a window scipy.signal.get_window knows ({exc})") from None
+    sxx, syy, sxy = _spectra(x, y, nperseg, step, n_seg, w)
+    scale = 2.0 / (n_seg * fs * float(np.dot(w, w)))
+    gxx, gyy, gxy = sxx * scale, syy * scale, sxy * scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h1 = gxy / gxx
+        h2 = gyy / np.conj(gxy)
+        coh = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 0.0, 1.0)
+        nd = welch_dof(w, step, n_seg) / 2  # independent averages equivalent to the overlapped ones
+        fcrit = scipy.stats.f.ppf(confidence, 2, max(nd - 2, 1e-9)) if nd > 2 else math.inf
+        r = np.sqrt(2.0 / max(nd - 2, 1e-9) * fcrit * (1 - coh) / coh) * np.abs(h1)
+        mag = np.abs(h1)
+        phase_ci = np.where(r < mag, np.arcsin(np.minimum(r / mag, 1.0)), math.pi)
+    return FrequencyResponse(
+        freq_hz=scipy.fft.rfftfreq(nperseg, 1 / fs), h1=h1, h2=h2, coherence=coh,
+        h1_mag_lower=np.maximum(mag - r, 0.0), h1_mag_upper=mag + r, h1_phase_ci_rad=phase_ci, gxx=gxx, gyy=gyy,
+        fs=float(fs), resolution_hz=fs / nperseg, n_segments=n_seg, n_independent=float(nd), confidence=confidence,
+        input_name=input_name, output_name=output_name, input_unit=input_unit, output_unit=output_unit,
+    )  # fmt: skip
+
+
+# ------------------------------------------------------------------------------------- peaks
+@dataclass(frozen=True, kw_only=True)
+class FrfPeak:
+    """A resonance peak of |H1|: frequency (parabolic interpolation), height, coherence there, and the
+    half-power damping ratio (f_b - f_a) / (2 f_n) (Ewins, *Modal Testing*, 4.3), NaN when the peak is
+    too broad or too close to the band edges to find both half-power points."""
+
+    frequency_hz: float
+    magnitude: float
+    coherence: float
+    damping_ratio: float
+    bin: int
+
+
+def frf_peaks(resp: FrequencyResponse, *, fmin_hz: float | None = None, fmax_hz: float | None = None,
+              max_peaks: int = 6, min_coherence: float = 0.5, prominence_db: float = 6.0) -> list[FrfPeak]:
+    """The strongest peaks of |H1| between ``fmin_hz`` and ``fmax_hz`` where the coherence is at least
+    ``min_coherence``, sorted by frequency."""
+    f = resp.freq_hz
+    mag = np.abs(resp.h1)
+    lo = fmin_hz if fmin_hz is not None else 2 * resp.resolution_hz
+    hi = fmax_hz if fmax_hz is not None else resp.fs / 2
+    sel = (f >= lo) & (f <= hi) & np.isfinite(mag) & (mag > 0)
+    if sel.sum() < 3:
+        return []
+    logm = np.full(mag.size, -np.inf)
+    logm[sel] = 20 * np.log10(mag[sel])
+    idx, props = scipy.signal.find_peaks(np.where(sel, logm, -1e300), prominence=prominence_db)
+    idx = [i for i in idx if resp.coherence[i] >= min_coherence]
+    idx = sorted(sorted(idx, key=lambda i: -mag[i])[:max_peaks])
+    out = []
+    for i in idx:
+        fi, mi = f[i], mag[i]
+        if 0 < i < f.size - 1:  # parabolic interpolation of the dB values
+            a, b, c = logm[i - 1], logm[i], logm[i + 1]
+            den = a - 2 * b + c
+            d = 0.5 * (a - c) / den if den != 0 and np.isfinite(den) else 0.0
+            fi = f[i] + d * resp.resolution_hz
+            mi = 10 ** ((b - 0.25 * (a - c) * d) / 20)
+        out.append(FrfPeak(frequency_hz=float(fi), magnitude=float(mi), coherence=float(resp.coherence[i]),
+                           damping_ratio=_half_power_damping(f, mag, i, mi, fi), bin=int(i)))  # fmt: skip
+    return out
+
+
+def _half_power_damping(f, mag, i, peak, fn) -> float:
+    level = peak / math.sqrt(2)
+    left = np.nonzero(mag[:i] < level)[0]
+    right = np.nonzero(mag[i + 1:] < level)[0]
+    if not left.size or not right.size:
+        return math.nan
+    j, k = left[-1], i + 1 + right[0]
+    fa = np.interp(level, [mag[j], mag[j + 1]], [f[j], f[j + 1]])
+    fb = np.interp(level, [mag[k], mag[k - 1]], [f[k], f[k - 1]])
+    return float((fb - fa) / (2 * fn))
+
+
+def mac(a, b) -> float:
+    """Modal assurance criterion |a^H b|² / ((a^H a)(b^H b)) (Allemang & Brown 1982)."""
+    a, b = np.asarray(a, dtype=complex), np.asarray(b, dtype=complex)
+    den = np.vdot(a, a).real * np.vdot(b, b).real
+    return float(abs(np.vdot(a, b)) ** 2 / den) if den > 0 else math.nan
+
+
+# ------------------------------------------------------------------------------------- model modes
+def mode_table(responses: Sequence[FrequencyResponse], model, points: Sequence[tuple[str, float, float]], *,
+               fmax_hz: float | None = None, min_share: float = 0.05, **peak_options) -> pd.DataFrame:
+    """Measured FRF peaks against the model's modes seen at the output points.
+
+    ``responses``: one FRF per output point (same input and frequency bins); ``points``: the
+    (body, longitudinal_m, lateral_m) of each output. Peaks are taken from the sum of |H1|² over
+    the outputs; each is paired with the nearest model mode whose amplitude at the points is at
+    least ``min_share`` of the largest (a mode that does not move the points cannot be seen).
+    With two or more points, ``mac`` compares the measured deflection shape (H1 of every output at
+    the peak bin) with the model's mode shape at the points.
+    """
+    from toolkit.model import Attachment
+    from toolkit.modes import modal_analysis
+
+    if not responses or len(responses) != len(points):
+        raise HarvibError(f"points: expected one point per FRF ({len(responses)}), got {len(points)}")
+    f0 = responses[0].freq_hz
+    if any(r.freq_hz.shape != f0.shape or not np.allclose(r.freq_hz, f0) for r in responses):
+        raise HarvibError("responses: expected FRFs on the same frequency bins (same fs and resolution)")
+    G = np.array([model.point_gradient(Attachment(body=b, longitudinal_m=lo, lateral_m=la)) for b, lo, la in points])
+    modal = modal_analysis(model)
+    shapes = G @ modal.shapes.to_numpy()  # (points, modes)
+    amp = np.sqrt((shapes**2).sum(axis=0))
+    visible = amp >= min_share * amp.max() if amp.size and amp.max() > 0 else np.zeros(amp.size, bool)
+    combined = responses[0]
+    if len(responses) > 1:
+        power = sum(np.abs(r.h1) ** 2 for r in responses)
+        coh = np.min([r.coherence for r in responses], axis=0)
+        combined = FrequencyResponse(**{**combined.__dict__, "h1": np.sqrt(power), "coherence": coh})
+    peaks = frf_peaks(combined, fmax_hz=fmax_hz, **peak_options)
+    rows = []
+    modes = modal.modes
+    for p in peaks:
+        cand = [m for m in range(len(modes)) if visible[m]]
+        row = {"measured_frequency_hz": p.frequency_hz, "measured_damping_ratio": p.damping_ratio,
+               "coherence": p.coherence, "peak_magnitude": p.magnitude}  # fmt: skip
+        if cand:
+            m = min(cand, key=lambda j: abs(modes["damped_frequency_hz"].iloc[j] - p.frequency_hz))
+            fm = float(modes["damped_frequency_hz"].iloc[m])
+            row.update(model_mode=int(modes.index[m]), model_frequency_hz=fm,
+                       model_damping_ratio=float(modes["damping_ratio"].iloc[m]),
+                       model_dominant_dof=str(modes["dominant_dof"].iloc[m]),
+                       frequency_error_percent=100 * (p.frequency_hz - fm) / fm if fm > 0 else math.nan)  # fmt: skip
+            if len(responses) > 1:
+                measured_shape = np.array([r.h1[p.bin] for r in responses])
+                row["mac"] = mac(measured_shape, shapes[:, m])
+        rows.append(row)
+    cols = ["measured_frequency_hz", "measured_damping_ratio", "coherence", "peak_magnitude", "model_mode",
+            "model_frequency_hz", "model_damping_ratio", "model_dominant_dof", "frequency_error_percent"]
+    if len(responses) > 1:
+        cols.append("mac")
+    table = pd.DataFrame(rows, columns=cols)
+    table.index = pd.RangeIndex(1, len(rows) + 1, name="peak")
+    table.attrs.update(points=[f"{b}:{lo:g}:{la:g}" for b, lo, la in points],
+                       visible_modes=[int(modes.index[m]) for m in range(len(modes)) if visible[m]])
+    return table
