@@ -25,6 +25,8 @@ PAGES = [
     ("model", "model", ":material/precision_manufacturing:"),
     ("excitation", "excitation", ":material/waves:"),
     ("optimisation", "optimisation", ":material/tune:"),
+    ("comfort", "comfort", ":material/airline_seat_recline_normal:"),
+    ("frf", "frf", ":material/ssid_chart:"),
     ("report", "report", ":material/picture_as_pdf:"),
 ]
 

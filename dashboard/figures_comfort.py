@@ -1,0 +1,92 @@
+"""Plotly figures of the comfort, FRF and source-contribution pages (they draw API results, compute nothing)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from dashboard.figures import TRACE_COLOURS, envelope
+
+_LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
+AXIS_COLOURS = {"X": TRACE_COLOURS[0], "Y": TRACE_COLOURS[1], "Z": TRACE_COLOURS[2]}
+
+
+def running_rms_figure(t: np.ndarray, running: Mapping[str, np.ndarray], result, *, max_points: int = 4000) -> go.Figure:
+    """Running RMS (tau) of each weighted axis against time, with a_w and MTVV marked."""
+    fig = go.Figure()
+    for axis, r in running.items():
+        te, re = envelope(t, r, max_points)
+        colour = AXIS_COLOURS.get(axis)
+        fig.add_trace(go.Scattergl(x=te, y=re, mode="lines", name=f"{axis} running RMS", line=dict(width=1, color=colour)))
+        a = result.axes[axis]
+        fig.add_hline(y=a.aw_m_s2, line=dict(dash="dash", width=1, color=colour),
+                      annotation_text=f"{axis} a_w {a.aw_m_s2:.3g}", annotation_position="top left")
+        i = int(np.argmax(r))
+        fig.add_trace(go.Scatter(x=[t[i]], y=[r[i]], mode="markers", marker=dict(symbol="triangle-down", size=10, color=colour),
+                                 name=f"{axis} MTVV {a.mtvv_m_s2:.3g}"))
+    fig.update_layout(title=f"Running RMS of the weighted acceleration (tau = {result.tau_s:g} s, ISO 2631-1 6.3.1)",
+                      xaxis_title="time (s)", yaxis_title="weighted acceleration (m/s²)", **_LAYOUT)
+    return fig
+
+
+def exposure_figure(result) -> go.Figure:
+    """A(8) and the daily VDV against the 2002/44/EC action and limit values."""
+    from toolkit.comfort import EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175
+
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("A(8) (m/s²)", "daily VDV (m/s^1.75)"))
+    for col, (value, action, limit, label) in enumerate(((result.a8_m_s2, EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, "A(8)"),
+                                                          (result.vdv_daily_m_s175, EU_VDV_ACTION_M_S175,
+                                                           EU_VDV_LIMIT_M_S175, "VDV")), start=1):  # fmt: skip
+        fig.add_trace(go.Bar(x=[label], y=[value], name=label, marker_color="#404040", showlegend=False), row=1, col=col)
+        for level, name, dash in ((action, "action value", "dash"), (limit, "limit value", "solid")):
+            fig.add_hline(y=level, line=dict(dash=dash, color="#d62728"), annotation_text=f"{name} {level:g}",
+                          row=1, col=col)
+    fig.update_yaxes(title_text="m/s²", row=1, col=1)
+    fig.update_yaxes(title_text="m/s^1.75", row=1, col=2)
+    fig.update_layout(title=f"Daily exposure for {result.exposure_h:g} h (Directive 2002/44/EC)", **_LAYOUT)
+    return fig
+
+
+def weightings_figure(curves: pd.DataFrame) -> go.Figure:
+    """Magnitude of the weightings (columns) in dB against frequency (index, Hz)."""
+    fig = go.Figure()
+    for name in curves.columns:
+        fig.add_trace(go.Scatter(x=curves.index, y=20 * np.log10(curves[name]), mode="lines", name=name))
+    fig.update_layout(title="ISO 2631-1 frequency weightings (digital filters at the record's fs)",
+                      xaxis_title="frequency (Hz)", yaxis_title="weighting (dB)", xaxis_type="log", **_LAYOUT)
+    return fig
+
+
+def frf_figure(frames: Mapping[str, pd.DataFrame], *, unit: str = "", fmax_hz: float | None = None,
+               peaks: Mapping[str, list] | None = None) -> go.Figure:
+    """|H1| with its confidence band and |H2| (log), phase of H1, coherence; one colour per output."""
+    fig = make_subplots(rows=3, cols=1, shared_xaxes=True, row_heights=[0.5, 0.25, 0.25], vertical_spacing=0.05)
+    for k, (name, df) in enumerate(frames.items()):
+        d = df[(df.index > 0) & (df.index <= (fmax_hz or np.inf))]
+        c = TRACE_COLOURS[k % len(TRACE_COLOURS)]
+        f = d.index.to_numpy()
+        fig.add_trace(go.Scatter(x=np.concatenate([f, f[::-1]]),
+                                 y=np.concatenate([d["h1_mag_upper"], np.maximum(d["h1_mag_lower"], 1e-300)[::-1]]),
+                                 fill="toself", fillcolor=c, opacity=0.2, line=dict(width=0), name=f"{name} H1 band"),
+                      row=1, col=1)  # fmt: skip
+        fig.add_trace(go.Scatter(x=f, y=d["h1_mag"], mode="lines", line=dict(color=c, width=1.5), name=f"{name} H1"), row=1, col=1)
+        fig.add_trace(go.Scatter(x=f, y=d["h2_mag"], mode="lines", line=dict(color=c, width=1, dash="dot"),
+                                 name=f"{name} H2"), row=1, col=1)  # fmt: skip
+        fig.add_trace(go.Scatter(x=f, y=np.degrees(d["h1_phase_rad"]), mode="lines", line=dict(color=c, width=1),
+                                 name=f"{name} phase", showlegend=False), row=2, col=1)  # fmt: skip
+        fig.add_trace(go.Scatter(x=f, y=d["coherence"], mode="lines", line=dict(color=c, width=1),
+                                 name=f"{name} coherence", showlegend=False), row=3, col=1)  # fmt: skip
+        for p in (peaks or {}).get(name, []):
+            fig.add_trace(go.Scatter(x=[p.frequency_hz], y=[p.magnitude], mode="markers+text", text=[f"{p.frequency_hz:.3g} Hz"],
+                                     textposition="top center", marker=dict(symbol="x", size=9, color=c),
+                                     showlegend=False), row=1, col=1)  # fmt: skip
+    fig.update_yaxes(type="log", title_text=f"|H| ({unit})" if unit else "|H|", row=1, col=1)
+    fig.update_yaxes(title_text="phase (°)", row=2, col=1)
+    fig.update_yaxes(title_text="coherence", range=[0, 1.05], row=3, col=1)
+    fig.update_xaxes(title_text="frequency (Hz)", row=3, col=1)
+    fig.update_layout(title="Frequency-response function (H1 with its confidence band, H2 dotted)", height=700, **_LAYOUT)
+    return fig

@@ -1,0 +1,90 @@
+"""Comfort page: ISO 2631-1 whole-body vibration of a recording and the 2002/44/EC daily exposure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import streamlit as st
+
+from dashboard import figures_comfort, state
+from harvib.base.units import acceleration_in_si
+
+TITLE = "Comfort (ISO 2631-1)"
+
+
+@st.cache_data(show_spinner=False, max_entries=16)
+def _evaluate(store: str, mtime: float, name: str, channels: tuple[tuple[str, str], ...], t0: float, t1: float,
+              posture: str, exposure_h: float, tau_s: float):
+    from toolkit.comfort import POSTURES, comfort_metrics, running_rms
+    from toolkit.signals import window_slice
+    from toolkit.weighting import apply_weighting
+
+    rec = state.read_recording(store, name)
+    sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
+    axes, notes = {}, []
+    for axis, ch_name in channels:
+        ch = rec.channel(ch_name)
+        data, note = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store}: recording {name!r}")
+        axes[axis] = np.asarray(data)[sl]
+        if note:
+            notes.append(note)
+    res = comfort_metrics(axes, rec.fs, posture=posture, exposure_h=exposure_h, tau_s=tau_s)
+    weighting = {s.axis: s.weighting for s in POSTURES[posture]}
+    running = {a: running_rms(apply_weighting(x, rec.fs, weighting[a]), rec.fs, tau_s) for a, x in axes.items()}
+    t = sl.start / rec.fs + np.arange(sl.stop - sl.start) / rec.fs
+    return res, running, t, notes
+
+
+def axis_table(result) -> pd.DataFrame:
+    rows = {a: {"weighting": r.weighting, "k": r.k_comfort, "k (health)": r.k_health, "a_w (m/s²)": r.aw_m_s2,
+                "crest factor": r.crest, "MTVV (m/s²)": r.mtvv_m_s2, "VDV (m/s^1.75)": r.vdv_m_s175,
+                "MTVV/a_w": r.mtvv_ratio, "VDV/(a_w T^1/4)": r.vdv_ratio} for a, r in result.axes.items()}  # fmt: skip
+    return pd.DataFrame(rows).T.rename_axis("axis")
+
+
+def render() -> None:
+    st.title(TITLE)
+    store = state.open_store()
+    if store is None:
+        return
+    picked = state.select_recording(store)
+    if picked is None:
+        return
+    name, rec = picked
+    names = ["(none)", *rec.channel_names]
+    c1, c2, c3, c4, c5 = st.columns(5)
+    chosen = {}
+    for col, axis in zip((c1, c2, c3), ("X", "Y", "Z"), strict=True):
+        default = next((c.name for c in rec.channels if c.axis == axis), "(none)")
+        pick = col.selectbox(f"{axis} axis channel", names, index=names.index(default), key=f"comfort_{axis}")
+        if pick != "(none)":
+            chosen[axis] = pick
+    posture = c4.radio("Posture", ["seated", "standing"], horizontal=True, key="comfort_posture")
+    exposure_h = c5.number_input("Daily exposure (h)", min_value=0.1, max_value=24.0, value=8.0, step=0.5,
+                                 key="comfort_exposure")  # fmt: skip
+    t0, t1 = state.selected_window(store, name, rec.duration_s)
+    if not chosen:
+        st.info("Pick at least one channel for an axis.")
+        return
+    with state.shown_errors("comfort"):
+        res, running, t, notes = _evaluate(store, state._mtime(store), name, tuple(chosen.items()), t0, t1, posture,
+                                           float(exposure_h), 1.0)  # fmt: skip
+        st.caption(f"{res.duration_s:g} s at {res.fs:g} Hz from {t0:.3f} s (the window of the Recordings page); "
+                   "weightings Wd (x, y) and Wk (z), clause 8.2; the filter starts settled.")
+        m1, m2, m3 = st.columns(3)
+        m1.metric("a_v (vector sum)", f"{res.av_m_s2:.3g} m/s²", help="ISO 2631-1 clause 6.5, k from clause 8.2")
+        m2.metric(f"A(8) for {res.exposure_h:g} h", f"{res.a8_m_s2:.3g} m/s²", help="2002/44/EC: 1.4 a_wx, 1.4 a_wy, a_wz")
+        m3.metric("daily VDV", f"{res.vdv_daily_m_s175:.3g} m/s^1.75")
+        st.write(f"**Comfort** (Annex C): {' / '.join(res.comfort)}. **A(8)**: {res.a8_status} (axis "
+                 f"{res.a8_axis}). **VDV**: {res.vdv_status} (axis {res.vdv_daily_axis}).")
+        st.dataframe(axis_table(res), width="stretch")
+        for w in [*notes, *res.warnings]:
+            st.warning(w)
+        st.plotly_chart(figures_comfort.exposure_figure(res), width="stretch", key="comfort_exposure_fig")
+        st.plotly_chart(figures_comfort.running_rms_figure(t, running, res), width="stretch", key="comfort_running")
+        with st.expander("The weightings at this sample rate"):
+            from toolkit.weighting import WEIGHTINGS, digital_response
+
+            f = np.geomspace(0.05, min(400.0, rec.fs / 2 * 0.99), 300)
+            curves = pd.DataFrame({n: np.abs(digital_response(n, rec.fs, f)) for n in WEIGHTINGS}, index=f)
+            st.plotly_chart(figures_comfort.weightings_figure(curves), width="stretch", key="comfort_weightings")

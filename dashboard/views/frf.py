@@ -1,0 +1,86 @@
+"""FRF page: H1/H2 with coherence and confidence between two channels, peaks against a model's modes."""
+
+from __future__ import annotations
+
+import pandas as pd
+import streamlit as st
+
+from dashboard import figures_comfort, state
+
+TITLE = "FRF between channels"
+
+
+@st.cache_data(show_spinner=False, max_entries=16)
+def _frfs(store: str, mtime: float, name: str, input_ch: str, outputs: tuple[str, ...], resolution_hz: float,
+          confidence: float, t0: float, t1: float):
+    from toolkit.signals import window_slice
+    from toolkit.transfer import frf
+
+    rec = state.read_recording(store, name)
+    sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
+    x = rec.channel(input_ch)
+    return [frf(x.data[sl], rec.channel(o).data[sl], rec.fs, resolution_hz=resolution_hz, confidence=confidence,
+                input_name=x.name, output_name=o, input_unit=x.unit, output_unit=rec.channel(o).unit)
+            for o in outputs]  # fmt: skip
+
+
+def render() -> None:
+    st.title(TITLE)
+    store = state.open_store()
+    if store is None:
+        return
+    picked = state.select_recording(store)
+    if picked is None:
+        return
+    name, rec = picked
+    names = list(rec.channel_names)
+    c1, c2, c3, c4 = st.columns([1, 2, 1, 1])
+    input_ch = c1.selectbox("Input channel", names, key="frf_input")
+    others = [n for n in names if n != input_ch]
+    outputs = c2.multiselect("Output channel(s)", others, default=others[:1], key="frf_outputs")
+    resolution = c3.number_input("Resolution (Hz)", min_value=0.005, value=min(0.25, rec.fs / 40), step=0.05,
+                                 format="%.3f", key="frf_resolution")  # fmt: skip
+    fmax = c4.number_input("Show up to (Hz)", min_value=0.1, max_value=rec.fs / 2, value=min(rec.fs / 2, 30.0),
+                           key="frf_fmax")  # fmt: skip
+    if not outputs:
+        st.info("Pick at least one output channel.")
+        return
+    t0, t1 = state.selected_window(store, name, rec.duration_s)
+    with state.shown_errors("FRF"):
+        from toolkit.transfer import frf_peaks
+
+        resps = _frfs(store, state._mtime(store), name, input_ch, tuple(outputs), float(resolution), 0.95, t0, t1)
+        r0 = resps[0]
+        st.caption(f"{r0.resolution_hz:.4g} Hz bins, {r0.n_segments} Hann segments (50 % overlap), "
+                   f"{r0.n_independent:.1f} independent averages; 95 % band of H1 (Bendat & Piersol 9.90).")
+        peaks = {r.output_name: frf_peaks(r, fmax_hz=fmax) for r in resps}
+        st.plotly_chart(figures_comfort.frf_figure({r.output_name: r.to_frame() for r in resps}, unit=r0.unit,
+                                                   fmax_hz=fmax, peaks=peaks), width="stretch", key="frf_fig")  # fmt: skip
+        rows = [{"output": o, "frequency (Hz)": p.frequency_hz, "|H1|": p.magnitude, "coherence": p.coherence,
+                 "damping ratio (half-power)": p.damping_ratio} for o, ps in peaks.items() for p in ps]  # fmt: skip
+        st.subheader("Peaks of |H1|")
+        st.dataframe(pd.DataFrame(rows), width="stretch", hide_index=True)
+
+    st.subheader("Peaks against the model's modes")
+    from dashboard.views.model import model_picker
+
+    model = model_picker("frf_model")
+    if model is None:
+        return
+    default = ";".join("frame:3.5:0" for _ in outputs)
+    text = st.text_input("Model point of each output (BODY:LONG:LAT, ';'-separated, in the order above)", value=default,
+                         key="frf_points")  # fmt: skip
+    with state.shown_errors("mode table"):
+        from harvib.base.errors import HarvibError
+        from toolkit.model import parse_point
+        from toolkit.transfer import mode_table
+
+        points = [parse_point(p, "points") for p in text.split(";") if p.strip()]
+        if len(points) != len(resps):
+            raise HarvibError(f"points: {len(points)} given for {len(resps)} output channel(s)")
+        for b, _, _ in points:
+            model.body(b)
+        table = mode_table(resps, model, points, fmax_hz=fmax)
+        st.dataframe(table, width="stretch")
+        st.caption(f"Model modes visible at the points: {table.attrs['visible_modes']}; model frequency is the damped "
+                   "one (an acceleration FRF peaks a little above it). MAC with two or more points.")

@@ -1,0 +1,44 @@
+"""AppTest runs of the Comfort and FRF pages: the numbers are the toolkit's, bad input is a message."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_dashboard_pages import no_exception, page_app
+
+
+def test_comfort_page_shows_the_toolkit_numbers(small_store):
+    import ingest
+    from toolkit.comfort import comfort_metrics
+
+    at = page_app("comfort", small_store)
+    at.run()
+    no_exception(at)
+    assert at.title[0].value.startswith("Comfort")
+    rec = ingest.Store(small_store, create=False).read_recording("field_run")
+    ref = comfort_metrics({a: rec.channel(a).data for a in "XYZ"}, rec.fs)
+    metrics = {m.label: m.value for m in at.metric}
+    assert metrics["a_v (vector sum)"] == f"{ref.av_m_s2:.3g} m/s²"
+    assert metrics["A(8) for 8 h"] == f"{ref.a8_m_s2:.3g} m/s²"
+    table = at.dataframe[0].value
+    assert table.loc["Z", "a_w (m/s²)"] == pytest.approx(ref.axes["Z"].aw_m_s2, rel=1e-12)
+    assert len(at.get("plotly_chart")) >= 2
+    at.number_input(key="comfort_exposure").set_value(2.0).run()
+    no_exception(at)
+    assert {m.label for m in at.metric} >= {"A(8) for 2 h"}
+
+
+def test_frf_page_draws_and_builds_the_mode_table(small_store):
+    at = page_app("frf", small_store)
+    at.run()
+    no_exception(at)
+    assert at.title[0].value == "FRF between channels"
+    assert len(at.get("plotly_chart")) == 1
+    assert len(at.dataframe) >= 2  # peaks and the model-mode table
+    at.text_input(key="frf_points").input("nobody:1:0").run()
+    no_exception(at)
+    assert any("nobody" in e.value for e in at.error)
+    at.number_input(key="frf_resolution").set_value(0.005).run()
+    no_exception(at)
+    assert any("at least 3 averages" in e.value for e in at.error)
+    assert np.isfinite(at.number_input(key="frf_fmax").value)
