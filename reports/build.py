@@ -13,7 +13,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import sections
+from reports import section_comfort, sections
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -109,6 +109,7 @@ def build_report(
         verdict = "pass" if comparison["rms_error_percent"] <= tolerance_percent else "fail"
 
     fit = sections.measured_sine_fit(inp, sine_fit_max_s)
+    comfort = section_comfort.comfort_numbers(inp)
 
     numbers = iter(range(1, 10))
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
@@ -118,6 +119,8 @@ def build_report(
     plan.append(("excitation", next(numbers), "Excitation fits: sine components, internal sources of the model"))
     if opt_numbers is not None:
         plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
+    if comfort is not None:
+        plan.append(("comfort", next(numbers), section_comfort.TITLE))
     titles = [f"{n}. {text}" for _, n, text in plan]
     number = {key: n for key, n, _ in plan}
 
@@ -143,6 +146,8 @@ def build_report(
     sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
     if opt_numbers is not None:
         sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
+    if comfort is not None:
+        section_comfort.comfort_section(doc, inp, st, comfort, number=number["comfort"])
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)

@@ -47,6 +47,7 @@ FIGURE_TITLES = {
     "Welch PSDs of the measured": "PSD overlay",
     "Objective of each evaluation": "Convergence",
     "RMS acceleration of frame": "RMS changes",
+    "Running RMS (1 s": "Whole-body vibration",
 }
 
 
@@ -72,9 +73,9 @@ def test_page_count_sections_and_every_figure(campaign):
     s = campaign["summary"]
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
-    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation.
-    assert s.pages == 7
-    assert len(s.figures) == len(FIGURE_TITLES) == 8
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation, whole-body vibration.
+    assert s.pages == 8
+    assert len(s.figures) == len(FIGURE_TITLES) == 9
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
         start = caption.split(". ", 1)[1]
@@ -88,6 +89,19 @@ def test_page_count_sections_and_every_figure(campaign):
         assert any(heading in t.replace("\n", " ") for t in texts), heading
     for i, t in enumerate(texts, start=1):
         assert f"page {i} of {s.pages}" in t
+
+
+def test_comfort_section_prints_the_toolkit_numbers(campaign):
+    from reports.sections import fmt
+    from toolkit.comfort import comfort_metrics
+
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    axes = {c.axis: c.data for c in rec.channels if c.axis in ("X", "Y", "Z")}
+    ref = comfort_metrics(axes, rec.fs)
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Whole-body vibration (ISO 2631-1" in text
+    for value in (ref.av_m_s2, ref.a8_m_s2, ref.vdv_daily_m_s175, *(a.aw_m_s2 for a in ref.axes.values())):
+        assert fmt(value) in text, value
 
 
 def test_title_block_names_everything_needed_to_reproduce(campaign):
@@ -140,7 +154,7 @@ def test_optimisation_numbers(campaign):
     assert set(o["rms"]) == {"x1", "x4", "x6"}
     for d in ("x1", "x4", "x6"):
         assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
-    text = _pages_text(campaign["out"])[-1].replace("\n", " ")
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
     assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
 
 
@@ -196,7 +210,7 @@ def test_measurement_only_report(campaign, tmp_path):
     s = build_report(campaign["store"], "run01", out_path=out, channel="Y")
     assert s.verdict is None and s.comparison is None and s.optimisation is None
     assert s.pages == len(PdfReader(out).pages)
-    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram"]
+    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram", "Running"]
     assert "No simulation given" in _pages_text(out)[0]
 
 

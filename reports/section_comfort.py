@@ -1,0 +1,113 @@
+"""Report section: ISO 2631-1 whole-body vibration of the recording's X/Y/Z channels (``toolkit.comfort``)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from reportlab.lib.units import mm
+from reportlab.platypus import CondPageBreak, KeepTogether, Paragraph
+
+from harvib.base.errors import HarvibError
+from harvib.base.units import acceleration_in_si
+from reports.figures import _figure, envelope, report_style
+from reports.pdf import TEXT_WIDTH, ReportDocument, markup, table
+
+TITLE = "Whole-body vibration (ISO 2631-1, Directive 2002/44/EC)"
+AXIS_STYLE = {"X": {"color": "black", "linestyle": "-"}, "Y": {"color": "0.45", "linestyle": "--"},
+              "Z": {"color": "#c0392b", "linestyle": ":"}}  # fmt: skip
+
+
+def comfort_numbers(inp, *, posture: str = "seated", exposure_h: float = 8.0):
+    """(ComfortResult, {axis: running RMS}, {axis: channel name}) of the axis channels in m/s², or None
+    when the recording has no X/Y/Z acceleration channel."""
+    from toolkit.comfort import POSTURES, comfort_metrics, running_rms
+    from toolkit.weighting import apply_weighting
+
+    rec = inp.recording
+    axes, names = {}, {}
+    for axis in ("X", "Y", "Z"):
+        on_axis = [c for c in rec.channels if c.axis == axis]
+        if len(on_axis) != 1:
+            continue
+        try:
+            data, _ = acceleration_in_si(on_axis[0].data, on_axis[0].unit, channel=on_axis[0].name, where=inp.recording_name)
+        except HarvibError:
+            continue  # not an acceleration
+        axes[axis], names[axis] = np.asarray(data), on_axis[0].name
+    if not axes:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = comfort_metrics(axes, rec.fs, posture=posture, exposure_h=exposure_h)
+    weighting = {s.axis: s.weighting for s in POSTURES[posture]}
+    running = {a: running_rms(apply_weighting(x, rec.fs, weighting[a]), rec.fs, res.tau_s) for a, x in axes.items()}
+    return res, running, names
+
+
+def comfort_figure(t, running, res):
+    """Running RMS of each weighted axis (a_w dashed) and A(8)/daily VDV against the directive's values."""
+    from toolkit.comfort import EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175
+
+    with report_style():
+        fig = _figure(2.9)
+        ax, ax_a8, ax_vdv = fig.subplots(1, 3, width_ratios=[3.2, 1, 1])
+        for axis, r in running.items():
+            style = AXIS_STYLE[axis]
+            ax.plot(*envelope(t, r), label=f"{axis} (a_w {res.axes[axis].aw_m_s2:.3g}, MTVV {res.axes[axis].mtvv_m_s2:.3g})",
+                    linewidth=0.7, **style)  # fmt: skip
+            ax.axhline(res.axes[axis].aw_m_s2, linewidth=0.5, color=style["color"], linestyle="-.")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("running RMS, 1 s (m/s²)")
+        ax.set_xlim(t[0], t[-1])
+        ax.legend(loc="upper right")
+        for a, value, action, limit, label, unit in ((ax_a8, res.a8_m_s2, EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, "A(8)", "m/s²"),
+                                                     (ax_vdv, res.vdv_daily_m_s175, EU_VDV_ACTION_M_S175,
+                                                      EU_VDV_LIMIT_M_S175, "daily VDV", "m/s^1.75")):  # fmt: skip
+            a.bar([label], [value], facecolor="0.55", edgecolor="black")
+            a.axhline(action, color="black", linestyle="--", linewidth=0.7, label=f"action {action:g}")
+            a.axhline(limit, color="black", linestyle="-", linewidth=0.9, label=f"limit {limit:g}")
+            a.set_ylabel(f"{label} ({unit})")
+            a.set_ylim(0, max(value, limit) * 1.15)
+            a.legend(loc="upper left", fontsize=6)
+        fig.suptitle("Whole-body vibration: running RMS and daily exposure")
+    return fig
+
+
+def comfort_section(doc: ReportDocument, inp, st, numbers, *, number: int) -> None:
+    """Per-axis a_w, crest factor, MTVV, VDV, ratios; a_v, A(8), daily VDV and their status; the figure."""
+    from reports.sections import fmt
+
+    res, running, names = numbers
+    doc.add(CondPageBreak(120 * mm), Paragraph(f"{number}. {TITLE}", st["h1"]))
+    doc.add(Paragraph(markup(
+        f"Frequency-weighted accelerations of {', '.join(f'{a} = {n}' for a, n in names.items())} at the sensor "
+        f"position, taken as a {res.posture} person's {'seat surface' if res.posture == 'seated' else 'floor'} "
+        f"(weightings Wd on x, y and Wk on z, clause 8.2; digital filters within 0.05 dB of Annex A). "
+        f"{res.duration_s:g} s at {res.fs:g} Hz; daily exposure {res.exposure_h:g} h. a_v uses k = 1 (clause 8.2); "
+        "A(8) and the daily VDV use 1.4 on x and y (Directive 2002/44/EC Annex A)."), st["body"]))
+    rows = [[a, r.weighting, fmt(r.aw_m_s2), fmt(r.crest), fmt(r.mtvv_m_s2), fmt(r.vdv_m_s175), fmt(r.mtvv_ratio),
+             fmt(r.vdv_ratio)] for a, r in res.axes.items()]  # fmt: skip
+    doc.add(KeepTogether([
+        doc.table_heading("ISO 2631-1 metrics per axis", st),
+        table(["axis", "weighting", "a_w (m/s²)", "crest factor", "MTVV (m/s²)", "VDV (m/s^1.75)", "MTVV/a_w",
+               "VDV/(a_w T^1/4)"], rows, st, numeric_from=2),
+    ]))  # fmt: skip
+    summary = [
+        ["a_v (vector sum, clause 6.5)", "m/s²", fmt(res.av_m_s2), " / ".join(res.comfort) + " (Annex C)"],
+        [f"A(8) for {res.exposure_h:g} h (axis {res.a8_axis})", "m/s²", fmt(res.a8_m_s2),
+         f"{res.a8_status} (action 0.5, limit 1.15)"],
+        [f"daily VDV (axis {res.vdv_daily_axis})", "m/s^1.75", fmt(res.vdv_daily_m_s175),
+         f"{res.vdv_status} (action 9.1, limit 21)"],
+    ]  # fmt: skip
+    doc.add(KeepTogether([
+        doc.table_heading("Vector sum and daily exposure", st),
+        table(["quantity", "unit", "value", "assessment"], summary, st, numeric_from=2,
+              col_widths=[55 * mm, 18 * mm, 20 * mm, TEXT_WIDTH - 93 * mm]),
+    ]))  # fmt: skip
+    for w in res.warnings:
+        doc.add(Paragraph("• " + markup(w), st["small"]))
+    t = np.arange(next(iter(running.values())).size) / res.fs
+    doc.add_figure("comfort", comfort_figure(t, running, res),
+                   "Running RMS (1 s, linear integration, ISO 2631-1 6.3.1) of each weighted axis with its a_w "
+                   "(dash-dot); A(8) and daily VDV against the directive's action (dashed) and limit (solid) values.", st)
