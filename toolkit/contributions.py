@@ -85,8 +85,8 @@ def band_edges(fs: float, fmin_hz: float = 0.5) -> list[tuple[str, float, float]
     nyq = fs / 2
     third = third_octave_bands(fmin_hz, nyq)
     out = [(f"<{third.lower_hz.iloc[0]:.3g}", 0.0, float(third.lower_hz.iloc[0]))]
-    out += [(f"{nom:g}", float(lo), float(hi)) for nom, lo, hi in zip(third.index, third.lower_hz, third.upper_hz,
-                                                                       strict=True)]  # fmt: skip
+    for nom, hi in zip(third.index, third.upper_hz, strict=True):  # each band starts where the last ended
+        out.append((f"{nom:g}", out[-1][2], float(hi)))
     if out[-1][2] < nyq:
         out.append((f">{out[-1][2]:.3g}", out[-1][2], nyq))
     return out

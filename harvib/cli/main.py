@@ -24,7 +24,7 @@ COMMAND_MODULES = [
     "harvib.cli.dashboard_cmds",  # dashboard
     "harvib.cli.demo_cmds",  # demo
     "harvib.cli.comfort_cmds",  # comfort
-    "harvib.cli.transfer_cmds",  # frf
+    "harvib.cli.transfer_cmds",  # frf, contributions
 ]
 
 

@@ -1,4 +1,5 @@
-"""``harvib frf``: frequency-response functions between channels and the model's modes (thin: ``toolkit.transfer``)."""
+"""``harvib frf`` (FRFs between channels, peaks vs the model's modes: ``toolkit.transfer``) and ``harvib contributions``
+(source contributions at a model point: ``toolkit.contributions``). Thin: parse, call the API, print."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ def register(sub) -> None:
                    help="the model point of each output channel, ';'-separated, e.g. frame:3.5:0;frame:0.6:1")  # fmt: skip
     add_json_flag(p)
     p.set_defaults(func=cmd_frf)
+    register_contributions(sub)
 
 
 def cmd_frf(args) -> int:
@@ -78,5 +80,64 @@ def cmd_frf(args) -> int:
         text.append(f"\nmeasured peaks vs the modes of {model.name} seen at {', '.join(table.attrs['points'])}:")
         text.append(format_table([[i, *row.to_list()] for i, row in table.iterrows()], ["peak", *table.columns]))
     text += [f"note: {w}" for w in notes]
+    emit(args, payload, "\n".join(text))
+    return 0
+
+
+def register_contributions(sub) -> None:
+    p = sub.add_parser("contributions", help="mean square at a model point from the road and each internal source, "
+                                             "per 1/3-octave band (exact, frequency domain)")  # fmt: skip
+    p.add_argument("model", metavar="MODEL.toml")
+    p.add_argument("--point", required=True, metavar="BODY:LONG_M:LAT_M", help="e.g. frame:3.5:0")
+    p.add_argument("--road-class", default="D", help="ISO 8608 class A..H (default D)")
+    p.add_argument("--gq-n0", type=float, default=None, metavar="M3", help="G_q(n0) in m^3 (overrides the class)")
+    p.add_argument("--speed", type=float, default=0.58, metavar="M_S", help="forward speed, m/s (default 0.58)")
+    p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same")
+    p.add_argument("--track-correlation", type=float, default=0.0)
+    p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="sample rate of the records (default 1000)")
+    p.add_argument("--no-internal", action="store_true", help="switch the internal sources off")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (the 'before' design)")
+    p.add_argument("--after-set", action="append", metavar="NAME=VALUE",
+                   help="a design change: the same decomposition after these overrides, and the change")  # fmt: skip
+    add_json_flag(p)
+    p.set_defaults(func=cmd_contributions)
+
+
+def cmd_contributions(args) -> int:
+    from harvib.cli.common import parse_assignments
+    from toolkit.contributions import design_change, source_contributions
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import load_model, parse_point
+
+    model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
+    point = parse_point(args.point)
+    model.body(point[0])
+    road = RoadExcitation(road_class=args.road_class, gq_n0_m3=args.gq_n0, speed_m_s=args.speed, tracks=args.tracks,
+                          track_correlation=args.track_correlation)  # fmt: skip
+    kw = {"fs": args.fs, "internal_sources": not args.no_internal}
+    try:
+        if args.after_set:
+            after_model = model.with_params(parse_assignments(args.after_set, "--after-set"))
+            before, after, change = design_change(model, after_model, point, road, **kw)
+        else:
+            before, after, change = source_contributions(model, point, road, **kw), None, None
+    except HarvibError as exc:
+        raise HarvibError(str(exc).replace("fs=", "--fs ")) from None
+    payload = before.to_dict()
+    text = [f"{model.name} at {before.point}, ISO 8608 class {args.road_class} at {args.speed:g} m/s, fs {args.fs:g} Hz: "
+            f"total RMS {before.total_rms_m_s2:.4g} m/s²"]  # fmt: skip
+    rms = before.rms_m_s2()
+    ms = before.mean_square_m2_s4
+    text.append(format_table([[s, rms[s], 100 * ms[s] / before.total_mean_square_m2_s4] for s in rms.index],
+                             ["source", "RMS (m/s²)", "% of mean square"]))  # fmt: skip
+    top = before.bands.sum(axis=0).sort_values(ascending=False).index[:5]
+    text.append("strongest 1/3-octave bands (Hz): " + ", ".join(
+        f"{b} ({before.bands[b].idxmax()} {100 * before.bands[b].max() / before.bands[b].sum():.0f} %)" for b in top))
+    if after is not None:
+        payload["after"] = after.to_dict()
+        payload["change"] = change.reset_index(names="source").to_dict(orient="records")
+        text.append(f"\nafter {', '.join(args.after_set)}: total RMS {after.total_rms_m_s2:.4g} m/s²")
+        text.append(format_table([[s, *row.to_list()] for s, row in change.iterrows()],
+                                 ["source", "RMS before (m/s²)", "RMS after (m/s²)", "change (%)"]))  # fmt: skip
     emit(args, payload, "\n".join(text))
     return 0

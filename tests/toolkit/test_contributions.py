@@ -42,7 +42,7 @@ def test_contributions_sum_to_the_total_mean_square(paper, contrib):
     # bands partition [0, fs/2]: each source's bands add up to its total
     edges = contrib.band_edges_hz
     assert edges[0][0] == 0 and edges[-1][1] == FS / 2
-    assert all(a[1] == pytest.approx(b[0]) for a, b in zip(edges[:-1], edges[1:], strict=True))
+    assert all(a[1] == b[0] for a, b in zip(edges[:-1], edges[1:], strict=True))
 
 
 def test_total_equals_the_lyapunov_expected_rms(paper, contrib):
