@@ -27,6 +27,7 @@ PAGES = [
     ("optimisation", "optimisation", ":material/tune:"),
     ("comfort", "comfort", ":material/airline_seat_recline_normal:"),
     ("frf", "frf", ":material/ssid_chart:"),
+    ("contributions", "contributions", ":material/stacked_bar_chart:"),
     ("report", "report", ":material/picture_as_pdf:"),
 ]
 

@@ -90,3 +90,25 @@ def frf_figure(frames: Mapping[str, pd.DataFrame], *, unit: str = "", fmax_hz: f
     fig.update_xaxes(title_text="frequency (Hz)", row=3, col=1)
     fig.update_layout(title="Frequency-response function (H1 with its confidence band, H2 dotted)", height=700, **_LAYOUT)
     return fig
+
+
+def contributions_figure(results: Mapping[str, object], *, fmax_hz: float | None = None) -> go.Figure:
+    """Stacked bars of each source's mean square per 1/3-octave band, one panel per design (before/after)."""
+    from plotly.colors import qualitative
+
+    names = list(results)
+    fig = make_subplots(rows=len(names), cols=1, shared_xaxes=True, subplot_titles=[
+        f"{n}: total RMS {r.total_rms_m_s2:.4g} m/s²" for n, r in results.items()])  # fmt: skip
+    sources = list(next(iter(results.values())).bands.index)
+    colours = {s: qualitative.Set1[i % len(qualitative.Set1)] for i, s in enumerate(sources)}
+    for row, res in enumerate(results.values(), start=1):
+        bands = res.bands
+        keep = [c for c, (lo, _) in zip(bands.columns, res.band_edges_hz, strict=True) if fmax_hz is None or lo < fmax_hz]
+        for s in sources:
+            fig.add_trace(go.Bar(x=keep, y=bands.loc[s, keep], name=s, marker_color=colours[s], showlegend=row == 1,
+                                 legendgroup=s), row=row, col=1)  # fmt: skip
+        fig.update_yaxes(title_text="mean square ((m/s²)²)", row=row, col=1)
+    fig.update_xaxes(title_text="1/3-octave band, nominal centre (Hz)", type="category", row=len(names), col=1)
+    fig.update_layout(barmode="stack", title="Source contributions to the mean square acceleration per band",
+                      height=350 * len(names) + 100, **_LAYOUT)
+    return fig

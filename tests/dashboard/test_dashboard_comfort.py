@@ -42,3 +42,22 @@ def test_frf_page_draws_and_builds_the_mode_table(small_store):
     no_exception(at)
     assert any("at least 3 averages" in e.value for e in at.error)
     assert np.isfinite(at.number_input(key="frf_fmax").value)
+
+
+def test_contributions_page_matches_the_toolkit_and_shows_the_design_change():
+    from toolkit.contributions import source_contributions
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+
+    at = page_app("contributions", None)
+    at.run()
+    no_exception(at)
+    assert at.title[0].value == "Source contributions"
+    ref = source_contributions(load_model(PAPER_MODEL_PATH), ("frame", 3.5, 0.0), RoadExcitation(), fs=1000.0)
+    assert at.dataframe[0].value.loc["road", "RMS (m/s²)"] == pytest.approx(ref.rms_m_s2()["road"], rel=1e-12)
+    assert len(at.get("plotly_chart")) == 1
+    at.text_input(key="contrib_after").input("k4=3949").run()
+    no_exception(at)
+    assert len(at.dataframe) == 2 and "total" in at.dataframe[1].value.index
+    at.text_input(key="contrib_after").input("k4=lots").run()
+    assert any("k4=lots" in e.value for e in at.error)
