@@ -13,7 +13,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import section_comfort, sections
+from reports import section_comfort, section_contributions, sections
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -110,6 +110,7 @@ def build_report(
 
     fit = sections.measured_sine_fit(inp, sine_fit_max_s)
     comfort = section_comfort.comfort_numbers(inp)
+    contributions = section_contributions.contributions_numbers(inp, dof)
 
     numbers = iter(range(1, 10))
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
@@ -121,6 +122,8 @@ def build_report(
         plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
     if comfort is not None:
         plan.append(("comfort", next(numbers), section_comfort.TITLE))
+    if contributions is not None:
+        plan.append(("contributions", next(numbers), section_contributions.TITLE))
     titles = [f"{n}. {text}" for _, n, text in plan]
     number = {key: n for key, n, _ in plan}
 
@@ -148,6 +151,8 @@ def build_report(
         sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
     if comfort is not None:
         section_comfort.comfort_section(doc, inp, st, comfort, number=number["comfort"])
+    if contributions is not None:
+        section_contributions.contributions_section(doc, inp, st, contributions, number=number["contributions"])
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)

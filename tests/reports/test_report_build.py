@@ -48,6 +48,7 @@ FIGURE_TITLES = {
     "Objective of each evaluation": "Convergence",
     "RMS acceleration of frame": "RMS changes",
     "Running RMS (1 s": "Whole-body vibration",
+    "Mean square per 1/3-octave band": "Source contributions per band",
 }
 
 
@@ -73,9 +74,10 @@ def test_page_count_sections_and_every_figure(campaign):
     s = campaign["summary"]
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
-    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation, whole-body vibration.
-    assert s.pages == 8
-    assert len(s.figures) == len(FIGURE_TITLES) == 9
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation, whole-body vibration,
+    # source contributions.
+    assert s.pages == 9
+    assert len(s.figures) == len(FIGURE_TITLES) == 10
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
         start = caption.split(". ", 1)[1]
@@ -102,6 +104,20 @@ def test_comfort_section_prints_the_toolkit_numbers(campaign):
     assert "Whole-body vibration (ISO 2631-1" in text
     for value in (ref.av_m_s2, ref.a8_m_s2, ref.vdv_daily_m_s175, *(a.aw_m_s2 for a in ref.axes.values())):
         assert fmt(value) in text, value
+
+
+def test_contributions_section_prints_the_lyapunov_total_before_and_after(campaign):
+    from reports.sections import fmt
+    from toolkit.simulate import load_simulation
+    from toolkit.stationary import expected_rms
+
+    sim = load_simulation(campaign["sim"])
+    best = load_optimization(campaign["bo"]).best
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Source contributions at frame:0:0" in text  # x1 is the frame's heave at its reference point
+    for model in (sim.model, sim.model.with_params(best)):
+        exact = expected_rms(model, sim.excitation, fs=sim.fs, internal_sources=True)["x1"]
+        assert fmt(exact) in text, exact
 
 
 def test_title_block_names_everything_needed_to_reproduce(campaign):
