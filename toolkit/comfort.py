@@ -229,7 +229,7 @@ def daily_vdv(vdv_by_axis: Mapping[str, float], k_by_axis: Mapping[str, float], 
 
 # ------------------------------------------------------------------------------- entry points
 def axis_comfort(x, fs: float, spec: AxisSpec, *, tau_s: float = 1.0) -> AxisComfort:
-    """Weight one axis (the filter started on a reflection of the record start, ``apply_weighting``) and take
+    """Weight one axis (the filter started on the backcast past of the record, ``apply_weighting``) and take
     its metrics: a_w (6.1), crest factor (6.2.1), MTVV (6.3.1), VDV (6.3.2)."""
     a = np.asarray(x, dtype=float)
     if a.ndim != 1 or a.size < 2:

@@ -23,7 +23,7 @@ import scipy.signal
 from harvib.base.errors import HarvibError
 
 __all__ = ["WeightingParameters", "WEIGHTINGS", "analogue_response", "matched_biquad", "weighting_sos", "digital_response",
-           "settling_time_s", "apply_weighting"]  # fmt: skip
+           "settling_time_s", "backcast", "apply_weighting"]  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -175,27 +175,55 @@ def settling_time_s(name: str, n_time_constants: float = 8.0) -> float:
     return n_time_constants * slowest
 
 
-def apply_weighting(x, fs: float, name: str, *, start: str = "reflect") -> np.ndarray:
+BACKCAST_ORDER = 24  # AR order of the backcast
+BACKCAST_FIT_S = 10.0  # the record's first seconds the AR model is fitted to
+
+
+def backcast(x: np.ndarray, n: int, fs: float, *, order: int = BACKCAST_ORDER, fit_s: float = BACKCAST_FIT_S) -> np.ndarray:
+    """The ``n`` samples before the record, predicted from its start (Box & Jenkins backforecasting).
+
+    A Yule-Walker AR(order) model (stable by construction) of the time-reversed first ``fit_s``
+    seconds, mean removed, is run forward from the record's first samples with no innovation: a
+    sine continues as itself, a random signal decays to its conditional mean. Chronological order.
+    """
+    from scipy.linalg import solve_toeplitz
+
+    n_fit = min(x.size, max(50 * order, int(fit_s * fs)))
+    r = x[:n_fit][::-1]
+    mean = float(r.mean())
+    r = r - mean
+    if n_fit < 4 * order:
+        return np.full(n, x[0])
+    ac = np.array([np.dot(r[: n_fit - k], r[k:]) for k in range(order + 1)]) / n_fit
+    if not ac[0] > 0:
+        return np.full(n, mean)
+    a = solve_toeplitz(ac[:order], ac[1:])
+    den = np.concatenate([[1.0], -a])
+    zi = scipy.signal.lfiltic([1.0], den, y=r[-order:][::-1])
+    ahead, _ = scipy.signal.lfilter([1.0], den, np.zeros(n), zi=zi)
+    return ahead[::-1] + mean
+
+
+def apply_weighting(x, fs: float, name: str, *, start: str = "backcast") -> np.ndarray:
     """Frequency-weighted acceleration a_w(t) of a 1-D record (ISO 2631-1 clause 6.1 / Annex A).
 
-    ``start="reflect"`` runs the filter first over an odd reflection of the record's start
-    (2 x[0] - x[k], as ``scipy.signal.filtfilt`` pads; a sine continues as itself) lasting eight
-    time constants of the slowest pole, from the steady state of the first value, and discards it:
-    the weighting's start-up transient then does not enter a_w, MTVV or VDV. ``start="rest"``
+    ``start="backcast"`` first runs the filter, from the steady state of a constant, over the
+    record's past predicted by :func:`backcast` for eight time constants of the slowest pole, so
+    the weighting's start-up transient does not enter a_w, MTVV or VDV (a sine of any phase reads
+    its steady-state RMS to 1e-4 from 2 Hz up; a constant offset such as gravity gives 0). ``start="rest"``
     filters from rest (the signal taken as zero before the record).
     """
     a = np.asarray(x, dtype=float)
     sos = weighting_sos(name, fs).copy()
     if start == "rest":
         return scipy.signal.sosfilt(sos, a)
-    if start != "reflect":
-        raise HarvibError(f"start={start!r}: expected 'reflect' or 'rest'")
+    if start != "backcast":
+        raise HarvibError(f"start={start!r}: expected 'backcast' or 'rest'")
     if a.ndim != 1:
         raise HarvibError(f"x has shape {a.shape}: expected a 1-D record")
-    pad = min(a.size - 1, int(math.ceil(settling_time_s(name) * fs)))
-    if pad < 1:
+    if a.size < 2:
         return scipy.signal.sosfilt(sos, a)
-    head = 2 * a[0] - a[pad:0:-1]
+    head = backcast(a, int(math.ceil(settling_time_s(name) * fs)), fs)
     zi = scipy.signal.sosfilt_zi(sos) * head[0]
     _, zf = scipy.signal.sosfilt(sos, head, zi=zi)
     out, _ = scipy.signal.sosfilt(sos, a, zi=zf)

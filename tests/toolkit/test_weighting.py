@@ -78,3 +78,28 @@ def test_bad_names_and_rates_are_harvib_errors():
         weighting.weighting_sos("Wz", 1000.0)
     with pytest.raises(HarvibError, match="fs="):
         weighting.weighting_sos("Wk", 0.0)
+
+
+@pytest.mark.parametrize("name", ["Wk", "Wd", "Wc", "We", "Wj"])
+@pytest.mark.parametrize("phase", [0.0, 0.3, 1.9])
+def test_backcast_start_gives_the_steady_state_rms_of_a_sine(name, phase):
+    """A sine of any phase, weighted from the backcast past, reads |H(f)|·RMS; from rest it does not."""
+    fs, f = 500.0, {"Wk": 8.0, "Wd": 31.5, "Wc": 2.0, "We": 63.0, "Wj": 8.0}[name]
+    t = np.arange(int(40 * fs)) / fs
+    x = math.sqrt(2) * np.sin(2 * np.pi * f * t + phase) + 9.81  # a gravity offset too
+    expected = abs(weighting.digital_response(name, fs, np.array([f]))[0])
+    got = np.sqrt(np.mean(weighting.apply_weighting(x, fs, name) ** 2))
+    assert got == pytest.approx(expected, rel=1e-4)
+    rest = np.sqrt(np.mean(weighting.apply_weighting(x, fs, name, start="rest") ** 2))
+    assert abs(rest / expected - 1) > 1e-3
+
+
+def test_backcast_of_noise_approaches_the_true_past():
+    """On coloured noise the backcast start beats filtering from rest in the first second."""
+    rng = np.random.default_rng(0)
+    x = scipy.signal.lfilter([1.0], [1.0, -0.9], rng.standard_normal(40_000)) + 5.0
+    sos = weighting.weighting_sos("Wk", 1000.0).copy()
+    truth = scipy.signal.sosfilt(sos, x)[20_000:21_000]
+    err = {s: np.sqrt(np.mean((weighting.apply_weighting(x[20_000:], 1000.0, "Wk", start=s)[:1000] - truth) ** 2))
+           for s in ("backcast", "rest")}  # fmt: skip
+    assert err["backcast"] < 0.3 * np.std(truth) < err["rest"]
