@@ -70,7 +70,8 @@ def frf_figure(frames: Mapping[str, pd.DataFrame], *, unit: str = "", fmax_hz: f
         c = TRACE_COLOURS[k % len(TRACE_COLOURS)]
         f = d.index.to_numpy()
         fig.add_trace(go.Scatter(x=np.concatenate([f, f[::-1]]),
-                                 y=np.concatenate([d["h1_mag_upper"], np.maximum(d["h1_mag_lower"], 1e-300)[::-1]]),
+                                 # a band reaching 0 is drawn down to 1 % of |H1| (a log axis has no 0)
+                                 y=np.concatenate([d["h1_mag_upper"], np.maximum(d["h1_mag_lower"], 0.01 * d["h1_mag"])[::-1]]),
                                  fill="toself", fillcolor=c, opacity=0.2, line=dict(width=0), name=f"{name} H1 band"),
                       row=1, col=1)  # fmt: skip
         fig.add_trace(go.Scatter(x=f, y=d["h1_mag"], mode="lines", line=dict(color=c, width=1.5), name=f"{name} H1"), row=1, col=1)

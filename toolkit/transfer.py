@@ -163,7 +163,8 @@ def frf_peaks(resp: FrequencyResponse, *, fmin_hz: float | None = None, fmax_hz:
     logm = np.full(mag.size, -np.inf)
     logm[sel] = 20 * np.log10(mag[sel])
     idx, props = scipy.signal.find_peaks(np.where(sel, logm, -1e300), prominence=prominence_db)
-    idx = [i for i in idx if resp.coherence[i] >= min_coherence]
+    # a peak needs both neighbours inside the band (a band edge is not a resonance)
+    idx = [i for i in idx if 0 < i < f.size - 1 and sel[i - 1] and sel[i + 1] and resp.coherence[i] >= min_coherence]
     idx = sorted(sorted(idx, key=lambda i: -mag[i])[:max_peaks])
     out = []
     for i in idx:
