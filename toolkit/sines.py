@@ -16,6 +16,7 @@ the peaks, period from the interval between adjacent peaks, zero phase), kept as
 
 from __future__ import annotations
 
+import contextlib
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -81,7 +82,7 @@ class SineFit:
 
     @property
     def table(self) -> pd.DataFrame:
-        """Components as a DataFrame (one row per term, the DESIGN.md fit-sines columns)."""
+        """Components as a DataFrame (one row per term, the docs/cli.md fit-sines columns)."""
         return pd.DataFrame([c.to_dict() for c in self.components], columns=list(COMPONENT_COLUMNS))
 
     def evaluate(self, t) -> np.ndarray:
@@ -93,7 +94,7 @@ class SineFit:
         return out
 
     def to_dict(self) -> dict:
-        """The DESIGN.md ``fit-sines`` JSON (plus fs, n, duration_s, method)."""
+        """The docs/cli.md ``fit-sines`` JSON (plus fs, n, duration_s, method)."""
         return {
             "sines": [c.to_dict() for c in self.components],
             "offset": self.offset,
@@ -364,9 +365,9 @@ def _fit_sines(
     f_lo = 0.0 if fmin_hz is None else float(fmin_hz)
     f_hi = nyq if fmax_hz is None else min(float(fmax_hz), nyq)
     if not (0 <= f_lo < f_hi):
-        raise SignalError(f"--fmin {f_lo:g} / --fmax {f_hi:g}: expected 0 <= fmin < fmax <= fs/2 = {nyq:g} Hz")
+        raise SignalError(f"fmin_hz {f_lo:g} / fmax_hz {f_hi:g}: expected 0 <= fmin_hz < fmax_hz <= fs/2 = {nyq:g} Hz")
     if n_sines is not None and not (0 <= int(n_sines) <= n // 4):
-        raise SignalError(f"--n-sines {n_sines}: expected a count between 0 and {n // 4}")
+        raise SignalError(f"n_sines {n_sines}: expected a count between 0 and {n // 4}")
     # Frequencies are bounded away from 0 (where A and f trade off without limit) and from Nyquist.
     bound_lo = max(f_lo, 0.02 / duration)
     bound_hi = f_hi if f_hi < nyq else nyq * (1 - 1e-9)
@@ -565,8 +566,34 @@ def save_fit_as_source(
     new_text = text.rstrip("\n") + "\n" + table
     model = load_model_text(new_text, source=str(out))  # raises ModelFileError (unknown body, bad number, ...)
     if sum(s.name == name for s in model.sources) > 1:
-        raise SignalError(f"{src}: already has a source named {name!r}; choose another --name")
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(new_text, encoding="utf-8")
-    tmp.replace(out)
+        raise SignalError(f"{src}: already has a source named {name!r}; choose another name")
+    # a fresh private file next to the target (O_EXCL: never an existing file or a symlink planted there)
+    import os
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise SignalError(f"{out}: cannot write the model file ({exc.strerror})") from None
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(new_text)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, out)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise SignalError(f"{out}: cannot write the model file ({exc.strerror})") from None
     return out
+
+
+def _umask() -> int:
+    """The process umask, read from /proc (``os.umask`` would change it process-wide, racing threads)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022

@@ -10,7 +10,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import figures_optimize as fig_mod
-from dashboard import state
+from dashboard import safety, state
 from dashboard.views.model import ROAD_CLASSES, model_picker
 from toolkit import optimize as opt
 
@@ -81,7 +81,7 @@ def render() -> None:
     if result is None:
         st.info("Set the parameters, weights and excitation, then press Run optimisation.")
         return
-    _show_result(result, state.current_store())
+    _show_result(result, state.allowed_store())
 
 
 def _run(model, s) -> None:
@@ -132,9 +132,18 @@ def _show_result(result, store) -> None:
     m3.metric("Evaluations", result.n_calls)
     st.caption(f"J = {result.spec.describe()} (minimised; RMS accelerations at {result.settings['fs']:g} Hz, "
                f"{result.settings['excitation']['kind']} excitation, method {result.method}).")
+    diag = opt.bound_diagnostics(result)
+    if diag.message:
+        st.warning(diag.message)
     st.dataframe(_params_table(result), width="stretch")
-    rms = pd.DataFrame({"model": result.baseline_rms, "best": result.best_rms})
-    st.dataframe(rms.T, width="stretch")
+    st.caption("Sensitivity at the best point: the change of J per +10 % of each parameter's range "
+               "(one-sided at a bound).")
+    st.dataframe(diag.sensitivity.set_index("parameter"), width="stretch")
+    unit = result.model.acceleration_unit if result.model is not None else (lambda d: "")
+    rms = pd.DataFrame({"unit": {d: unit(d) for d in result.best_rms}, "model's RMS": result.baseline_rms,
+                        "best RMS": result.best_rms})
+    rms.index.name = "DOF"
+    st.dataframe(rms, width="stretch")
     st.plotly_chart(fig_mod.convergence_figure(result), width="stretch",
                     key="opt_convergence")
     _maps_and_curves(result)
@@ -170,6 +179,6 @@ def _downloads(result, store) -> None:
         c2.download_button("Download run (HDF5)", st.session_state["_opt_download"], file_name="optimisation.h5",
                            mime="application/x-hdf5", key="opt_h5")
     if store and c3.button("Save to the open store", key="opt_save"):
-        with state.shown_errors("save"):
+        with state.shown_errors("save"), safety.WRITE_LOCK:  # sessions of this server queue
             used = opt.save_optimization(result, store)
-            st.success(f"Saved as /optimizations/{used} in {store}")
+            st.success(safety.plain(f"Saved as /optimizations/{used} in {store}"))

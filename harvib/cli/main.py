@@ -1,7 +1,7 @@
 """The ``harvib`` command line: a thin layer that parses options, calls the API and prints.
 
 Each command group lives in its own module with a ``register(subparsers)`` function; this
-module only assembles them and maps ``HarvibError`` to exit code 2 (DESIGN.md, CLI contract).
+module only assembles them and maps ``HarvibError`` to exit code 2 (docs/cli.md).
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ COMMAND_MODULES = [
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="harvib", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"harvib {__version__}")
+    parser.add_argument("--allow-external", action="store_true",
+                        help="let store reads follow external links and data stored in other files (refused by "
+                             "default: a store received from someone else could point at any local file)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
@@ -41,10 +44,26 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = os.environ.get("HARVIB_ALLOW_EXTERNAL")
+    if args.allow_external:
+        os.environ["HARVIB_ALLOW_EXTERNAL"] = "1"  # read by ingest.Store (and inherited by the dashboard)
+    try:
+        return _run(args)
+    finally:
+        if args.allow_external:  # main() may be called again in the same process (tests)
+            if previous is None:
+                os.environ.pop("HARVIB_ALLOW_EXTERNAL", None)
+            else:
+                os.environ["HARVIB_ALLOW_EXTERNAL"] = previous
+
+
+def _run(args) -> int:
     try:
         return int(args.func(args) or 0)
     except HarvibError as exc:
-        print(f"harvib {args.command}: error: {exc}", file=sys.stderr)
+        from harvib.cli.common import in_cli_terms
+
+        print(f"harvib {args.command}: error: {in_cli_terms(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `harvib list STORE.h5 | head`: the reader left, not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

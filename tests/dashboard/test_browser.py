@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 from dashboard_helpers import SAMPLE_SENSOR, build_field_store, build_sample_store
+from needs import require
 
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,10 +35,12 @@ STEP_TIMEOUT_MS = 60_000
 VIEWPORT = {"width": 1400, "height": 1000}
 MAX_SHOT_HEIGHT = 5000
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)"),
-]
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    require(os.path.exists(CHROMIUM), f"{CHROMIUM} is missing (apt-get install chromium)")
 
 
 def _free_port() -> int:
@@ -70,7 +73,7 @@ def server(tmp_path_factory):
     first = ingest.Store(store, create=False).list_recordings()[0]
     port = _free_port()
     log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONPATH=str(ROOT), HARVIB_ROOT=str(d))
     cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
            "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
            "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]

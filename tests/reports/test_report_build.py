@@ -12,6 +12,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from needs import require
 from pypdf import PdfReader
 from report_fixtures import (
     DURATION_S,
@@ -74,9 +75,9 @@ def test_page_count_sections_and_every_figure(campaign):
     s = campaign["summary"]
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
-    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation, whole-body vibration,
-    # source contributions.
-    assert s.pages == 9
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation (2 pages), whole-body
+    # vibration, source contributions.
+    assert s.pages == 10
     assert len(s.figures) == len(FIGURE_TITLES) == 10
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
@@ -172,6 +173,9 @@ def test_optimisation_numbers(campaign):
         assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
     text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
     assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
+    # the optimum's place in the box is stated with the run (the six-call fixture need not end on a bound)
+    assert o["on_bounds"] == list(opt.on_bounds())
+    assert "Sensitivity of J at the best point" in text
 
 
 def _figure_forms(reader) -> list[tuple[int, object]]:
@@ -205,8 +209,8 @@ def test_figures_are_vector(campaign):
     assert sum(drawn.values()) == drawn[spectro_page], drawn
 
 
-@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm (Debian poppler-utils) is not installed")
 def test_pdftoppm_renders_every_page(campaign, tmp_path):
+    require(shutil.which("pdftoppm") is not None, "pdftoppm (Debian poppler-utils) is not installed")
     from matplotlib.image import imread
 
     proc = subprocess.run(["pdftoppm", "-r", "30", "-png", str(campaign["out"]), str(tmp_path / "page")],
