@@ -70,7 +70,7 @@ class FrequencyResponse:
         return {"input": self.input_name, "output": self.output_name, "unit": self.unit, "fs": self.fs,
                 "resolution_hz": self.resolution_hz, "n_segments": self.n_segments,
                 "n_independent": self.n_independent, "confidence": self.confidence,
-                **{k: v.to_numpy() for k, v in self.to_frame().reset_index().items()}}  # fmt: skip
+                "frequency_hz": self.freq_hz, **{k: v.to_numpy() for k, v in self.to_frame().items()}}  # fmt: skip
 
 
 def _spectra(x, y, nperseg, step, n_seg, w):

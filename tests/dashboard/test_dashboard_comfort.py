@@ -60,4 +60,4 @@ def test_contributions_page_matches_the_toolkit_and_shows_the_design_change():
     no_exception(at)
     assert len(at.dataframe) == 2 and "total" in at.dataframe[1].value.index
     at.text_input(key="contrib_after").input("k4=lots").run()
-    assert any("k4=lots" in e.value for e in at.error)
+    assert any("lots" in e.value and "expected NAME" in e.value for e in at.error)
