@@ -201,13 +201,16 @@ def mac(a, b) -> float:
 
 # ------------------------------------------------------------------------------------- model modes
 def mode_table(responses: Sequence[FrequencyResponse], model, points: Sequence[tuple[str, float, float]], *,
-               fmax_hz: float | None = None, min_share: float = 0.05, **peak_options) -> pd.DataFrame:
+               fmax_hz: float | None = None, min_share: float = 0.05, max_error_percent: float = 25.0,
+               **peak_options) -> pd.DataFrame:
     """Measured FRF peaks against the model's modes seen at the output points.
 
     ``responses``: one FRF per output point (same input and frequency bins); ``points``: the
     (body, longitudinal_m, lateral_m) of each output. Peaks are taken from the sum of |H1|² over
     the outputs; each is paired with the nearest model mode whose amplitude at the points is at
-    least ``min_share`` of the largest (a mode that does not move the points cannot be seen).
+    least ``min_share`` of the largest (a mode that does not move the points cannot be seen) and
+    within ``max_error_percent`` of the peak (else the model columns stay empty: no mode explains it,
+    e.g. a machine tone).
     With two or more points, ``mac`` compares the measured deflection shape (H1 of every output at
     the peak bin) with the model's mode shape at the points.
     """
@@ -236,8 +239,10 @@ def mode_table(responses: Sequence[FrequencyResponse], model, points: Sequence[t
         cand = [m for m in range(len(modes)) if visible[m]]
         row = {"measured_frequency_hz": p.frequency_hz, "measured_damping_ratio": p.damping_ratio,
                "coherence": p.coherence, "peak_magnitude": p.magnitude}  # fmt: skip
+        fd = modes["damped_frequency_hz"].to_numpy()
+        cand = [j for j in cand if fd[j] > 0 and abs(p.frequency_hz - fd[j]) <= max_error_percent / 100 * fd[j]]
         if cand:
-            m = min(cand, key=lambda j: abs(modes["damped_frequency_hz"].iloc[j] - p.frequency_hz))
+            m = min(cand, key=lambda j: abs(fd[j] - p.frequency_hz))
             fm = float(modes["damped_frequency_hz"].iloc[m])
             row.update(model_mode=int(modes.index[m]), model_frequency_hz=fm,
                        model_damping_ratio=float(modes["damping_ratio"].iloc[m]),

@@ -87,3 +87,17 @@ def test_bad_input_names_the_parameter():
     with pytest.raises(HarvibError, match="one length"):
         transfer.frf(np.zeros(10), np.zeros(11), 100.0)
     assert transfer.mac([1, 0], [0, 1]) == 0.0 and transfer.mac([1, 2], [2, 4]) == pytest.approx(1.0)
+
+
+def test_a_peak_no_mode_explains_keeps_empty_model_columns():
+    """A 15 Hz machine tone on top of the frame response: no visible mode within 25 % of it."""
+    model = load_model(PAPER_MODEL_PATH)
+    sim = simulate(model, RoadExcitation(), duration_s=200.0, fs=200.0, seed=4, internal_sources=False)
+    q = sim.road["left_track"].to_numpy()
+    t = np.arange(q.size) / 200.0
+    tone = 5.0 * q.std() * np.sin(2 * np.pi * 15.0 * t)  # correlated with nothing but itself: put it on both
+    y = sim.point_acceleration("frame", 3.5, 0.0) + 2e5 * tone
+    resp = [transfer.frf(q + tone, y, 200.0, resolution_hz=0.1)]
+    table = transfer.mode_table(resp, model, [("frame", 3.5, 0.0)], fmax_hz=30.0)
+    tone_row = table[(table["measured_frequency_hz"] - 15.0).abs() < 0.2]
+    assert len(tone_row) == 1 and np.isnan(tone_row["model_frequency_hz"].iloc[0])
