@@ -10,12 +10,17 @@ runs may cross different ground), or one shared by all runs (``road="shared"``).
 
 Search: ``scipy.optimize.differential_evolution`` on the unit cube of the parameter ranges
 (log-scaled ranges map log-uniformly), then L-BFGS-B. Intervals: 95 % Wald intervals from the
-observed Fisher information (the Hessian of -log L at the optimum, by central differences in the
-unit coordinates) times the bin redundancy of the window (``toolkit.whittle.bin_redundancy``);
+observed Fisher information H (the Hessian of -log L at the optimum, by central differences in the
+unit coordinates), times the bin redundancy r: neighbouring Welch bins are correlated (tapered,
+overlapping segments), which multiplies the score variance by r = 1 + 2 sum_l rho_l; r is the
+larger of the window's theoretical value (``whittle.bin_redundancy``, about 2 for Hann at 50 %)
+and the residuals' autocorrelation at lags <= 3 (``whittle.residual_redundancy``). The same r
+scales the profile statistic 2 dlogL / r (a composite-likelihood adjustment, Varin et al. 2011);
 where the profile likelihood at the Wald ends departs from the quadratic by more than 25 %, the
 interval is the profile-likelihood one (2 dlogL / r = chi^2_1(0.95)), clipped to the range.
 ``identifiable`` is false when the interval spans more than half the (unit) range or the
-parameter's correlation with another exceeds 0.95 in magnitude.
+parameter's correlation with another exceeds 0.95 in magnitude; such a parameter keeps its value
+in the updated model (its estimate and interval are still reported).
 """
 
 from __future__ import annotations
@@ -30,13 +35,16 @@ import scipy.optimize
 import scipy.stats
 
 from harvib.base.errors import HarvibError
+from toolkit import ranges as ranges_mod
 from toolkit import response, whittle
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
+from toolkit.ranges import ParameterRange
 from toolkit.whittle import MeasuredSpectrum
 
 CHI2_95 = float(scipy.stats.chi2.ppf(0.95, 1))
 WIDE_FRACTION = 0.5
+RESIDUAL_LAGS = 3
 STRONG_CORRELATION = 0.95
 
 
@@ -44,43 +52,14 @@ class CalibrationError(HarvibError):
     """Bad calibration input; the message names the parameter, recording or API argument."""
 
 
-@dataclass(frozen=True, kw_only=True)
-class ParameterRange:
-    """A model parameter to fit within [low, high]; ``log`` maps the range log-uniformly."""
-
-    name: str
-    low: float
-    high: float
-    log: bool = False
-
-    def to_value(self, u):
-        u = np.asarray(u, float)
-        if self.log:
-            return self.low * (self.high / self.low) ** u
-        return self.low + u * (self.high - self.low)
-
-    def to_unit(self, value):
-        value = np.asarray(value, float)
-        if self.log:
-            return np.log(value / self.low) / np.log(self.high / self.low)
-        return (value - self.low) / (self.high - self.low)
-
-
-def parse_range(text: str, option: str = "param") -> ParameterRange:
-    """``NAME=LOW:HIGH[:log]`` -> ParameterRange (numbers checked by :func:`check_ranges`)."""
-    name, sep, rest = str(text).partition("=")
-    parts = rest.split(":")
-    try:
-        if not sep or not name.strip() or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] not in ("log", "lin")):
-            raise ValueError
-        return ParameterRange(name=name.strip(), low=float(parts[0]), high=float(parts[1]),
-                              log=len(parts) == 3 and parts[2] == "log")
-    except ValueError:
-        raise CalibrationError(f"{option} {text!r}: expected NAME=LOW:HIGH[:log], e.g. k4=1000:8000:log") from None
+def parse_range(text: str) -> ParameterRange:
+    """``NAME=LOW:HIGH[:log]`` -> ``toolkit.ranges.ParameterRange`` (validated there: finite, 0 <= low < high)."""
+    return ranges_mod.parse_range(str(text))
 
 
 def check_ranges(model: Model, ranges: Sequence[ParameterRange]) -> None:
-    """Unknown or unused parameters, non-physical or empty ranges are errors naming the parameter."""
+    """Unknown, repeated or unused parameters are errors naming the parameter (the numbers of a range
+    are checked when it is built, ``toolkit.ranges``: finite, 0 <= low < high, low > 0 on a log scale)."""
     if not ranges:
         raise CalibrationError("ranges: expected at least one parameter to calibrate")
     used = {v for c in model.connections for v in (c.stiffness, c.damping) if isinstance(v, str)}
@@ -94,11 +73,6 @@ def check_ranges(model: Model, ranges: Sequence[ParameterRange]) -> None:
         seen.add(r.name)
         if r.name not in used:
             raise CalibrationError(f"parameter {r.name!r}: no connection of {model.source_path} uses it")
-        if not (math.isfinite(r.low) and math.isfinite(r.high)) or r.low < 0 or (r.log and r.low <= 0):
-            raise CalibrationError(f"parameter {r.name!r}: range {r.low:g}:{r.high:g} is outside physical limits "
-                                   f"(a stiffness or damping is >= 0{', and > 0 on a log scale' if r.log else ''})")
-        if not r.low < r.high:
-            raise CalibrationError(f"parameter {r.name!r}: range {r.low:g}:{r.high:g}: expected low < high")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -125,7 +99,8 @@ class Estimate:
 
 @dataclass(frozen=True, kw_only=True)
 class RunFit:
-    """A recording against the model: band RMS, per-band power ratios and the deviance per bin."""
+    """A recording against the model: band RMS (model with its fitted road roughness), per-band power
+    ratios, the Whittle deviance per bin and the verdict of the RMS rule."""
 
     name: str
     gq_n0_m3: float
@@ -135,9 +110,15 @@ class RunFit:
     band_ratios: dict[str, float]
     deviance_per_bin: float
     model_psd: np.ndarray
+    tolerance_percent: float = 5.0
+
+    @property
+    def verdict(self) -> str:
+        """``pass`` when |RMS error| <= tolerance (the report's validation rule, ``toolkit.compare``), else ``fail``."""
+        return "pass" if abs(self.rms_error_pct) <= self.tolerance_percent else "fail"
 
     def to_json(self) -> dict:
-        return {"gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
+        return {"verdict": self.verdict, "tolerance_percent": self.tolerance_percent, "gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
                 "rms_model_m_s2": self.rms_model_m_s2, "rms_error_pct": self.rms_error_pct,
                 "band_power_ratio_model_over_measured": self.band_ratios, "deviance_per_bin": self.deviance_per_bin}
 
@@ -162,7 +143,15 @@ class CalibrationResult:
     def values(self) -> dict[str, float]:
         return {e.name: e.value for e in self.estimates}
 
-    def to_json(self) -> dict:
+    def curves(self) -> dict:
+        """Per recording: ``freq_hz``, measured ``psd`` with its 95 % ``lower``/``upper`` band, and the
+        expected Welch estimate of the model ``before`` and ``after`` ((m/s^2)^2/Hz), fitted bins ``used``."""
+        return {s.name: {"freq_hz": s.freq_hz.tolist(), "psd": s.psd_m2_s4_hz.tolist(),
+                         "lower": s.lower_m2_s4_hz.tolist(), "upper": s.upper_m2_s4_hz.tolist(),
+                         "before": b.model_psd.tolist(), "after": a.model_psd.tolist(), "used": s.used.tolist()}
+                for s, b, a in zip(self.spectra, self.before, self.after, strict=True)}
+
+    def to_json(self, *, curves: bool = False) -> dict:
         names = [e.name for e in self.estimates]
         return {
             "parameters": {e.name: e.to_json() for e in self.estimates},
@@ -174,7 +163,8 @@ class CalibrationResult:
             "recordings": [{"name": s.name, "sha256": s.sha256, "fs": s.fs, "point": s.point,
                             "speed_m_s": s.speed_m_s, "duration_s": s.duration_s, "dof": s.dof,
                             "resolution_hz": s.resolution_hz} for s in self.spectra],
-            "settings": self.settings,
+            "settings": {**self.settings, "model": self.model.source_path, "model_sha256": self.model.sha256},
+            **({"curves": self.curves()} if curves else {}),
         }
 
 
@@ -203,7 +193,7 @@ class _Problem:
         return out
 
     def model_at(self, u) -> Model:
-        return self.model.with_params({r.name: float(r.to_value(ui)) for r, ui in zip(self.ranges, u, strict=True)})
+        return self.model.with_params({r.name: float(r.from_unit(ui)) for r, ui in zip(self.ranges, u, strict=True)})
 
     def gains(self, unit: list[np.ndarray]) -> list[float]:
         if self.road == "shared":
@@ -225,6 +215,11 @@ class _Problem:
                 return 1e300
             total += whittle.whittle_nll(s.psd_m2_s4_hz[s.used], g * m[s.used], s.dof)
         return total
+
+    def log_model_bins(self, u) -> list[np.ndarray]:
+        """log S (road gain profiled) at each run's fitted bins."""
+        unit = self.unit_psd(self.model_at(u))
+        return [np.log(g * m[s.used]) for s, m, g in zip(self.spectra, unit, self.gains(unit), strict=True)]
 
     def fits(self, model: Model) -> tuple[RunFit, ...]:
         unit = self.unit_psd(model)
@@ -310,15 +305,18 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
                                   options={"ftol": 1e-12, "gtol": 1e-7})
     u_hat = loc.x if loc.fun <= de.fun else de.x
     nll_hat = min(loc.fun, de.fun)
-    r = float(np.mean([whittle.bin_redundancy(s.window, s.nperseg) for s in spectra]))
+    r_theory = float(np.mean([whittle.bin_redundancy(s.window, s.nperseg, s.step, s.n_segments) for s in spectra]))
+    resid = [s.psd_m2_s4_hz[s.used] / np.exp(b) for s, b in zip(spectra, problem.log_model_bins(u_hat), strict=True)]
+    r_resid = float(np.mean([whittle.residual_redundancy(x, RESIDUAL_LAGS) for x in resid]))
+    r = max(r_theory, r_resid)
     say("intervals (Fisher information, profile likelihood where not quadratic)")
     H = _hessian(problem.nll, u_hat)
     try:
-        evals = np.linalg.eigvalsh(H)
-        pd_ok = bool(np.all(evals > 0))
-        cov = r * np.linalg.inv(H) if pd_ok else np.full((p, p), np.nan)
+        pd_ok = bool(np.all(np.linalg.eigvalsh(H) > 0))
+        Hinv = np.linalg.inv(H) if pd_ok else None
     except np.linalg.LinAlgError:
-        pd_ok, cov = False, np.full((p, p), np.nan)
+        pd_ok, Hinv = False, None
+    cov = r * Hinv if pd_ok else np.full((p, p), np.nan)
     sd = np.sqrt(np.diag(cov)) if pd_ok else np.full(p, np.nan)
     corr = cov / np.outer(sd, sd) if pd_ok else np.full((p, p), np.nan)
     estimates = []
@@ -347,11 +345,12 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         if not pd_ok and not reason:
             reason = "Fisher information not positive definite"
         estimates.append(Estimate(
-            name=rg.name, value=float(rg.to_value(u_hat[i])),
-            ci95=(float(rg.to_value(lo_u)), float(rg.to_value(hi_u))), identifiable=not reason,
-            initial=float(model.parameters[rg.name].value), low=rg.low, high=rg.high, log=rg.log,
+            name=rg.name, value=float(rg.from_unit(u_hat[i])),
+            ci95=(float(rg.from_unit(lo_u)), float(rg.from_unit(hi_u))), identifiable=not reason,
+            initial=float(model.parameters[rg.name].value), low=rg.low, high=rg.high, log=rg.scale == "log",
             interval_method=method, std_unit=float(sd[i]), reason=reason))
-    updated = model.with_params({e.name: e.value for e in estimates})
+    # A parameter the data cannot pin keeps its value: a point of a flat likelihood is not an update.
+    updated = model.with_params({e.name: e.value for e in estimates if e.identifiable})
     before, after = problem.fits(model), problem.fits(updated)
     gq = {f.name: f.gq_n0_m3 for f in after} if road == "per_run" else {"shared": after[0].gq_n0_m3}
     n_bins = int(sum(s.used.sum() for s in spectra))
@@ -360,7 +359,9 @@ def calibrate(model: Model, spectra: Sequence[MeasuredSpectrum], ranges: Sequenc
         "neg_log_likelihood": float(nll_hat),
         "deviance_per_bin_before": float(np.mean([f.deviance_per_bin for f in before])),
         "deviance_per_bin_after": float(np.mean([f.deviance_per_bin for f in after])),
-        "n_bins": n_bins, "bin_redundancy": r, "evaluations": problem.evaluations,
+        "n_bins": n_bins, "bin_redundancy": r, "bin_redundancy_theory": r_theory,
+        "bin_redundancy_residuals": r_resid,
+        "covariance": "r H^-1 (observed Fisher information H, bin redundancy r)", "evaluations": problem.evaluations,
         "global": "scipy.optimize.differential_evolution", "local": "scipy.optimize.minimize L-BFGS-B",
         "elapsed_s": time.perf_counter() - t0,
     }

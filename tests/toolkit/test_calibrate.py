@@ -42,6 +42,9 @@ def test_synthetic_truth_wheel_pair_recovered_and_disc_not_identifiable(syntheti
     assert obj["deviance_per_bin_after"] < 1.2 < 1.5 < obj["deviance_per_bin_before"]
     assert all(abs(a.rms_error_pct) < abs(b.rms_error_pct) for a, b in
                zip(synthetic_result.after, synthetic_result.before, strict=True))
+    # the paper's wheel pair misses the true model's band RMS by > 5 % (fail); the calibrated one passes
+    assert [b.verdict for b in synthetic_result.before] == ["fail"] * 3
+    assert [a.verdict for a in synthetic_result.after] == ["pass"] * 3
     c = synthetic_result.correlation
     np.testing.assert_allclose(np.diag(c), 1.0)
     np.testing.assert_allclose(c, c.T)
@@ -55,7 +58,8 @@ def test_json_keys_and_updated_copy(synthetic_result, tmp_path):
     assert "run2  sha256 " + "2".rjust(64, "0") in text and "2026-01-01" in text
     copy = load_model_text(text)
     assert copy.parameters["ka1"].value == pytest.approx(synthetic_result.values["ka1"])
-    assert copy.parameters["k4"].value == pytest.approx(synthetic_result.values["k4"])
+    assert copy.parameters["k4"].value == 2320.0  # not identifiable: kept, with its estimate in the comment
+    assert "not identifiable: kept" in text
     out = write_updated_model(synthetic_result, tmp_path / "updated.toml")
     assert load_model(out).parameters["ca1"].value == pytest.approx(synthetic_result.values["ca1"])
     with pytest.raises(HarvibError, match="exists"):
@@ -91,6 +95,15 @@ def test_whittle_gain_is_the_likelihood_maximum():
 def test_hann_bin_redundancy_and_spectral_window():
     # Hann: w^2 has DFT weights 3/8, -1/4, 1/16 -> 1 + 2 ((2/3)^2 + (1/6)^2)
     assert whittle.bin_redundancy("hann", 1000) == pytest.approx(1 + 2 * (4 / 9 + 1 / 36), rel=1e-12)
+    # 50 % overlap adds cross-segment correlation; the residuals of white noise show the same number
+    rng = np.random.default_rng(2)
+    specs = [whittle.measured_spectrum(rng.standard_normal(60_000), 100.0, band=(1.0, 49.0), resolution_hz=0.1,
+                                       name="x", point="frame:0:0", speed_m_s=1.0) for _ in range(12)]
+    theory = whittle.bin_redundancy("hann", specs[0].nperseg, specs[0].step, specs[0].n_segments)
+    assert theory == pytest.approx(2.0, abs=0.01)
+    # one record's estimate scatters by ~0.2 (480 bins); the mean of twelve is sharp
+    resid = np.mean([whittle.residual_redundancy(s.psd_m2_s4_hz / 0.02) for s in specs])
+    assert resid == pytest.approx(theory, abs=0.15)
     off, wts = whittle.spectral_window("hann", 512)
     assert wts.sum() == pytest.approx(1.0) and off[np.argmax(wts)] == 0.0
     # a white PSD is unchanged by the window; a linear one too (symmetric window)
@@ -106,10 +119,14 @@ def test_bad_input_names_what_is_wrong():
     model = load_model(PAPER_MODEL_PATH)
     with pytest.raises(HarvibError, match="unknown in"):
         calibrate.check_ranges(model, [calibrate.ParameterRange(name="k99", low=1, high=2)])
-    with pytest.raises(HarvibError, match="physical"):
-        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=-5, high=2)])
+    with pytest.raises(HarvibError, match="cannot be negative"):
+        calibrate.parse_range("k4=-5:2")
     with pytest.raises(HarvibError, match="low < high"):
-        calibrate.check_ranges(model, [calibrate.ParameterRange(name="k4", low=5, high=2)])
+        calibrate.parse_range("k4=5:2")
+    with pytest.raises(HarvibError, match="given twice"):
+        calibrate.check_ranges(model, [calibrate.parse_range("k4=1:2"), calibrate.parse_range("k4=1:3")])
+    with pytest.raises(HarvibError, match="no connection"):
+        calibrate.check_ranges(load_model_text(shared_wheel_paper_model()), [calibrate.parse_range("ka2=1:3")])
     with pytest.raises(HarvibError, match="NAME=LOW:HIGH"):
         calibrate.parse_range("k4=1000")
     with pytest.raises(HarvibError, match="below twice"):
