@@ -49,6 +49,8 @@ FIGURE_TITLES = {
     "Welch PSDs of the measured": "PSD overlay",
     "Objective of each evaluation": "Convergence",
     "RMS acceleration of frame": "RMS changes",
+    "Running RMS (1 s": "Whole-body vibration",
+    "Mean square per 1/3-octave band": "Source contributions per band",
 }
 
 
@@ -74,9 +76,10 @@ def test_page_count_sections_and_every_figure(campaign):
     s = campaign["summary"]
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
-    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation.
-    assert s.pages == 8
-    assert len(s.figures) == len(FIGURE_TITLES) == 8
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation (2 pages), whole-body
+    # vibration, source contributions.
+    assert s.pages == 10
+    assert len(s.figures) == len(FIGURE_TITLES) == 10
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
         start = caption.split(". ", 1)[1]
@@ -90,6 +93,33 @@ def test_page_count_sections_and_every_figure(campaign):
         assert any(heading in t.replace("\n", " ") for t in texts), heading
     for i, t in enumerate(texts, start=1):
         assert f"page {i} of {s.pages}" in t
+
+
+def test_comfort_section_prints_the_toolkit_numbers(campaign):
+    from reports.sections import fmt
+    from toolkit.comfort import comfort_metrics
+
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    axes = {c.axis: c.data for c in rec.channels if c.axis in ("X", "Y", "Z")}
+    ref = comfort_metrics(axes, rec.fs)
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Whole-body vibration (ISO 2631-1" in text
+    for value in (ref.av_m_s2, ref.a8_m_s2, ref.vdv_daily_m_s175, *(a.aw_m_s2 for a in ref.axes.values())):
+        assert fmt(value) in text, value
+
+
+def test_contributions_section_prints_the_lyapunov_total_before_and_after(campaign):
+    from reports.sections import fmt
+    from toolkit.simulate import load_simulation
+    from toolkit.stationary import expected_rms
+
+    sim = load_simulation(campaign["sim"])
+    best = load_optimization(campaign["bo"]).best
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Source contributions at frame:0:0" in text  # x1 is the frame's heave at its reference point
+    for model in (sim.model, sim.model.with_params(best)):
+        exact = expected_rms(model, sim.excitation, fs=sim.fs, internal_sources=True)["x1"]
+        assert fmt(exact) in text, exact
 
 
 def test_title_block_names_everything_needed_to_reproduce(campaign):
@@ -160,7 +190,7 @@ def test_optimisation_numbers(campaign):
     assert set(o["rms"]) == {"x1", "x4", "x6"}
     for d in ("x1", "x4", "x6"):
         assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
-    text = " ".join(_pages_text(campaign["out"])[-2:]).replace("\n", " ")
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
     assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
     # the optimum's place in the box is stated with the run (the six-call fixture need not end on a bound)
     assert o["on_bounds"] == list(opt.on_bounds())
@@ -219,7 +249,7 @@ def test_measurement_only_report(campaign, tmp_path):
     s = build_report(campaign["store"], "run01", out_path=out, channel="Y")
     assert s.verdict is None and s.comparison is None and s.optimisation is None
     assert s.pages == len(PdfReader(out).pages)
-    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram"]
+    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram", "Running"]
     assert "No simulation given" in _pages_text(out)[0]
 
 
