@@ -7,6 +7,7 @@ from datetime import datetime
 
 import numpy as np
 
+from ingest import limits
 from ingest.checks import (
     guess_axis,
     length_warnings,
@@ -57,9 +58,12 @@ def read_dasylab_asc(path: str, *, fs: float | None = None, channels: list[str] 
     m = re.match(r"^([0-9.eE+-]+)", d_text.replace(",", "."))
     try:
         delta = float(m.group(1)) if m else float("nan")
-        rate = snap_rate(delta, printed_digits(m.group(1)))
-    except (ValueError, AttributeError):
-        raise IngestError(path, d_line, f"Delta: expected a sample interval in seconds, got {d_text!r}") from None
+    except ValueError:
+        delta = float("nan")
+    if not delta > 0:
+        raise IngestError(path, d_line, f"Delta: expected a sample interval in seconds, got {d_text!r}")
+    limits.check_interval(delta, path, d_line, "Delta")
+    rate = limits.check_fs(snap_rate(delta, printed_digits(m.group(1))), path, d_line)
     if fs is not None and abs(fs - rate) > 1e-9 * rate:
         raise IngestError(path, d_line, f"header says fs={rate:g} Hz (Delta {d_text}) but fs={fs:g} Hz was given")
     start = _start(entries.get("recording date", (0, ""))[1])
