@@ -25,6 +25,10 @@ PAGES = [
     ("model", "model", ":material/precision_manufacturing:"),
     ("excitation", "excitation", ":material/waves:"),
     ("optimisation", "optimisation", ":material/tune:"),
+    ("calibration", "calibration", ":material/model_training:"),
+    ("comfort", "comfort", ":material/airline_seat_recline_normal:"),
+    ("frf", "frf", ":material/ssid_chart:"),
+    ("contributions", "contributions", ":material/stacked_bar_chart:"),
     ("report", "report", ":material/picture_as_pdf:"),
 ]
 

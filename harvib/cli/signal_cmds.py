@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import sys
 import warnings
@@ -69,6 +70,8 @@ def register(sub) -> None:
                       help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
     p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
+    p.add_argument("--validation", default=None, metavar="SPEC.toml",
+                   help="validation spec overriding the verdict's default thresholds (docs/validation.md)")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_compare)
@@ -235,8 +238,14 @@ def cmd_fit_sines(args) -> int:
     explained = 100 * (1 - fit.residual_rms**2 / var) if var > 0 else math.nan
     payload = {**fit.to_dict(), "recording": name, "channel": ch.name, "unit": ch.unit, "t0_s": i0 / rec.fs,
                "explained_variance_percent": explained}  # fmt: skip
-    rows = [[c.amplitude, c.amplitude_se, c.frequency_hz, c.frequency_se_hz, c.period_s, c.phase_rad,
-             c.phase_se_rad, "yes" if c.resolvable else "NO"] for c in fit.components]  # fmt: skip
+    from harvib.base.numeric import format_se, format_with_se
+
+    fit = dataclasses.replace(fit, t0_s=i0 / rec.fs)  # the phases refer to the window's first sample
+    # each value to the digits its standard error supports (15.36200 ± 0.00012, not 15.36)
+    rows = [[format_with_se(c.amplitude, c.amplitude_se), format_se(c.amplitude_se),
+             format_with_se(c.frequency_hz, c.frequency_se_hz), format_se(c.frequency_se_hz), c.period_s,
+             format_with_se(c.phase_rad, c.phase_se_rad), format_se(c.phase_se_rad),
+             "yes" if c.resolvable else "NO"] for c in fit.components]  # fmt: skip
     text = (f"{name} / {ch.name}: {len(fit.components)} sine(s) by {fit.method}, record {fit.duration_s:g} s at "
             f"{fit.fs:g} Hz (phase at t = {i0 / rec.fs:g} s); offset {fit.offset:.4g}, residual RMS "
             f"{fit.residual_rms:.4g} {ch.unit} (the sines explain {explained:.1f} % of the variance)\n")  # fmt: skip
@@ -263,7 +272,9 @@ def cmd_compare(args) -> int:
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
+    from toolkit.validation import ValidationSpec, load_validation_spec, validate, verdict_rows
 
+    spec = load_validation_spec(args.validation) if args.validation else ValidationSpec()
     name, rec = _recording(_store(args.store), args.recording)
     ch = rec.channel(args.channel)
     sim = load_simulation(args.sim, args.sim_name)
@@ -286,8 +297,10 @@ def cmd_compare(args) -> int:
                               label_simulated=f"{args.sim_name or 'simulation'} {source}",
                               simulated_source=source, **_conditioning(args))  # fmt: skip
         bands = cmp.by_band(args.bands, resolution_hz=args.resolution)
+        verdict = validate(cmp, spec)
     payload = cmp.to_dict()
     payload["bands"] = bands.reset_index().to_dict(orient="records")
+    payload["verdict"] = verdict.to_dict()
     payload["warnings"] = notes
     t6 = cmp.table()
     text = (f"measured {name}/{ch.name} ({rec.fs:g} Hz) vs simulated {source} ({sim.fs:g} Hz); common "
@@ -300,6 +313,9 @@ def cmd_compare(args) -> int:
                           for b, r in bands.iterrows()],
                          ["band", "measured RMS", "simulated RMS", "sim/meas (dB)", "% of measured power",
                           "coherence"])  # fmt: skip
+    text += (f"\n\nverdict: {verdict.summary()}\n"
+             + format_table(verdict_rows(verdict), ["criterion", "value", "threshold", "result"])
+             + "\n(coherence is information only: an independent road realisation has none)")  # fmt: skip
     _print_warnings(args, notes)
     emit(args, payload, text)
     return 0
