@@ -14,8 +14,8 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import state
-from dashboard.safety import plain
 from dashboard.figures_calibration import calibration_psd_figure
+from dashboard.safety import plain
 from dashboard.views.model import model_picker
 
 TITLE = "Calibration"
