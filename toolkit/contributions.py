@@ -128,16 +128,17 @@ def _road_band_mean_squares(model: Model, point, road: RoadExcitation, fs: float
 
 def _line_shares(model: Model, point) -> list[tuple[str, float, float]]:
     """(source, frequency, share of the line's mean square) with shares Re(conj(A_tot) A_src)/2."""
-    terms = [(j, s.name, t) for j, s in enumerate(model.sources) for t in s.terms if t.frequency_hz > 0]
+    terms = [(j, s, t) for j, s in enumerate(model.sources) for t in s.terms if t.frequency_hz > 0]
     if not terms:
         return []
     n_road = len(model.matrices().ground_inputs)
     H = response.frf(model, [t.frequency_hz for _, _, t in terms], [point]).values[:, 0, :]
     by_freq: dict[float, dict[str, complex]] = {}
-    for r, (j, name, t) in enumerate(terms):
-        phasor = H[r, n_road + j] * t.amplitude * np.exp(1j * (t.phase_rad - np.pi / 2))
+    for r, (j, src, t) in enumerate(terms):
+        # the phase at t = 0 (a saved fit records its own reference time: Source.phase_at_zero)
+        phasor = H[r, n_road + j] * t.amplitude * np.exp(1j * (src.phase_at_zero(t) - np.pi / 2))
         line = by_freq.setdefault(t.frequency_hz, {})
-        line[name] = line.get(name, 0) + phasor
+        line[src.name] = line.get(src.name, 0) + phasor
     out = []
     for f, parts in by_freq.items():
         total = sum(parts.values())
