@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 
+from toolkit.signals import minmax_band
 from toolkit.signals import minmax_envelope as envelope  # also used by the views
 
 MAX_PLOT_POINTS = 4000  # per trace sent to the browser
@@ -25,21 +26,30 @@ def time_figure(
     t,
     traces: Mapping[str, np.ndarray],
     *,
+    units: Mapping[str, str] | None = None,
     unit: str = "",
     window: tuple[float, float] | None = None,
     title: str = "",
     max_points: int = MAX_PLOT_POINTS,
 ) -> go.Figure:
-    """Time traces (envelope-decimated), with the analysed window shaded."""
-    fig = go.Figure()
-    for k, (name, x) in enumerate(traces.items()):
-        te, xe = envelope(t, x, max_points)
+    """One row per channel (X, Y, Z each on its own axis) sharing the time axis, envelope-decimated,
+    with the analysed window shaded on every row. ``units`` gives each channel's unit (else ``unit``)."""
+    from plotly.subplots import make_subplots
+
+    names = list(traces)
+    n = max(1, len(names))
+    fig = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=min(0.04, 0.3 / n))
+    for k, name in enumerate(names):
+        te, xe = envelope(t, traces[name], max_points)
         fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name,
-                                   line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)])))
-    if window is not None:
-        fig.add_vrect(x0=window[0], x1=window[1], fillcolor="orange", opacity=0.12, line_width=0)
-    fig.update_layout(title=title, xaxis_title="time (s)", yaxis_title=f"acceleration ({unit})" if unit else "value",
-                      dragmode="select", selectdirection="h", **_LAYOUT)
+                                   line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)])), k + 1, 1)
+        u = (units or {}).get(name, unit) or "-"
+        fig.update_yaxes(title_text=f"{name} ({u})", row=k + 1, col=1)
+        if window is not None:
+            fig.add_vrect(x0=window[0], x1=window[1], fillcolor="orange", opacity=0.12, line_width=0, row=k + 1, col=1)
+    fig.update_xaxes(title_text="time (s)", row=n, col=1)
+    fig.update_layout(title=title, dragmode="select", selectdirection="h", showlegend=False,
+                      height=max(300, 90 + 170 * n), **_LAYOUT)
     return fig
 
 
@@ -55,7 +65,7 @@ def amplitude_figure(spec: pd.Series, *, unit: str = "", fmax_hz: float | None =
     f, a = envelope(s.index.to_numpy(), s.to_numpy(), 2 * MAX_PLOT_POINTS)
     fig = go.Figure(go.Scattergl(x=f, y=a, mode="lines", name="amplitude", line=dict(width=1)))
     fig.update_layout(title=f"FFT amplitude ({spec.attrs.get('resolution_hz', float('nan')):.3g} Hz resolution)",
-                      xaxis_title="frequency (Hz)", yaxis_title=f"amplitude ({unit})" if unit else "amplitude",
+                      xaxis_title="frequency (Hz)", yaxis_title=f"amplitude ({unit or '-'})",
                       **_LAYOUT)
     return fig
 
@@ -76,13 +86,13 @@ def psd_figure(psd: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = Non
     psd_unit = psd.attrs.get("psd_unit") or (f"({unit})²/Hz" if unit else "unit²/Hz")
     res = psd.attrs.get("resolution_hz")
     title = "Welch PSD" + (f" ({res:.3g} Hz resolution, {psd.attrs.get('n_segments', '?')} segments)" if res else "")
-    fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title=f"PSD {psd_unit}", **_LAYOUT)
+    fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title=f"PSD ({psd_unit})", **_LAYOUT)
     if log_y:
         fig.update_yaxes(type="log")
     return fig
 
 
-def spectrogram_figure(spec: pd.DataFrame, *, fmax_hz: float | None = None) -> go.Figure:
+def spectrogram_figure(spec: pd.DataFrame, *, fmax_hz: float | None = None, unit: str = "") -> go.Figure:
     """Spectrogram as a heatmap of 10·log10(PSD) (rows frequency, columns time)."""
     d = spec if fmax_hz is None else spec[spec.index <= fmax_hz]
     col_step = max(1, int(np.ceil(d.shape[1] / 500)))
@@ -90,32 +100,95 @@ def spectrogram_figure(spec: pd.DataFrame, *, fmax_hz: float | None = None) -> g
     row_step = max(1, int(np.ceil(d.shape[0] * d.shape[1] / MAX_HEATMAP_CELLS)))
     d = d.iloc[::row_step]
     z = 10 * np.log10(np.maximum(d.to_numpy(), np.finfo(float).tiny))
+    psd_unit = f"({unit})²/Hz" if unit else "unit²/Hz"
     fig = go.Figure(go.Heatmap(x=d.columns.to_numpy(), y=d.index.to_numpy(), z=z, colorscale="Viridis",
-                               colorbar=dict(title="dB")))
+                               colorbar=dict(title=f"PSD (dB re 1 {psd_unit})")))
     fig.update_layout(title="Spectrogram (10·log10 PSD)", xaxis_title="time (s)", yaxis_title="frequency (Hz)",
                       **_LAYOUT)
     return fig
 
 
 def band_rms_figure(bands: pd.DataFrame, *, unit: str = "", title: str = "Band RMS") -> go.Figure:
-    """Bar chart of an RMS-per-band table (index = band label, column ``rms``)."""
-    labels = [f"{v:g}" if isinstance(v, (int, float, np.floating)) else str(v) for v in bands.index]
-    fig = go.Figure(go.Bar(x=labels, y=bands["rms"].to_numpy(), name="RMS"))
-    fig.update_layout(title=title, xaxis_title=str(bands.index.name or "band"),
-                      yaxis_title=f"RMS ({unit})" if unit else "RMS", **_LAYOUT)
+    """RMS per band (``lower_hz``, ``upper_hz``, ``rms`` columns) as bars spanning each band on a log frequency
+    axis, each band's centre labelled (the nominal centre for 1/3-octave bands, else the band's label)."""
+    lo = bands["lower_hz"].to_numpy(float)
+    hi = bands["upper_hz"].to_numpy(float)
+    rms = bands["rms"].to_numpy(float)
+    floor = np.where(lo > 0, lo, np.where(hi > 0, hi / 10, 1e-3))  # a band from 0 Hz starts a decade below its top
+    centre = np.sqrt(floor * hi)
+    if bands.index.name and "centre" in str(bands.index.name):
+        labels = [f"{v:g}" for v in bands.index]
+        x_title = "1/3-octave band, nominal centre frequency (Hz, log scale)"
+    else:
+        labels = [str(v).replace(" Hz", "") for v in bands.index]
+        x_title = "frequency band (Hz, log scale)"
+    xs, ys = [], []
+    for a, b, v in zip(floor, hi, rms, strict=True):
+        xs += [a, a, b, b, None]
+        ys += [0.0, v, v, 0.0, None]
+    fig = go.Figure(go.Scatter(x=xs, y=ys, mode="lines", fill="toself", fillcolor="rgba(31,119,180,0.55)",
+                               line=dict(color="#1f77b4", width=1), name="RMS", hoverinfo="skip"))
+    fig.add_trace(go.Scatter(x=centre, y=rms, mode="markers", marker=dict(size=4, color="#1f77b4"), name="band RMS",
+                             customdata=np.column_stack([lo, hi]),
+                             hovertemplate="%{customdata[0]:.3g}–%{customdata[1]:.3g} Hz: %{y:.4g}<extra></extra>"))
+    fig.update_xaxes(type="log", tickmode="array", tickvals=centre, ticktext=labels, tickangle=-45 if len(labels) > 8 else 0,
+                     title_text=x_title)
+    fig.update_layout(title=title, yaxis_title=f"RMS ({unit or '-'})", showlegend=False, **_LAYOUT)
     return fig
 
 
-def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit: str = "", title: str = "") -> go.Figure:
-    """Several (t, x) traces on one time axis, each envelope-decimated (measured vs simulated)."""
-    fig = go.Figure()
+def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit: str = "", title: str = "",
+                   zoom: tuple[float, float] | None = None, max_points: int = MAX_PLOT_POINTS) -> go.Figure:
+    """Several (t, x) traces on one time axis (measured vs simulated).
+
+    A long record is drawn as its min/max envelope (``toolkit.signals.minmax_band``): the first
+    trace as a filled band, the others as outlines, so neither hides the other. With ``zoom``
+    (start, end in s) a second row shows every sample of that window, shaded on the first row.
+    """
+    from plotly.subplots import make_subplots
+
+    rows = 2 if zoom is not None else 1
+    fig = make_subplots(rows=rows, cols=1, vertical_spacing=0.14, row_heights=[0.5, 0.5][:rows],
+                        subplot_titles=("whole record: min/max envelope per bin" if rows == 2 else None,
+                                        f"zoom {zoom[0]:.2f}–{zoom[1]:.2f} s: every sample" if zoom else None)[:rows])
     for k, (name, (t, x)) in enumerate(traces.items()):
-        te, xe = envelope(t, x)
-        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, opacity=0.85,
-                                   line=dict(width=1, color=OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)])))
-    fig.update_layout(title=title, xaxis_title="time (s)", yaxis_title=f"acceleration ({unit})" if unit else "value",
-                      **_LAYOUT)
+        colour = OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)]
+        band = minmax_band(np.asarray(t), np.asarray(x), max_points)
+        if band is None:
+            fig.add_trace(go.Scattergl(x=t, y=x, mode="lines", name=name, legendgroup=name,
+                                       line=dict(width=1, color=colour)), 1, 1)
+        else:
+            tb_, lo, hi = band
+            fill = "tonexty" if k == 0 else None
+            fig.add_trace(go.Scatter(x=tb_, y=lo, mode="lines", line=dict(width=0.8 if k else 0, color=colour),
+                                     name=name, legendgroup=name, showlegend=False, hoverinfo="skip"), 1, 1)
+            fig.add_trace(go.Scatter(x=tb_, y=hi, mode="lines", line=dict(width=0.8 if k else 0, color=colour),
+                                     fill=fill, fillcolor="rgba(64,64,64,0.45)" if k == 0 else None,
+                                     name=f"{name} (min/max)", legendgroup=name), 1, 1)
+        if zoom is not None:
+            t_arr, x_arr = np.asarray(t), np.asarray(x)
+            sel = (t_arr >= zoom[0]) & (t_arr <= zoom[1])
+            te, xe = envelope(t_arr[sel], x_arr[sel], max_points)
+            fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, legendgroup=name, showlegend=band is not None,
+                                       line=dict(width=1.2, color=colour, dash="solid" if k == 0 else "dash")), 2, 1)
+    label = f"acceleration ({unit or '-'})"
+    for r in range(1, rows + 1):
+        fig.update_xaxes(title_text="time (s)", row=r, col=1)
+        fig.update_yaxes(title_text=label, row=r, col=1)
+    if zoom is not None:
+        fig.add_vrect(x0=zoom[0], x1=zoom[1], fillcolor="orange", opacity=0.15, line_width=0, row=1, col=1)
+        fig.update_xaxes(range=list(zoom), row=2, col=1)
+    fig.update_layout(title=title, height=320 * rows + 80, **_LAYOUT)
     return fig
+
+
+def largest_peak_window(t: np.ndarray, x: np.ndarray, width_s: float = 2.0) -> tuple[float, float]:
+    """A ``width_s`` window centred on the largest |x| (clipped to the record): the default zoom."""
+    t = np.asarray(t)
+    centre = float(t[int(np.argmax(np.abs(x)))])
+    lo = max(float(t[0]), centre - width_s / 2)
+    hi = min(float(t[-1]), lo + width_s)
+    return round(max(float(t[0]), hi - width_s), 2), round(hi, 2)
 
 
 def spectra_overlay_figure(psds: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = None,
@@ -128,18 +201,33 @@ def spectra_overlay_figure(psds: pd.DataFrame, *, unit: str = "", fmax_hz: float
         fig.add_trace(go.Scatter(x=d.index.to_numpy(), y=d[c].to_numpy(), mode="lines", name=str(c),
                                  line=dict(width=1.5, color=OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)])))
     fig.update_layout(title=title, xaxis_title="frequency (Hz)",
-                      yaxis_title=f"PSD ({unit})²/Hz" if unit else "PSD", **_LAYOUT)
+                      yaxis_title=f"PSD (({unit or '-'})²/Hz)", **_LAYOUT)
     fig.update_yaxes(type="log")
     return fig
 
 
-def ratio_figure(table: pd.DataFrame, *, column: str = "ratio", title: str = "PSD ratio simulated / measured") -> go.Figure:
-    """Bar chart of a per-band ratio (1 = agreement), with the unit line drawn."""
+RATIO_TICKS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+
+
+def ratio_ticks(values) -> list[float]:
+    """Ratio tick values (…, 0.2, 0.5, 1, 2, 5, …) covering ``values`` (plus 1, the agreement line)."""
+    v = np.asarray([x for x in np.asarray(values, float) if np.isfinite(x) and x > 0] + [1.0])
+    lo, hi = v.min() / 1.5, v.max() * 1.5
+    ticks = [t for t in RATIO_TICKS if lo <= t <= hi]
+    return ticks or [1.0]
+
+
+def ratio_figure(table: pd.DataFrame, *, column: str = "rms_ratio",
+                 title: str = "RMS ratio simulated / measured per band") -> go.Figure:
+    """Per-band ratio as bars on a log axis whose ticks read as ratios (0.5, 1, 2), 1 = agreement dashed."""
     labels = [str(v) for v in table.index]
-    fig = go.Figure(go.Bar(x=labels, y=table[column].to_numpy(), name=column))
+    y = table[column].to_numpy(float)
+    fig = go.Figure(go.Bar(x=labels, y=y, name="ratio", base=None))
     fig.add_hline(y=1.0, line_dash="dash", line_color="gray")
-    fig.update_layout(title=title, xaxis_title=str(table.index.name or "band"), yaxis_title=column, **_LAYOUT)
-    fig.update_yaxes(type="log")
+    ticks = ratio_ticks(y)
+    fig.update_yaxes(type="log", tickmode="array", tickvals=ticks, ticktext=[f"{t:g}" for t in ticks],
+                     title_text="RMS ratio simulated / measured (-, log scale; 1 = agreement)")
+    fig.update_layout(title=title, xaxis_title="frequency band", **_LAYOUT)
     return fig
 
 
@@ -158,7 +246,8 @@ def sine_fit_figure(t, x, fitted, *, unit: str = "", max_points: int = MAX_PLOT_
     tr, rr = envelope(t, x - fitted, max_points)
     fig.add_trace(go.Scattergl(x=tr, y=rr, mode="lines", name="residual", line=dict(width=1, color="#1f77b4")), 2, 1)
     fig.update_xaxes(title_text="time (s)", row=2, col=1)
-    fig.update_yaxes(title_text=unit or "value", row=1, col=1)
+    fig.update_yaxes(title_text=f"signal ({unit or '-'})", row=1, col=1)
+    fig.update_yaxes(title_text=f"residual ({unit or '-'})", row=2, col=1)
     fig.update_layout(**_LAYOUT)
     return fig
 

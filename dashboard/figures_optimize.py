@@ -44,8 +44,8 @@ def convergence_figure(results: OptimizationResult | Mapping[str, OptimizationRe
         fig.add_hrect(y0=target, y1=target + band, fillcolor="green", opacity=0.15, line_width=0)
         fig.add_hline(y=target, line_dash="dash", line_color="green", annotation_text="grid optimum (+1 % band)",
                       annotation_position="bottom right")
-    fig.update_layout(title=f"Convergence: {first.spec.describe()}", xaxis_title="iteration",
-                      yaxis_title="objective", **_LAYOUT)
+    fig.update_layout(title=f"Convergence: {first.spec.describe()}", xaxis_title="evaluation number (-)",
+                      yaxis_title="objective J (m/s²)", **_LAYOUT)
     return fig
 
 

@@ -182,27 +182,40 @@ def open_store() -> str | None:
 
 
 def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] | None:
-    """Recording picker shared by all pages (the choice is remembered across pages)."""
+    """Recording picker shared by all pages (the choice is remembered across pages and store changes)."""
+    from dashboard import choices
+
     rows = list_recordings(store)
     if not rows:
         st.warning(f"{store}: the store holds no recordings yet; upload exports in the sidebar.")
         return None
     names = [r["name"] for r in rows]
-    current = st.session_state.get(RECORDING_KEY)
-    index = names.index(current) if current in names else 0
-    name = st.selectbox("Recording", names, index=index, key=f"recording_select{key_suffix}")
+    key = f"recording_select{key_suffix}"
+    if key not in st.session_state and st.session_state.get(RECORDING_KEY) in names:
+        st.session_state[key] = st.session_state[RECORDING_KEY]
+    choices.restore(key, names, names[0])
+    name = st.selectbox("Recording", names, key=key)
+    choices.remember(key, names)
     st.session_state[RECORDING_KEY] = name
     return name, read_recording(store, name)
 
 
+def default_channel(rec) -> str:
+    """The channel a page shows first: the Z axis, else the first channel."""
+    z = [c.name for c in rec.channels if c.axis == "Z"]
+    return z[0] if z else rec.channel_names[0]
+
+
 def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") -> str:
-    """Channel picker (default: the remembered channel, else the Z axis, else the first)."""
+    """Channel picker (default: the channel last chosen on any page, else the Z axis, else the first)."""
+    from dashboard import choices
+
     names = list(rec.channel_names)
-    current = st.session_state.get(CHANNEL_KEY)
-    if current not in names:
-        z = [c.name for c in rec.channels if c.axis == "Z"]
-        current = z[0] if z else names[0]
-    choice = st.selectbox(label, names, index=names.index(current), key=key)
+    if st.session_state.get(key) not in names and st.session_state.get(CHANNEL_KEY) in names:
+        st.session_state[key] = st.session_state[CHANNEL_KEY]
+    choices.restore(key, names, default_channel(rec))
+    choice = st.selectbox(label, names, key=key)
+    choices.remember(key, names)
     st.session_state[CHANNEL_KEY] = choice
     return choice
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import sections
+from reports import section_appendix, sections
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -119,6 +119,7 @@ def build_report(
     if opt_numbers is not None:
         plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
     titles = [f"{n}. {text}" for _, n, text in plan]
+    titles += [section_appendix.TITLE] if inp.recording.warnings else []
     number = {key: n for key, n, _ in plan}
 
     st = styles()
@@ -143,6 +144,7 @@ def build_report(
     sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
     if opt_numbers is not None:
         sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
+    section_appendix.appendix_section(doc, inp, st)
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)

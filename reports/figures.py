@@ -17,8 +17,9 @@ from matplotlib import rc_context
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
-from toolkit.signals import minmax_envelope
+from toolkit.signals import minmax_band, minmax_envelope
 
+ENVELOPE_BINS = 600  # min/max bins of a whole-record overlay (one per ~0.3 mm of the page width)
 PAGE_WIDTH_IN = 6.8  # the report's text width (A4 with 18 mm margins)
 MEASURED_STYLE = {"color": "black", "linestyle": "-", "linewidth": 0.6}
 SIMULATED_STYLE = {"color": "#c0392b", "linestyle": "--", "linewidth": 0.6}
@@ -141,11 +142,26 @@ def spectrogram_figure(spec: pd.DataFrame, channel: str, unit: str, title: str, 
     return fig
 
 
+def _envelope_band(ax, t: np.ndarray, x: np.ndarray, style: Mapping, label: str, *, filled: bool) -> None:
+    """A long record as its min/max band (``toolkit.signals.minmax_band``): filled, or outlined; short ones as lines."""
+    band = minmax_band(t, x, ENVELOPE_BINS * 2)
+    if band is None:
+        ax.plot(t, x, label=label, **style)
+        return
+    tb, lo, hi = band
+    if filled:
+        ax.fill_between(tb, lo, hi, color="0.6", linewidth=0, label=f"{label} (min/max)")
+    else:
+        ax.plot(tb, hi, label=f"{label} (min/max)", **style)
+        ax.plot(tb, lo, **style)
+
+
 def overlay_figure(
     t: np.ndarray, measured: np.ndarray, simulated: np.ndarray, *, unit: str, labels: tuple[str, str], title: str,
     zoom_s: float = 2.0,
 ) -> Figure:
-    """Measured and simulated signals on one time axis (paper Figure 8): whole record and a zoom on the peak."""
+    """Measured and simulated signals on one time axis (paper Figure 8): the whole record as min/max
+    envelopes (measured filled grey, simulated outlined) and a zoom, every sample, on the largest peak."""
     with report_style():
         fig = _figure(4.0)
         ax_full, ax_zoom = fig.subplots(2, 1)
@@ -153,16 +169,19 @@ def overlay_figure(
         lo = max(float(t[0]), centre - zoom_s / 2)
         hi = min(float(t[-1]), lo + zoom_s)
         sel = (t >= lo) & (t <= hi)
-        for ax, mask in ((ax_full, slice(None)), (ax_zoom, sel)):
-            ax.plot(*envelope(t[mask], measured[mask]), label=labels[0], **MEASURED_STYLE)
-            ax.plot(*envelope(t[mask], simulated[mask]), label=labels[1], **SIMULATED_STYLE)
+        _envelope_band(ax_full, t, measured, MEASURED_STYLE, labels[0], filled=True)
+        _envelope_band(ax_full, t, simulated, SIMULATED_STYLE, labels[1], filled=False)
+        ax_zoom.plot(t[sel], measured[sel], label=labels[0], **MEASURED_STYLE)
+        ax_zoom.plot(t[sel], simulated[sel], label=labels[1], **SIMULATED_STYLE)
+        for ax in (ax_full, ax_zoom):
             ax.set_xlabel("time (s)")
             ax.set_ylabel(f"acceleration ({unit or '-'})")
         ax_full.set_xlim(t[0], t[-1])
-        ax_full.axvspan(lo, hi, color="0.9", zorder=0)
+        ax_full.axvspan(lo, hi, color="#f5d69a", zorder=0)
         ax_zoom.set_xlim(lo, hi)
-        ax_full.set_title("whole record (shaded: zoomed window)")
-        ax_zoom.set_title(f"{hi - lo:.3g} s around the largest measured peak")
+        ax_full.set_title(f"whole record: min/max per {float(t[-1] - t[0]) / ENVELOPE_BINS:.2g} s bin "
+                          "(shaded: zoomed window)")
+        ax_zoom.set_title(f"{hi - lo:.3g} s around the largest measured peak, every sample")
         ax_full.legend(loc="upper right", ncols=2)
         fig.suptitle(title)
     return fig

@@ -132,10 +132,10 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
         doc.add(KeepTogether([_p("Key numbers", st, "h2"),
                               table(["quantity", "unit", "value"], rows, st, numeric_from=2,
                                     col_widths=[90 * mm, 25 * mm, TEXT_WIDTH - 115 * mm])]))  # fmt: skip
-    if rec.warnings:
-        doc.add(_p("Warnings from ingest", st, "h2"))
-        for w in rec.warnings:
-            doc.add(_p("• " + markup(w), st, "small"))
+    from reports.section_appendix import page_one_line  # the notes themselves are in the appendix
+
+    if (line := page_one_line(inp)) is not None:
+        doc.add(_p(markup(line), st, "small"))
     doc.add(_p("Contents", st, "h2"))
     for line in summary["sections"]:
         doc.add(_p("• " + markup(line), st, "small"))

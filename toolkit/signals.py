@@ -279,3 +279,16 @@ def minmax_envelope(t, x, max_points: int = 4000) -> tuple[np.ndarray, np.ndarra
     second = np.maximum(i_min, i_max)
     idx = np.column_stack([first, second]).ravel()
     return t[idx], x[idx]
+
+
+def minmax_band(t, x, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The :func:`minmax_envelope` of a long record as a band: (bin time, bin minimum, bin maximum).
+
+    Each bin's time is the mean of its two extreme samples' times. None when the record is short
+    enough (n <= ``max_points``) to be drawn sample by sample.
+    """
+    te, xe = minmax_envelope(t, x, max_points)
+    if te.size == np.asarray(t).size:
+        return None
+    te, xe = te.reshape(-1, 2), xe.reshape(-1, 2)
+    return te.mean(axis=1), xe.min(axis=1), xe.max(axis=1)

@@ -275,3 +275,31 @@ def third_octave_rms(
     bands["rms"] = [math.sqrt(band_power_from_psd(pg, a, b)) for a, b in zip(bands.lower_hz, bands.upper_hz, strict=True)]
     bands.attrs.update(resolution_hz=df, window=window, standard="IEC 61260-1:2014 base-10, FFT-synthesised")
     return bands
+
+
+def spectral_peaks(spec: pd.Series, *, n: int = 5, merge_bins: int = 3, include_dc: bool = False) -> pd.DataFrame:
+    """The ``n`` strongest peaks of a spectrum, one row per peak (strongest first).
+
+    A peak is a local maximum (a bin higher than its neighbours, plateaus counted once); maxima
+    closer than ``merge_bins`` bins are one peak and only the highest is kept
+    (``scipy.signal.find_peaks`` with ``distance=merge_bins``). Columns ``frequency_hz``, the
+    spectrum's value (named like the series, e.g. ``psd`` or ``amplitude``) and ``bin``.
+    """
+    if n < 1:
+        raise SignalError(f"n={n!r}: expected at least one peak")
+    if merge_bins < 1:
+        raise SignalError(f"merge_bins={merge_bins!r}: expected a whole number of bins >= 1")
+    values = np.asarray(spec.to_numpy(), dtype=float)
+    freqs = np.asarray(spec.index.to_numpy(), dtype=float)
+    # Pad with -inf so a maximum at either end (DC, Nyquist) counts as a peak.
+    padded = np.concatenate(([-np.inf], values, [-np.inf]))
+    idx, _ = scipy.signal.find_peaks(padded, distance=merge_bins)
+    idx = idx - 1
+    if not include_dc:
+        idx = idx[freqs[idx] > 0]
+    idx = idx[np.argsort(values[idx], kind="stable")[::-1][:n]]
+    name = spec.name or "value"
+    out = pd.DataFrame({"frequency_hz": freqs[idx], name: values[idx], "bin": idx},
+                       index=pd.RangeIndex(1, idx.size + 1, name="peak"))
+    out.attrs.update(merge_bins=merge_bins, resolution_hz=float(freqs[1] - freqs[0]) if freqs.size > 1 else math.nan)
+    return out

@@ -6,12 +6,13 @@ import os
 import tempfile
 from pathlib import Path
 
+import pandas as pd
 import streamlit as st
 
-from dashboard import figures, state
+from dashboard import cache, choices, figures, state
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
-from toolkit import compare
+from toolkit.labels import dof_units, labelled
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 
 TITLE = "Model vs measurement"
@@ -75,9 +76,7 @@ def render() -> None:
     st.caption(f"{model.name}: {len(model.bodies)} bodies, {len(model.dofs)} DOF, {len(model.connections)} "
                f"connections, {len(model.sources)} internal sources — `{model.source_path}`")
     with st.expander("Modes of the model"), state.shown_errors("modes"):
-        from toolkit.modes import modal_analysis
-
-        modal = modal_analysis(model)
+        modal = cache.modal(model.sha256, model)
         st.dataframe(modal.modes, width="stretch")
         for rb in modal.rigid_body_modes:
             st.info(f"Rigid-body mode: {rb['description']}")
@@ -117,12 +116,11 @@ def render() -> None:
     st.session_state[TOLERANCE_KEY] = float(tolerance)
 
     if exc is not None and st.button("Simulate", type="primary", key="model_run"):
-        from toolkit.simulate import simulate
-
         bar = st.progress(0.0, text="Simulating…")
         with state.shown_errors("simulation"):
-            result = simulate(model, exc, duration_s=float(duration), fs=float(fs), seed=int(seed),
-                              internal_sources=bool(internal))
+            key = cache.simulation_key(model, exc, duration_s=float(duration), fs=float(fs), seed=int(seed),
+                                       internal=bool(internal))
+            result = cache.simulation(key, model, exc)
             st.session_state[SIM_KEY] = result
         bar.progress(1.0, text="Simulation done")
 
@@ -131,12 +129,12 @@ def render() -> None:
         st.info("Set the model and excitation, then press Simulate.")
         return
     st.subheader("Simulated RMS acceleration")
-    st.dataframe(result.rms_acceleration.to_frame().T, width="stretch")
+    st.dataframe(dof_rms_table(result), width="stretch")
     sim = _simulated_signal(result, target, longitudinal, lateral)
     label = target if target != "frame point" else f"frame point ({longitudinal:g}, {lateral:g}) m"
     _save_controls(result, store)
     if rec is None or channel is None:
-        st.plotly_chart(figures.overlay_figure({f"simulated {label}": (result.t, sim)}, unit="m/s²"),
+        st.plotly_chart(figures.overlay_figure({f"simulated {label}": (result.t, sim)}, unit=SI_ACCELERATION),
                         width="stretch", key="model_overlay_sim")
         st.info("Open a store with a recording to compare the simulation with a measured channel.")
         return
@@ -146,24 +144,46 @@ def render() -> None:
                        key="model_use_window"):
         t0, t1 = 0.0, rec.duration_s
     window = slice(int(round(t0 * rec.fs)), int(round(t1 * rec.fs)))
-    _comparison(ch, store, name, window, rec.fs, sim, result, label, tolerance)
+    target_key = (target, float(longitudinal), float(lateral))
+    _comparison(ch, store, name, window, rec.fs, sim, result, label, tolerance, target_key)
 
 
-def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolerance) -> None:
+def dof_rms_table(result) -> pd.DataFrame:
+    """RMS acceleration per DOF with its unit (m/s² for heave, rad/s² for pitch and roll), one row per DOF."""
+    rms = result.rms_acceleration
+    units = dof_units(result.model)
+    return pd.DataFrame({"unit": [units.get(d, "-") for d in rms.index], "RMS acceleration": rms.to_numpy()},
+                        index=pd.Index(rms.index, name="DOF"))
+
+
+def _zoom_window(sig, key: str) -> tuple[float, float]:
+    """The zoom of the overlay: a slider over the common time base, 2 s around the largest measured peak by default."""
+    t = sig.index.to_numpy()
+    duration = float(t[-1]) if t.size else 0.0
+    default = figures.largest_peak_window(t, sig.iloc[:, 0].to_numpy())
+    lo, hi = choices.kept(st.slider, "Zoom (s) of the overlay's lower panel", 0.0, max(duration, 0.01), key=key,
+                          default=default, step=0.01, format="%.2f")
+    if not (0 <= lo < hi <= duration + 1e-9):
+        lo, hi = default
+    return lo, hi
+
+
+def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolerance, target_key) -> None:
     with state.shown_errors("comparison"):
         # The model computes m/s²: a channel in g or mm/s² is converted first (the report's rule, one place).
         meas_si, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store}: recording {name!r}")
         if unit_note:
             st.caption(unit_note)
         unit = SI_ACCELERATION
-        source = f"{result.model.name}, {result.excitation.kind} excitation, seed {result.seed}"
-        cmp = compare.compare_signals(meas_si[window], fs_meas, sim, result.fs,
-                                      label_measured=f"measured {name}:{ch.name}",
-                                      label_simulated=f"simulated {label_sim}", simulated_source=source)
+        measured_key = (store, cache.mtime(store), name, ch.name, window.start, window.stop)
+        cmp, spectra_df, ratio = cache.comparison(
+            cache.result_key(result), target_key, measured_key, result, sim, meas_si[window], fs_meas,
+            (f"measured {name}:{ch.name}", f"simulated {label_sim}"))
         sig = cmp.signals()
+        zoom = _zoom_window(sig, "model_zoom")
         st.plotly_chart(
             figures.overlay_figure({c: (sig.index.to_numpy(), sig[c].to_numpy()) for c in sig.columns}, unit=unit,
-                                   title=f"Measured vs simulated at {cmp.fs:g} Hz (common time base)"),
+                                   title=f"Measured vs simulated at {cmp.fs:g} Hz (common time base)", zoom=zoom),
             width="stretch", key="model_overlay",
         )
         st.subheader("Table 6: measured vs simulated")
@@ -173,16 +193,14 @@ def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolera
         c2.metric("RMS simulated", f"{cmp.simulated.rms:.4g} {unit}")
         c3.metric("RMS error", f"{err:.2f} %", delta=f"{'within' if err <= tolerance else 'outside'} {tolerance:g} %",
                   delta_color="normal" if err <= tolerance else "inverse")
-        st.dataframe(cmp.table(), width="stretch")
+        st.dataframe(labelled(cmp.table(), unit), width="stretch")
         st.caption(f"Both signals at {cmp.fs:g} Hz over {cmp.duration_s:.2f} s; the error is relative to the "
                    f"measured RMS ({cmp.rms_error_percent_of_simulated:.2f} % relative to the simulated one).")
         st.download_button("Download comparison (JSON)", _json(cmp.to_dict()), file_name="comparison.json",
                            mime="application/json", key="model_cmp_json")
-        spectra_df = cmp.spectra()
         st.plotly_chart(figures.spectra_overlay_figure(spectra_df, unit=unit), width="stretch", key="model_psd")
-        ratio = cmp.by_band()
         st.plotly_chart(figures.ratio_figure(ratio, column="rms_ratio"), width="stretch", key="model_ratio")
-        st.dataframe(ratio, width="stretch")
+        st.dataframe(labelled(ratio, unit), width="stretch")
 
 
 def _json(payload: dict) -> bytes:

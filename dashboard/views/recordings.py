@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures, state
-from toolkit.signals import time_stats
+from dashboard import cache, choices, figures, state
+from toolkit.labels import header
 
 TITLE = "Recordings"
 STATS_COLUMNS = ["rms", "mean", "std", "max", "min", "peak_to_peak", "crest_factor", "kurtosis", "skewness",
                  "median", "n"]
 CHART_KEY = "recordings_time_chart"
+CHANNELS_KEY = "recordings_channels"
 
 
 def recordings_table(rows: list[dict]) -> pd.DataFrame:
@@ -22,6 +25,31 @@ def recordings_table(rows: list[dict]) -> pd.DataFrame:
           "position": r.get("position", ""), "source": r["source"]} for r in rows]
     )
     return table.set_index("name")
+
+
+def window_step(duration_s: float, fs: float, *, max_steps: int = 2000) -> float:
+    """A round slider step (1, 2 or 5 × 10^k s) of at most ``max_steps`` over the record, at least one sample."""
+    target = max(duration_s / max_steps, 1.0 / fs)
+    k = math.floor(math.log10(target))
+    for m in (1, 2, 5, 10):
+        step = m * 10.0**k
+        if step >= target * (1 - 1e-9):
+            return round(step, max(0, -k))
+    return target
+
+
+def step_decimals(step: float) -> int:
+    """Decimals that show every multiple of ``step`` exactly (0.02 -> 2, 0.5 -> 1, 1 -> 0)."""
+    return max(0, -math.floor(math.log10(step) + 1e-9))
+
+
+def snap(span: tuple[float, float], step: float, duration_s: float) -> tuple[float, float]:
+    """A window rounded to the slider's grid, inside the record (what the slider and the heading show)."""
+    d = step_decimals(step)
+    lo = round(round(span[0] / step) * step, d)
+    hi = round(round(span[1] / step) * step, d)
+    hi = min(hi, round(math.floor(duration_s / step) * step, d) if hi > duration_s else hi)
+    return (max(0.0, lo), hi) if hi > lo else (max(0.0, lo), round(lo + step, d))
 
 
 def window_from_selection(event, duration_s: float) -> tuple[float, float] | None:
@@ -40,11 +68,12 @@ def window_from_selection(event, duration_s: float) -> tuple[float, float] | Non
     return (lo, hi) if hi > lo else None
 
 
-def _apply_chart_selection(slider_key: str, duration: float) -> None:
-    """A box drawn on the time plot becomes the window (applied before the slider is drawn)."""
+def _apply_chart_selection(slider_key: str, duration: float, step: float) -> None:
+    """A box drawn on the time plot becomes the window, on the slider's grid (applied before the slider is drawn)."""
     span = window_from_selection(st.session_state.get(CHART_KEY), duration)
     if span is None:
         return
+    span = snap(span, step, duration)
     marker = (slider_key, round(span[0], 6), round(span[1], 6))
     if st.session_state.get("_applied_selection") != marker:
         st.session_state[slider_key] = span
@@ -69,47 +98,63 @@ def render() -> None:
                       for c in rec.channels]).set_index("channel"),
         width="stretch",
     )
-    for w in rec.warnings:
-        st.warning(f"ingest: {w}")
+    if rec.warnings:
+        with st.expander(f"File-reading notes ({len(rec.warnings)})"):
+            for w in rec.warnings:
+                st.warning(f"ingest: {w}")
 
-    default = [c.name for c in rec.channels if c.axis in ("X", "Y", "Z")] or list(rec.channel_names[:3])
-    shown = st.multiselect("Channels", list(rec.channel_names), default=default, key="recordings_channels")
+    names = list(rec.channel_names)
+    default = [c.name for c in rec.channels if c.axis in ("X", "Y", "Z")] or names[:3]
+    choices.restore(CHANNELS_KEY, names, default, multi=True)
+    shown = st.multiselect("Channels", names, key=CHANNELS_KEY)
+    choices.remember(CHANNELS_KEY, names)
     duration = rec.duration_s
     slider_key = f"recordings_window::{name}"
-    _apply_chart_selection(slider_key, duration)
-    step = max(1.0 / rec.fs, round(duration / 2000, 3) or 1.0 / rec.fs)
+    step = window_step(duration, rec.fs)
+    decimals = step_decimals(step)
+    grid_end = round(math.floor(duration / step + 1e-9) * step, decimals)
+    _apply_chart_selection(slider_key, duration, step)
     if slider_key not in st.session_state:
-        st.session_state[slider_key] = state.selected_window(store, name, duration)
+        st.session_state[slider_key] = snap(state.selected_window(store, name, duration), step, grid_end)
     col1, col2, col3 = st.columns([3, 1, 1])
     with col1:
         window = st.slider("Analysis window (s) — or drag a box on the plot", min_value=0.0,
-                           max_value=float(duration), step=float(step), key=slider_key)
+                           max_value=float(grid_end), step=float(step), format=f"%.{decimals}f", key=slider_key)
     with col2:
-        detrend = st.selectbox("Detrend", ["none", "constant", "linear"], key="recordings_detrend")
+        detrend = choices.kept(st.selectbox, "Detrend", key="recordings_detrend", default="none",
+                               options=["none", "constant", "linear"])
     with col3:
-        hp = st.number_input("High-pass (Hz, 0 = off)", min_value=0.0, value=0.0, step=0.1, key="recordings_hp")
+        hp = choices.kept(st.number_input, "High-pass (Hz, 0 = off)", key="recordings_hp", default=0.0, lo=0.0,
+                          hi=rec.fs / 2, min_value=0.0, step=0.1)
+    window = (round(window[0], decimals), round(window[1], decimals))
     st.session_state[state.window_key(store, name)] = window
     if not shown:
         st.info("Pick at least one channel to plot.")
         return
-    units = {rec.channel(c).unit for c in shown}
     t = rec.time()
-    fig = figures.time_figure(t, {c: rec.channel(c).data for c in shown}, unit=" / ".join(sorted(units)),
-                              window=window, title=f"{name}")
+    fig = figures.time_figure(t, {c: rec.channel(c).data for c in shown},
+                              units={c: rec.channel(c).unit for c in shown}, window=window, title=f"{name}")
     st.plotly_chart(fig, key=CHART_KEY, on_select="rerun", selection_mode="box", width="stretch")
 
     with state.shown_errors("statistics"):
-        stats = {}
-        for c in shown:
-            ch = rec.channel(c)
-            s = time_stats(ch.data, rec.fs, start_s=window[0], end_s=min(window[1], duration),
-                           detrend=None if detrend == "none" else detrend, highpass_hz=hp or None, unit=ch.unit)
-            stats[c] = {**{k: getattr(s, k) for k in STATS_COLUMNS}, "unit": ch.unit}
-        st.subheader(f"Statistics of {window[0]:.3f}–{window[1]:.3f} s")
-        table = pd.DataFrame(stats).T
+        mtime = cache.mtime(store)
+        stats = {c: cache.window_stats(store, mtime, name, c, window[0], min(window[1], duration),
+                                       None if detrend == "none" else detrend, hp or None) for c in shown}
+        st.subheader(f"Statistics of {window[0]:.{decimals}f}–{window[1]:.{decimals}f} s")
         first = shown[0]
         cols = st.columns(min(len(shown), 4))
         for col, c in zip(cols, shown, strict=False):
             col.metric(f"RMS {c}", f"{stats[c]['rms']:.4g} {stats[c]['unit']}")
-        st.dataframe(table, width="stretch")
+        st.dataframe(stats_table(stats), width="stretch")
         st.caption(f"{stats[first]['n']} samples per channel at {rec.fs:g} Hz; kurtosis is Pearson's (normal = 3).")
+
+
+def stats_table(stats: dict[str, dict]) -> pd.DataFrame:
+    """One row per channel: its unit column, then the statistics under headers in words (with the unit if shared)."""
+    units = {s["unit"] or "-" for s in stats.values()}
+    unit = units.pop() if len(units) == 1 else None  # mixed units: the unit column says which
+    rows = {c: {"unit": s["unit"] or "-", **{k: s[k] for k in STATS_COLUMNS}} for c, s in stats.items()}
+    table = pd.DataFrame(rows).T
+    table.columns = ["unit", *[header(k, unit) for k in STATS_COLUMNS]]
+    table.index.name = "channel"
+    return table

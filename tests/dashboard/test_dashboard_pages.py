@@ -110,19 +110,20 @@ def test_recordings_statistics_follow_the_window(small_store):
     # Z = 1.5 sin(2π 2t) + 0.4 sin(2π 7.5t) + noise: RMS = sqrt(1.5²/2 + 0.4²/2) = 1.0977
     assert float(rms_z.value.split()[0]) == pytest.approx(np.sqrt((1.5**2 + 0.4**2) / 2), rel=2e-3)
     stats = at.dataframe[-1].value
-    assert stats.loc["Z", "n"] == 4000
+    assert stats.loc["Z", "samples (-)"] == 4000
+    assert stats.loc["Z", "unit"] == "m/s²"  # headers in words, units in their own column and in the headers
     # Narrow the window to 2.0-2.25 s (half a period of 2 Hz plus change): n and the statistics follow.
     at.slider(key="recordings_window::field_run").set_value((2.0, 2.25)).run()
     no_exception(at)
     stats = at.dataframe[-1].value
-    assert stats.loc["Z", "n"] == 50
+    assert stats.loc["Z", "samples (-)"] == 50
     from dashboard_helpers import FS, Z_SINES
 
     t = 2.0 + np.arange(50) / FS
     z = sum(a * np.sin(2 * np.pi * f * t) for a, f in Z_SINES)
-    assert stats.loc["Z", "max"] == pytest.approx(z.max(), abs=0.08)
-    assert stats.loc["Z", "min"] == pytest.approx(z.min(), abs=0.08)
-    assert "2.000–2.250 s" in at.subheader[-1].value
+    assert stats.loc["Z", "maximum (m/s²)"] == pytest.approx(z.max(), abs=0.08)
+    assert stats.loc["Z", "minimum (m/s²)"] == pytest.approx(z.min(), abs=0.08)
+    assert "2.00–2.25 s" in at.subheader[-1].value  # the slider's 0.01 s grid, as the slider shows it
 
 
 def test_recordings_without_a_store_says_how_to_open_one():
@@ -142,26 +143,44 @@ def test_spectra_page_draws_every_spectrum_with_the_peaks_where_they_are(small_s
     assert at.number_input(key="spectra_resolution").value == 0.5
     assert at.slider(key="spectra_overlap").value == 0.5
     assert at.slider(key="spectra_confidence").value == 0.95
-    assert len(at.get("plotly_chart")) == 5  # PSD, FFT, spectrogram, band RMS, 1/3 octave
+    assert len(at.get("plotly_chart")) == 1  # one view at a time: the Welch PSD first
     psd = figure_json(at, 0)
     trace = next(tr for tr in psd["data"] if tr.get("name") == "PSD")
     f_peak = values(trace["x"])[int(np.argmax(values(trace["y"])))]
     assert f_peak == pytest.approx(2.0, abs=0.5)
-    fft = figure_json(at, 1)["data"][0]
+    peaks = at.dataframe[0].value  # one row per peak: the two sines, not neighbouring bins of the 2 Hz one
+    assert list(peaks.columns) == ["frequency (Hz)", "PSD ((m/s²)²/Hz)"]
+    assert peaks["frequency (Hz)"].iloc[0] == pytest.approx(2.0, abs=0.5)
+    assert peaks["frequency (Hz)"].iloc[1] == pytest.approx(7.5, abs=0.5)
+    at.radio(key="spectra_view").set_value("FFT amplitude").run()
+    no_exception(at)
+    fft = figure_json(at, 0)["data"][0]
     assert values(fft["y"]).max() == pytest.approx(1.5, rel=0.05)  # coherent-gain corrected amplitude of the 2 Hz sine
+    at.radio(key="spectra_view").set_value("Spectrogram").run()
+    no_exception(at)
+    assert figure_json(at, 0)["data"][0]["type"] == "heatmap"
+    at.radio(key="spectra_view").set_value("Band RMS").run()
+    no_exception(at)
+    assert len(at.get("plotly_chart")) == 2  # band RMS, 1/3 octave
+    third_fig = figure_json(at, 1)
+    assert third_fig["layout"]["xaxis"]["type"] == "log"  # bands on a log frequency axis, centres labelled
+    assert "2.5" in third_fig["layout"]["xaxis"]["ticktext"]
     bands = at.dataframe[0].value
     # 7.5 Hz sine of 0.4 alone in 5-10 Hz; the 2 Hz sine sits on the 2 Hz edge, split between two bands.
-    assert bands.loc["5-10 Hz", "rms"] == pytest.approx(0.4 / np.sqrt(2), rel=0.03)
-    low = np.hypot(bands.loc["0.5-2 Hz", "rms"], bands.loc["2-5 Hz", "rms"])
+    assert bands.loc["5-10 Hz", "RMS (m/s²)"] == pytest.approx(0.4 / np.sqrt(2), rel=0.03)
+    low = np.hypot(bands.loc["0.5-2 Hz", "RMS (m/s²)"], bands.loc["2-5 Hz", "RMS (m/s²)"])
     assert low == pytest.approx(1.5 / np.sqrt(2), rel=0.03)
+    assert list(bands.columns) == ["lower edge (Hz)", "upper edge (Hz)", "RMS (m/s²)"]
 
 
 def test_spectra_bad_band_text_is_an_error_message(small_store):
     at = page_app("spectra", small_store)
     at.run()
+    at.radio(key="spectra_view").set_value("Band RMS").run()
     at.text_input(key="spectra_bands").input("2-5, nonsense").run()
     no_exception(at)
     assert any("nonsense" in e.value for e in at.error)
+    at.radio(key="spectra_view").set_value("Welch PSD").run()
     at.number_input(key="spectra_resolution").set_value(40.0).run()  # 5 samples per segment: too coarse
     no_exception(at)
     assert any("samples per segment" in e.value for e in at.error)
@@ -180,11 +199,13 @@ def test_model_page_simulates_and_compares(small_store):
     no_exception(at)
     assert not at.error, [e.value for e in at.error]
     rms = at.dataframe[1].value  # modes table first, then the simulated RMS row
-    assert list(rms.columns[:3]) == ["x1", "alpha", "beta"]
-    assert (rms.iloc[0] > 0).all()
+    assert list(rms.index[:3]) == ["x1", "alpha", "beta"]  # one row per DOF, with its unit
+    assert list(rms["unit"][:3]) == ["m/s²", "rad/s²", "rad/s²"]
+    assert (rms["RMS acceleration"] > 0).all()
     table6 = at.dataframe[2].value
     assert list(table6.index) == ["peak-to-peak", "max", "min", "RMS"]
-    assert list(table6.columns) == ["measured", "simulated", "difference"]
+    assert list(table6.columns) == ["measured (m/s²)", "simulated (m/s²)", "difference (m/s²)"]
+    table6.columns = ["measured", "simulated", "difference"]
     # The measured column is the recording's Z over the common 10 s at 100 Hz (resampled from 200 Hz).
     assert table6.loc["RMS", "measured"] == pytest.approx(np.sqrt((1.5**2 + 0.4**2) / 2), rel=0.01)
     assert table6.loc["RMS", "difference"] == pytest.approx(
@@ -194,7 +215,7 @@ def test_model_page_simulates_and_compares(small_store):
     assert float(error.value.split()[0]) == pytest.approx(expected, abs=0.01)
     assert len(at.get("plotly_chart")) == 3  # overlay, PSDs, per-band ratio
     ratio = at.dataframe[3].value
-    assert {"measured_rms", "simulated_rms", "rms_ratio"} <= set(ratio.columns)
+    assert {"measured RMS (m/s²)", "simulated RMS (m/s²)", "RMS ratio simulated / measured (-)"} <= set(ratio.columns)
 
 
 def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_path):
@@ -217,7 +238,7 @@ def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_pat
     no_exception(at)
     assert not at.error, [e.value for e in at.error]
     table6 = at.dataframe[2].value
-    assert table6.loc["RMS", "measured"] == pytest.approx(1.5 / np.sqrt(2), rel=0.01)  # m/s², not g
+    assert table6.loc["RMS", "measured (m/s²)"] == pytest.approx(1.5 / np.sqrt(2), rel=0.01)  # m/s², not g
     assert any("× 9.80665" in c.value for c in at.caption)
     at.selectbox(key="model_channel").set_value("V").run()
     no_exception(at)
@@ -419,7 +440,7 @@ def test_a_million_sample_record_is_drawn_as_an_envelope(tmp_path):
     y = values(trace["y"])
     assert y.size <= 4000 and y.max() == 25.0
     stats = at.dataframe[-1].value
-    assert stats.loc["Z", "n"] == n and stats.loc["Z", "max"] == 25.0
+    assert stats.loc["Z", "samples (-)"] == n and stats.loc["Z", "maximum (m/s²)"] == 25.0
 
 
 def test_optimisation_interrupted_by_stop_keeps_its_evaluations(small_store):

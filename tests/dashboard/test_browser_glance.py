@@ -1,0 +1,200 @@
+"""Dashboard state and speed in headless Chromium (issue 18).
+
+Two recordings of the sample field day are served: run 01 (DHDAS TXT, channels X/Y/Z, 30 s at
+1 kHz) and run 06 (MAT level 5, columns ``ch1..ch3``). The tests
+
+- reproduce the lost-channel-selection bug: Recordings page, pick the MAT, then the TXT again; the
+  Channels box must hold X, Y and Z again (three RMS metrics, no "Pick at least one channel");
+- time what a user waits for: a page switch, a selectbox change and an analysis-window change,
+  each from the click to the moment the new content is drawn and the script has stopped. The
+  medians are printed (``pytest -s``), never asserted: a 2-core machine shared with other work
+  gives times, not verdicts (targets: at most 1 s each).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import pytest
+import test_browser as tb
+from dashboard_helpers import SAMPLE_CAMPAIGN
+
+TXT = "2025-09-14_field3_run01_frontframe.txt"
+MAT = "2025-09-14_field3_run06_frontframe.mat"
+TXT_NAME = TXT.rsplit(".", 1)[0]
+MAT_NAME = MAT.rsplit(".", 1)[0]
+POLL_S = 0.03
+REPEATS = int(os.environ.get("HARVIB_TIMING_REPEATS", "5"))
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not os.path.exists(tb.CHROMIUM), reason=f"{tb.CHROMIUM} is missing (apt-get install chromium)"),
+]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    import ingest
+
+    d = tmp_path_factory.mktemp("glance_store")
+    store = ingest.Store(d / "campaign.h5")
+    for name in (TXT, MAT):
+        store.write_recording(ingest.read_file(SAMPLE_CAMPAIGN / name))
+    port = tb._free_port()
+    log = d / "streamlit.log"
+    env = dict(os.environ, PYTHONPATH=str(tb.ROOT))
+    cmd = [sys.executable, "-m", "streamlit", "run", str(tb.APP), "--server.headless", "true",
+           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store.path]
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=tb.ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        tb._wait_healthy(url, proc)
+        yield url
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.fixture
+def page(server):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=tb.CHROMIUM, headless=True, args=tb.CHROMIUM_ARGS)
+        try:
+            pg = browser.new_page(viewport=tb.VIEWPORT)
+            pg.goto(server)
+            pg.wait_for_selector('h1:has-text("Recordings")', timeout=tb.STEP_TIMEOUT_MS)
+            pg.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=tb.STEP_TIMEOUT_MS)
+            tb._settle(pg)
+            yield pg
+        finally:
+            browser.close()
+
+
+def _wait_done(page, ready, t0: float, *, timeout_s: float = tb.STEP_TIMEOUT_MS / 1000) -> float:
+    """Seconds from ``t0`` until ``ready(page)`` holds with no script running (polled every 30 ms)."""
+    deadline = t0 + timeout_s
+    while time.monotonic() < deadline:
+        if page.locator(tb.RUNNING).count() == 0 and ready(page):
+            return time.monotonic() - t0
+        time.sleep(POLL_S)
+    raise TimeoutError("the page did not settle")
+
+
+def _pick(page, label: str, option: str) -> float:
+    """Choose ``option`` in the selectbox labelled ``label``; the time until the rerun is drawn is measured by the caller."""
+    box = page.locator('[data-testid="stSelectbox"]').filter(has=page.get_by_text(label, exact=True)).first
+    box.click()
+    page.get_by_role("option", name=option, exact=True).click()
+    return time.monotonic()
+
+
+def _metric_labels(page) -> list[str]:
+    return [t.strip() for t in page.locator('[data-testid="stMetricLabel"]').all_inner_texts()]
+
+
+def _channels_chips(page) -> list[str]:
+    tags = page.locator('[data-testid="stMultiSelect"] .react-aria-ComboBox [data-tag]')
+    return tags.evaluate_all("els => els.map(e => e.getAttribute('aria-label'))")
+
+
+def _enbw(page) -> str:
+    loc = page.get_by_text("ENBW")
+    return loc.first.inner_text() if loc.count() else ""
+
+
+def _switched(first: str):
+    """Ready after a recording switch: its channels' metrics, or (the bug) the empty-selection message."""
+    return lambda p: f"RMS {first}" in _metric_labels(p) or "Pick at least one channel" in p.inner_text("body")
+
+
+def _heading(page) -> str:
+    loc = page.get_by_text("Statistics of ")
+    return loc.first.inner_text() if loc.count() else ""
+
+
+@pytest.mark.timeout(180)
+def test_channel_selection_survives_a_recording_switch(page):
+    assert _channels_chips(page) == ["X", "Y", "Z"]
+    t0 = _pick(page, "Recording", MAT_NAME)
+    _wait_done(page, lambda p: "RMS ch1" in _metric_labels(p), t0)
+    assert _channels_chips(page) == ["ch1", "ch2", "ch3"]  # the MAT's names: nearest sensible default
+    t0 = _pick(page, "Recording", TXT_NAME)
+    _wait_done(page, lambda p: "RMS X" in _metric_labels(p), t0)
+    tb._settle(page)
+    assert "Pick at least one channel" not in page.inner_text("body")
+    assert _channels_chips(page) == ["X", "Y", "Z"]
+    assert _metric_labels(page) == ["RMS X", "RMS Y", "RMS Z"]
+    # A page switch and back keeps the recording and its channels.
+    tb._open(page, "Spectra")
+    tb._open(page, "Recordings")
+    assert _channels_chips(page) == ["X", "Y", "Z"]
+
+
+def _slider_step(page, key: str) -> float:
+    """Move the analysis-window slider's upper thumb one step left; returns the click time."""
+    thumbs = page.locator('[data-testid="stSlider"]').first.get_by_role("slider")
+    thumbs.last.focus()
+    t0 = time.monotonic()
+    thumbs.last.press(key)
+    return t0
+
+
+@pytest.mark.timeout(400)
+def test_page_selectbox_and_window_timings(page):
+    """Medians of click-to-drawn times; recording switches come last (before the fix they emptied the channels)."""
+    times: dict[str, list[float]] = {"page switch": [], "selectbox change": [], "recording switch": [],
+                                     "window change": []}
+    spectra_ready = (lambda p: p.locator('h1:has-text("Spectra")').count() == 1
+                     and p.locator('[data-testid="stPlotlyChart"] .main-svg').count() > 0 and bool(_enbw(p)))
+    recordings_ready = (lambda p: p.locator('h1:has-text("Recordings")').count() == 1
+                        and p.locator('[data-testid="stPlotlyChart"] .main-svg').count() > 0 and bool(_heading(p)))
+
+    def switch(title, ready):
+        t0 = time.monotonic()
+        page.locator('[data-testid="stSidebarNav"]').get_by_text(title, exact=True).click()
+        times["page switch"].append(_wait_done(page, ready, t0))
+        tb._settle(page)
+
+    for _ in range(REPEATS):
+        switch("Spectra", spectra_ready)
+        for option in ("hamming", "hann"):  # the Window selectbox: the PSD and its ENBW caption follow
+            before = _enbw(page)
+            t0 = _pick(page, "Window", option)
+            times["selectbox change"].append(_wait_done(page, lambda p, b=before: _enbw(p) not in ("", b), t0))
+            tb._settle(page)
+        switch("Recordings", recordings_ready)
+        for key in ("ArrowLeft", "ArrowRight"):
+            before = _heading(page)
+            t0 = _slider_step(page, key)
+            times["window change"].append(_wait_done(page, lambda p, b=before: _heading(p) not in ("", b), t0))
+            tb._settle(page)
+    lost = 0
+    for _ in range(REPEATS):
+        for name, first in ((MAT_NAME, "ch1"), (TXT_NAME, "X")):
+            t0 = _pick(page, "Recording", name)
+            try:
+                times["recording switch"].append(_wait_done(page, lambda p, f=first: f"RMS {f}" in _metric_labels(p),
+                                                            t0, timeout_s=15))
+            except TimeoutError:  # the lost-selection bug: nothing to time (the other test fails on it)
+                lost += 1
+            tb._settle(page)
+    print("\ndashboard timings, median (min-max) over", REPEATS, "rounds; target <= 1 s each:")
+    for what, values in times.items():
+        if values:
+            print(f"  {what:17s} {statistics.median(values):.2f} s ({min(values):.2f}-{max(values):.2f} s, n={len(values)})")
+    if lost:
+        print(f"  recording switch: {lost} switch(es) lost the channel selection (not timed)")
+    assert [len(times[k]) for k in ("page switch", "selectbox change", "window change")] == [2 * REPEATS] * 3
+    assert len(times["recording switch"]) + lost == 2 * REPEATS
