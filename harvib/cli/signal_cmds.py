@@ -172,8 +172,9 @@ def _channel_segment(args):
 
 
 def cmd_spectrum(args) -> int:
+    from toolkit.labels import labelled
     from toolkit.signals import rms
-    from toolkit.spectra import amplitude_spectrum, welch_psd
+    from toolkit.spectra import amplitude_spectrum, spectral_peaks, welch_psd
 
     notes: list[str] = []
     with _collected_warnings(notes):
@@ -186,7 +187,7 @@ def cmd_spectrum(args) -> int:
             spec = amplitude_spectrum(seg, rec.fs, window=args.window, unit=ch.unit).to_frame()
             values = spec["amplitude"]
     freqs = spec.index.to_numpy()
-    top = np.argsort(values.to_numpy()[1:])[::-1][:5] + 1
+    peaks = spectral_peaks(values, n=5)  # one row per peak: neighbouring bins of one peak are merged
     payload = {"recording": name, "channel": ch.name, "unit": ch.unit, "method": args.method,
                **{k: v for k, v in spec.attrs.items()}, "frequency_hz": freqs,
                **{col: spec[col].to_numpy() for col in spec.columns}, "warnings": notes}  # fmt: skip
@@ -197,10 +198,12 @@ def cmd_spectrum(args) -> int:
         text += (f", {spec.attrs['n_segments']} segments, {spec.attrs['dof']:.1f} dof, "
                  f"{100 * args.confidence:g} % bounds; RMS from PSD {total:.4g} (time domain {rms(seg - seg.mean()):.4g})")  # fmt: skip
     unit = spec.attrs.get("psd_unit", ch.unit) if args.method == "welch" else ch.unit
-    rows = [[freqs[i], values.iloc[i]] for i in top]
-    text += "\nstrongest bins:\n" + format_table(rows, ["frequency (Hz)", f"{what} ({unit})"])
+    rows = [[float(f), float(v)] for f, v in zip(peaks["frequency_hz"], peaks[values.name], strict=True)]
+    payload["peaks"] = [{"frequency_hz": f, "value": v} for f, v in rows]
+    text += (f"\nstrongest peaks (local maxima, merged within {peaks.attrs['merge_bins']} bins):\n"
+             + format_table(rows, ["frequency (Hz)", f"{what} ({unit})"]))  # fmt: skip
     if args.csv:
-        spec.to_csv(args.csv)
+        labelled(spec, ch.unit).to_csv(args.csv)  # headers in words with units: "PSD ((m/s²)²/Hz)"
         payload["csv"] = args.csv
         text += f"\nwritten to {args.csv}"
     _print_warnings(args, notes)

@@ -70,7 +70,13 @@ def test_spectrum_json_and_csv(capsys, campaign, tmp_path):
     psd = np.array(out["psd"])
     assert abs(f[np.argmax(psd)] - 15.362) < 0.25
     assert np.all(np.array(out["psd_lower"]) <= psd) and np.all(psd <= np.array(out["psd_upper"]))
-    assert csv.read_text().splitlines()[0].startswith("frequency (Hz),psd")
+    unit = out["unit"] or "-"
+    assert csv.read_text().splitlines()[0] == (f"frequency (Hz),PSD (({unit})²/Hz),PSD lower bound (({unit})²/Hz),"
+                                               f"PSD upper bound (({unit})²/Hz)")
+    # one entry per peak: the strongest is the 15.362 Hz line, and no two peaks sit within 3 bins
+    peaks = [p["frequency_hz"] for p in out["peaks"]]
+    assert abs(peaks[0] - 15.362) < 0.25
+    assert min(abs(a - b) for i, a in enumerate(peaks) for b in peaks[i + 1:]) >= 3 * out["resolution_hz"]
     amp = run_json(capsys, "spectrum", str(store), "field", "--channel", "CH1", "--method", "fft",
                    "--window", "flattop")  # fmt: skip
     assert max(amp["amplitude"]) == pytest.approx(2.0, rel=0.01)

@@ -4,6 +4,7 @@ import math
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 import scipy.signal
 from hypothesis import given, settings
@@ -191,3 +192,38 @@ def test_parseval_exact_for_the_rectangular_periodogram(x):
     """With no window, the periodogram summed over all bins is exactly the (mean-removed) variance."""
     total = band_rms(x, FS, [(0.0, FS)], window="boxcar").rms.iloc[0]
     assert total == pytest.approx(np.std(x), rel=1e-9, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------------------- spectral_peaks
+def test_spectral_peaks_one_entry_per_peak():
+    """Two sines and noise: a Hann-windowed line spreads over neighbouring bins (15.33/15.37/15.40 Hz);
+    the list holds each line once, strongest first, at the sine's frequency."""
+    from toolkit.spectra import spectral_peaks
+
+    fs, n = 1000.0, 30_000
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(3)
+    x = 2.0 * np.sin(2 * np.pi * 15.362 * t) + 0.5 * np.sin(2 * np.pi * 40.0 * t) + 0.05 * rng.standard_normal(n)
+    amp = amplitude_spectrum(x, fs)
+    peaks = spectral_peaks(amp, n=5, merge_bins=3)
+    assert peaks["frequency_hz"].iloc[0] == pytest.approx(15.362, abs=amp.attrs["resolution_hz"])
+    assert peaks["frequency_hz"].iloc[1] == pytest.approx(40.0, abs=amp.attrs["resolution_hz"])
+    assert peaks["amplitude"].iloc[0] == pytest.approx(2.0, rel=0.1)
+    bins = np.sort(peaks["bin"].to_numpy())
+    assert np.all(np.diff(bins) >= 3)  # no two entries within the merge distance
+    # Without merging, the neighbours of the 15.36 Hz line are not peaks either (they are not local maxima):
+    assert all(abs(f - 15.362) > 0.1 for f in spectral_peaks(amp, n=5, merge_bins=1)["frequency_hz"].iloc[1:])
+
+
+def test_spectral_peaks_merges_maxima_within_the_distance():
+    from toolkit.spectra import spectral_peaks
+
+    f = pd.Index(np.arange(10) * 0.5, name="frequency (Hz)")
+    s = pd.Series([0, 1, 5, 1, 4, 1, 0, 3, 0, 0], index=f, dtype=float, name="psd")
+    # maxima at bins 2 (5), 4 (4) and 7 (3); within 3 bins of bin 2, bin 4 is merged into it
+    merged = spectral_peaks(s, n=5, merge_bins=3)
+    assert list(merged["bin"]) == [2, 7]
+    assert list(spectral_peaks(s, n=5, merge_bins=1)["bin"]) == [2, 4, 7]
+    assert list(spectral_peaks(s, n=1)["frequency_hz"]) == [1.0]
+    with pytest.raises(SignalError, match="merge_bins"):
+        spectral_peaks(s, merge_bins=0)
