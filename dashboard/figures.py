@@ -1,7 +1,9 @@
 """Thin plotly figure builders for the dashboard: they draw API results and compute nothing of science.
 
 The one piece of arithmetic here is :func:`envelope`, a display decimation (min/max per bin) so a
-browser never receives 10^6 raw points of a long record.
+browser never receives 10^6 raw points of a long record. Traces are SVG (``go.Scatter``), not WebGL:
+with at most a few thousand points each, SVG draws faster than WebGL does in a browser without a GPU
+(headless Chromium, remote desktops: 1.1 s vs 5.8 s per window change, tests/dashboard/test_browser_glance.py).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import plotly.graph_objects as go
 from toolkit.signals import minmax_band
 from toolkit.signals import minmax_envelope as envelope  # also used by the views
 
-MAX_PLOT_POINTS = 4000  # per trace sent to the browser
+MAX_PLOT_POINTS = 2000  # per trace sent to the browser (1000 min/max bins: more than the plot has pixels)
 MAX_HEATMAP_CELLS = 250_000
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 OVERLAY_COLOURS = ("#404040", "#d62728", "#1f77b4", "#2ca02c", "#9467bd")
@@ -41,8 +43,8 @@ def time_figure(
     fig = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=min(0.04, 0.3 / n))
     for k, name in enumerate(names):
         te, xe = envelope(t, traces[name], max_points)
-        fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name,
-                                   line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)])), k + 1, 1)
+        fig.add_trace(go.Scatter(x=te, y=xe, mode="lines", name=name,
+                                 line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)])), k + 1, 1)
         u = (units or {}).get(name, unit) or "-"
         fig.update_yaxes(title_text=f"{name} ({u})", row=k + 1, col=1)
         if window is not None:
@@ -63,7 +65,7 @@ def amplitude_figure(spec: pd.Series, *, unit: str = "", fmax_hz: float | None =
     """Single-sided FFT amplitude spectrum."""
     s = spec if fmax_hz is None else spec[spec.index <= fmax_hz]
     f, a = envelope(s.index.to_numpy(), s.to_numpy(), 2 * MAX_PLOT_POINTS)
-    fig = go.Figure(go.Scattergl(x=f, y=a, mode="lines", name="amplitude", line=dict(width=1)))
+    fig = go.Figure(go.Scatter(x=f, y=a, mode="lines", name="amplitude", line=dict(width=1)))
     fig.update_layout(title=f"FFT amplitude ({spec.attrs.get('resolution_hz', float('nan')):.3g} Hz resolution)",
                       xaxis_title="frequency (Hz)", yaxis_title=f"amplitude ({unit or '-'})",
                       **_LAYOUT)
@@ -155,7 +157,7 @@ def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit:
         colour = OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)]
         band = minmax_band(np.asarray(t), np.asarray(x), max_points)
         if band is None:
-            fig.add_trace(go.Scattergl(x=t, y=x, mode="lines", name=name, legendgroup=name,
+            fig.add_trace(go.Scatter(x=t, y=x, mode="lines", name=name, legendgroup=name,
                                        line=dict(width=1, color=colour)), 1, 1)
         else:
             tb_, lo, hi = band
@@ -169,7 +171,7 @@ def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit:
             t_arr, x_arr = np.asarray(t), np.asarray(x)
             sel = (t_arr >= zoom[0]) & (t_arr <= zoom[1])
             te, xe = envelope(t_arr[sel], x_arr[sel], max_points)
-            fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name=name, legendgroup=name, showlegend=band is not None,
+            fig.add_trace(go.Scatter(x=te, y=xe, mode="lines", name=name, legendgroup=name, showlegend=band is not None,
                                        line=dict(width=1.2, color=colour, dash="solid" if k == 0 else "dash")), 2, 1)
     label = f"acceleration ({unit or '-'})"
     for r in range(1, rows + 1):
@@ -240,11 +242,11 @@ def sine_fit_figure(t, x, fitted, *, unit: str = "", max_points: int = MAX_PLOT_
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, row_heights=[0.65, 0.35], vertical_spacing=0.06,
                         subplot_titles=("data and fit", "residual"))
     te, xe = envelope(t, x, max_points)
-    fig.add_trace(go.Scattergl(x=te, y=xe, mode="lines", name="data", line=dict(width=1, color="#7f7f7f")), 1, 1)
+    fig.add_trace(go.Scatter(x=te, y=xe, mode="lines", name="data", line=dict(width=1, color="#7f7f7f")), 1, 1)
     tf, ff = envelope(t, fitted, max_points)
-    fig.add_trace(go.Scattergl(x=tf, y=ff, mode="lines", name="fit", line=dict(width=1.5, color="#d62728")), 1, 1)
+    fig.add_trace(go.Scatter(x=tf, y=ff, mode="lines", name="fit", line=dict(width=1.5, color="#d62728")), 1, 1)
     tr, rr = envelope(t, x - fitted, max_points)
-    fig.add_trace(go.Scattergl(x=tr, y=rr, mode="lines", name="residual", line=dict(width=1, color="#1f77b4")), 2, 1)
+    fig.add_trace(go.Scatter(x=tr, y=rr, mode="lines", name="residual", line=dict(width=1, color="#1f77b4")), 2, 1)
     fig.update_xaxes(title_text="time (s)", row=2, col=1)
     fig.update_yaxes(title_text=f"signal ({unit or '-'})", row=1, col=1)
     fig.update_yaxes(title_text=f"residual ({unit or '-'})", row=2, col=1)

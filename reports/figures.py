@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 
 from toolkit.signals import minmax_band, minmax_envelope
 
-ENVELOPE_BINS = 600  # min/max bins of a whole-record overlay (one per ~0.3 mm of the page width)
+ENVELOPE_BINS = 300  # min/max bins of a whole-record overlay (one per ~0.5 mm of the page width)
 PAGE_WIDTH_IN = 6.8  # the report's text width (A4 with 18 mm margins)
 MEASURED_STYLE = {"color": "black", "linestyle": "-", "linewidth": 0.6}
 SIMULATED_STYLE = {"color": "#c0392b", "linestyle": "--", "linewidth": 0.6}
@@ -152,8 +152,9 @@ def _envelope_band(ax, t: np.ndarray, x: np.ndarray, style: Mapping, label: str,
     if filled:
         ax.fill_between(tb, lo, hi, color="0.6", linewidth=0, label=f"{label} (min/max)")
     else:
-        ax.plot(tb, hi, label=f"{label} (min/max)", **style)
-        ax.plot(tb, lo, **style)
+        outline = {**style, "linestyle": "-", "linewidth": 0.7}
+        ax.plot(tb, hi, label=f"{label} (min/max)", **outline)
+        ax.plot(tb, lo, **outline)
 
 
 def overlay_figure(

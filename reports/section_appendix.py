@@ -16,8 +16,8 @@ TITLE = "Appendix A. How the source file was read"
 # (words in the note, its effect on this report); the first match wins.
 EFFECTS = (
     ("start time unknown", "No start time is printed; no number depends on it."),
-    ("unit left empty", "Values are printed without a unit ('-'); a model comparison refuses a channel that is "
-                        "not a known acceleration unit."),
+    ("unit left empty", "Values are printed without a unit ('-'); the model comparison takes such a channel to be "
+                        "in m/s² and says so in its section."),
     ("no channel names", "Channels carry generic names (ch1, ch2, …); the report uses those names."),
     ("renamed", "The duplicate channel appears under its new name."),
     ("garbled", "Channel names and units may be wrong; the numbers are not affected."),

@@ -1,0 +1,304 @@
+"""Every ``harvib`` command shown in the README, the per-package READMEs and docs/ runs as written.
+
+Where commands are found (``DOCS``): README.md, ``*/README*.md``, ``sample_data/*/README.md`` and
+``docs/*.md``. In each file,
+
+- a line of a fenced code block that starts with ``harvib`` is a command; a following line that
+  is indented (or after a trailing ``\\``) continues it; ``# ...`` ends it;
+- an inline code span that starts with ``harvib`` and is in a table row, or holds a value (a path,
+  a number, a placeholder), is a command;
+- an inline span in prose that only names a subcommand and flags (``harvib compare``,
+  ``harvib ingest --merge-channels``) is a *mention*: the subcommand and each flag must be in
+  ``harvib SUB --help``.
+
+A command is run with its optional ``[...]`` groups left out and the first of ``a|b``
+alternatives; the flags of the optional groups must exist (``--help``). Placeholders are filled
+from the sample campaign: the store built once per session by ingesting ``sample_data/campaign``
+(``--merge-channels``, as the README does), a 30 s road simulation and a short optimisation of
+the paper's model. Files a command writes (``--out``, ``--csv``, ``--model-out``, an ingest's
+``--store``) go to a fresh folder per command; ``sample_data/`` paths are the repository's.
+An unknown placeholder fails the test by name: add it to ``PLACEHOLDERS``.
+``harvib dashboard`` is not run: it serves until stopped (tests/dashboard/test_browser.py drives it).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = sorted({*ROOT.glob("README.md"), *ROOT.glob("*/README*.md"), *ROOT.glob("sample_data/*/README.md"),
+               *ROOT.glob("docs/*.md")})
+HARVIB = [str(Path(sys.executable).with_name("harvib"))]  # the console script of this environment
+RUN = "2025-09-14_field3_run01_frontframe"
+SENSOR = "frame:3.5:0"
+NOT_RUN = {"dashboard": "serves until stopped; tests/dashboard/test_browser.py drives it in Chromium"}
+OUTPUT_FLAGS = {"--out", "--csv", "--model-out", "--out-dir"}
+TIMEOUT_S = 240
+
+
+@dataclass(frozen=True)
+class Shown:
+    """A command as a document shows it: where, the text, and whether it is only a mention."""
+
+    doc: str
+    line: int
+    text: str
+    mention: bool = False
+    table_only: bool = False  # a bare `harvib SUB` in a table: run when SUB needs no argument, else a mention
+
+    @property
+    def id(self) -> str:
+        return f"{self.doc}:{self.line}:{self.text[:60]}"
+
+
+# ------------------------------------------------------------------------------------------- extraction
+_SPAN = re.compile(r"`(harvib(?:\s[^`]*)?)`", re.S)
+
+
+def _is_mention(text: str, subcommands: set[str] | None = None) -> bool:
+    """Only a subcommand and flags (no value, no path, no placeholder): a mention, not a command."""
+    tokens = text.replace("…", " ").split()[1:]
+    if not tokens or tokens[0].startswith("-"):
+        return False  # `harvib --help`, `harvib --version`: run
+    for tok in tokens[1:]:
+        if tok.startswith("--") or tok in ("|", "...", "[", "]") or (subcommands and tok in subcommands):
+            continue
+        if re.fullmatch(r"[a-z][a-z-]*", tok) and subcommands is None:
+            continue
+        return False
+    return True
+
+
+def shown_commands(path: Path) -> list[Shown]:
+    """The harvib commands and mentions of one Markdown file, in order."""
+    rel = str(path.relative_to(ROOT))
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out: list[Shown] = []
+    in_block = False
+    lang = ""
+    current: list[str] = []
+    start = 0
+
+    def flush():
+        nonlocal current
+        if current:
+            text = " ".join(current)
+            text = text.split(" # ")[0].strip() if " # " in text else text.strip()
+            out.append(Shown(rel, start, re.sub(r"\s+", " ", text)))
+        current = []
+
+    for i, line in enumerate(lines, 1):
+        if line.lstrip().startswith("```"):
+            if in_block:
+                flush()
+            in_block = not in_block
+            lang = line.strip()[3:].strip()
+            continue
+        if in_block:
+            if lang not in ("", "sh", "bash", "shell", "console"):
+                continue
+            body = line.rstrip()
+            cont = bool(current) and (line[:1].isspace() or current[-1].endswith("\\"))
+            if cont and body.strip():
+                current[-1] = current[-1].rstrip("\\").rstrip()
+                current.append(body.strip())
+                continue
+            flush()
+            stripped = body.strip().removeprefix("$ ")
+            if stripped.startswith("harvib ") or stripped == "harvib":
+                current, start = [stripped], i
+            continue
+    flush()
+    # Inline spans: join the file's prose (spans may wrap), remember which line each starts on.
+    text = "\n".join(lines)
+    blocks = [(m.start(), m.end()) for m in re.finditer(r"^```.*?^```", text, re.S | re.M)]
+    for m in _SPAN.finditer(text):
+        if any(a <= m.start() < b for a, b in blocks):
+            continue
+        line_no = text.count("\n", 0, m.start()) + 1
+        span = re.sub(r"\s+", " ", m.group(1)).strip()
+        if span == "harvib":
+            continue  # the package's name, not a command
+        in_table = lines[line_no - 1].lstrip().startswith("|")
+        bare = _is_mention(span)
+        out.append(Shown(rel, line_no, span, mention=bare and not in_table, table_only=bare and in_table))
+    return out
+
+
+ALL = [c for doc in DOCS for c in shown_commands(doc)]
+
+
+# ------------------------------------------------------------------------------------------- filling in
+def _drop_optional(text: str) -> tuple[str, list[str]]:
+    """The text without its [...] groups (nested too), and the flags those groups show."""
+    flags = re.findall(r"--[a-z][a-z0-9-]*", " ".join(re.findall(r"\[[^\]]*\]?", text)))
+    while True:
+        new = re.sub(r"\[[^\[\]]*\]", " ", text)
+        if new == text:
+            break
+        text = new
+    return re.sub(r"\s+", " ", text).strip(), flags
+
+
+def placeholders(work: Path, fx: dict[str, str]) -> dict[str, str]:
+    """Placeholder -> value (the sample campaign's files and names)."""
+    model = str(ROOT / "sample_data" / "harvester_paper.toml")
+    return {
+        "MODEL.toml": model, "MODEL": model,
+        "campaign.h5": fx["store"], "STORE.h5": fx["store"], "STORE": fx["store"],
+        "RUN": RUN, "RECORDING": RUN, "REC": RUN,
+        "CH": "Z", "B": "frame", "BODY": "frame", "NAME": "frontframe",
+        "sim.h5": fx["sim"], "SIM.h5": fx["sim"], "bo.h5": fx["bo"], "BO.h5": fx["bo"],
+        "exports/": str(ROOT / "sample_data" / "campaign"), "FILE": str(ROOT / "sample_data" / "campaign"),
+        "FOLDER": str(ROOT / "sample_data" / "campaign"), "GLOB": str(ROOT / "sample_data" / "campaign" / "*.txt"),
+        "HZ": "1000", "S": "5", "K": "3", "N": "0", "M_S": "0.58", "M_S2": "3.22", "A..H": "D",
+        "BODY:LONG_M:LAT_M": SENSOR, "NAME=VALUE": "k4=3000",
+        "OUT": str(work / "out.csv"), "OUT.toml": str(work / "out.toml"), "REPORT.pdf": str(work / "report.pdf"),
+    }
+
+
+_PLACEHOLDER = re.compile(r"[A-Z][A-Z0-9_.:=]*[A-Z0-9](\.[a-z0-9]+)?/?")
+
+
+def filled(cmd: Shown, work: Path, fx: dict[str, str]) -> tuple[list[str], list[str]]:
+    """(argv to run, flags of the optional groups) of a shown command."""
+    text, optional_flags = _drop_optional(cmd.text.replace("…", "..."))
+    values = placeholders(work, fx)
+    argv: list[str] = []
+    tokens = shlex.split(text)
+    sub = tokens[1] if len(tokens) > 1 else ""
+    for k, tok in enumerate(tokens[1:], 1):
+        if tok in ("...", "\\"):
+            continue
+        tok = tok.removesuffix("...")
+        if "|" in tok and tok not in values:
+            tok = tok.split("|")[0]
+        prev = tokens[k - 1]
+        if prev in OUTPUT_FLAGS or (sub == "ingest" and prev == "--store"):
+            name = Path(values.get(tok, tok)).name
+            out = work / name
+            if sub == "ingest" and prev == "--store":
+                shutil.copy(fx["store"], out)  # re-ingest into a copy of the session's store
+            tok = str(out)
+        elif tok in values:
+            tok = values[tok]
+        elif tok.startswith("sample_data/"):
+            tok = str(ROOT / tok)
+        elif _PLACEHOLDER.fullmatch(tok) and not re.fullmatch(r"[XYZ](,[XYZ])*|[A-H]", tok):
+            raise AssertionError(f"{cmd.doc}:{cmd.line}: placeholder {tok!r} in `{cmd.text}` has no value; "
+                                 "add it to PLACEHOLDERS in tests/test_readme_commands.py")
+        if "*" in tok:
+            import glob
+
+            matches = sorted(glob.glob(tok))
+            assert matches, f"{cmd.doc}:{cmd.line}: {tok} matches no file"
+            argv += matches
+            continue
+        argv.append(tok)
+    return argv, optional_flags
+
+
+def _run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, HARVIB_NO_PROGRESS="1")
+    return subprocess.run([*HARVIB, *argv], cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
+
+
+# ------------------------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="session")
+def campaign(tmp_path_factory) -> dict[str, str]:
+    """The sample campaign's store, a 30 s road simulation and a 4-evaluation optimisation (built once)."""
+    d = tmp_path_factory.mktemp("readme_campaign")
+    fx = {"store": str(d / "campaign.h5"), "sim": str(d / "sim.h5"), "bo": str(d / "bo.h5")}
+    steps = [
+        ["ingest", str(ROOT / "sample_data" / "campaign"), "--store", fx["store"], "--merge-channels"],
+        ["simulate", "--excitation", "road", "--road-class", "D", "--speed", "0.58", "--duration", "30",
+         "--seed", "101", "--out", fx["sim"]],
+        ["optimize", "--n-calls", "4", "--n-initial-points", "2", "--fs", "200", "--no-progress", "--out", fx["bo"]],
+    ]
+    for argv in steps:
+        r = _run(argv, d)
+        assert r.returncode == 0, f"harvib {' '.join(argv)}: exit {r.returncode}\n{r.stderr[-2000:]}"
+    return fx
+
+
+_HELP: dict[str, str] = {}
+_RAN: dict[str, subprocess.CompletedProcess] = {}  # one run per distinct command (several documents show it)
+
+
+def needs_arguments(sub: str, cwd: Path) -> bool:
+    """Whether ``harvib SUB`` has a required positional argument (from its usage line)."""
+    usage = help_text(sub, cwd).split("\n\n")[0].replace("\n", " ")
+    while True:
+        new = re.sub(r"\[[^\[\]]*\]", " ", usage)
+        if new == usage:
+            break
+        usage = new
+    tokens = usage.split()[3:]  # after "usage: harvib SUB"
+    required, skip = [], False
+    for tok in tokens:
+        if skip:
+            skip = False
+        elif tok.startswith("-"):
+            skip = True  # a required option's value
+        elif tok not in ("...", "|"):
+            required.append(tok)
+    return bool(required)
+
+
+def help_text(sub: str, cwd: Path) -> str:
+    if sub not in _HELP:
+        r = _run([sub, "--help"] if sub else ["--help"], cwd)
+        assert r.returncode == 0, f"harvib {sub} --help: exit {r.returncode} (no such subcommand?)\n{r.stderr[-500:]}"
+        _HELP[sub] = r.stdout
+    return _HELP[sub]
+
+
+# ------------------------------------------------------------------------------------------- the tests
+def test_the_documents_show_commands():
+    """The harness finds the README's commands (an empty list would make every other test vacuous)."""
+    readme = [c for c in ALL if c.doc == "README.md" and not c.mention]
+    assert len(readme) >= 10, [c.text for c in readme]
+    assert {"ingest", "stats", "spectrum", "compare", "report"} <= {c.text.split()[1] for c in readme}
+
+
+@pytest.mark.parametrize("cmd", [c for c in ALL if c.mention], ids=lambda c: c.id)
+def test_a_mentioned_command_exists(cmd, tmp_path):
+    tokens = cmd.text.replace("…", " ").split()
+    subs = [t for t in tokens[1:] if not t.startswith("-") and t not in ("|", "...")]
+    for sub in subs:
+        help_text(sub, tmp_path)
+    for flag in (t for t in tokens if t.startswith("--")):
+        assert flag in help_text(subs[0], tmp_path), f"{cmd.doc}:{cmd.line}: harvib {subs[0]} has no {flag}"
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize("cmd", [c for c in ALL if not c.mention], ids=lambda c: c.id)
+def test_a_shown_command_runs(cmd, campaign, tmp_path):
+    sub = cmd.text.split()[1] if len(cmd.text.split()) > 1 else ""
+    if sub in NOT_RUN:
+        help_text(sub, tmp_path)  # it exists; it is not run, for the reason in NOT_RUN (reported, not skipped)
+        assert NOT_RUN[sub]
+        return
+    if cmd.table_only and needs_arguments(sub, tmp_path):
+        for flag in (t for t in cmd.text.split() if t.startswith("--")):
+            assert flag in help_text(sub, tmp_path), f"{cmd.doc}:{cmd.line}: harvib {sub} has no {flag}"
+        return  # a mention in a table (`harvib report` in a list of sections): it exists, with these flags
+    argv, optional_flags = filled(cmd, tmp_path, campaign)
+    for flag in optional_flags:
+        assert flag in help_text(sub if not sub.startswith("-") else "", tmp_path), \
+            f"{cmd.doc}:{cmd.line}: harvib {sub} has no {flag}"
+    key = shlex.join(argv).replace(str(tmp_path), "WORK")
+    if key not in _RAN:
+        _RAN[key] = _run(argv, tmp_path)
+    r = _RAN[key]
+    assert r.returncode == 0, (f"{cmd.doc}:{cmd.line}: `{cmd.text}` ran as harvib {shlex.join(argv)}\n"
+                               f"exit {r.returncode}\n{r.stderr[-3000:]}")
