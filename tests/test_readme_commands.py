@@ -139,8 +139,13 @@ ALL = [c for doc in DOCS for c in shown_commands(doc)]
 
 # ------------------------------------------------------------------------------------------- filling in
 def _drop_optional(text: str) -> tuple[str, list[str]]:
-    """The text without its [...] groups (nested too), and the flags those groups show."""
+    """The text without its [...] groups of flags (nested too), and the flags those groups show.
+
+    A group that holds only a positional placeholder (``[RECORDING]``, ``[STORE.h5]``) is kept: the
+    sample campaign has several recordings, so the command needs the name.
+    """
     flags = re.findall(r"--[a-z][a-z0-9-]*", " ".join(re.findall(r"\[[^\]]*\]?", text)))
+    text = re.sub(r"\[([A-Z][A-Za-z0-9_.]*)\]", r"\1", text)
     while True:
         new = re.sub(r"\[[^\[\]]*\]", " ", text)
         if new == text:
@@ -231,7 +236,6 @@ def campaign(tmp_path_factory) -> dict[str, str]:
 
 
 _HELP: dict[str, str] = {}
-_RAN: dict[str, subprocess.CompletedProcess] = {}  # one run per distinct command (several documents show it)
 
 
 def needs_arguments(sub: str, cwd: Path) -> bool:
@@ -280,10 +284,47 @@ def test_a_mentioned_command_exists(cmd, tmp_path):
         assert flag in help_text(subs[0], tmp_path), f"{cmd.doc}:{cmd.line}: harvib {subs[0]} has no {flag}"
 
 
-@pytest.mark.timeout(600)
-@pytest.mark.parametrize("cmd", [c for c in ALL if not c.mention], ids=lambda c: c.id)
-def test_a_shown_command_runs(cmd, campaign, tmp_path):
-    sub = cmd.text.split()[1] if len(cmd.text.split()) > 1 else ""
+RUNNABLE = [c for c in ALL if not c.mention]
+WORKERS = 2  # distinct commands run two at a time (each is one process, mostly one core)
+
+
+def _sub(cmd: Shown) -> str:
+    return cmd.text.split()[1] if len(cmd.text.split()) > 1 else ""
+
+
+@pytest.fixture(scope="session")
+def results(campaign, tmp_path_factory) -> dict[str, tuple[list[str], object]]:
+    """Each runnable command's (argv, CompletedProcess or the error filling it in), distinct commands run once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    base = tmp_path_factory.mktemp("readme_runs")
+    help_dir = base / "help"
+    help_dir.mkdir()
+    plan: dict[str, tuple[list[str], Path]] = {}
+    out: dict[str, tuple[list[str], object]] = {}
+    for i, cmd in enumerate(RUNNABLE):
+        sub = _sub(cmd)
+        if sub in NOT_RUN or (cmd.table_only and needs_arguments(sub, help_dir)):
+            continue
+        work = base / f"cmd{i:03d}"
+        work.mkdir()
+        try:
+            argv, _ = filled(cmd, work, campaign)
+        except AssertionError as exc:
+            out[cmd.id] = ([], exc)
+            continue
+        key = shlex.join(argv).replace(str(work), "WORK")
+        plan.setdefault(key, (argv, work))
+        out[cmd.id] = (argv, key)
+    with ThreadPoolExecutor(WORKERS) as pool:
+        done = dict(zip(plan, pool.map(lambda aw: _run(*aw), plan.values()), strict=True))
+    return {k: (argv, done[v] if isinstance(v, str) else v) for k, (argv, v) in out.items()}
+
+
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("cmd", RUNNABLE, ids=lambda c: c.id)
+def test_a_shown_command_runs(cmd, results, tmp_path):
+    sub = _sub(cmd)
     if sub in NOT_RUN:
         help_text(sub, tmp_path)  # it exists; it is not run, for the reason in NOT_RUN (reported, not skipped)
         assert NOT_RUN[sub]
@@ -292,13 +333,12 @@ def test_a_shown_command_runs(cmd, campaign, tmp_path):
         for flag in (t for t in cmd.text.split() if t.startswith("--")):
             assert flag in help_text(sub, tmp_path), f"{cmd.doc}:{cmd.line}: harvib {sub} has no {flag}"
         return  # a mention in a table (`harvib report` in a list of sections): it exists, with these flags
-    argv, optional_flags = filled(cmd, tmp_path, campaign)
+    _, optional_flags = _drop_optional(cmd.text)
     for flag in optional_flags:
         assert flag in help_text(sub if not sub.startswith("-") else "", tmp_path), \
             f"{cmd.doc}:{cmd.line}: harvib {sub} has no {flag}"
-    key = shlex.join(argv).replace(str(tmp_path), "WORK")
-    if key not in _RAN:
-        _RAN[key] = _run(argv, tmp_path)
-    r = _RAN[key]
+    argv, r = results[cmd.id]
+    if isinstance(r, AssertionError):
+        raise r
     assert r.returncode == 0, (f"{cmd.doc}:{cmd.line}: `{cmd.text}` ran as harvib {shlex.join(argv)}\n"
                                f"exit {r.returncode}\n{r.stderr[-3000:]}")

@@ -42,6 +42,12 @@ HEADERS = {
     "skewness": "skewness (-)",
     "n": "samples (-)",
     "unit": "unit",
+    "period_s": "period (s)",
+    "phase_rad": "phase (rad)",
+    "amplitude_se": "amplitude standard error ({u})",
+    "frequency_se_hz": "frequency standard error (Hz)",
+    "phase_se_rad": "phase standard error (rad)",
+    "resolvable": "resolvable",
 }
 
 
@@ -67,14 +73,3 @@ def labelled(frame: pd.DataFrame, unit: str = "", *, index: bool = True) -> pd.D
     out.attrs = dict(frame.attrs)
     return out
 
-
-def dof_units(model) -> dict[str, str]:
-    """Acceleration unit of each DOF of a model: m/s² for a body's heave, rad/s² for its pitch and roll."""
-    out: dict[str, str] = {}
-    for b in model.bodies:
-        if b.heave:
-            out[b.heave] = "m/s²"
-        for d in (b.pitch, b.roll):
-            if d:
-                out[d] = "rad/s²"
-    return out

@@ -12,15 +12,16 @@ import streamlit as st
 
 from dashboard import figures, state
 from dashboard.views.model import model_picker
+from toolkit.labels import labelled
 from toolkit.sines import fit_sines, save_fit_as_source, source_toml
 
 TITLE = "Excitation fitting"
 FIT_KEY = "excitation_fit"
 
 
-def component_table(fit) -> pd.DataFrame:
-    """The fit's components with their standard errors and resolvability, one row per sine."""
-    table = fit.table.copy()
+def component_table(fit, unit: str = "") -> pd.DataFrame:
+    """The fit's components with their standard errors and resolvability, one row per sine, headers with units."""
+    table = labelled(fit.table, unit)
     table.index = pd.RangeIndex(1, len(table) + 1, name="sine")
     return table
 
@@ -63,7 +64,7 @@ def render() -> None:
     t = np.arange(x.size) / fit.fs
     st.plotly_chart(figures.sine_fit_figure(done["t0"] + t, x, fit.evaluate(t), unit=unit), width="stretch",
                     key="excitation_fig")
-    st.dataframe(component_table(fit), width="stretch")
+    st.dataframe(component_table(fit, unit), width="stretch")
     for w in fit.warnings:
         st.warning(w)
     for c in fit.components:

@@ -12,7 +12,7 @@ import streamlit as st
 from dashboard import cache, choices, figures, state
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
-from toolkit.labels import dof_units, labelled
+from toolkit.labels import labelled
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 
 TITLE = "Model vs measurement"
@@ -151,8 +151,8 @@ def render() -> None:
 def dof_rms_table(result) -> pd.DataFrame:
     """RMS acceleration per DOF with its unit (m/s² for heave, rad/s² for pitch and roll), one row per DOF."""
     rms = result.rms_acceleration
-    units = dof_units(result.model)
-    return pd.DataFrame({"unit": [units.get(d, "-") for d in rms.index], "RMS acceleration": rms.to_numpy()},
+    return pd.DataFrame({"unit": [result.model.acceleration_unit(d) for d in rms.index],
+                         "RMS acceleration": rms.to_numpy()},
                         index=pd.Index(rms.index, name="DOF"))
 
 

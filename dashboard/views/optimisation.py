@@ -115,11 +115,13 @@ def _run(model, s) -> None:
 def _params_table(result) -> pd.DataFrame:
     names = result.param_names
     ranges = {r.name: r for r in result.space}
+    params = result.model.parameters if result.model is not None else {}
     return pd.DataFrame({
+        "unit": [params[n].unit.replace("*", "·") if n in params else "-" for n in names],
         "model value": [result.baseline_params[n] for n in names],
         "best": [result.best[n] for n in names],
-        "low": [ranges[n].low for n in names],
-        "high": [ranges[n].high for n in names],
+        "range low": [ranges[n].low for n in names],
+        "range high": [ranges[n].high for n in names],
     }, index=pd.Index(names, name="parameter"))
 
 

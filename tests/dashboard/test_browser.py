@@ -170,7 +170,7 @@ def test_every_page_in_a_real_browser(server):
             _settle(page)
             assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
             assert page.locator('[data-testid="stDataFrame"]').count() >= 3
-            assert page.get_by_text(f"Statistics of 0.000–{duration:.3f} s").count() == 1
+            assert page.get_by_text(f"Statistics of 0.00–{duration:.2f} s").count() == 1  # the slider's 0.02 s grid
             _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
             heading = page.get_by_text("Statistics of ")
             lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))

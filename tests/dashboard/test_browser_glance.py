@@ -156,10 +156,16 @@ def test_page_selectbox_and_window_timings(page):
     """Medians of click-to-drawn times; recording switches come last (before the fix they emptied the channels)."""
     times: dict[str, list[float]] = {"page switch": [], "selectbox change": [], "recording switch": [],
                                      "window change": []}
-    spectra_ready = (lambda p: p.locator('h1:has-text("Spectra")').count() == 1
-                     and p.locator('[data-testid="stPlotlyChart"] .main-svg').count() > 0 and bool(_enbw(p)))
-    recordings_ready = (lambda p: p.locator('h1:has-text("Recordings")').count() == 1
-                        and p.locator('[data-testid="stPlotlyChart"] .main-svg').count() > 0 and bool(_heading(p)))
+
+    def drawn(p, title: str) -> bool:
+        return (p.locator(f'h1:has-text("{title}")').count() == 1
+                and p.locator('[data-testid="stPlotlyChart"] .main-svg').count() > 0)
+
+    def spectra_ready(p) -> bool:
+        return drawn(p, "Spectra") and bool(_enbw(p))
+
+    def recordings_ready(p) -> bool:
+        return drawn(p, "Recordings") and bool(_heading(p))
 
     def switch(title, ready):
         t0 = time.monotonic()

@@ -322,7 +322,8 @@ def test_optimisation_page_runs_a_short_bo(small_store):
     assert not at.error, [e.value for e in at.error]
     params = at.dataframe[0].value
     assert list(params.index) == ["k4", "c4", "k6", "c6"]
-    assert ((params["best"] >= params["low"]) & (params["best"] <= params["high"])).all()
+    assert ((params["best"] >= params["range low"]) & (params["best"] <= params["range high"])).all()
+    assert list(params["unit"]) == ["N/m", "N·s/m", "N/m", "N·s/m"]  # a unit column per parameter
     history = at.dataframe[-1].value
     assert len(history) == 6
     best = next(m for m in at.metric if m.label == "Best objective J")
