@@ -18,6 +18,8 @@ from toolkit.signals import minmax_band
 from toolkit.signals import minmax_envelope as envelope  # also used by the views
 
 MAX_PLOT_POINTS = 2000  # per trace sent to the browser (1000 min/max bins: more than the plot has pixels)
+OVERLAY_BINS = 300  # min/max bins of a whole-record overlay: an envelope that reads as one, not a block
+ZOOM_POINTS = 8000  # per trace of a zoom panel (2 s at 4 kHz, sample by sample)
 MAX_HEATMAP_CELLS = 250_000
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 OVERLAY_COLOURS = ("#404040", "#d62728", "#1f77b4", "#2ca02c", "#9467bd")
@@ -155,7 +157,7 @@ def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit:
                                         f"zoom {zoom[0]:.2f}–{zoom[1]:.2f} s: every sample" if zoom else None)[:rows])
     for k, (name, (t, x)) in enumerate(traces.items()):
         colour = OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)]
-        band = minmax_band(np.asarray(t), np.asarray(x), max_points)
+        band = minmax_band(np.asarray(t), np.asarray(x), min(max_points, 2 * OVERLAY_BINS))
         if band is None:
             fig.add_trace(go.Scatter(x=t, y=x, mode="lines", name=name, legendgroup=name,
                                        line=dict(width=1, color=colour)), 1, 1)
@@ -170,7 +172,7 @@ def overlay_figure(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], *, unit:
         if zoom is not None:
             t_arr, x_arr = np.asarray(t), np.asarray(x)
             sel = (t_arr >= zoom[0]) & (t_arr <= zoom[1])
-            te, xe = envelope(t_arr[sel], x_arr[sel], max_points)
+            te, xe = envelope(t_arr[sel], x_arr[sel], ZOOM_POINTS)  # a zoom of a few s: every sample
             fig.add_trace(go.Scatter(x=te, y=xe, mode="lines", name=name, legendgroup=name, showlegend=band is not None,
                                        line=dict(width=1.2, color=colour, dash="solid" if k == 0 else "dash")), 2, 1)
     label = f"acceleration ({unit or '-'})"
@@ -212,11 +214,12 @@ RATIO_TICKS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0,
 
 
 def ratio_ticks(values) -> list[float]:
-    """Ratio tick values (…, 0.2, 0.5, 1, 2, 5, …) covering ``values`` (plus 1, the agreement line)."""
+    """Ratio ticks (…, 0.2, 0.5, 1, 2, 5, …) from the one at or below the smallest value (and 1) to the one at
+    or above the largest: the axis range, so at least one tick below and one above 1 are drawn."""
     v = np.asarray([x for x in np.asarray(values, float) if np.isfinite(x) and x > 0] + [1.0])
-    lo, hi = v.min() / 1.5, v.max() * 1.5
-    ticks = [t for t in RATIO_TICKS if lo <= t <= hi]
-    return ticks or [1.0]
+    below = [t for t in RATIO_TICKS if t <= min(v.min(), 0.5)] or [RATIO_TICKS[0]]
+    above = [t for t in RATIO_TICKS if t >= max(v.max(), 2.0)] or [RATIO_TICKS[-1]]
+    return [t for t in RATIO_TICKS if below[-1] <= t <= above[0]]
 
 
 def ratio_figure(table: pd.DataFrame, *, column: str = "rms_ratio",
@@ -228,6 +231,7 @@ def ratio_figure(table: pd.DataFrame, *, column: str = "rms_ratio",
     fig.add_hline(y=1.0, line_dash="dash", line_color="gray")
     ticks = ratio_ticks(y)
     fig.update_yaxes(type="log", tickmode="array", tickvals=ticks, ticktext=[f"{t:g}" for t in ticks],
+                     range=[float(np.log10(ticks[0])), float(np.log10(ticks[-1]))],
                      title_text="RMS ratio simulated / measured (-, log scale; 1 = agreement)")
     fig.update_layout(title=title, xaxis_title="frequency band", **_LAYOUT)
     return fig

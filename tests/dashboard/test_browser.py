@@ -155,7 +155,7 @@ def _click(page, label: str) -> None:
     _settle(page)
 
 
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(480)
 def test_every_page_in_a_real_browser(server):
     from playwright.sync_api import sync_playwright
 

@@ -81,3 +81,53 @@ def test_spectrogram_figure_limits_heatmap_size():
     z = np.asarray(fig.data[0].z)
     assert z.size <= figures.MAX_HEATMAP_CELLS
     assert np.allclose(z, 0.0)  # 10 log10(1)
+
+
+def test_time_figure_has_one_row_per_channel_on_a_shared_time_axis():
+    t = np.arange(3000) / 100.0
+    fig = figures.time_figure(t, {"X": np.sin(t), "Y": np.cos(t), "Z": 2 * np.sin(t)},
+                              units={"X": "m/s²", "Y": "m/s²", "Z": "g"}, window=(1.0, 2.0))
+    assert [tr.yaxis for tr in fig.data] == ["y", "y2", "y3"]
+    assert fig.layout.yaxis3.title.text == "Z (g)" and fig.layout.yaxis.title.text == "X (m/s²)"
+    assert fig.layout.xaxis3.title.text == "time (s)"
+    assert fig.layout.xaxis.matches == "x3" or fig.layout.xaxis2.matches == "x3"  # shared time axis
+    assert len(fig.layout.shapes) == 3  # the window shaded on every row
+
+
+def test_third_octave_bands_on_a_log_axis_with_labelled_centres():
+    from toolkit.spectra import third_octave_bands
+
+    bands = third_octave_bands(1.0, 50.0)
+    bands["rms"] = 1.0
+    fig = figures.band_rms_figure(bands, unit="m/s²")
+    assert fig.layout.xaxis.type == "log"
+    assert list(fig.layout.xaxis.ticktext) == [f"{v:g}" for v in bands.index]
+    np.testing.assert_allclose(fig.layout.xaxis.tickvals, np.sqrt(bands.lower_hz * bands.upper_hz))
+    assert "Hz" in fig.layout.xaxis.title.text and fig.layout.yaxis.title.text == "RMS (m/s²)"
+    # each band is a bar from its lower to its upper edge (not a hairline at its centre)
+    xs = [x for x in fig.data[0].x if x is not None]
+    assert min(xs) == pytest.approx(bands.lower_hz.iloc[0]) and max(xs) == pytest.approx(bands.upper_hz.iloc[-1])
+
+
+def test_ratio_axis_reads_as_ratios():
+    table = pd.DataFrame({"rms_ratio": [0.45, 1.1, 3.0]}, index=pd.Index(["0-2 Hz", "2-4 Hz", "4-8 Hz"], name="band"))
+    fig = figures.ratio_figure(table)
+    assert fig.layout.yaxis.type == "log"
+    assert list(fig.layout.yaxis.ticktext) == ["0.2", "0.5", "1", "2", "5"]  # 0.45 and 3 inside, ticks as ratios
+    assert tuple(fig.layout.yaxis.range) == pytest.approx((np.log10(0.2), np.log10(5.0)))
+    near_one = figures.ratio_ticks([0.8, 1.4])
+    assert near_one[0] <= 0.5 and near_one[-1] >= 2.0  # a tick below and one above 1 even for a close match
+    assert "ratio" in fig.layout.yaxis.title.text and "log" in fig.layout.yaxis.title.text
+
+
+def test_a_long_overlay_is_an_envelope_band_with_a_sample_by_sample_zoom():
+    t = np.arange(30_000) / 1000.0
+    m = np.sin(2 * np.pi * 3 * t)
+    s = 0.9 * np.sin(2 * np.pi * 3 * t + 0.2)
+    fig = figures.overlay_figure({"measured": (t, m), "simulated": (t, s)}, unit="m/s²", zoom=(10.0, 12.0))
+    top = [tr for tr in fig.data if tr.yaxis == "y"]
+    zoom = [tr for tr in fig.data if tr.yaxis == "y2"]
+    assert top[1].fill == "tonexty" and top[3].fill is None  # measured filled, simulated outlined
+    assert all(len(tr.x) <= 2 * figures.OVERLAY_BINS for tr in top)
+    assert len(zoom) == 2 and len(zoom[0].x) == 2001  # every sample of 10..12 s
+    assert tuple(fig.layout.xaxis2.range) == (10.0, 12.0)

@@ -143,3 +143,20 @@ def test_clipped_channel_is_flagged_and_sampled_sine_is_not():
         warnings.simplefilter("error", SignalWarning)
         time_stats(sine(a=3.0, phase=0.0), FS)  # peaks land on samples, but never three in a row
         time_stats(np.r_[0.0, 0.5, 1.0, 1.0, 0.5, 0.0, -1.0, -0.5], FS)  # two equal extremes are not a flat top
+
+
+def test_minmax_band_is_the_envelope_per_bin():
+    from toolkit.signals import minmax_band, minmax_envelope
+
+    rng = np.random.default_rng(0)
+    t = np.arange(10_000) / 100.0
+    x = rng.standard_normal(t.size)
+    tb, lo, hi = minmax_band(t, x, 200)
+    assert tb.size == lo.size == hi.size == 100
+    # bin k holds samples 100k..100k+99: its band is their min and max
+    np.testing.assert_array_equal(lo, x.reshape(100, 100).min(axis=1))
+    np.testing.assert_array_equal(hi, x.reshape(100, 100).max(axis=1))
+    assert np.all((tb >= t[::100]) & (tb <= t[99::100]))
+    _, xe = minmax_envelope(t, x, 200)
+    assert set(xe) == set(lo) | set(hi)
+    assert minmax_band(t[:150], x[:150], 200) is None  # short: drawn sample by sample
