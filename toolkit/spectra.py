@@ -277,7 +277,7 @@ def third_octave_rms(
     return bands
 
 
-def spectral_peaks(spec: pd.Series, *, n: int = 5, merge_bins: int = 3, include_dc: bool = False) -> pd.DataFrame:
+def spectral_peaks(spec: pd.Series, *, n: int = 5, merge_bins: int = 5, include_dc: bool = False) -> pd.DataFrame:
     """The ``n`` strongest peaks of a spectrum, one row per peak (strongest first).
 
     A peak is a local maximum (a bin higher than its neighbours, plateaus counted once); maxima

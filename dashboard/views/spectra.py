@@ -72,7 +72,7 @@ def render() -> None:
                 amp = cache.amplitude(key, window, ch.unit)
                 st.plotly_chart(figures.amplitude_figure(amp, unit=ch.unit, fmax_hz=fmax), width="stretch",
                                 key="spectra_fft")
-                _peaks_table(amp, ch.unit, "amplitude")
+                _peaks_table(amp[amp.index <= fmax], ch.unit, "amplitude")
         elif view == "Spectrogram":
             with state.shown_errors("spectrogram"):
                 sg_res = choices.kept(st.number_input, "Spectrogram resolution (Hz)", key="spectra_sg_resolution",
@@ -101,7 +101,7 @@ def _psd_view(key, name, channel, unit, resolution, window, overlap, confidence,
         st.caption(f"{a['n_segments']} segments of {a['nperseg']} samples, {a['resolution_hz']:.4g} Hz bins, "
                    f"ENBW {a['enbw_hz']:.4g} Hz, {a['dof']:.1f} degrees of freedom, "
                    f"{a['confidence']:.0%} chi-square band.")
-        _peaks_table(psd["psd"], unit, "PSD")
+        _peaks_table(psd["psd"][psd.index <= fmax], unit, "PSD")
         st.download_button("Download PSD (CSV)", labelled(psd, unit).to_csv().encode(),
                            file_name=f"{name}_{channel}_psd.csv", mime="text/csv", key="spectra_psd_csv")
 
@@ -109,5 +109,6 @@ def _psd_view(key, name, channel, unit, resolution, window, overlap, confidence,
 def _peaks_table(spec, unit: str, what: str) -> None:
     """The strongest peaks, one row per peak (toolkit.spectra.spectral_peaks)."""
     peaks = spectral_peaks(spec, n=N_PEAKS)
-    st.markdown(f"**Strongest {what} peaks** (local maxima; maxima within {peaks.attrs['merge_bins']} bins are one peak)")
+    st.markdown(f"**Strongest {what} peaks up to the shown frequency** (local maxima; maxima within "
+                f"{peaks.attrs['merge_bins']} bins are one peak)")
     st.dataframe(labelled(peaks.drop(columns="bin"), unit), width="stretch")
