@@ -316,8 +316,22 @@ def results(campaign, tmp_path_factory) -> dict[str, tuple[list[str], object]]:
         key = shlex.join(argv).replace(str(work), "WORK")
         plan.setdefault(key, (argv, work))
         out[cmd.id] = (argv, key)
+    import resource
+    import time
+
+    def timed(aw):
+        t0 = time.monotonic()
+        return _run(*aw), time.monotonic() - t0
+
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     with ThreadPoolExecutor(WORKERS) as pool:
-        done = dict(zip(plan, pool.map(lambda aw: _run(*aw), plan.values()), strict=True))
+        ran = dict(zip(plan, pool.map(timed, plan.values()), strict=True))
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = {k: r for k, (r, _) in ran.items()}
+    slowest = sorted(ran.items(), key=lambda kv: -kv[1][1])[:5]
+    print(f"\nREADME commands: {len(plan)} distinct runs, child CPU "
+          f"{cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime:.0f} s; slowest (wall): "
+          + "; ".join(f"{k.split(' /')[0][:40]} {dt:.0f} s" for k, (_, dt) in slowest))
     return {k: (argv, done[v] if isinstance(v, str) else v) for k, (argv, v) in out.items()}
 
 
