@@ -269,10 +269,10 @@ def test_excitation_page_finds_the_two_sines_and_saves_a_source(small_store, tmp
     assert not at.error, [e.value for e in at.error]
     table = at.dataframe[0].value
     assert len(table) == 2
-    assert table["frequency_hz"].tolist() == pytest.approx([2.0, 7.5], abs=1e-3)
-    assert table["amplitude"].tolist() == pytest.approx([1.5, 0.4], rel=0.01)
+    assert table["frequency (Hz)"].tolist() == pytest.approx([2.0, 7.5], abs=1e-3)
+    assert table["amplitude (m/s²)"].tolist() == pytest.approx([1.5, 0.4], rel=0.01)
     assert table["resolvable"].all()
-    assert (table["amplitude_se"] < 0.01).all()
+    assert (table["amplitude standard error (m/s²)"] < 0.01).all()
     fig = figure_json(at)
     assert [tr["name"] for tr in fig["data"]] == ["data", "fit", "residual"]
     residual = values(fig["data"][2]["y"])
