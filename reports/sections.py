@@ -266,8 +266,7 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
         figures.overlay_figure(aligned.index.to_numpy(), aligned.iloc[:, 0].to_numpy(), aligned.iloc[:, 1].to_numpy(),
                                unit=unit, labels=(cmp.label_measured, cmp.label_simulated),
                                title="Measured and simulated signals"),
-        "Measured and simulated signals, paper Figure 8 style: the whole record as min/max envelopes (measured: grey "
-        "band, simulated: red outline), then the zoomed window sample by sample (measured solid, simulated dashed).",
+        "Measured and simulated (Figure 8 style): min/max envelopes, grey measured, red simulated; zoom sample by sample.",
         st)  # fmt: skip
     doc.add(CondPageBreak(90 * mm))
     bars = t6.rename(index=TABLE6_LABELS)
