@@ -44,12 +44,14 @@ def step_decimals(step: float) -> int:
 
 
 def snap(span: tuple[float, float], step: float, duration_s: float) -> tuple[float, float]:
-    """A window rounded to the slider's grid, inside the record (what the slider and the heading show)."""
+    """A window rounded to the slider's grid, inside the record (what the slider and the heading show); never empty."""
     d = step_decimals(step)
-    lo = round(round(span[0] / step) * step, d)
-    hi = round(round(span[1] / step) * step, d)
-    hi = min(hi, round(math.floor(duration_s / step) * step, d) if hi > duration_s else hi)
-    return (max(0.0, lo), hi) if hi > lo else (max(0.0, lo), round(lo + step, d))
+    end = math.floor(duration_s / step + 1e-9)  # last grid point inside the record, in steps
+    lo = min(max(0, round(span[0] / step)), end)
+    hi = min(max(0, round(span[1] / step)), end)
+    if hi <= lo:
+        lo, hi = (lo, lo + 1) if lo + 1 <= end else (max(0, hi - 1), end)
+    return round(lo * step, d), round(hi * step, d)
 
 
 def window_from_selection(event, duration_s: float) -> tuple[float, float] | None:
