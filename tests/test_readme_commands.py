@@ -66,9 +66,12 @@ _SPAN = re.compile(r"`(harvib(?:\s[^`]*)?)`", re.S)
 
 def _is_mention(text: str, subcommands: set[str] | None = None) -> bool:
     """Only a subcommand and flags (no value, no path, no placeholder): a mention, not a command."""
-    tokens = text.replace("…", " ").split()[1:]
-    if not tokens or tokens[0].startswith("-"):
-        return False  # `harvib --help`, `harvib --version`: run
+    tokens = text.replace("…", " ... ").split()[1:]
+    if not tokens:
+        return False
+    if tokens[0].startswith("-"):
+        # `harvib --help`, `harvib --version`: run; `harvib --allow-external …`: a global option, mentioned
+        return "..." in tokens and all(t.startswith("--") or t == "..." for t in tokens)
     for tok in tokens[1:]:
         if tok.startswith("--") or tok in ("|", "...", "[", "]") or (subcommands and tok in subcommands):
             continue
@@ -280,8 +283,9 @@ def test_a_mentioned_command_exists(cmd, tmp_path):
     subs = [t for t in tokens[1:] if not t.startswith("-") and t not in ("|", "...")]
     for sub in subs:
         help_text(sub, tmp_path)
+    where = subs[0] if subs else ""  # a global option (`harvib --allow-external …`): the top-level help
     for flag in (t for t in tokens if t.startswith("--")):
-        assert flag in help_text(subs[0], tmp_path), f"{cmd.doc}:{cmd.line}: harvib {subs[0]} has no {flag}"
+        assert flag in help_text(where, tmp_path), f"{cmd.doc}:{cmd.line}: harvib {where} has no {flag}".replace("  ", " ")
 
 
 RUNNABLE = [c for c in ALL if not c.mention]

@@ -140,7 +140,10 @@ def _set_number(page, label: str, value) -> None:
 
 def _drag_box(page, start: float, end: float) -> None:
     """Drag a horizontal selection box on the first plot, from/to these fractions of its width."""
-    area = page.locator('[data-testid="stPlotlyChart"] .nsewdrag').first.bounding_box()
+    drag = page.locator('[data-testid="stPlotlyChart"] .nsewdrag').first
+    drag.scroll_into_view_if_needed()  # the time plot (one row per channel) may start below the fold
+    time.sleep(0.5)
+    area = drag.bounding_box()
     y = area["y"] + area["height"] / 2
     page.mouse.move(area["x"] + start * area["width"], y)
     page.mouse.down()
@@ -207,7 +210,8 @@ def test_every_page_in_a_real_browser(server):
             page.get_by_role("button", name="Run optimisation", exact=True).click()
             # any progress line at or past the third evaluation (the text changes with every evaluation)
             page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
-            page.get_by_role("button", name="Stop", exact=True).click()
+            # the page's Stop button (Streamlit's header shows its own "Stop" while a script runs)
+            page.get_by_test_id("stMainBlockContainer").get_by_role("button", name="Stop", exact=True).click()
             _settle(page)
             stopped = page.get_by_text("Stopped early after")
             assert stopped.count() == 1
