@@ -182,6 +182,9 @@ def test_every_page_in_a_real_browser(server):
 
             _open(page, "Spectra")
             _check(page, "spectra")
+            page.get_by_text("Band RMS", exact=True).click()  # one view at a time: the bands, on a log axis
+            _settle(page)
+            _check(page, "spectra_bands")
 
             _open(page, "Model vs measurement")
             _set_number(page, "Sensor longitudinal offset (m)", SAMPLE_SENSOR[0])
