@@ -180,7 +180,8 @@ def _comparison(ch, store, name, window, fs_meas, sim, result, label_sim, tolera
             cache.result_key(result), target_key, measured_key, result, sim, meas_si[window], fs_meas,
             (f"measured {name}:{ch.name}", f"simulated {label_sim}"))
         sig = cmp.signals()
-        zoom = _zoom_window(sig, "model_zoom")
+        # one zoom per comparison: a new window or channel starts at its own largest peak
+        zoom = _zoom_window(sig, f"model_zoom::{abs(hash((measured_key, target_key))) % 10**8}")
         st.plotly_chart(
             figures.overlay_figure({c: (sig.index.to_numpy(), sig[c].to_numpy()) for c in sig.columns}, unit=unit,
                                    title=f"Measured vs simulated at {cmp.fs:g} Hz (common time base)", zoom=zoom),
