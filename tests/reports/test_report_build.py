@@ -43,7 +43,7 @@ FIGURE_TITLES = {
     "Time histories": "Measured acceleration",
     "Amplitude spectrum and Welch PSD": "Spectra of Z",
     "Spectrogram of Z": "Spectrogram of Z",
-    "Measured (solid) and simulated (dashed) signals": "Measured and simulated signals",
+    "Measured and simulated (Figure 8 style)": "Measured and simulated signals",
     "Measured (hatched) and simulated (grey) time-domain": "Time-domain parameters",
     "Welch PSDs of the measured": "PSD overlay",
     "Objective of each evaluation": "Convergence",
