@@ -13,7 +13,14 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from harvib.base.errors import HarvibWarning
-from reports import section_calibration, section_comfort, section_contributions, section_verdict, sections
+from reports import (
+    section_appendix,
+    section_calibration,
+    section_comfort,
+    section_contributions,
+    section_verdict,
+    sections,
+)
 from reports.inputs import load_inputs
 from reports.pdf import ReportDocument, ReportError, styles, write_atomically
 
@@ -140,6 +147,7 @@ def build_report(
     if contributions is not None:
         plan.append(("contributions", next(numbers), section_contributions.TITLE))
     titles = [f"{n}. {text}" for _, n, text in plan]
+    titles += [section_appendix.TITLE] if inp.recording.warnings else []
     number = {key: n for key, n, _ in plan}
 
     st = styles()
@@ -171,6 +179,7 @@ def build_report(
         section_comfort.comfort_section(doc, inp, st, comfort, number=number["comfort"])
     if contributions is not None:
         section_contributions.contributions_section(doc, inp, st, contributions, number=number["contributions"])
+    section_appendix.appendix_section(doc, inp, st)
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)

@@ -125,13 +125,14 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
         doc.add(_p("No simulation given: measurement only, no model verdict.", st))
     if summary.get("key_numbers"):
         rows = [[label, context, unit, value] for label, context, unit, value in summary["key_numbers"]]
-        doc.add(_p("Key numbers", st, "h2"),
-                table(["quantity", "belongs to (excitation, point)", "unit", "value"], rows, st,
-                      numeric_from=3, col_widths=[50 * mm, 74 * mm, 12 * mm, TEXT_WIDTH - 136 * mm]))  # fmt: skip
-    if rec.warnings:
-        doc.add(_p("Warnings from ingest", st, "h2"))
-        for w in rec.warnings:
-            doc.add(_p("• " + markup(w), st, "small"))
+        doc.add(KeepTogether([_p("Key numbers", st, "h2"),
+                              table(["quantity", "belongs to (excitation, point)", "unit", "value"], rows, st,
+                                    numeric_from=3,
+                                    col_widths=[50 * mm, 74 * mm, 12 * mm, TEXT_WIDTH - 136 * mm])]))  # fmt: skip
+    from reports.section_appendix import page_one_line  # the notes themselves are in the appendix
+
+    if (line := page_one_line(inp)) is not None:
+        doc.add(_p(markup(line), st, "small"))
     doc.add(_p("Contents", st, "h2"))
     for line in summary["sections"]:
         doc.add(_p("• " + markup(line), st, "small"))
@@ -295,7 +296,8 @@ def validation_section(doc: ReportDocument, inp: ReportInputs, st, comparison: M
         figures.overlay_figure(aligned.index.to_numpy(), aligned.iloc[:, 0].to_numpy(), aligned.iloc[:, 1].to_numpy(),
                                unit=unit, labels=(cmp.label_measured, cmp.label_simulated),
                                title="Measured and simulated signals"),
-        "Measured (solid) and simulated (dashed) signals, paper Figure 8 style.", st)  # fmt: skip
+        "Measured and simulated (Figure 8 style): min/max envelopes, grey measured, red simulated; zoom sample by sample.",
+        st)  # fmt: skip
     doc.add(CondPageBreak(90 * mm))
     bars = t6.rename(index=TABLE6_LABELS)
     doc.add_figure("bars", figures.parameter_bars_figure(bars, unit=unit, title="Time-domain parameters"),

@@ -140,7 +140,10 @@ def _set_number(page, label: str, value) -> None:
 
 def _drag_box(page, start: float, end: float) -> None:
     """Drag a horizontal selection box on the first plot, from/to these fractions of its width."""
-    area = page.locator('[data-testid="stPlotlyChart"] .nsewdrag').first.bounding_box()
+    drag = page.locator('[data-testid="stPlotlyChart"] .nsewdrag').first
+    drag.scroll_into_view_if_needed()  # the time plot (one row per channel) may start below the fold
+    time.sleep(0.5)
+    area = drag.bounding_box()
     y = area["y"] + area["height"] / 2
     page.mouse.move(area["x"] + start * area["width"], y)
     page.mouse.down()
@@ -155,7 +158,7 @@ def _click(page, label: str) -> None:
     _settle(page)
 
 
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(480)
 def test_every_page_in_a_real_browser(server):
     from playwright.sync_api import sync_playwright
 
@@ -170,7 +173,7 @@ def test_every_page_in_a_real_browser(server):
             _settle(page)
             assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
             assert page.locator('[data-testid="stDataFrame"]').count() >= 3
-            assert page.get_by_text(f"Statistics of 0.000–{duration:.3f} s").count() == 1
+            assert page.get_by_text(f"Statistics of 0.00–{duration:.2f} s").count() == 1  # the slider's 0.02 s grid
             _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
             heading = page.get_by_text("Statistics of ")
             lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))
@@ -179,6 +182,9 @@ def test_every_page_in_a_real_browser(server):
 
             _open(page, "Spectra")
             _check(page, "spectra")
+            page.get_by_text("Band RMS", exact=True).click()  # one view at a time: the bands, on a log axis
+            _settle(page)
+            _check(page, "spectra_bands")
 
             _open(page, "Model vs measurement")
             _set_number(page, "Sensor longitudinal offset (m)", SAMPLE_SENSOR[0])
