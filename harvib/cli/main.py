@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "harvib.cli.model_cmds",  # modes, simulate, expected-rms
     "harvib.cli.ingest_cmds",  # ingest, list
     "harvib.cli.signal_cmds",  # stats, spectrum, fit-sines, compare
+    "harvib.cli.campaign_cmds",  # export (stats --all lives here too)
     "harvib.cli.optimize_cmds",  # optimize
     "harvib.cli.report_cmds",  # report
     "harvib.cli.dashboard_cmds",  # dashboard

@@ -19,6 +19,8 @@ def register(sub) -> None:
     p.add_argument("store", metavar="STORE.h5")
     p.add_argument("recording", nargs="?", default=None, help="recording name (default: the only one)")
     p.add_argument("--channel", default=None, metavar="CH", help="channel name or axis X/Y/Z (default: all)")
+    p.add_argument("--all", action="store_true", help="every recording: one row per recording x channel with metadata")
+    p.add_argument("--csv", default=None, metavar="OUT", help="with --all: write the table to this CSV file")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_stats)
@@ -141,6 +143,12 @@ def _recording(store, name: str | None):
 def cmd_stats(args) -> int:
     from toolkit.signals import time_stats
 
+    if args.all:
+        from harvib.cli.campaign_cmds import cmd_stats_all
+
+        return cmd_stats_all(args, _conditioning(args))
+    if args.csv:
+        raise HarvibError("--csv goes with --all (one row per recording x channel)")
     name, rec = _recording(_store(args.store), args.recording)
     channels = [rec.channel(args.channel)] if args.channel else list(rec.channels)
     out = {}

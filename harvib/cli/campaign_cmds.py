@@ -1,0 +1,70 @@
+"""``harvib export`` and ``harvib stats --all``: a whole field day at once (thin: ingest/toolkit do the work)."""
+
+from __future__ import annotations
+
+import sys
+
+from harvib.base.errors import HarvibError
+from harvib.cli.common import add_json_flag, emit, format_table
+
+EXPORT_FORMATS = ("csv", "xlsx", "mat", "parquet")  # ingest.export.FORMATS (not imported at start-up)
+SUMMARY_STATS = ("rms", "max", "min", "peak_to_peak", "crest_factor", "kurtosis")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("export", help="write recordings with units and metadata as csv, xlsx, mat or parquet")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recordings", nargs="*", metavar="REC", help="recordings to export (default: all)")
+    p.add_argument("--format", required=True, choices=EXPORT_FORMATS, dest="file_format")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the files (created if missing)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_export)
+
+
+def _progress(args):
+    if getattr(args, "json", False) or not sys.stderr.isatty():
+        return None
+
+    def show(i: int, n: int, name: str) -> None:
+        print(f"\r{i}/{n} {name[:60]:<60}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+
+    return show
+
+
+def cmd_export(args) -> int:
+    from ingest.export import export_recordings
+
+    files = export_recordings(args.store, args.recordings or None, file_format=args.file_format, out_dir=args.out,
+                              progress=_progress(args))  # fmt: skip
+    n = len({f.recording for f in files if f.recording})
+    text = f"{n} recording(s) exported as {args.file_format} to {args.out}:\n" + "\n".join(f"  {f.path}" for f in files)
+    emit(args, {"format": args.file_format, "out": args.out, "files": [f.to_json() for f in files]}, text)
+    return 0
+
+
+def cmd_stats_all(args, conditioning: dict) -> int:
+    """``harvib stats STORE --all``: one row per recording × channel with the metadata columns."""
+    import math
+
+    from toolkit.campaign import campaign_stats
+
+    if args.recording is not None:
+        raise HarvibError(f"--all takes every recording; leave out the recording name {args.recording!r}")
+    table = campaign_stats(args.store, channel=args.channel, progress=_progress(args), **conditioning)
+    payload = {"store": args.store, "n_recordings": int(table["recording"].nunique()) if len(table) else 0,
+               "rows": table.to_dict(orient="records")}  # fmt: skip
+    if args.csv:
+        table.to_csv(args.csv, index=False)
+        payload["csv"] = args.csv
+
+    def cell(v):
+        return "" if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+    cols = ["recording", "channel", "unit", *SUMMARY_STATS, "point", "speed_m_s", "field", "condition"]
+    rows = [[cell(r.get(c)) for c in cols] for r in payload["rows"]]
+    text = (f"{payload['n_recordings']} recording(s), {len(rows)} row(s) (kurtosis: Pearson, normal = 3)\n"
+            + format_table(rows, cols))  # fmt: skip
+    if args.csv:
+        text += f"\nwritten to {args.csv}"
+    emit(args, payload, text)
+    return 0

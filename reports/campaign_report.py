@@ -1,0 +1,324 @@
+"""The day's report: every run of a campaign store in one PDF (``harvib report STORE --campaign --model M``).
+
+Page 1: a summary table of every run (metadata, statistics of the analysed channel, the road class
+estimated from the run and the verdict of its comparison with the model at its own point and
+speed, ``toolkit.run_check``). Then one page per run, then RMS against forward speed. A run whose
+metadata lacks the point or the speed is listed and not compared (the table says how to set it);
+nothing falls back to a default point. The PDF is written atomically like ``reports.build``.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import shlex
+import warnings
+from collections import Counter
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+from pypdf import PdfReader
+from reportlab.lib.units import mm
+from reportlab.platypus import KeepTogether, PageBreak, Paragraph
+
+import harvib
+from harvib.base.errors import HarvibError, HarvibWarning
+from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+from reports import campaign_figures, figures
+from reports.inputs import text_sha256
+from reports.pdf import TEXT_WIDTH, ReportDocument, ReportError, markup, spacer, styles, table, write_atomically
+from reports.sections import fmt, stats_table_rows
+
+__all__ = ["CampaignReportSummary", "RunRow", "build_campaign_report"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunRow:
+    """One run of the day: its metadata, the analysed channel's statistics (m/s²) and the model check."""
+
+    name: str
+    label: str
+    metadata: dict
+    rms_m_s2: float = math.nan
+    crest_factor: float = math.nan
+    kurtosis: float = math.nan
+    check: object | None = None  # toolkit.run_check.RunCheck
+    note: str = ""  # why it was not compared
+
+    @property
+    def verdict(self) -> str:
+        return self.check.verdict if self.check is not None else ""
+
+    def to_dict(self) -> dict:
+        out = {"recording": self.name, "label": self.label, "metadata": self.metadata, "rms_m_s2": self.rms_m_s2,
+               "crest_factor": self.crest_factor, "kurtosis": self.kurtosis, "verdict": self.verdict or None,
+               "note": self.note}  # fmt: skip
+        if self.check is not None:
+            c = self.check
+            out.update({"gq_n0_m3": c.road.gq_n0_m3, "iso_class": c.road.iso_class,
+                        "rms_error_percent": c.rms_error_percent, "worst_band_db": c.worst_band_db,
+                        "simulated_rms_m_s2": float(c.comparison.simulated.rms)})  # fmt: skip
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class CampaignReportSummary:
+    """What the day's report holds (SI units)."""
+
+    path: str
+    pages: int
+    channel: str
+    tolerance_percent: float
+    runs: tuple[RunRow, ...]
+    figures: tuple[str, ...] = field(default=())
+    tables: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        verdicts = Counter(r.verdict or "not compared" for r in self.runs)
+        return {"path": self.path, "pages": self.pages, "channel": self.channel,
+                "tolerance_percent": self.tolerance_percent, "n_runs": len(self.runs), "verdicts": dict(verdicts),
+                "runs": [r.to_dict() for r in self.runs], "figures": list(self.figures),
+                "tables": list(self.tables)}  # fmt: skip
+
+
+def short_labels(names: list[str]) -> list[str]:
+    """Run labels without the prefix and suffix every name shares (cut at '_'): ``run01`` for
+    ``2025-09-14_field3_run01_frontframe``; the full names when nothing is shared or a label would vanish."""
+    if len(names) < 2:
+        return list(names)
+    parts = [n.split("_") for n in names]
+    k = 0
+    while all(len(p) > k + 1 for p in parts) and len({p[k] for p in parts}) == 1:
+        k += 1
+    j = 0
+    while all(len(p) > k + j + 1 for p in parts) and len({p[-1 - j] for p in parts}) == 1:
+        j += 1
+    labels = ["_".join(p[k: len(p) - j]) for p in parts]
+    return labels if all(labels) and len(set(labels)) == len(labels) else list(names)
+
+
+def _check_out(out_path) -> Path:
+    out = Path(out_path)
+    if out.suffix.lower() != ".pdf":
+        raise ReportError(f"--out {out}: expected a file name ending in .pdf")
+    if out.is_dir() or not out.parent.exists():
+        raise ReportError(f"--out {out}: expected a .pdf file in an existing folder")
+    return out
+
+
+def _metadata_dict(meta) -> dict:
+    if meta is None:
+        return {}
+    return {k: v for k, v in meta.to_json().items() if v not in (None, "", {})}
+
+
+def _run(store, name: str, label: str, info, model, channel: str, tolerance_percent: float, seed: int):
+    """Statistics and model check of one run, or a row saying why it could not be compared."""
+    from toolkit.model import parse_point
+    from toolkit.run_check import check_run
+    from toolkit.signals import time_stats
+
+    meta = getattr(info, "metadata", None)
+    md = _metadata_dict(meta)
+    rec = store.read_recording(name)
+    try:
+        ch = rec.channel(channel)
+        data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store.path}: recording {name!r}")
+    except HarvibError as exc:
+        return rec, RunRow(name=name, label=label, metadata=md, note=f"not compared: {exc}")
+    s = time_stats(data, rec.fs)
+    base = {"name": name, "label": label, "metadata": md, "rms_m_s2": s.rms, "crest_factor": s.crest_factor,
+            "kurtosis": s.kurtosis}  # fmt: skip
+    point, speed = getattr(meta, "point", None), getattr(meta, "speed_m_s", None)
+    how = f"harvib meta STORE {shlex.quote(name)} --set"
+    if not point:
+        return rec, RunRow(**base, note=f"not compared: no measurement point ({how} point=frame:3.5:0)")
+    if speed is None or not speed > 0:
+        return rec, RunRow(**base, note=f"not compared: no forward speed ({how} speed_m_s=0.58)")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", HarvibWarning)  # a class outside A-H is printed as such
+            check = check_run(model, data, rec.fs, point=parse_point(point, "point"), speed_m_s=float(speed),
+                              tolerance_percent=tolerance_percent, seed=seed, label=f"{label}/{ch.name}")  # fmt: skip
+    except HarvibError as exc:
+        return rec, RunRow(**base, note=f"not compared: {exc}")
+    return rec, RunRow(**base, check=check)
+
+
+def _summary_table(doc, rows: list[RunRow], st, channel: str):
+    header = ["run", "point", "speed (m/s)", "field", "condition", f"RMS {channel} ({SI_ACCELERATION})", "crest",
+              "kurtosis", "G_q(n0) (m³)", "class", "RMS error (%)", "worst band (dB)", "verdict"]  # fmt: skip
+    body = []
+    for r in rows:
+        md, c = r.metadata, r.check
+        body.append([
+            r.label, md.get("point", "-"), fmt(md.get("speed_m_s")), md.get("field", "-"), md.get("condition", "-"),
+            fmt(r.rms_m_s2), fmt(r.crest_factor), fmt(r.kurtosis),
+            fmt(c.road.gq_n0_m3) if c else "-", c.road.iso_class if c else "-",
+            fmt(c.rms_error_percent) if c else "-", fmt(c.worst_band_db) if c else "-",
+            c.verdict.upper() if c else "not compared",
+        ])  # fmt: skip
+    widths = [16, 17, 11, 11, 14, 14, 10, 11, 14, 9, 12, 12, 0]
+    widths[-1] = TEXT_WIDTH / mm - sum(widths)
+    return KeepTogether([doc.table_heading("Every run of the day", st),
+                         table(header, body, st, col_widths=[w * mm for w in widths], numeric_from=5)])
+
+
+def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -> None:
+    from toolkit.signals import time_stats
+    from toolkit.spectra import welch_psd
+
+    doc.add(PageBreak(), Paragraph(markup(f"Run {r.label}: {r.name}"), st["h1"]))
+    start = rec.start_time.isoformat(sep=" ") if rec.start_time is not None else "not in the export"
+    kv = [("duration, sample rate", f"{rec.duration_s:g} s, {rec.fs:g} Hz"), ("start", start),
+          ("source", f"{os.path.basename(rec.source_path)} ({rec.source_format}, SHA-256 {rec.sha256[:12]})"),
+          ("channels", ", ".join(f"{c.name} [{c.unit or '-'}, axis {c.axis or '-'}]" for c in rec.channels))]
+    kv += [(k, str(v)) for k, v in r.metadata.items()]
+    doc.add(table(["item", "value"], [(k, Paragraph(markup(v), st["cell"])) for k, v in kv], st,
+                  col_widths=[40 * mm, TEXT_WIDTH - 40 * mm], numeric_from=99))  # fmt: skip
+    stats = {c.name: time_stats(c.data, rec.fs, unit=c.unit).to_dict() for c in rec.channels[:4]}
+    header = ["statistic", "unit", *[f"{n} ({stats[n].get('unit') or '-'})" for n in stats]]
+    widths = [38 * mm, 18 * mm] + [(TEXT_WIDTH - 56 * mm) / max(len(stats), 1)] * len(stats)
+    doc.add(spacer(2), KeepTogether([doc.table_heading(f"Statistics of run {markup(r.label)}", st),
+                                     table(header, stats_table_rows(stats), st, col_widths=widths, numeric_from=2)]))
+    c = r.check
+    if c is None:
+        doc.add(spacer(2), Paragraph(markup(r.note), st["verdict_fail"]))
+        return
+    cmp = c.comparison
+    rows = [[label, fmt(v["measured"]), fmt(v["simulated"]), fmt(v["difference"])] for label, v in cmp.table().iterrows()]
+    rows.append(["RMS error, of measured (%)", "", "", fmt(c.rms_error_percent)])
+    doc.add(spacer(2), KeepTogether([
+        doc.table_heading(f"Run {markup(r.label)} against the model ({markup(cmp.simulated_source)}, "
+                          f"{fmt(c.speed_m_s)} m/s, mean removed)", st),
+        table(["parameter", f"measured ({SI_ACCELERATION})", f"model ({SI_ACCELERATION})",
+               f"difference ({SI_ACCELERATION})"], rows, st, col_widths=[50 * mm] + [(TEXT_WIDTH - 50 * mm) / 3] * 3),
+    ]))  # fmt: skip
+    road = c.road
+    doc.add(Paragraph(
+        f"Road estimated from this run: G_q(n0) = {fmt(road.gq_n0_m3)} m³, ISO 8608 class {road.iso_class} "
+        f"(toolkit.roughness, exact stationary RMS at {fmt(road.fs)} Hz; internal sources add "
+        f"{fmt(road.internal_sources_rms)} m/s²). The model is simulated on that road (seed {c.seed}); the RMS "
+        f"therefore agrees by construction up to the realisation's scatter, and the largest octave-band "
+        f"difference, {fmt(c.worst_band_db)} dB, says whether the spectrum's shape agrees.", st["small"]))
+    doc.add(Paragraph(f"Verdict: {c.verdict.upper()}. RMS error {fmt(c.rms_error_percent)} % "
+                      f"{'≤' if c.verdict == 'pass' else '>'} tolerance {c.tolerance_percent:g} %.",
+                      st["verdict_pass" if c.verdict == "pass" else "verdict_fail"]))  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        meas = welch_psd(cmp.measured_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
+        sim = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
+    fig = figures.psd_overlay_figure(meas, sim, unit=SI_ACCELERATION, title=f"Run {r.label}: PSD of {channel}")
+    fig.set_size_inches(figures.PAGE_WIDTH_IN, 2.5)
+    doc.add_figure(f"psd_{r.name}", fig, f"Welch PSD of run {markup(r.label)}, measured (solid) and model (dashed), "
+                   f"{psd_resolution_hz:g} Hz bins, with confidence bands.", st)  # fmt: skip
+
+
+def _model_curve(model, rows: list[RunRow]):
+    """The model's expected RMS against speed at the most common point, on the median estimated road."""
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import parse_point
+    from toolkit.stationary import expected_rms
+
+    checked = [r for r in rows if r.check is not None]
+    if not checked:
+        return None
+    point = Counter(r.metadata["point"] for r in checked).most_common(1)[0][0]
+    gq = float(np.median([r.check.road.gq_n0_m3 for r in checked]))
+    fs = checked[0].check.road.fs
+    speeds = [r.check.speed_m_s for r in checked]
+    xs = np.linspace(0.5 * min(speeds), 1.5 * max(speeds), 25)
+    where = {"sensor": parse_point(point, "point")}
+    ys = np.array([expected_rms(model, RoadExcitation(speed_m_s=float(v), gq_n0_m3=gq), fs=fs, points=where)["sensor"]
+                   for v in xs])  # fmt: skip
+    return xs, ys, f"model at {point}, G_q(n0) = {fmt(gq)} m³ (median of the runs), {fs:g} Hz"
+
+
+def build_campaign_report(
+    store_path,
+    *,
+    model_path,
+    out_path,
+    channel: str = "Z",
+    tolerance_percent: float = 5.0,
+    seed: int = 0,
+    psd_resolution_hz: float = 0.5,
+    progress=None,
+    generated_at: datetime | None = None,
+) -> CampaignReportSummary:
+    """Check the inputs, compare every run with the model, lay out and write the PDF atomically."""
+    from ingest import Store
+    from toolkit.model import load_model
+
+    if not (isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0):
+        raise ReportError(f"tolerance_percent={tolerance_percent!r}: expected a positive percentage, e.g. 5")
+    out = _check_out(out_path)
+    store_path = os.fspath(store_path)
+    if not os.path.exists(store_path):
+        raise ReportError(f"{store_path}: no such campaign store")
+    store = Store(store_path, create=False)
+    infos = store.list_recordings()
+    if not infos:
+        raise ReportError(f"{store_path}: the store holds no recordings")
+    model = load_model(model_path)
+    names = [i.name for i in infos]
+    labels = short_labels(names)
+    runs, recs = [], []
+    for k, (info, label) in enumerate(zip(infos, labels, strict=True), 1):
+        rec, row = _run(store, info.name, label, info, model, channel, tolerance_percent, seed)
+        runs.append(row)
+        recs.append(rec)
+        if progress is not None:
+            progress(k, len(infos), info.name)
+
+    st = styles()
+    campaign = Path(store_path).stem
+    doc = ReportDocument(title=f"harvib day's report: {campaign}",
+                         footer=f"harvib {harvib.__version__} · day's report · {campaign} · model {model.name}")
+    when = (generated_at or datetime.now(timezone.utc)).astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    counts = Counter(r.verdict or "not compared" for r in runs)
+    doc.add(Paragraph("Field-day report", st["title"]),
+            Paragraph(markup(f"campaign {campaign}: {len(runs)} runs, channel {channel}"), st["subtitle"]))
+    command = shlex.join(["harvib", "report", store_path, "--campaign", "--model", os.fspath(model_path),
+                          "--channel", channel, "--tolerance", f"{tolerance_percent:g}", "--out", os.fspath(out)])
+    kv = [("store", store_path), ("model", f"{model.name} ({model.source_path}, SHA-256 {text_sha256(model.text)[:12]})"),
+          ("verdicts", ", ".join(f"{v}: {n}" for v, n in sorted(counts.items()))),
+          ("generated", f"{when}, harvib {harvib.__version__}"), ("command", command)]
+    if labels != names:
+        kv.insert(1, ("run labels", "the part of each recording name that differs (full names on each run's page)"))
+    doc.add(table(["item", "value"], [(k, Paragraph(markup(v), st["cell"])) for k, v in kv], st,
+                  col_widths=[32 * mm, TEXT_WIDTH - 32 * mm], numeric_from=99), spacer(3))  # fmt: skip
+    doc.add(_summary_table(doc, runs, st, channel))
+    doc.add(Paragraph(
+        f"Statistics of channel {markup(channel)} in m/s² over the whole record (toolkit.signals.time_stats; Pearson "
+        f"kurtosis, normal = 3). Each run is compared with model {markup(model.name)} at its own measurement point "
+        f"and forward speed from its metadata, on the road whose G_q(n0) explains its RMS (toolkit.run_check): "
+        f"verdict PASS when the RMS error is at most {tolerance_percent:g} %; 'worst band' is the largest "
+        f"octave-band RMS difference between model and run.", st["small"]))
+    for r in runs:
+        if r.note:
+            doc.add(Paragraph(markup(f"• {r.label}: {r.note}"), st["small"]))
+    for r, rec in zip(runs, recs, strict=True):
+        _run_page(doc, r, rec, st, channel, psd_resolution_hz)
+
+    doc.add(PageBreak(), Paragraph("RMS against forward speed", st["h1"]))
+    with_speed = [r for r in runs if r.metadata.get("speed_m_s") is not None and math.isfinite(r.rms_m_s2)]
+    if with_speed:
+        fig = campaign_figures.rms_against_speed_figure(
+            [float(r.metadata["speed_m_s"]) for r in with_speed], [r.rms_m_s2 for r in with_speed],
+            [r.label for r in with_speed], [r.verdict for r in with_speed], channel=channel, unit=SI_ACCELERATION,
+            title=f"RMS of {channel} against forward speed", model_curve=_model_curve(model, runs))  # fmt: skip
+        doc.add_figure("rms_speed", fig, f"RMS of {markup(channel)} of every run with a speed in its metadata, "
+                       "against that speed (marker: verdict); the dotted line is the model's exact expected RMS.", st)
+    else:
+        doc.add(Paragraph("No run has a forward speed in its metadata (harvib meta STORE REC --set speed_m_s=...).",
+                          st["body"]))
+    pdf = doc.render()
+    pages = len(PdfReader(io.BytesIO(pdf)).pages)
+    write_atomically(pdf, out)
+    return CampaignReportSummary(path=os.fspath(out), pages=pages, channel=channel,
+                                 tolerance_percent=float(tolerance_percent), runs=tuple(runs),
+                                 figures=tuple(doc.captions), tables=tuple(doc.tables))  # fmt: skip

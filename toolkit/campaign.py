@@ -1,0 +1,126 @@
+"""A field day as one table: statistics of every recording × channel next to the run metadata.
+
+:func:`recording_stats` works on one recording of a store, given by path and name only, so it can
+be mapped over a process pool or Dask (each call opens the store read-only by itself);
+:func:`campaign_stats` maps it over the store (``mapper`` chooses how) and concatenates the rows.
+The statistics are :func:`toolkit.signals.time_stats` (the conventions stated there); acceleration
+channels are converted to m/s² first (``harvib.base.units``) so runs in g and in m/s² line up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+
+import pandas as pd
+
+from harvib.base.errors import HarvibError
+from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+from toolkit.signals import STATS_JSON_KEYS, time_stats
+
+# Columns of every row, in order: identity, channel description, statistics, run metadata.
+ID_COLUMNS = ("recording", "channel", "axis", "unit", "sensitivity", "fs_hz", "duration_s", "start_time")
+STAT_COLUMNS = tuple(k for k in STATS_JSON_KEYS if k not in ("n", "fs")) + ("n",)
+METADATA_COLUMNS = ("point", "speed_m_s", "field", "condition", "notes")
+
+
+def metadata_row(meta) -> dict:
+    """The run metadata as flat columns: the agreed fields, then each ``extra`` key as ``extra.KEY``."""
+    if meta is None:
+        return {k: None for k in METADATA_COLUMNS}
+    row = {k: getattr(meta, k, None) for k in METADATA_COLUMNS}
+    for key, value in (getattr(meta, "extra", None) or {}).items():
+        row[f"extra.{key}"] = value
+    return row
+
+
+def _read(store_path, name: str):
+    from ingest import Store
+
+    store = Store(store_path, create=False)
+    return store, store.read_recording(name)
+
+
+def recording_stats(
+    store_path,
+    name: str,
+    *,
+    channel: str | None = None,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    detrend: str | None = None,
+    highpass_hz: float | None = None,
+    metadata=None,
+) -> pd.DataFrame:
+    """One row per channel of recording ``name`` (or only ``channel``, a name or axis X/Y/Z).
+
+    ``metadata`` (an ``ingest.metadata.RunMetadata``) saves a read when the caller has it already;
+    by default it is read from the store. Acceleration channels are reported in m/s²; any other
+    unit is kept as stored (column ``unit``).
+    """
+    store, rec = _read(store_path, name)
+    if metadata is None:
+        metadata = store.recording_metadata(name)
+    channels = [rec.channel(channel)] if channel else list(rec.channels)
+    meta = metadata_row(metadata)
+    start = rec.start_time.isoformat(sep=" ") if rec.start_time is not None else ""
+    rows = []
+    for ch in channels:
+        try:
+            data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store.path}: recording {name!r}")
+            unit = SI_ACCELERATION
+        except HarvibError:  # not an acceleration: statistics in its own unit
+            data, unit = ch.data, ch.unit
+        s = time_stats(data, rec.fs, start_s=start_s, end_s=end_s, detrend=detrend, highpass_hz=highpass_hz)
+        sens = getattr(ch, "sensitivity", None)
+        rows.append({
+            "recording": name, "channel": ch.name, "axis": ch.axis, "unit": unit,
+            "sensitivity": math.nan if sens is None else sens, "fs_hz": rec.fs,
+            "duration_s": (s.end_s - s.start_s), "start_time": start,
+            **{k: getattr(s, k) for k in STAT_COLUMNS}, **meta,
+        })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def campaign_stats(
+    store_path,
+    *,
+    names: Sequence[str] | None = None,
+    channel: str | None = None,
+    mapper: Callable[[Callable, Iterable], Iterable[pd.DataFrame]] | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+    **conditioning,
+) -> pd.DataFrame:
+    """:func:`recording_stats` of every recording (or ``names``), concatenated: one row per recording × channel.
+
+    ``mapper(func, names)`` runs the per-recording function (default: the built-in ``map``, in
+    this process; a Dask client's ``map`` + ``gather`` fits the same slot). ``progress(i, n, name)``
+    is called after each recording when the default mapper is used. With ``channel``, a recording
+    that lacks it raises a HarvibError naming the recording.
+    """
+    from ingest import Store
+
+    store = Store(store_path, create=False)
+    infos = {i.name: i for i in store.list_recordings()}
+    if names is None:
+        names = list(infos)
+    missing = [n for n in names if n not in infos]
+    if missing:
+        raise HarvibError(f"{store.path}: no recording {', '.join(map(repr, missing))} (recordings: "
+                          f"{', '.join(infos) or 'none'})")  # fmt: skip
+    metas = {n: getattr(infos[n], "metadata", None) for n in names}
+
+    def one(name: str) -> pd.DataFrame:
+        return recording_stats(store_path, name, channel=channel, metadata=metas[name], **conditioning)
+
+    if mapper is None:
+        frames = []
+        for i, name in enumerate(names, 1):
+            frames.append(one(name))
+            if progress is not None:
+                progress(i, len(names), name)
+    else:
+        frames = list(mapper(one, names))
+    if not frames:
+        return pd.DataFrame(columns=[*ID_COLUMNS, *STAT_COLUMNS, *METADATA_COLUMNS])
+    return pd.concat(frames, ignore_index=True)
