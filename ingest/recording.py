@@ -21,13 +21,15 @@ SOURCE_FORMATS = ("dhdas-txt", "dasylab-asc", "dhdas-mat", "uff58", "csv")
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Channel:
-    """One measured quantity: ``data`` (float64, 1-D, read-only) in ``unit``, sensor ``axis`` X/Y/Z or ''."""
+    """One measured quantity: ``data`` (float64, 1-D, read-only) in ``unit``, sensor ``axis`` X/Y/Z or '';
+    ``sensitivity`` is the sensor's as the export or the user states it (e.g. mV per unit), None if unknown."""
 
     name: str
     unit: str
     axis: str
     description: str
     data: np.ndarray
+    sensitivity: float | None = None
 
     def __post_init__(self):
         data = np.ascontiguousarray(self.data, dtype=np.float64)
@@ -41,13 +43,18 @@ class Channel:
             raise IngestError(None, None, "channel with an empty name")
         if self.axis not in AXES:
             raise IngestError(None, None, f"channel {self.name!r}: axis must be X, Y, Z or '', got {self.axis!r}")
+        if self.sensitivity is not None:
+            if not (isinstance(self.sensitivity, (int, float, np.floating)) and math.isfinite(self.sensitivity)):
+                raise IngestError(None, None, f"channel {self.name!r}: sensitivity must be a finite number or None")
+            object.__setattr__(self, "sensitivity", float(self.sensitivity))
 
     def __eq__(self, other):
         """Bit-exact equality (NaN equals NaN when the bits match)."""
         if not isinstance(other, Channel):
             return NotImplemented
         return (
-            (self.name, self.unit, self.axis, self.description) == (other.name, other.unit, other.axis, other.description)
+            (self.name, self.unit, self.axis, self.description, self.sensitivity)
+            == (other.name, other.unit, other.axis, other.description, other.sensitivity)
             and self.data.shape == other.data.shape
             and self.data.tobytes() == other.data.tobytes()
         )

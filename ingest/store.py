@@ -16,7 +16,7 @@ import re
 import secrets
 import shutil
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime
 
 import h5py
@@ -25,6 +25,8 @@ from filelock import FileLock, Timeout
 
 import harvib
 from harvib.base.errors import HarvibError
+from ingest import store_metadata as smeta
+from ingest.metadata import RunMetadata, check_channel_value, split_changes
 from ingest.recording import Channel, Recording
 
 LAYOUT_VERSION = 1
@@ -55,11 +57,14 @@ class RecordingInfo:
     sha256: str
     source_format: str
     position: str = ""
+    metadata: RunMetadata = field(default_factory=RunMetadata)
+    channel_labels: tuple[dict, ...] = ()  # per channel: name, unit, axis, sensitivity (None unset)
 
     def to_json(self) -> dict:
         return {"name": self.name, "fs": self.fs, "n": self.n, "start": self.start, "channels": self.channels,
                 "source": self.source, "sha256": self.sha256, "source_format": self.source_format,
-                "position": self.position}
+                "position": self.position, "metadata": self.metadata.to_json(),
+                "channel_labels": [dict(c) for c in self.channel_labels]}
 
 
 def _clean_name(name: str) -> str:
@@ -179,15 +184,17 @@ class Store:
         return h5py.File(self.path, "r")
 
     # -- recordings -----------------------------------------------------------------------------
-    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
-        """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)."""
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None,
+                        metadata: RunMetadata | None = None) -> WriteResult:
+        """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)
+        with its run ``metadata``."""
         with self._locked():
             with self._read() as f:
                 existing = _find_sha(f, rec.sha256)
             if existing is not None:
                 return _skipped(rec, existing)
             with self._transaction() as f:
-                return _add_recording(f, rec, name, position)
+                return _add_recording(f, rec, name, position, metadata)
 
     @contextlib.contextmanager
     def batch(self) -> Iterator[Batch]:
@@ -201,37 +208,37 @@ class Store:
             for name, g in f["recordings"].items():
                 order = json.loads(_attr(g.attrs.get("channel_order", "[]"))) or list(g.keys())
                 first = g[order[0]] if order else None
+                labels = tuple(smeta.channel_labels(f, name, k, g[k]) for k in order)
                 out.append(
                     RecordingInfo(
                         name=name,
                         fs=float(g.attrs["fs"]),
                         n=int(first.shape[0]) if first is not None else 0,
                         start=_attr(g.attrs.get("start_time", "")),
-                        channels=[_attr(g[d].attrs.get("name", d)) for d in order],
+                        channels=[c["name"] for c in labels],
                         source=_attr(g.attrs.get("source_file", "")),
                         sha256=_attr(g.attrs.get("source_sha256", "")),
                         source_format=_attr(g.attrs.get("source_format", "")),
                         position=_attr(g.attrs.get("position", "")),
+                        metadata=smeta.read_run_metadata(f, name),
+                        channel_labels=labels,
                     )
                 )
         return out
 
     def read_recording(self, name: str) -> Recording:
-        """The stored recording, bit-exact as it was written."""
+        """The stored recording, bit-exact as it was written, with the channel labels as they are now."""
         with self._read() as f:
-            if name not in f["recordings"]:
-                names = ", ".join(f["recordings"].keys()) or "none"
-                raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
-            g = f["recordings"][name]
+            g = self._group(f, name)
             order = json.loads(_attr(g.attrs["channel_order"]))
             channels = []
             for key in order:
                 ds = g[key]
+                labels = smeta.channel_labels(f, name, key, ds)
                 channels.append(
                     Channel(
-                        name=_attr(ds.attrs.get("name", key)),
-                        unit=_attr(ds.attrs.get("unit", "")),
-                        axis=_attr(ds.attrs.get("axis", "")),
+                        name=labels["name"], unit=labels["unit"], axis=labels["axis"],
+                        sensitivity=labels["sensitivity"],
                         description=_attr(ds.attrs.get("description", "")),
                         data=ds[()],
                     )
@@ -247,6 +254,81 @@ class Store:
                 source_format=_attr(g.attrs.get("source_format", "")),
                 warnings=tuple(json.loads(_attr(g.attrs.get("warnings", "[]")))),
             )
+
+    def _group(self, f: h5py.File, name: str) -> h5py.Group:
+        if name not in f["recordings"]:
+            names = ", ".join(f["recordings"].keys()) or "none"
+            raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
+        return f["recordings"][name]
+
+    # -- metadata and housekeeping (each change one commit, recorded in /history) -----------------
+    def recording_metadata(self, name: str) -> RunMetadata:
+        with self._read() as f:
+            self._group(f, name)
+            return smeta.read_run_metadata(f, name)
+
+    def metadata_history(self, name: str) -> list[dict]:
+        """The changes of recording ``name`` (following its renames), oldest first: time_utc, field, old, new."""
+        with self._read() as f:
+            self._group(f, name)
+            return smeta.history_of(smeta.read_history(f), name)
+
+    def set_metadata(self, name: str, /, **changes) -> RunMetadata:
+        """Change run metadata (``point=``, ``speed_m_s=``, ``field=`` …, '' or None unsets) and channel labels
+        (``**{"unit.Z": "g", "sensitivity.Z": 10.2}``) in one commit; returns the new run metadata."""
+        run, per_channel = split_changes(changes)
+        with self._locked(), self._transaction() as f:
+            rows = self._apply_metadata(f, name, run)
+            for channel, labels in per_channel.items():
+                rows += self._apply_labels(f, name, channel, labels)
+            smeta.append_history(f, rows)
+            return smeta.read_run_metadata(f, name)
+
+    def relabel_channel(self, recording: str, channel: str, /, **labels) -> None:
+        """Change a channel's ``name``, ``unit``, ``axis`` or ``sensitivity`` (found by name or by axis)."""
+        with self._locked(), self._transaction() as f:
+            smeta.append_history(f, self._apply_labels(f, recording, channel, labels))
+
+    def rename_recording(self, name: str, new: str) -> str:
+        """Give recording ``name`` the name ``new`` (refused when taken); returns the name used."""
+        final = _clean_name(new)
+        with self._locked(), self._transaction() as f:
+            self._group(f, name)
+            if final in f["recordings"]:
+                raise HarvibError(f"{self.path}: a recording {final!r} exists already; choose another name")
+            f["recordings"].move(name, final)
+            smeta.move_metadata(f, name, final)
+            smeta.append_history(f, [(final, "name", name, final)])
+        return final
+
+    def _apply_metadata(self, f: h5py.File, name: str, run: dict) -> list[tuple[str, str, str, str]]:
+        self._group(f, name)
+        old = smeta.read_run_metadata(f, name)
+        new = old.with_changes(run)
+        rows = [(name, k, old.value(k), new.value(k)) for k in run if old.value(k) != new.value(k)]
+        if rows or f.get(f"{smeta.META}/{name}") is None:
+            smeta.write_run_metadata(f, name, new)
+        return rows
+
+    def _apply_labels(self, f: h5py.File, name: str, channel: str, labels: dict) -> list[tuple[str, str, str, str]]:
+        g = self._group(f, name)
+        order = json.loads(_attr(g.attrs["channel_order"]))
+        current = {k: smeta.channel_labels(f, name, k, g[k]) for k in order}
+        key = _channel_key(current, channel)
+        if key is None:
+            have = ", ".join(c["name"] for c in current.values())
+            raise HarvibError(f"{self.path}: recording {name!r} has no channel {channel!r} (channels: {have})")
+        old = current[key]
+        new = dict(old)
+        for label, value in labels.items():
+            new[label] = check_channel_value(label, value, old["name"])
+        if new["name"] != old["name"] and any(c["name"] == new["name"] for k, c in current.items() if k != key):
+            raise HarvibError(f"{self.path}: recording {name!r} has a channel {new['name']!r} already")
+        rows = [(name, f"channel.{old['name']}.{label}", _label_text(old[label]), _label_text(new[label]))
+                for label in labels if old[label] != new[label]]
+        if rows:
+            smeta.write_channel_labels(f, name, key, new)
+        return rows
 
     def discard_if_empty(self) -> bool:
         """Remove the store and its lock file if it holds nothing (an ingest that created it and failed).
@@ -268,8 +350,9 @@ class Store:
             with self._read() as f:
                 if name not in f["recordings"]:
                     raise HarvibError(f"{self.path}: no recording {name!r} to delete")
-            with self._repacked(skip=("recordings", name)):
-                pass
+            with self._repacked(skip=("recordings", name)) as f:
+                smeta.drop_metadata(f, name)
+                smeta.append_history(f, [(name, "deleted", name, "")])
 
     @contextlib.contextmanager
     def _repacked(self, skip: tuple[str, str]) -> Iterator[h5py.File]:
@@ -277,6 +360,9 @@ class Store:
             for key, value in old.attrs.items():
                 new.attrs[key] = value
             for top in old:
+                if isinstance(old[top], h5py.Dataset):
+                    old.copy(old[top], new, name=top)
+                    continue
                 group = new.create_group(top, track_order=True)
                 for key, value in old[top].attrs.items():
                     group.attrs[key] = value
@@ -347,11 +433,25 @@ class Batch:
     def __init__(self, f: h5py.File):
         self._f = f
 
-    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None,
+                        metadata: RunMetadata | None = None) -> WriteResult:
         existing = _find_sha(self._f, rec.sha256)
         if existing is not None:
             return _skipped(rec, existing)
-        return _add_recording(self._f, rec, name, position)
+        return _add_recording(self._f, rec, name, position, metadata)
+
+
+def _channel_key(labels: dict[str, dict], channel: str) -> str | None:
+    """The dataset key of ``channel``: by current name, else the only channel on that axis."""
+    for key, c in labels.items():
+        if c["name"] == channel:
+            return key
+    on_axis = [key for key, c in labels.items() if c["axis"] and c["axis"] == channel.upper()]
+    return on_axis[0] if len(on_axis) == 1 else None
+
+
+def _label_text(value) -> str:
+    return "" if value is None else str(value)
 
 
 def _find_sha(f: h5py.File, sha256: str) -> str | None:
@@ -368,10 +468,17 @@ def _skipped(rec: Recording, existing: str) -> WriteResult:
     )
 
 
-def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None) -> WriteResult:
+def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None,
+                   metadata: RunMetadata | None = None) -> WriteResult:
     base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
     final = _free_name(base, set(f["recordings"].keys()))
     _write_recording_group(f["recordings"], final, rec, position)
+    metadata = metadata or RunMetadata()
+    smeta.write_run_metadata(f, final, metadata)
+    blank = RunMetadata()
+    smeta.append_history(f, [(final, "ingested", "", rec.sha256)] + [
+        (final, k, "", metadata.value(k)) for k in (*blank.to_json().keys() - {"extra"}, *metadata.extra)
+        if metadata.value(k) != ""])
     note = f" (name {base!r} was taken)" if final != base else ""
     return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
 
@@ -411,4 +518,5 @@ def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, positi
         ds.attrs["axis"] = ch.axis
         ds.attrs["description"] = ch.description
         ds.attrs["name"] = ch.name
+        ds.attrs["sensitivity"] = np.nan if ch.sensitivity is None else ch.sensitivity
     g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)

@@ -1,0 +1,160 @@
+"""What a run was: measurement point, forward speed, field, condition, notes (``RunMetadata``), and the
+per-channel labels (name, unit, axis, sensitivity) -- validated here, stored by ``ingest.store``.
+
+The point is written ``BODY:LONGITUDINAL_M:LATERAL_M`` as ``harvib compare --point`` takes it; only the
+syntax is checked here (ingest cannot know the model), the body name is checked against the model by
+``toolkit.model.parse_point`` users when they compare.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, fields, replace
+from dataclasses import field as _field
+
+from harvib.base.errors import HarvibError
+
+KNOWN_KEYS = ("point", "speed_m_s", "field", "condition", "notes")
+CHANNEL_KEYS = ("name", "unit", "axis", "sensitivity")
+AXES = ("X", "Y", "Z", "")
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+HOW_TO_SET_POINT = "harvib meta STORE REC --set point=frame:3.5:0"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunMetadata:
+    """A recording's run metadata; ``None``/'' means not set. ``extra`` holds any other ``KEY=VALUE``."""
+
+    point: str | None = None
+    speed_m_s: float | None = None
+    field: str = ""
+    condition: str = ""
+    notes: str = ""
+    extra: dict[str, str] = _field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"point": self.point, "speed_m_s": self.speed_m_s, "field": self.field,
+                "condition": self.condition, "notes": self.notes, "extra": dict(self.extra)}
+
+    def value(self, key: str) -> str:
+        """The value of ``key`` as text ('' when unset), as the history records it."""
+        if key in ("point", "speed_m_s", "field", "condition", "notes"):
+            v = getattr(self, key)
+            return "" if v is None else (format_speed(v) if key == "speed_m_s" else str(v))
+        return self.extra.get(key, "")
+
+    def with_changes(self, changes: dict[str, str | float | None]) -> RunMetadata:
+        """A copy with ``changes`` applied (each validated by ``check_value``; '' or None unsets)."""
+        known = {f.name for f in fields(self)} - {"extra"}
+        extra = dict(self.extra)
+        direct = {}
+        for key, value in changes.items():
+            value = check_value(key, value)
+            if key in known:
+                direct[key] = value if key in ("point", "speed_m_s") else (value or "")
+            elif value in (None, ""):
+                extra.pop(key, None)
+            else:
+                extra[key] = value
+        return replace(self, extra=extra, **direct)
+
+
+def format_speed(value: float) -> str:
+    return repr(float(value))
+
+
+def check_point(text: str, key: str = "point") -> str:
+    """``BODY:LONG:LAT`` with a non-empty body and two finite numbers (the rule of toolkit.model.parse_point)."""
+    parts = str(text).strip().split(":")
+    try:
+        if len(parts) != 3 or not parts[0].strip():
+            raise ValueError
+        long_m, lat_m = float(parts[1]), float(parts[2])
+        if not (math.isfinite(long_m) and math.isfinite(lat_m)):
+            raise ValueError
+    except ValueError:
+        raise HarvibError(f"{key} {text!r}: expected BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0") from None
+    return f"{parts[0].strip()}:{parts[1].strip()}:{parts[2].strip()}"
+
+
+def check_key(key: str) -> str:
+    if not isinstance(key, str) or not _KEY.match(key):
+        raise HarvibError(f"metadata key {key!r}: expected a name of letters, digits, '_' or '-' (e.g. speed_m_s)")
+    return key
+
+
+def check_value(key: str, value) -> str | float | None:
+    """The validated value of one metadata ``key``: point syntax, speed a finite number >= 0 (m/s)."""
+    check_key(key)
+    if value is None or (isinstance(value, str) and value.strip() == ""):
+        return None if key in ("point", "speed_m_s") else ""
+    if key == "point":
+        return check_point(value, key)
+    if key == "speed_m_s":
+        try:
+            speed = float(value)
+        except (TypeError, ValueError):
+            raise HarvibError(f"speed_m_s {value!r}: expected a forward speed in m/s, e.g. 1.2") from None
+        if not math.isfinite(speed) or speed < 0:
+            raise HarvibError(f"speed_m_s {value!r}: expected a finite speed >= 0 m/s")
+        return speed
+    if not isinstance(value, (str, int, float)):
+        raise HarvibError(f"{key} {value!r}: expected text")
+    return str(value)
+
+
+def check_channel_value(key: str, value, channel: str = ""):
+    """A channel label: ``name`` non-empty, ``axis`` X/Y/Z/'', ``unit`` text, ``sensitivity`` a finite number or unset."""
+    where = f"channel {channel!r} " if channel else ""
+    if key == "name":
+        value = str(value).strip()
+        if not value or "/" in value:
+            raise HarvibError(f"{where}name {value!r}: expected a non-empty name without '/'")
+        return value
+    if key == "axis":
+        value = str(value or "").strip().upper()
+        if value not in AXES:
+            raise HarvibError(f"{where}axis {value!r}: expected X, Y, Z or '' (none)")
+        return value
+    if key == "unit":
+        return str(value or "").strip()
+    if key == "sensitivity":
+        if value is None or (isinstance(value, str) and not value.strip()):
+            return None
+        try:
+            s = float(value)
+        except (TypeError, ValueError):
+            raise HarvibError(f"{where}sensitivity {value!r}: expected a number (e.g. 10.2, mV per unit)") from None
+        if not math.isfinite(s) or s == 0:
+            raise HarvibError(f"{where}sensitivity {value!r}: expected a finite non-zero number")
+        return s
+    raise HarvibError(f"channel key {key!r}: expected one of {', '.join(CHANNEL_KEYS)}")
+
+
+def parse_assignments(items: list[str] | None, what: str = "--meta") -> dict[str, str]:
+    """``KEY=VALUE`` strings -> {key: value} (the last one wins); ``KEY.CHANNEL=VALUE`` keeps its dot."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        key, sep, value = str(item).partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise HarvibError(f"{what} {item!r}: expected KEY=VALUE, e.g. point=frame:3.5:0 or speed_m_s=1.2")
+        out[key] = value.strip()
+    return out
+
+
+def split_changes(changes: dict[str, str]) -> tuple[dict[str, str], dict[str, dict[str, str]]]:
+    """Split ``KEY=VALUE`` changes into run metadata and per-channel labels (``unit.Z``, ``sensitivity.1-03``)."""
+    run: dict[str, str] = {}
+    channels: dict[str, dict[str, str]] = {}
+    for key, value in changes.items():
+        head, dot, channel = key.partition(".")
+        if dot and head in CHANNEL_KEYS:
+            if not channel:
+                raise HarvibError(f"metadata key {key!r}: expected {head}.CHANNEL, e.g. {head}.Z")
+            channels.setdefault(channel, {})[head] = value
+        else:
+            check_key(key)
+            run[key] = value
+    return run, channels
