@@ -1,0 +1,66 @@
+"""toolkit.campaign: one row per recording x channel, statistics against closed forms, metadata columns."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
+
+from harvib.base.errors import HarvibError  # noqa: E402
+from toolkit.campaign import campaign_stats, recording_stats  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    return build_campaign_store(tmp_path_factory.mktemp("campaign") / "day.h5")
+
+
+def test_one_row_per_recording_and_channel_with_metadata(store):
+    table = campaign_stats(store)
+    assert len(table) == 3 * len(RUNS)
+    assert list(table["recording"].unique()) == [r[0] for r in RUNS]
+    run1 = table[table["recording"] == RUNS[0][0]].set_index("channel")
+    assert run1.loc["Z", "point"] == "frame:3.5:0" and run1.loc["Z", "speed_m_s"] == 0.58
+    assert run1.loc["Z", "field"] == "field3" and run1.loc["Z", "condition"] == "dry"
+    assert run1.loc["Z", "extra.operator"] == "ml"
+    assert run1.loc["X", "sensitivity"] == 10.2 and math.isnan(run1.loc["Z", "sensitivity"])
+    last = table[table["recording"] == RUNS[3][0]].iloc[0]
+    assert last["point"] is None and (last["speed_m_s"] is None or math.isnan(last["speed_m_s"]))
+
+
+def test_z_rms_is_the_closed_form_and_g_is_converted(store):
+    table = campaign_stats(store, channel="Z")
+    assert len(table) == len(RUNS) and set(table["unit"]) == {"m/s²"}
+    for (name, *_, amp, unit), (_, row) in zip(RUNS, table.iterrows(), strict=True):
+        assert row["recording"] == name
+        assert row["rms"] == pytest.approx(expected_z_rms_si(amp, unit), rel=1e-9)
+        assert row["mean"] == pytest.approx(0.1 * (9.80665 if unit == "g" else 1), abs=1e-9)
+        scale = 9.80665 if unit == "g" else 1.0
+        assert row["peak_to_peak"] == pytest.approx(2 * amp * scale, rel=1e-3)
+
+
+def test_per_recording_function_is_what_the_campaign_concatenates(store):
+    """The campaign table is the per-recording frames in order, whatever mapper runs them (threads here)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:
+        mapped = campaign_stats(store, mapper=pool.map)
+    one_by_one = [recording_stats(store, r[0]) for r in RUNS]
+    for k, frame in enumerate(one_by_one):
+        rows = mapped.iloc[3 * k: 3 * k + 3].reset_index(drop=True)
+        assert np.allclose(rows["rms"], frame["rms"]) and list(rows["channel"]) == list(frame["channel"])
+
+
+def test_window_and_errors(store):
+    half = recording_stats(store, RUNS[0][0], channel="Z", start_s=0.0, end_s=5.0)
+    assert half.loc[0, "duration_s"] == pytest.approx(5.0) and half.loc[0, "n"] == 1000
+    with pytest.raises(HarvibError, match="no recording 'nope'"):
+        campaign_stats(store, names=["nope"])
+    with pytest.raises(HarvibError, match="no channel 'W'"):
+        campaign_stats(store, channel="W")
