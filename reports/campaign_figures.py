@@ -39,9 +39,10 @@ def rms_against_speed_figure(
             sel = [i for i, d in enumerate(verdicts) if (d or "") == key and np.isfinite(v[i]) and np.isfinite(r[i])]
             if sel:
                 ax.plot(v[sel], r[sel], linestyle="none", markersize=5, label=VERDICT_LABELS[key], **VERDICT_MARKERS[key])
-        for x, y, text in zip(v, r, labels, strict=True):
-            if np.isfinite(x) and np.isfinite(y):
-                ax.annotate(text, (x, y), xytext=(4, 3), textcoords="offset points", fontsize=6)
+        shown = [i for i in np.argsort(v, kind="stable") if np.isfinite(v[i]) and np.isfinite(r[i])]
+        for k, i in enumerate(shown):  # labels alternate above and below so neighbours do not overwrite
+            ax.annotate(labels[i], (v[i], r[i]), xytext=(3, 4 if k % 2 == 0 else -9), textcoords="offset points",
+                        fontsize=6)
         if model_curve is not None:
             xs, ys, label = model_curve
             ax.plot(xs, ys, color="black", linestyle=":", linewidth=0.9, label=label)

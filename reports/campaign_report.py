@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from pypdf import PdfReader
+from reportlab.lib.styles import ParagraphStyle
 from reportlab.lib.units import mm
 from reportlab.platypus import KeepTogether, PageBreak, Paragraph
 
@@ -33,6 +34,12 @@ from reports.pdf import TEXT_WIDTH, ReportDocument, ReportError, markup, spacer,
 from reports.sections import fmt, stats_table_rows
 
 __all__ = ["CampaignReportSummary", "RunRow", "build_campaign_report"]
+
+METADATA_LABELS = {"point": "measurement point", "speed_m_s": "forward speed (m/s)", "field": "field",
+                   "condition": "condition", "notes": "notes"}
+# rows of reports.sections.STAT_ROWS shown on a run's page (the whole set is in the one-run report)
+RUN_PAGE_STATS = ("maximum", "minimum", "mean", "RMS", "standard deviation", "crest factor", "kurtosis (Pearson)",
+                  "skewness")  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,9 +117,12 @@ def _check_out(out_path) -> Path:
 
 
 def _metadata_dict(meta) -> dict:
+    """The run metadata that is set, ``extra`` keys flattened after the known ones."""
     if meta is None:
         return {}
-    return {k: v for k, v in meta.to_json().items() if v not in (None, "", {})}
+    data = meta.to_json()
+    extra = data.pop("extra", None) or {}
+    return {k: v for k, v in {**data, **extra}.items() if v not in (None, "")}
 
 
 def _run(store, name: str, label: str, info, model, channel: str, tolerance_percent: float, seed: int):
@@ -149,22 +159,25 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
 
 
 def _summary_table(doc, rows: list[RunRow], st, channel: str):
-    header = ["run", "point", "speed (m/s)", "field", "condition", f"RMS {channel} ({SI_ACCELERATION})", "crest",
-              "kurtosis", "G_q(n0) (m³)", "class", "RMS error (%)", "worst band (dB)", "verdict"]  # fmt: skip
+    header = ["run", "point", "speed (m/s)", "field, condition", f"RMS {channel} ({SI_ACCELERATION})", "crest (-)",
+              "kurt. (-)", "G_q(n0) (10⁻⁶ m³)", "class", "RMS error (%)", "worst band (dB)", "verdict"]  # fmt: skip
     body = []
     for r in rows:
         md, c = r.metadata, r.check
+        where = ", ".join(v for v in (md.get("field"), md.get("condition")) if v) or "-"
         body.append([
-            r.label, md.get("point", "-"), fmt(md.get("speed_m_s")), md.get("field", "-"), md.get("condition", "-"),
-            fmt(r.rms_m_s2), fmt(r.crest_factor), fmt(r.kurtosis),
-            fmt(c.road.gq_n0_m3) if c else "-", c.road.iso_class if c else "-",
+            r.label, md.get("point", "-"), f"{md['speed_m_s']:g}" if md.get("speed_m_s") is not None else "-", where, fmt(r.rms_m_s2), fmt(r.crest_factor),
+            fmt(r.kurtosis), fmt(c.road.gq_n0_m3 * 1e6) if c else "-", c.road.iso_class if c else "-",
             fmt(c.rms_error_percent) if c else "-", fmt(c.worst_band_db) if c else "-",
             c.verdict.upper() if c else "not compared",
         ])  # fmt: skip
-    widths = [16, 17, 11, 11, 14, 14, 10, 11, 14, 9, 12, 12, 0]
+    widths = [12, 19, 12, 18, 14, 11, 12, 16, 11, 13, 13, 0]
     widths[-1] = TEXT_WIDTH / mm - sum(widths)
+    small = {**st, "cell": ParagraphStyle("cell_small", parent=st["cell"], fontSize=6.5, leading=8)}
+    for row in body:
+        row[-1] = Paragraph(row[-1], small["cell"])
     return KeepTogether([doc.table_heading("Every run of the day", st),
-                         table(header, body, st, col_widths=[w * mm for w in widths], numeric_from=5)])
+                         table(header, body, small, col_widths=[w * mm for w in widths], numeric_from=4)])
 
 
 def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -> None:
@@ -176,14 +189,15 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
     kv = [("duration, sample rate", f"{rec.duration_s:g} s, {rec.fs:g} Hz"), ("start", start),
           ("source", f"{os.path.basename(rec.source_path)} ({rec.source_format}, SHA-256 {rec.sha256[:12]})"),
           ("channels", ", ".join(f"{c.name} [{c.unit or '-'}, axis {c.axis or '-'}]" for c in rec.channels))]
-    kv += [(k, str(v)) for k, v in r.metadata.items()]
+    kv += [(METADATA_LABELS.get(k, k), str(v)) for k, v in r.metadata.items()]
     doc.add(table(["item", "value"], [(k, Paragraph(markup(v), st["cell"])) for k, v in kv], st,
                   col_widths=[40 * mm, TEXT_WIDTH - 40 * mm], numeric_from=99))  # fmt: skip
     stats = {c.name: time_stats(c.data, rec.fs, unit=c.unit).to_dict() for c in rec.channels[:4]}
     header = ["statistic", "unit", *[f"{n} ({stats[n].get('unit') or '-'})" for n in stats]]
     widths = [38 * mm, 18 * mm] + [(TEXT_WIDTH - 56 * mm) / max(len(stats), 1)] * len(stats)
+    rows = [row for row in stats_table_rows(stats) if row[0] in RUN_PAGE_STATS]
     doc.add(spacer(2), KeepTogether([doc.table_heading(f"Statistics of run {markup(r.label)}", st),
-                                     table(header, stats_table_rows(stats), st, col_widths=widths, numeric_from=2)]))
+                                     table(header, rows, st, col_widths=widths, numeric_from=2)]))
     c = r.check
     if c is None:
         doc.add(spacer(2), Paragraph(markup(r.note), st["verdict_fail"]))
@@ -193,17 +207,17 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
     rows.append(["RMS error, of measured (%)", "", "", fmt(c.rms_error_percent)])
     doc.add(spacer(2), KeepTogether([
         doc.table_heading(f"Run {markup(r.label)} against the model ({markup(cmp.simulated_source)}, "
-                          f"{fmt(c.speed_m_s)} m/s, mean removed)", st),
+                          f"{c.speed_m_s:g} m/s; means removed)", st),
         table(["parameter", f"measured ({SI_ACCELERATION})", f"model ({SI_ACCELERATION})",
                f"difference ({SI_ACCELERATION})"], rows, st, col_widths=[50 * mm] + [(TEXT_WIDTH - 50 * mm) / 3] * 3),
     ]))  # fmt: skip
     road = c.road
     doc.add(Paragraph(
-        f"Road estimated from this run: G_q(n0) = {fmt(road.gq_n0_m3)} m³, ISO 8608 class {road.iso_class} "
-        f"(toolkit.roughness, exact stationary RMS at {fmt(road.fs)} Hz; internal sources add "
-        f"{fmt(road.internal_sources_rms)} m/s²). The model is simulated on that road (seed {c.seed}); the RMS "
-        f"therefore agrees by construction up to the realisation's scatter, and the largest octave-band "
-        f"difference, {fmt(c.worst_band_db)} dB, says whether the spectrum's shape agrees.", st["small"]))
+        f"Road estimated from this run: G_q(n0) = {fmt(road.gq_n0_m3 * 1e6)}·10⁻⁶ m³, ISO 8608 class {road.iso_class} "
+        f"(toolkit.roughness at {road.fs:g} Hz; internal sources add {fmt(road.internal_sources_rms)} m/s² RMS). The "
+        f"model is simulated on that road (seed {c.seed}), so the RMS agrees by construction up to the realisation's "
+        f"scatter; the largest octave-band difference, {fmt(c.worst_band_db)} dB, tests the spectrum's shape.",
+        st["small"]))
     doc.add(Paragraph(f"Verdict: {c.verdict.upper()}. RMS error {fmt(c.rms_error_percent)} % "
                       f"{'≤' if c.verdict == 'pass' else '>'} tolerance {c.tolerance_percent:g} %.",
                       st["verdict_pass" if c.verdict == "pass" else "verdict_fail"]))  # fmt: skip
@@ -212,7 +226,7 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
         meas = welch_psd(cmp.measured_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
         sim = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
     fig = figures.psd_overlay_figure(meas, sim, unit=SI_ACCELERATION, title=f"Run {r.label}: PSD of {channel}")
-    fig.set_size_inches(figures.PAGE_WIDTH_IN, 2.5)
+    fig.set_size_inches(figures.PAGE_WIDTH_IN, 2.4)
     doc.add_figure(f"psd_{r.name}", fig, f"Welch PSD of run {markup(r.label)}, measured (solid) and model (dashed), "
                    f"{psd_resolution_hz:g} Hz bins, with confidence bands.", st)  # fmt: skip
 
@@ -234,7 +248,7 @@ def _model_curve(model, rows: list[RunRow]):
     where = {"sensor": parse_point(point, "point")}
     ys = np.array([expected_rms(model, RoadExcitation(speed_m_s=float(v), gq_n0_m3=gq), fs=fs, points=where)["sensor"]
                    for v in xs])  # fmt: skip
-    return xs, ys, f"model at {point}, G_q(n0) = {fmt(gq)} m³ (median of the runs), {fs:g} Hz"
+    return xs, ys, f"model at {point}, G_q(n0) = {fmt(gq * 1e6)}·10⁻⁶ m³ (median of the runs), {fs:g} Hz"
 
 
 def build_campaign_report(
@@ -268,7 +282,7 @@ def build_campaign_report(
     labels = short_labels(names)
     runs, recs = [], []
     for k, (info, label) in enumerate(zip(infos, labels, strict=True), 1):
-        rec, row = _run(store, info.name, label, info, model, channel, tolerance_percent, seed)
+        rec, row = _run(store, info.name, label, info, model, channel, tolerance_percent, seed + k - 1)
         runs.append(row)
         recs.append(rec)
         if progress is not None:

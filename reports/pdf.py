@@ -199,6 +199,8 @@ class ReportDocument:
         placed = {p.key for p in self._placements}
         if set(keys) - placed:  # pragma: no cover - a figure taller than a page
             raise ReportError(f"figures {sorted(set(keys) - placed)} did not fit on a page")
+        if not keys:  # nothing to stamp (e.g. a day's report where no run could be compared)
+            return layout
         writer = PdfWriter(clone_from=PdfReader(io.BytesIO(layout)))
         # All figures in one matplotlib PDF: the fonts are subset and embedded once.
         fig_pages = PdfReader(io.BytesIO(figures_pdf_bytes([self.figures[k] for k in keys]))).pages

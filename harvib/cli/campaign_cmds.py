@@ -68,3 +68,27 @@ def cmd_stats_all(args, conditioning: dict) -> int:
         text += f"\nwritten to {args.csv}"
     emit(args, payload, text)
     return 0
+
+
+def cmd_campaign_report(args) -> int:
+    """``harvib report STORE --campaign --model MODEL --out day.pdf``: the day's report."""
+    from reports.campaign_report import build_campaign_report
+
+    if args.recording is not None:
+        raise HarvibError(f"--campaign reports every run; leave out the recording name {args.recording!r}")
+    if not args.model:
+        raise HarvibError("--campaign needs --model MODEL.toml (each run is compared with it)")
+    given = [o for o, v in (("--sim", args.sim), ("--bo", args.bo)) if v]
+    if given:
+        raise HarvibError(f"--campaign simulates each run itself; {' and '.join(given)} belong to a one-run report")
+    summary = build_campaign_report(args.store, model_path=args.model, out_path=args.out, channel=args.channel,
+                                    tolerance_percent=args.tolerance, progress=_progress(args))  # fmt: skip
+    payload = summary.to_dict()
+    rows = [[r["label"], r["metadata"].get("point", ""), r["metadata"].get("speed_m_s", ""), r["rms_m_s2"],
+             r.get("iso_class", ""), r.get("rms_error_percent", ""), r["verdict"] or "not compared"]
+            for r in payload["runs"]]  # fmt: skip
+    text = (f"wrote {summary.path}: {summary.pages} pages, {len(summary.runs)} runs, {len(summary.figures)} figures\n"
+            + format_table(rows, ["run", "point", "speed (m/s)", f"RMS {summary.channel} (m/s²)", "class",
+                                  "RMS error (%)", "verdict"]))  # fmt: skip
+    emit(args, payload, text)
+    return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from harvib.base.errors import HarvibError
 from harvib.cli.common import add_json_flag, emit
 
 
@@ -13,7 +14,10 @@ def register(sub) -> None:
         "anything is written; the PDF appears complete or not at all.",
     )
     p.add_argument("store", help="campaign store (HDF5) written by harvib ingest")
-    p.add_argument("recording", help="recording name in the store (as harvib list shows it)")
+    p.add_argument("recording", nargs="?", default=None,
+                   help="recording name in the store (as harvib list shows it); leave out with --campaign")
+    p.add_argument("--campaign", action="store_true",
+                   help="the day's report: every run against --model at its own point and speed (metadata)")
     p.add_argument("--out", required=True, help="the PDF to write (e.g. REPORT.pdf)")
     p.add_argument("--channel", default="Z", help="channel name or axis X/Y/Z to analyse and validate (default Z)")
     p.add_argument("--sim", help="simulation run file (harvib simulate --out SIM.h5) to validate against")
@@ -30,7 +34,14 @@ def register(sub) -> None:
 
 
 def cmd_report(args) -> int:
+    if args.campaign:
+        from harvib.cli.campaign_cmds import cmd_campaign_report
+
+        return cmd_campaign_report(args)
     from reports import build_report
+
+    if args.recording is None:
+        raise HarvibError("name the recording to report on, or give --campaign for the whole day")
 
     summary = build_report(
         args.store, args.recording, out_path=args.out, channel=args.channel, sim_path=args.sim,

@@ -1,0 +1,70 @@
+"""reports.campaign_report: the day's report of a small campaign store (summary, one page per run, RMS vs speed)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from pypdf import PdfReader
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
+
+from harvib.cli.main import main  # noqa: E402
+from reports.campaign_report import build_campaign_report, short_labels  # noqa: E402
+from reports.pdf import ReportError  # noqa: E402
+from toolkit.model import PAPER_MODEL_PATH  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def day(tmp_path_factory):
+    d = tmp_path_factory.mktemp("day")
+    store = build_campaign_store(d / "day.h5")
+    out = d / "day.pdf"
+    summary = build_campaign_report(store, model_path=PAPER_MODEL_PATH, out_path=out, tolerance_percent=50.0)
+    return store, out, summary
+
+
+def test_pages_summary_and_verdicts(day):
+    _, out, summary = day
+    assert summary.pages == 1 + len(RUNS) + 1  # summary, one page per run, RMS against speed
+    pages = [p.extract_text() for p in PdfReader(out).pages]
+    assert "Every run of the day" in pages[0]
+    for (name, *_), page in zip(RUNS, pages[1:-1], strict=True):
+        assert name in page
+    assert "RMS against forward speed" in pages[-1]
+    compared = [r for r in summary.runs if r.check is not None]
+    assert [r.name for r in compared] == [r[0] for r in RUNS[:3]]
+    assert summary.runs[3].verdict == "" and "harvib meta STORE day_run04_front --set point=" in summary.runs[3].note
+    for r, run in zip(summary.runs, RUNS, strict=True):
+        assert r.rms_m_s2 == pytest.approx(expected_z_rms_si(run[5], run[6]), rel=1e-9)
+    # the run's own speed and point went into its check
+    assert [r.check.speed_m_s for r in compared] == [0.58, 0.83, 1.11]
+    assert all(r.check.point == ("frame", 3.5, 0.0) for r in compared)
+    assert len(summary.figures) == 4  # three PSD overlays and RMS against speed
+
+
+def test_labels():
+    assert short_labels(["2025-09-14_field3_run01_frontframe", "2025-09-14_field3_run02_frontframe"]) == ["run01",
+                                                                                                        "run02"]
+    assert short_labels(["a_x", "a_x_2"]) == ["x", "x_2"]
+    assert short_labels(["same", "other"]) == ["same", "other"]
+
+
+def test_cli_and_refusals(day, tmp_path, capsys):
+    store, _, _ = day
+    out = tmp_path / "d.pdf"
+    small = build_campaign_store(tmp_path / "small.h5", runs=RUNS[3:] + RUNS[:1])  # one run not compared, one compared
+    assert main(["report", small, "--campaign", "--model", str(PAPER_MODEL_PATH), "--out", str(out), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["n_runs"] == 2 and payload["verdicts"]["not compared"] == 1 and out.exists()
+    assert payload["runs"][1]["iso_class"] and payload["runs"][1]["metadata"]["speed_m_s"] == 0.58
+    assert main(["report", store, "--campaign", "--out", str(tmp_path / "e.pdf")]) == 2
+    assert "--campaign needs --model" in capsys.readouterr().err
+    assert main(["report", store, "--out", str(tmp_path / "e.pdf")]) == 2
+    assert "or give --campaign" in capsys.readouterr().err
+    with pytest.raises(ReportError, match="ending in .pdf"):
+        build_campaign_report(store, model_path=PAPER_MODEL_PATH, out_path=tmp_path / "x.txt")
+    assert not (tmp_path / "e.pdf").exists()
