@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
@@ -58,6 +59,14 @@ def recording_stats(
     by default it is read from the store. Acceleration channels are reported in m/s²; any other
     unit is kept as stored (column ``unit``).
     """
+    with threadpool_limits(limits=1, user_api="blas"):  # BLAS threads only slow np.dot of one record (see below)
+        return _recording_stats(store_path, name, channel, dict(start_s=start_s, end_s=end_s, detrend=detrend,
+                                                                highpass_hz=highpass_hz), metadata)  # fmt: skip
+
+
+def _recording_stats(store_path, name: str, channel: str | None, conditioning: dict, metadata) -> pd.DataFrame:
+    """Body of :func:`recording_stats`. On a busy 2-core machine, OpenBLAS's threads made one ``np.dot`` of
+    30 000 samples take 13 ms instead of 0.06 ms (measured), hence the one-thread limit around it."""
     store, rec = _read(store_path, name)
     if metadata is None:
         metadata = store.recording_metadata(name)
@@ -71,7 +80,7 @@ def recording_stats(
             unit = SI_ACCELERATION
         except HarvibError:  # not an acceleration: statistics in its own unit
             data, unit = ch.data, ch.unit
-        s = time_stats(data, rec.fs, start_s=start_s, end_s=end_s, detrend=detrend, highpass_hz=highpass_hz)
+        s = time_stats(data, rec.fs, **conditioning)
         sens = getattr(ch, "sensitivity", None)
         rows.append({
             "recording": name, "channel": ch.name, "axis": ch.axis, "unit": unit,

@@ -1,0 +1,135 @@
+"""Benchmark: ``harvib stats STORE --all`` on a generated campaign of 200 recordings (30 s x 3 channels at 1 kHz).
+
+Run: ``python benchmarks/bench_campaign.py [--recordings 200] [--keep DIR] [--json]``. The store is
+generated once (written through ``Store.batch`` with run metadata, as an ingest writes it), then:
+
+1. the command ``harvib stats STORE --all --json`` as a user runs it (a new process: interpreter and
+   imports included), target < 10 s for 200 recordings;
+2. ``toolkit.campaign.campaign_stats`` in this process;
+3. the baseline: reading every recording from the store (``Store.read_recording``, the HDF5 reads and
+   gzip decompression the statistics cannot avoid), measured in the same run.
+
+The ratio stats / baseline says what the statistics add on top of reading the data. Each is given as
+wall time and CPU time (the CPU time of the command's process for 1): on a shared machine the wall
+time grows with the load average (printed), the CPU time much less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timedelta
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ingest import Store  # noqa: E402
+from ingest.metadata import RunMetadata  # noqa: E402
+from ingest.recording import Channel, Recording  # noqa: E402
+from toolkit.campaign import campaign_stats  # noqa: E402
+
+FS = 1000.0
+DURATION_S = 30.0
+
+
+def generate(path: Path, n_recordings: int, seed: int = 0) -> float:
+    """Write the campaign; returns the seconds it took."""
+    rng = np.random.default_rng(seed)
+    n = int(FS * DURATION_S)
+    t = np.arange(n) / FS
+    t0 = time.perf_counter()
+    store = Store(path)
+    with store.batch() as batch:
+        for k in range(n_recordings):
+            speed = 0.4 + 0.1 * (k % 12)
+            z = (1 + speed) * np.sin(2 * np.pi * 6.0 * t) + 0.5 * rng.standard_normal(n)
+            chans = tuple(Channel(name=a, unit="m/s²", axis=a, description=f"frame {a}", data=d)
+                          for a, d in (("X", 0.3 * rng.standard_normal(n)), ("Y", 0.3 * rng.standard_normal(n)),
+                                       ("Z", z)))  # fmt: skip
+            rec = Recording(fs=FS, start_time=datetime(2025, 9, 14, 8) + timedelta(minutes=k), channels=chans,
+                            raw_header="", source_path=f"/exports/run{k:03d}.txt", sha256=f"{k:064x}",
+                            source_format="dhdas-txt")  # fmt: skip
+            meta = RunMetadata(point=f"frame:{1.0 + (k % 3):g}:0", speed_m_s=speed, field=f"field{k % 4}",
+                               condition="dry" if k % 2 else "wet")  # fmt: skip
+            batch.write_recording(rec, f"run{k:03d}", metadata=meta)
+            if (k + 1) % 20 == 0:
+                print(f"  generated {k + 1}/{n_recordings}", file=sys.stderr, flush=True)
+    return time.perf_counter() - t0
+
+
+def timed(fn) -> tuple[float, float, object]:
+    """(wall s, CPU s of this process, result)."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - w0, time.process_time() - c0, out
+
+
+def read_all(path: Path) -> int:
+    store = Store(path, create=False)
+    return sum(store.read_recording(info.name).n_samples for info in store.list_recordings())
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--recordings", type=int, default=200)
+    ap.add_argument("--keep", default=None, metavar="DIR", help="build the store here and keep it")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    tmp = None if args.keep else tempfile.TemporaryDirectory(prefix="harvib-bench-campaign-")
+    folder = Path(args.keep or tmp.name)
+    folder.mkdir(parents=True, exist_ok=True)
+    store = folder / "campaign.h5"
+    gen_s = generate(store, args.recordings) if not store.exists() else float("nan")
+    size_mb = store.stat().st_size / 1e6
+
+    read_all(store)  # warm the page cache for every measurement alike
+    baseline_s, baseline_cpu, _ = timed(lambda: read_all(store))
+    api_s, api_cpu, table = timed(lambda: campaign_stats(store))
+    harvib = [sys.executable, "-m", "harvib.cli.main"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run([*harvib, "stats", str(store), "--all", "--json"], capture_output=True, text=True,
+                          cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)))  # fmt: skip
+    cli_s = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cli_cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    if proc.returncode != 0:
+        print(proc.stderr, file=sys.stderr)
+        return 1
+    rows = len(json.loads(proc.stdout)["rows"])
+    assert rows == len(table) == 3 * args.recordings
+
+    load = os.getloadavg()[0]
+    result = {"recordings": args.recordings, "rows": rows, "store_mb": size_mb, "generate_s": gen_s,
+              "load_average_1min": load, "read_all_s": baseline_s, "read_all_cpu_s": baseline_cpu,
+              "campaign_stats_s": api_s, "campaign_stats_cpu_s": api_cpu, "cli_stats_all_s": cli_s,
+              "cli_stats_all_cpu_s": cli_cpu, "campaign_stats_over_read": api_s / baseline_s,
+              "campaign_stats_over_read_cpu": api_cpu / baseline_cpu, "target_cli_s": 10.0,
+              "met": cli_s < 10.0}  # fmt: skip
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{args.recordings} recordings x 3 channels x {DURATION_S:g} s at {FS:g} Hz ({size_mb:.0f} MB store, "
+              f"generated in {gen_s:.1f} s)")
+        print(f"load average {load:.1f}; wall s / CPU s:")
+        print(f"  read every recording (baseline)   {baseline_s:6.2f} / {baseline_cpu:5.2f}")
+        print(f"  toolkit.campaign.campaign_stats   {api_s:6.2f} / {api_cpu:5.2f}  ({api_s / baseline_s:.2f}x / "
+              f"{api_cpu / baseline_cpu:.2f}x the baseline)")
+        print(f"  harvib stats STORE --all --json   {cli_s:6.2f} / {cli_cpu:5.2f}  (target < 10 s wall: "
+              f"{'met' if cli_s < 10 else 'NOT met'})")
+    if tmp is not None:
+        tmp.cleanup()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
