@@ -22,6 +22,7 @@ from dashboard import sidebar  # noqa: E402
 PAGES = [
     ("recordings", "recordings", ":material/table_chart:"),
     ("spectra", "spectra", ":material/graphic_eq:"),
+    ("campaign", "campaign", ":material/view_list:"),
     ("model", "model", ":material/precision_manufacturing:"),
     ("excitation", "excitation", ":material/waves:"),
     ("optimisation", "optimisation", ":material/tune:"),

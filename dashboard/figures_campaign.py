@@ -1,0 +1,42 @@
+"""Plotly figures of the Campaign page: PSDs of several runs overlaid, a statistic against run metadata."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import pandas as pd
+import plotly.graph_objects as go
+
+from dashboard.figures import MAX_PLOT_POINTS, _thin
+
+_LAYOUT = dict(margin=dict(l=70, r=20, t=60, b=50), hovermode="closest")
+
+
+def psd_runs_figure(psds: Mapping[str, pd.DataFrame], *, unit: str, fmax_hz: float | None = None,
+                    title: str = "PSD of the chosen runs") -> go.Figure:
+    """Welch PSDs (``psd`` column, index ``frequency (Hz)``), one trace per run, on log-log axes (f > 0)."""
+    fig = go.Figure()
+    for name, psd in psds.items():
+        d = psd[(psd.index > 0) & ((psd.index <= fmax_hz) if fmax_hz else True)]
+        d = _thin(d, 2 * MAX_PLOT_POINTS)
+        fig.add_trace(go.Scatter(x=d.index.to_numpy(), y=d["psd"].to_numpy(), mode="lines", name=name,
+                                 line=dict(width=1.3), hovertemplate=f"{name}<br>%{{x:.3g}} Hz: %{{y:.3g}}<extra></extra>"))
+    fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title=f"PSD (({unit})²/Hz)", **_LAYOUT)
+    fig.update_xaxes(type="log")
+    fig.update_yaxes(type="log", exponentformat="power")
+    return fig
+
+
+def stat_against_metadata_figure(table: pd.DataFrame, *, x: str, y: str, x_label: str, y_label: str,
+                                 title: str = "") -> go.Figure:
+    """One marker per row of ``table`` (a run, or a run's channel), grouped by channel; hover names the run."""
+    fig = go.Figure()
+    for channel, rows in table.groupby("channel", sort=False):
+        fig.add_trace(go.Scatter(
+            x=rows[x].to_numpy(float), y=rows[y].to_numpy(float), mode="markers", name=str(channel),
+            marker=dict(size=9), text=rows["recording"].to_numpy(),
+            hovertemplate=f"%{{text}} ({channel})<br>{x_label}: %{{x:.4g}}<br>{y_label}: %{{y:.4g}}<extra></extra>",
+        ))  # fmt: skip
+    fig.update_layout(title=title or f"{y_label} against {x_label}", xaxis_title=x_label, yaxis_title=y_label,
+                      showlegend=True, **_LAYOUT)
+    return fig

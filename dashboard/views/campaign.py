@@ -1,0 +1,149 @@
+"""Campaign page: every run of the store side by side (statistics with metadata, PSDs overlaid, a
+statistic against a numeric metadata such as the forward speed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import streamlit as st
+
+from dashboard import figures_campaign, state
+from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+
+TITLE = "Campaign"
+ALL_CHANNELS = "all channels"
+FILTER_COLUMNS = ("point", "field", "condition")
+STAT_CHOICES = ("rms", "max", "min", "mean", "median", "peak_to_peak", "std", "crest_factor", "kurtosis", "skewness")
+UNITLESS = {"crest_factor", "kurtosis", "skewness"}
+X_LABELS = {"speed_m_s": "forward speed (m/s)", "duration_s": "duration (s)", "fs_hz": "sample rate (Hz)",
+            "sensitivity": "sensitivity"}  # fmt: skip
+
+
+@st.cache_data(show_spinner="Statistics of every run…", max_entries=8)
+def _table(store: str, mtime: float, channel: str | None) -> pd.DataFrame:
+    from toolkit.campaign import campaign_stats
+
+    return campaign_stats(store, channel=channel)
+
+
+@st.cache_data(show_spinner=False, max_entries=64)
+def _psd(store: str, mtime: float, name: str, channel: str, resolution_hz: float) -> tuple[pd.DataFrame, str]:
+    from harvib.base.errors import HarvibError
+    from toolkit.spectra import welch_psd
+
+    rec = state.read_recording(store, name)
+    ch = rec.channel(channel)
+    try:
+        data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=f"{store}: recording {name!r}")
+        unit = SI_ACCELERATION
+    except HarvibError:
+        data, unit = ch.data, ch.unit
+    return welch_psd(data, rec.fs, resolution_hz=resolution_hz, unit=unit), unit
+
+
+def numeric_columns(table: pd.DataFrame) -> list[str]:
+    """Metadata columns that hold numbers in at least two rows (speed first): candidates for the x axis."""
+    out = []
+    for col in ["speed_m_s", *[c for c in table.columns if c.startswith("extra.")], "duration_s", "fs_hz",
+                "sensitivity"]:  # fmt: skip
+        if col in table and pd.to_numeric(table[col], errors="coerce").notna().sum() >= 2:
+            out.append(col)
+    return out
+
+
+def display_order(table: pd.DataFrame) -> pd.DataFrame:
+    """The run, its metadata, then the statistics and the rest (the toolkit's order puts metadata last)."""
+    first = [c for c in ("recording", "channel", "point", "speed_m_s", "field", "condition", "unit", "rms", "max",
+                         "min", "crest_factor", "kurtosis") if c in table]  # fmt: skip
+    return table[first + [c for c in table.columns if c not in first]]
+
+
+def filter_table(table: pd.DataFrame, choices: dict[str, list], speed_range: tuple[float, float] | None) -> pd.DataFrame:
+    """Rows whose metadata is among the chosen values (unset counts as '(not set)') and speed in range."""
+    keep = np.ones(len(table), dtype=bool)
+    for col, chosen in choices.items():
+        keep &= table[col].fillna("").replace("", "(not set)").isin(chosen).to_numpy()
+    if speed_range is not None:
+        v = pd.to_numeric(table["speed_m_s"], errors="coerce")
+        keep &= (v.isna() | v.between(*speed_range)).to_numpy()
+    return table[keep]
+
+
+def _filters(table: pd.DataFrame) -> pd.DataFrame:
+    cols = st.columns(len(FILTER_COLUMNS) + 1)
+    choices = {}
+    for box, col in zip(cols, FILTER_COLUMNS, strict=False):
+        values = sorted(set(table[col].fillna("").replace("", "(not set)")))
+        choices[col] = box.multiselect(col.capitalize(), values, default=values, key=f"campaign_filter_{col}")
+    speeds = pd.to_numeric(table["speed_m_s"], errors="coerce").dropna()
+    speed_range = None
+    if speeds.nunique() >= 2:
+        lo, hi = float(speeds.min()), float(speeds.max())
+        speed_range = cols[-1].slider("Forward speed (m/s)", lo, hi, (lo, hi), key="campaign_speed")
+    return filter_table(table, choices, speed_range)
+
+
+def render() -> None:
+    st.title(TITLE)
+    store = state.open_store()
+    if store is None:
+        return
+    if not state.list_recordings(store):
+        st.warning(f"{store}: the store holds no recordings yet; upload exports in the sidebar.")
+        return
+    c1, c2, c3 = st.columns([1, 1, 2])
+    channel = c1.selectbox("Channel", ["Z", "X", "Y", ALL_CHANNELS], key="campaign_channel",
+                           help="a channel name or axis; every recording must have it")  # fmt: skip
+    with state.shown_errors("campaign statistics"):
+        table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
+        shown = _filters(table)
+        sort_by = c2.selectbox("Sort by", list(table.columns), index=list(table.columns).index("recording"),
+                               key="campaign_sort")  # fmt: skip
+        descending = c3.checkbox("Descending", value=False, key="campaign_descending")
+        shown = shown.sort_values(sort_by, ascending=not descending, kind="stable", na_position="last")
+        st.caption(f"{shown['recording'].nunique()} of {table['recording'].nunique()} runs, {len(shown)} rows. "
+                   "Statistics over each whole record (toolkit.signals.time_stats, Pearson kurtosis); accelerations "
+                   f"in {SI_ACCELERATION}. Click a column header to sort the table too.")  # fmt: skip
+        st.dataframe(display_order(shown), width="stretch", hide_index=True, key="campaign_table")
+        st.download_button("Download the table (CSV)", shown.to_csv(index=False).encode(), file_name="campaign_stats.csv",
+                           mime="text/csv", key="campaign_csv")  # fmt: skip
+        runs = list(dict.fromkeys(shown["recording"]))
+        if not runs:
+            st.info("No run matches the filters.")
+            return
+
+        st.subheader("Spectra of chosen runs")
+        p1, p2, p3 = st.columns([3, 1, 1])
+        chosen = p1.multiselect("Runs", runs, default=runs[: min(3, len(runs))], key="campaign_psd_runs")
+        psd_channel = "Z" if channel == ALL_CHANNELS else channel
+        resolution = p2.number_input("Resolution (Hz)", min_value=0.01, value=0.5, step=0.1, key="campaign_resolution")
+        fmax = p3.number_input("Show up to (Hz)", min_value=0.1, value=100.0, key="campaign_fmax")
+        if chosen:
+            with state.shown_errors("PSD"):
+                mtime = state._mtime(store)
+                psds, units = {}, set()
+                for name in chosen:
+                    psds[name], unit = _psd(store, mtime, name, psd_channel, float(resolution))
+                    units.add(unit)
+                unit = units.pop() if len(units) == 1 else "mixed units"
+                st.plotly_chart(figures_campaign.psd_runs_figure(psds, unit=unit, fmax_hz=fmax,
+                                                                 title=f"Welch PSD of {psd_channel}"),
+                                width="stretch", key="campaign_psd")  # fmt: skip
+
+        st.subheader("A statistic against run metadata")
+        xs = numeric_columns(shown)
+        if not xs:
+            st.info("No numeric metadata (such as speed_m_s) is set on two or more runs: set it with "
+                    "harvib meta STORE REC --set speed_m_s=0.58.")  # fmt: skip
+            return
+        s1, s2 = st.columns(2)
+        stat = s1.selectbox("Statistic", STAT_CHOICES, key="campaign_stat")
+        x = s2.selectbox("Against", xs, format_func=lambda c: X_LABELS.get(c, c), key="campaign_x")
+        units = set(shown["unit"])
+        y_label = stat if stat in UNITLESS else f"{stat} ({units.pop() if len(units) == 1 else 'channel units'})"
+        plotted = shown.assign(**{x: pd.to_numeric(shown[x], errors="coerce")}).dropna(subset=[x])
+        st.plotly_chart(figures_campaign.stat_against_metadata_figure(plotted, x=x, y=stat,
+                                                                      x_label=X_LABELS.get(x, x), y_label=y_label),
+                        width="stretch", key="campaign_scatter")  # fmt: skip
+        st.caption(f"One point per run{' and channel' if channel == ALL_CHANNELS else ''} with {x} set "
+                   f"({plotted['recording'].nunique()} runs); hover a point for its run.")

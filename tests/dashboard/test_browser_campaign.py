@@ -1,0 +1,95 @@
+"""The Campaign page in headless Chromium: the table, the PSD overlay, and hovering a point of RMS against
+speed names its run. Screenshot to ``$HARVIB_SCREENSHOTS/campaign.png`` (see test_browser.py)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_browser import (
+    APP,
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    ROOT,
+    STEP_TIMEOUT_MS,
+    VIEWPORT,
+    _check,
+    _free_port,
+    _open,
+    _settle,
+    _wait_healthy,
+)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from campaign_fixtures import build_campaign_store  # noqa: E402
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)"),
+]
+
+
+@pytest.fixture(scope="module")
+def campaign_server(tmp_path_factory):
+    store = os.environ.get("HARVIB_CAMPAIGN_STORE") or build_campaign_store(
+        tmp_path_factory.mktemp("browser_campaign") / "day.h5")  # fmt: skip
+    port = _free_port()
+    log = tmp_path_factory.mktemp("browser_campaign_log") / "streamlit.log"
+    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
+           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)), stdout=fh,
+                                stderr=subprocess.STDOUT)  # fmt: skip
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_healthy(url, proc)
+        yield url, store
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.timeout(180)
+def test_campaign_page_in_a_real_browser(campaign_server):
+    from playwright.sync_api import sync_playwright
+
+    url, store = campaign_server
+    from ingest import Store
+
+    names = [i.name for i in Store(store, create=False).list_recordings() if i.metadata.speed_m_s is not None]
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport=VIEWPORT)
+            page.goto(url)
+            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
+            _settle(page)
+            _open(page, "Campaign")
+            page.wait_for_selector('[data-testid="stDataFrame"]', timeout=STEP_TIMEOUT_MS)
+            charts = page.locator('[data-testid="stPlotlyChart"]')
+            charts.nth(1).locator(".main-svg").first.wait_for(timeout=STEP_TIMEOUT_MS)
+            assert charts.count() == 2
+            assert page.get_by_text("Spectra of chosen runs").count() == 1
+            # hover each point of RMS against speed: plotly's hover label names the run
+            points = charts.nth(1).locator(".scatterlayer .trace .points path")
+            assert points.count() == len(names)
+            seen = set()
+            for k in range(points.count()):
+                points.nth(k).hover(force=True)
+                time.sleep(0.4)
+                label = charts.nth(1).locator(".hoverlayer .hovertext")
+                if label.count():
+                    seen |= {n for n in names if n in (label.first.text_content() or "")}
+            assert seen == set(names), seen
+            _check(page, "campaign")
+        finally:
+            browser.close()
