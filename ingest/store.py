@@ -1,9 +1,12 @@
-"""The campaign store: one HDF5 file per campaign, layout of DESIGN.md, readable with plain h5py.
+"""The campaign store: an HDF5 index file per campaign plus one sample file per recording, readable with
+plain h5py through the index's external links (layout and commit design: docs/store.md).
 
-Every change is copy-on-write: the store is copied to a hidden temporary file next to it, the
-change is written and flushed there, and ``os.replace`` swaps it in. A crash, Ctrl-C or kill -9
-at any moment leaves either the old or the new store, never a half-written one. A lock file
-(``<store>.lock``) keeps a second writer out with a clear message.
+Every change commits by copy-on-write of the *index* (small: links, metadata, history, simulation and
+optimisation runs): it is copied to a hidden temporary file, changed and fsynced there, and ``os.replace``
+swaps it in. A recording's samples go to their own file, written once and renamed into ``<store>.d/``
+before the index that links them is committed. A crash, Ctrl-C or kill -9 at any moment leaves either the
+old or the new store, never a half-written one, and a metadata change costs the same whatever the size of
+the recordings. A lock file (``<store>.lock``) keeps a second writer out with a clear message.
 """
 
 from __future__ import annotations
@@ -13,7 +16,6 @@ import glob
 import json
 import os
 import re
-import secrets
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -25,11 +27,12 @@ from filelock import FileLock, Timeout
 
 import harvib
 from harvib.base.errors import HarvibError
+from ingest import store_files as files
 from ingest import store_metadata as smeta
-from ingest.metadata import RunMetadata, check_channel_value, split_changes
+from ingest.metadata import KNOWN_KEYS, RunMetadata, check_channel_value, split_changes
 from ingest.recording import Channel, Recording
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2  # 1: recordings inline in the one file (still read; `compact` moves them out)
 RUN_KINDS = {"simulations": "simulations", "simulation": "simulations", "optimizations": "optimizations",
              "optimization": "optimizations"}
 _STR = h5py.string_dtype("utf-8")
@@ -134,14 +137,18 @@ class Store:
             lock.release()
 
     def _temp_pattern(self) -> str:
-        d, base = os.path.split(self.path)
-        return os.path.join(d, f".{base}.tmp-*")
+        return files.temp_pattern(self.path)
 
     def _remove_stale_temps(self) -> None:
-        """Temporary files of a writer that died (we hold the lock, so nobody else owns them)."""
+        """Temporary files of a writer that died and sample files no index links (we hold the lock, so
+        nobody else owns them)."""
         for stale in glob.glob(self._temp_pattern()):
             with contextlib.suppress(OSError):
                 os.remove(stale)
+        if os.path.isdir(files.data_dir(self.path)) and os.path.exists(self.path):
+            with contextlib.suppress(OSError), self._read() as f:
+                keep = files.linked_files(f, self.path)
+            files.remove_orphans(self.path, keep)
 
     def _create_empty(self) -> None:
         with self._transaction(copy=False) as f:
@@ -153,31 +160,34 @@ class Store:
     @contextlib.contextmanager
     def _transaction(self, copy: bool = True) -> Iterator[h5py.File]:
         """Open a private copy for writing; on success fsync and swap it in, on any failure drop it."""
-        d, base = os.path.split(self.path)
-        tmp = os.path.join(d, f".{base}.tmp-{secrets.token_hex(8)}")
-        # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
-        # threaded); an existing store's own permissions are kept
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        tmp = files.temp_path(self.path)
+        files.create_private(tmp, self.path)  # an existing store's own permissions are kept
         try:
-            with contextlib.suppress(FileNotFoundError):
-                os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
             if copy:
                 shutil.copyfile(self.path, tmp)
             with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
                 yield f
                 f.flush()
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
+            files.fsync_file(tmp)
             os.replace(tmp, self.path)
-            with contextlib.suppress(OSError):
-                dir_fd = os.open(d or ".", os.O_RDONLY)
-                try:
-                    os.fsync(dir_fd)
-                finally:
-                    os.close(dir_fd)
+            files.fsync_dir(os.path.dirname(self.path))
         except BaseException:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
+            raise
+
+    @contextlib.contextmanager
+    def _commit(self, copy: bool = True) -> Iterator[_Commit]:
+        """An index transaction that may add sample files; if it fails, the files it published go too."""
+        commit = _Commit(self)
+        try:
+            with self._transaction(copy=copy) as f:
+                commit.f = f
+                yield commit
+        except BaseException:
+            for path in commit.published:
+                with contextlib.suppress(OSError):
+                    os.remove(path)
             raise
 
     def _read(self) -> h5py.File:
@@ -193,14 +203,18 @@ class Store:
                 existing = _find_sha(f, rec.sha256)
             if existing is not None:
                 return _skipped(rec, existing)
-            with self._transaction() as f:
-                return _add_recording(f, rec, name, position, metadata)
+            with self._commit() as commit:
+                return commit.add(rec, name, position, metadata)
 
     @contextlib.contextmanager
     def batch(self) -> Iterator[Batch]:
         """Several writes committed together: all of them, or (on any error or kill) none of them."""
-        with self._locked(), self._transaction() as f:
-            yield Batch(f)
+        with self._locked(), self._commit() as commit:
+            yield Batch(commit)
+
+    def size_bytes(self) -> int:
+        """Bytes on disk: the index file plus the sample files."""
+        return files.size_bytes(self.path)
 
     def list_recordings(self) -> list[RecordingInfo]:
         out = []
@@ -259,7 +273,13 @@ class Store:
         if name not in f["recordings"]:
             names = ", ".join(f["recordings"].keys()) or "none"
             raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
-        return f["recordings"][name]
+        try:
+            return f["recordings"][name]
+        except (KeyError, OSError):
+            link = f["recordings"].get(name, getlink=True)
+            target = getattr(link, "filename", "")
+            raise HarvibError(f"{self.path}: recording {name!r}: its sample file {target} cannot be opened "
+                              "(the store's .d folder must stay beside it)") from None
 
     # -- metadata and housekeeping (each change one commit, recorded in /history) -----------------
     def recording_metadata(self, name: str) -> RunMetadata:
@@ -339,37 +359,57 @@ class Store:
                 if any(len(f[g]) for g in ("recordings", "simulations", "optimizations") if g in f):
                     return False
             os.remove(self.path)
+            files.remove_orphans(self.path, set())
+            with contextlib.suppress(OSError):
+                os.rmdir(files.data_dir(self.path))
         with contextlib.suppress(OSError):
             if not os.path.exists(self.path):
                 os.remove(self.lock_path)
         return True
 
     def delete_recording(self, name: str) -> None:
-        """Remove a recording; the store is rewritten compactly (HDF5 does not shrink in place)."""
+        """Remove a recording: its link and metadata leave the index (one commit, in the history), then its
+        sample file is removed, so the store shrinks at once. A recording held inline by a layout-1 store
+        leaves free space in the index that ``compact`` gives back."""
         with self._locked():
-            with self._read() as f:
-                if name not in f["recordings"]:
-                    raise HarvibError(f"{self.path}: no recording {name!r} to delete")
-            with self._repacked(skip=("recordings", name)) as f:
+            with self._commit() as commit:
+                f = commit.f
+                self._group(f, name)
+                link = f["recordings"].get(name, getlink=True)
+                del f["recordings"][name]
                 smeta.drop_metadata(f, name)
                 smeta.append_history(f, [(name, "deleted", name, "")])
+            if isinstance(link, h5py.ExternalLink):
+                with contextlib.suppress(OSError):
+                    os.remove(os.path.join(os.path.dirname(self.path), link.filename))
 
-    @contextlib.contextmanager
-    def _repacked(self, skip: tuple[str, str]) -> Iterator[h5py.File]:
-        with self._transaction(copy=False) as new, self._read() as old:
-            for key, value in old.attrs.items():
-                new.attrs[key] = value
-            for top in old:
-                if isinstance(old[top], h5py.Dataset):
-                    old.copy(old[top], new, name=top)
-                    continue
-                group = new.create_group(top, track_order=True)
-                for key, value in old[top].attrs.items():
-                    group.attrs[key] = value
-                for child in old[top]:
-                    if (top, child) != skip:
-                        old.copy(old[top][child], group, name=child)
-            yield new
+    def compact(self) -> tuple[int, int]:
+        """Rewrite the index without the free space that deletes and commits left in it, and move recordings
+        held inline (layout 1) into sample files of their own; returns the store's bytes (before, after)."""
+        with self._locked():
+            before = self.size_bytes()
+            with self._commit(copy=False) as commit, self._read() as old:
+                new = commit.f
+                for key, value in old.attrs.items():
+                    new.attrs[key] = value
+                new.attrs["harvib_store_layout"] = LAYOUT_VERSION
+                for top in old:
+                    if old.get(top, getclass=True) is h5py.Dataset:
+                        old.copy(old[top], new, name=top)
+                        continue
+                    group = new.create_group(top, track_order=True)
+                    for key, value in old[top].attrs.items():
+                        group.attrs[key] = value
+                    for child in old[top]:
+                        link = old[top].get(child, getlink=True)
+                        if top == "recordings" and isinstance(link, h5py.ExternalLink):
+                            group[child] = h5py.ExternalLink(link.filename, link.path)
+                        elif top == "recordings":
+                            commit.move_out(old[top][child], child)
+                        else:
+                            old.copy(old[top][child], group, name=child)
+            self._remove_stale_temps()
+            return before, self.size_bytes()
 
     # -- simulation and optimisation runs --------------------------------------------------------
     def write_run(
@@ -427,18 +467,67 @@ class Store:
             return list(f[group_name].keys()) if group_name in f else []
 
 
+class _Commit:
+    """One index transaction: its open index ``f``, and the sample files it has published so far."""
+
+    def __init__(self, store: Store):
+        self.store = store
+        self.f: h5py.File | None = None
+        self.published: list[str] = []
+        self._shas: dict[str, str] | None = None
+
+    def find_sha(self, sha256: str) -> str | None:
+        if self._shas is None:  # read once: each recording's attributes live in its own file
+            self._shas = {}
+            for existing, group in self.f["recordings"].items():
+                self._shas.setdefault(_attr(group.attrs.get("source_sha256", "")), existing)
+        return self._shas.get(sha256)
+
+    def add(self, rec: Recording, name: str | None, position: str | None,
+            metadata: RunMetadata | None) -> WriteResult:
+        """Write ``rec`` to a new sample file, publish it, and link it from the index under a free name."""
+        f = self.f
+        base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
+        final = _free_name(base, set(f["recordings"].keys()))
+        self._sample_file(final, lambda data: _write_recording_group(data, files.LINK_TARGET.strip("/"), rec, position))
+        _record_new(f, final, rec, metadata)
+        if self._shas is not None:
+            self._shas.setdefault(rec.sha256, final)
+        note = f" (name {base!r} was taken)" if final != base else ""
+        return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+
+    def move_out(self, group: h5py.Group, name: str) -> None:
+        """Copy a recording held inline (layout 1) into a sample file of its own, linked as ``name``."""
+        self._sample_file(name, lambda data: group.file.copy(group, data, name=files.LINK_TARGET.strip("/")))
+
+    def _sample_file(self, name: str, fill) -> None:
+        path = self.store.path
+        relative = files.new_data_name(path)
+        tmp = files.temp_path(path)
+        files.create_private(tmp, path)
+        try:
+            with h5py.File(tmp, "w", track_order=True) as data:
+                fill(data)
+            self.published.append(files.publish(tmp, path, relative))
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.remove(tmp)
+            raise
+        self.f["recordings"][name] = h5py.ExternalLink(relative, files.LINK_TARGET)
+
+
 class Batch:
     """Writes inside ``Store.batch()``: same rules as ``Store.write_recording``, one commit at the end."""
 
-    def __init__(self, f: h5py.File):
-        self._f = f
+    def __init__(self, commit: _Commit):
+        self._commit = commit
 
     def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None,
                         metadata: RunMetadata | None = None) -> WriteResult:
-        existing = _find_sha(self._f, rec.sha256)
+        existing = self._commit.find_sha(rec.sha256)
         if existing is not None:
             return _skipped(rec, existing)
-        return _add_recording(self._f, rec, name, position, metadata)
+        return self._commit.add(rec, name, position, metadata)
 
 
 def _channel_key(labels: dict[str, dict], channel: str) -> str | None:
@@ -468,19 +557,13 @@ def _skipped(rec: Recording, existing: str) -> WriteResult:
     )
 
 
-def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None,
-                   metadata: RunMetadata | None = None) -> WriteResult:
-    base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
-    final = _free_name(base, set(f["recordings"].keys()))
-    _write_recording_group(f["recordings"], final, rec, position)
+def _record_new(f: h5py.File, final: str, rec: Recording, metadata: RunMetadata | None) -> None:
+    """The new recording's run metadata and its history rows (ingested, then each key set)."""
     metadata = metadata or RunMetadata()
     smeta.write_run_metadata(f, final, metadata)
-    blank = RunMetadata()
+    keys = [*KNOWN_KEYS, *sorted(metadata.extra)]
     smeta.append_history(f, [(final, "ingested", "", rec.sha256)] + [
-        (final, k, "", metadata.value(k)) for k in (*blank.to_json().keys() - {"extra"}, *metadata.extra)
-        if metadata.value(k) != ""])
-    note = f" (name {base!r} was taken)" if final != base else ""
-    return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+        (final, k, "", metadata.value(k)) for k in keys if metadata.value(k) != ""])
 
 
 def _run_kind(kind: str) -> str:

@@ -1,0 +1,107 @@
+"""The files of a store on disk (docs/store.md): the index ``<store>.h5`` and one sample file per recording in
+``<store>.h5.d/``, linked from ``/recordings/<name>`` by an HDF5 external link; temp files, fsync, orphans.
+
+A sample file is written once under a temporary name, fsynced and renamed into the data folder before the
+index that links it is committed; it is never changed afterwards, so it cannot be half-written. A file in
+the data folder that the committed index does not link (a writer died between the two renames, or a delete
+removed its link) is an orphan and is removed by the next writer.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import glob
+import os
+import secrets
+
+import h5py
+
+DATA_SUFFIX = ".d"
+DATA_EXT = ".h5"
+LINK_TARGET = "/recording"  # the group inside a sample file that /recordings/<name> links to
+
+
+def data_dir(store_path: str) -> str:
+    return store_path + DATA_SUFFIX
+
+
+def temp_path(store_path: str) -> str:
+    """A new hidden temporary name next to the store, ``.<store>.tmp-<random>`` (removed if a writer dies)."""
+    d, base = os.path.split(store_path)
+    return os.path.join(d, f".{base}.tmp-{secrets.token_hex(8)}")
+
+
+def temp_pattern(store_path: str) -> str:
+    d, base = os.path.split(store_path)
+    return os.path.join(d, f".{base}.tmp-*")
+
+
+def create_private(tmp: str, like: str) -> None:
+    """Create ``tmp`` with 0666 less the umask (as open() does, no process-wide os.umask round trip); when
+    ``like`` exists, give it that file's permissions."""
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    with contextlib.suppress(FileNotFoundError):
+        os.chmod(tmp, os.stat(like).st_mode & 0o7777)
+
+
+def fsync_file(path: str) -> None:
+    with open(path, "rb+") as fh:
+        os.fsync(fh.fileno())
+
+
+def fsync_dir(path: str) -> None:
+    with contextlib.suppress(OSError):
+        dir_fd = os.open(path or ".", os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+
+
+def new_data_name(store_path: str) -> str:
+    """A free sample-file name, relative to the store's folder (``c.h5.d/<random>.h5``, as the link holds it)."""
+    folder = data_dir(store_path)
+    while True:
+        name = secrets.token_hex(8) + DATA_EXT
+        if not os.path.exists(os.path.join(folder, name)):
+            return os.path.join(os.path.basename(folder), name)
+
+
+def publish(tmp: str, store_path: str, relative: str) -> str:
+    """fsync ``tmp`` and rename it to ``relative`` (under the store's folder); returns the absolute path."""
+    fsync_file(tmp)
+    final = os.path.join(os.path.dirname(store_path), relative)
+    os.makedirs(os.path.dirname(final), exist_ok=True)
+    os.replace(tmp, final)
+    fsync_dir(os.path.dirname(final))
+    return final
+
+
+def linked_files(f: h5py.File, store_path: str) -> set[str]:
+    """Absolute paths of the sample files the index ``f`` links."""
+    out = set()
+    if "recordings" not in f:
+        return out
+    for name in f["recordings"]:
+        link = f["recordings"].get(name, getlink=True)
+        if isinstance(link, h5py.ExternalLink):
+            out.add(os.path.normpath(os.path.join(os.path.dirname(store_path), link.filename)))
+    return out
+
+
+def remove_orphans(store_path: str, keep: set[str]) -> None:
+    """Remove the sample files in the data folder that are not in ``keep`` (call under the lock)."""
+    folder = data_dir(store_path)
+    for path in glob.glob(os.path.join(folder, "*" + DATA_EXT)) + glob.glob(os.path.join(folder, ".*")):
+        if os.path.normpath(path) not in keep:
+            with contextlib.suppress(OSError):
+                os.remove(path)
+
+
+def size_bytes(store_path: str) -> int:
+    """The bytes the store takes on disk: its index plus its data folder."""
+    total = os.path.getsize(store_path) if os.path.exists(store_path) else 0
+    for path in glob.glob(os.path.join(data_dir(store_path), "*")):
+        with contextlib.suppress(OSError):
+            total += os.path.getsize(path)
+    return total
