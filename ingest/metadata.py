@@ -158,3 +158,25 @@ def split_changes(changes: dict[str, str]) -> tuple[dict[str, str], dict[str, di
             check_key(key)
             run[key] = value
     return run, channels
+
+
+def apply_to_recording(rec, changes: dict[str, str]):
+    """(``rec`` with the per-channel labels of ``changes`` applied, its ``RunMetadata``) for an ingest;
+    a channel is named by its name or, when unique, its axis."""
+    from dataclasses import replace as copy_with
+
+    run, per_channel = split_changes(changes)
+    metadata = RunMetadata().with_changes(run)
+    channels = list(rec.channels)
+    for channel, labels in per_channel.items():
+        hits = [i for i, c in enumerate(channels) if c.name == channel]
+        hits = hits or [i for i, c in enumerate(channels) if c.axis and c.axis == channel.upper()]
+        if len(hits) != 1:
+            raise HarvibError(f"{rec.source_path}: no channel {channel!r} for {'/'.join(labels)}.{channel} "
+                              f"(channels: {', '.join(c.name for c in channels)})")
+        i = hits[0]
+        channels[i] = copy_with(channels[i], **{k: check_channel_value(k, v, channel) for k, v in labels.items()})
+    names = [c.name for c in channels]
+    if len(set(names)) != len(names):
+        raise HarvibError(f"{rec.source_path}: channel names would repeat: {', '.join(names)}")
+    return (copy_with(rec, channels=tuple(channels)) if per_channel else rec), metadata

@@ -118,6 +118,28 @@ def write_run(folder: str, run: Run, data: dict[str, np.ndarray]) -> list[str]:
     raise ValueError(run.style)
 
 
+def campaign_toml() -> str:
+    """``campaign.toml`` for the exports (ingest.campaign_file): the point and speed they were simulated at."""
+    point = f"{SENSOR['body']}:{SENSOR['longitudinal_m']:g}:{SENSOR['lateral_m']:g}"
+    lines = [
+        "# Run metadata for the exports in this folder, read by `harvib ingest` (ingest/campaign_file.py).",
+        "# [defaults] applies to every file; then each [[files]] table whose glob matches the file name,",
+        "# in order (later wins). `harvib ingest --meta KEY=VALUE` overrides both.",
+        "# Written by ../generate_campaign.py from the point and speed it simulated the runs at.",
+        "",
+        "[defaults]",
+        f'point = "{point}"          # BODY:LONGITUDINAL_M:LATERAL_M, the front-frame sensor',
+        f"speed_m_s = {SPEED_M_S}              # 2.1 km/h",
+        'field = "field 3"',
+        'condition = "ISO 8608 class D, internal sources on"',
+        "",
+    ]
+    for run in RUNS:
+        lines += ["[[files]]", f'glob = "*_run{run.number:02d}_*"', f'notes = "run {run.number:02d}, {run.style} export, '
+                  f'{run.fs:g} Hz, started {run.start:%H:%M:%S}"', ""]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=os.path.join(HERE, "campaign"), help="output folder")
@@ -130,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         rms_text = "  ".join(f"rms {a} {rms(data[a]):.3f}" for a in "XYZ")
         for path in write_run(args.out, run, data):
             print(f"{os.path.basename(path):48s} {run.fs:6g} Hz  {os.path.getsize(path) / 1e6:5.2f} MB  " + rms_text)
+    with open(os.path.join(args.out, "campaign.toml"), "w", encoding="utf-8") as fh:
+        fh.write(campaign_toml())
     return 0
 
 

@@ -21,6 +21,13 @@ def register(sub) -> None:
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate for files without one")
     p.add_argument("--channels", default=None, metavar="X,Y,Z", help="names of the data columns, in order")
     p.add_argument("--position", default=None, metavar="NAME", help="sensor position stored with each recording")
+    p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE",
+                   help="run metadata for every file, repeatable: point=frame:3.5:0, speed_m_s=0.58, field=..., "
+                        "condition=..., notes=..., any other key, and per channel unit.Z=g, axis.1-03=Z, "
+                        "sensitivity.Z=10.2, name.1-03=Z (over campaign.toml beside the exports)")
+    p.add_argument("--keep-going", action="store_true",
+                   help="store every good file and list the refused ones (exit 1 when some were refused, "
+                        "2 when nothing could be stored)")
     p.add_argument("--merge-channels", action="store_true",
                    help="store one-file-per-channel exports of one test (run03_X/_Y/_Z.txt: same name apart from "
                         "the channel, same fs, length and start) as one recording")
@@ -79,35 +86,73 @@ def expand_inputs(items: list[str]) -> tuple[list[str], list[str]]:
     return unique, skipped
 
 
+class _Refused(Exception):
+    """Some files were refused and ``--keep-going`` was not given: abort the batch."""
+
+
 def cmd_ingest(args) -> int:
     from tqdm import tqdm
 
     from ingest import IngestError, IngestWarning, Store
-    from ingest.merge import SourceIndex
+    from ingest.metadata import parse_assignments
 
+    meta = _checked_meta(parse_assignments(args.meta, "--meta"))
     files, skipped = expand_inputs(args.files)
     existed = os.path.exists(args.store)
     store = Store(args.store)
     bar = tqdm(files, desc="ingest", unit="file", file=sys.stderr, disable=len(files) < 2 or None, leave=False)
     try:
-        # one batch: all files or none, a bad file leaves the store as it was
+        # one batch: all good files or none; without --keep-going any refused file leaves the store as it was
         with store.batch() as batch, warnings_module.catch_warnings():
             warnings_module.simplefilter("ignore", IngestWarning)  # they are listed under the table
-            run = IngestRun(batch, SourceIndex.from_store(store), args.position)
+            run = IngestRun(batch, store, args.position, meta, args.channels)
             _ingest_files(run, bar, args)
+            if run.refused and not args.keep_going:
+                raise _Refused
     except BaseException as exc:
         bar.close()
         if not existed:  # do not leave behind the empty store (and lock file) this command created
             with contextlib.suppress(OSError, HarvibError):
                 store.discard_if_empty()
+        if isinstance(exc, _Refused):
+            raise HarvibError(_refusal_text(run.refused, args.store)) from None
         if isinstance(exc, IngestError):
             raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
         raise
     bar.close()
-    payload = {"store": os.path.abspath(args.store), "recordings": run.payload, "not_exports": skipped,
-               "notes": run.notes}
+    nothing = not run.payload
+    if nothing and not existed:
+        with contextlib.suppress(OSError, HarvibError):
+            store.discard_if_empty()
+    payload = {"store": os.path.abspath(args.store), "recordings": run.payload, "refused": run.refused,
+               "not_exports": skipped, "notes": run.notes}
     emit(args, payload, _ingest_text(run, skipped))
+    if run.refused:
+        return 2 if nothing else 1
     return 0
+
+
+def _checked_meta(meta: dict[str, str]) -> dict[str, str]:
+    """``--meta`` values checked before any file is read (an error names the key)."""
+    from ingest.metadata import check_channel_value, check_value, split_changes
+
+    run, channels = split_changes(meta)
+    try:
+        for key, value in run.items():
+            check_value(key, value)
+        for channel, labels in channels.items():
+            for label, value in labels.items():
+                check_channel_value(label, value, channel)
+    except HarvibError as exc:
+        raise HarvibError(f"--meta {exc}") from None
+    return meta
+
+
+def _refusal_text(refused: list[dict], store: str) -> str:
+    lines = "\n".join(f"  {r['path']}: {r['error']}" for r in refused)
+    n = len(refused)
+    return (f"{n} file{'s' if n > 1 else ''} refused, nothing was written to {store}:\n{lines}\n"
+            "(fix or remove them, or use --keep-going to store the good files and list the refused ones)")
 
 
 def _ingest_files(run: IngestRun, paths, args) -> None:
@@ -116,10 +161,16 @@ def _ingest_files(run: IngestRun, paths, args) -> None:
     from ingest import read_file
     from ingest.merge import SourceSummary, group_channel_files
 
+    from ingest import IngestError
+
     single: list = []
     for path in paths:
         paths.set_postfix_str(os.path.basename(path))
-        rec = read_file(path, fs=args.fs, channels=args.channels)
+        try:
+            rec = read_file(path, fs=args.fs, channels=args.channels)
+        except IngestError as exc:
+            run.refuse(path, exc)
+            continue
         if args.merge_channels and len(rec.channels) == 1:
             single.append(rec)
             continue
@@ -138,24 +189,54 @@ def _ingest_files(run: IngestRun, paths, args) -> None:
 class IngestRun:
     """The writes of one ``harvib ingest`` inside a store batch: their JSON rows and notes."""
 
-    def __init__(self, batch, index, position: str | None):
-        self.batch, self.index, self.position = batch, index, position
+    def __init__(self, batch, store, position: str | None, meta: dict[str, str] | None = None,
+                 channels: str | None = None):
+        from ingest.merge import SourceIndex
+
+        self.batch, self.position, self.meta, self.channels = batch, position, meta or {}, channels
+        self.index = SourceIndex()
+        self.stored_channels: dict[str, list[str]] = {}
+        for info in store.list_recordings():
+            self.index.add(info.name, info.source, info.sha256)
+            self.stored_channels[info.name] = list(info.channels)
+        self.store_path = store.path
         self.payload: list[dict] = []
+        self.refused: list[dict] = []
         self.notes: list[str] = []
 
+    def refuse(self, path: str, exc: Exception) -> None:
+        self.refused.append({"path": os.path.abspath(path), "error": str(exc)})
+
     def write(self, rec, name: str | None = None) -> None:
-        """Store one recording (a single file, or a merge) unless its source files are already stored."""
+        """Store one recording (a single file, or a merge) unless its source files are already stored;
+        a file that cannot be stored is refused (``self.refused``)."""
+        from ingest.campaign_file import metadata_for
+        from ingest.metadata import apply_to_recording
+
+        first = self._sources(rec)[0][0]
         holder = self.index.holder(rec)
         if holder is not None:
+            if self.channels and self.stored_channels.get(holder, list(rec.channel_names)) != list(rec.channel_names):
+                have = ",".join(self.stored_channels[holder])
+                self.refuse(first, HarvibError(
+                    f"already stored as {holder!r} with channels {have}; --channels does not rename stored "
+                    f"channels: use harvib relabel {self.store_path} {holder} --channel OLD --name NEW"))
+                return
             self._add(rec, holder, True, self._skip_message(rec, holder))
             return
-        result = self.batch.write_recording(rec, name, position=self.position)
+        changes = {**metadata_for(first), **self.meta}  # a bad campaign.toml stops the whole ingest
+        try:
+            rec, metadata = apply_to_recording(rec, changes)
+        except HarvibError as exc:
+            self.refuse(first, exc)
+            return
+        result = self.batch.write_recording(rec, name, position=self.position, metadata=metadata)
         self.index.add(result.name, rec.source_path, rec.sha256)
         message = result.message
         if len(self._sources(rec)) > 1:
             taken = f" (name {name!r} was taken)" if name and result.name != name else ""
             message = f"{self._files(rec)}: merged and stored as {result.name!r}{taken}"
-        self._add(rec, result.name, result.skipped, message)
+        self._add(rec, result.name, result.skipped, message, metadata)
 
     def write_grouped(self, recs: list) -> None:
         """Merge the groups ``group_channel_files`` finds among single-channel ``recs``; write the rest alone."""
@@ -197,7 +278,7 @@ class IngestRun:
     def _files(self, rec) -> str:
         return ", ".join(os.path.basename(p) for p, _ in self._sources(rec))
 
-    def _add(self, rec, name: str, skipped: bool, message: str) -> None:
+    def _add(self, rec, name: str, skipped: bool, message: str, metadata=None) -> None:
         from ingest.merge import SOURCE_SEPARATOR
 
         sources = [{"path": os.path.abspath(p), "sha256": h} for p, h in self._sources(rec)]
@@ -208,6 +289,8 @@ class IngestRun:
             "start": rec.start_time.isoformat() if rec.start_time else "", "skipped": skipped,
             "message": message, "warnings": list(rec.warnings),
         })
+        if metadata is not None:
+            self.payload[-1]["metadata"] = metadata.to_json()
 
 
 def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
@@ -219,13 +302,15 @@ def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
             status += f" ({len(p['sources'])} files merged)"
         rows.append([p["name"], p["source_format"], f"{p['fs']:g}", f"{p['duration']:g}", ",".join(p["channels"]),
                      status, len(p["warnings"])])
+    rows += [[os.path.basename(r["path"]), "", "", "", "", "refused", ""] for r in run.refused]
     text = format_table(rows, ["name", "format", "fs (Hz)", "duration (s)", "channels", "status", "warnings"])
     merged = [f"  {p['name']}: " + " + ".join(os.path.basename(s["path"]) for s in p["sources"])
               for p in run.payload if p["merged"]]
     warnings = [w if p["merged"] else f"{os.path.basename(p['source'])}: {w}" for p in run.payload
                 for w in p["warnings"]]
-    for title, lines in (("merged one-file-per-channel exports", merged), ("warnings", warnings),
-                         ("notes", run.notes)):
+    refused = [f"{os.path.basename(r['path'])}: {r['error']}" for r in run.refused]
+    for title, lines in (("merged one-file-per-channel exports", merged), ("refused", refused),
+                         ("warnings", warnings), ("notes", run.notes)):
         if lines:
             text += f"\n\n{title}:\n" + "\n".join(line if line.startswith("  ") else f"  {line}" for line in lines)
     if not_exports:
@@ -241,10 +326,11 @@ def cmd_list(args) -> int:
     sources = [split_sources(i.source, i.sha256) for i in infos]
     rows = [
         [i.name, i.source_format, f"{i.fs:g}", i.n, f"{i.n / i.fs:g}", i.start, ",".join(i.channels),
-         ", ".join(os.path.basename(p) for p, _ in src)]
+         i.metadata.point or "-", i.metadata.value("speed_m_s") or "-", ", ".join(os.path.basename(p) for p, _ in src)]
         for i, src in zip(infos, sources, strict=True)
     ]
-    human = format_table(rows, ["name", "format", "fs (Hz)", "n", "duration (s)", "start", "channels", "source"])
+    human = format_table(rows, ["name", "format", "fs (Hz)", "n", "duration (s)", "start", "channels", "point",
+                                "speed (m/s)", "source"])
     listing = [{**i.to_json(), "sources": [{"path": p, "sha256": h} for p, h in src]}
                for i, src in zip(infos, sources, strict=True)]
     emit(args, {"recordings": listing}, human if infos else "the store holds no recordings")

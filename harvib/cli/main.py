@@ -18,6 +18,7 @@ from harvib.base.errors import HarvibError
 COMMAND_MODULES = [
     "harvib.cli.model_cmds",  # modes, simulate, expected-rms
     "harvib.cli.ingest_cmds",  # ingest, list
+    "harvib.cli.housekeeping_cmds",  # meta, rename, relabel, delete, compact
     "harvib.cli.signal_cmds",  # stats, spectrum, fit-sines, compare
     "harvib.cli.optimize_cmds",  # optimize
     "harvib.cli.report_cmds",  # report

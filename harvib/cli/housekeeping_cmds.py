@@ -1,0 +1,136 @@
+"""``harvib meta``, ``rename``, ``relabel``, ``delete``, ``compact``: fix a stored recording afterwards.
+
+Each change is one atomic commit of the store's index and is recorded in its history (docs/store.md).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from harvib.base.errors import HarvibError
+from harvib.cli.common import add_json_flag, emit, format_table
+
+
+def register(sub) -> None:
+    p = sub.add_parser("meta", help="show or change a recording's run metadata (point, speed, field, ...)")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording", metavar="REC")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="changes",
+                   help="repeatable: point=frame:3.5:0, speed_m_s=0.58, field=..., condition=..., notes=..., any "
+                        "other key; unit.Z=g, axis.1-03=Z, sensitivity.Z=10.2 per channel; KEY= unsets")
+    p.add_argument("--history", action="store_true", help="also print the history of changes")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_meta)
+
+    p = sub.add_parser("rename", help="rename a stored recording")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording", metavar="REC")
+    p.add_argument("new", metavar="NEW")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_rename)
+
+    p = sub.add_parser("relabel", help="rename a channel of a stored recording, or set its axis, unit, sensitivity")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording", metavar="REC")
+    p.add_argument("--channel", required=True, metavar="OLD", help="the channel's name (or its axis, if unique)")
+    p.add_argument("--name", default=None, metavar="NEW")
+    p.add_argument("--axis", default=None, choices=["X", "Y", "Z", "none"], help="sensor axis ('none' clears it)")
+    p.add_argument("--unit", default=None, metavar="U", help="e.g. m/s², g")
+    p.add_argument("--sensitivity", default=None, metavar="S", help="sensor sensitivity as stated (e.g. mV per unit)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_relabel)
+
+    p = sub.add_parser("delete", help="delete a stored recording (asks first)")
+    p.add_argument("store", metavar="STORE.h5")
+    p.add_argument("recording", metavar="REC")
+    p.add_argument("--yes", action="store_true", help="do not ask (required when not on a terminal)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_delete)
+
+    p = sub.add_parser("compact", help="give back the space deleted recordings left inside the store file")
+    p.add_argument("store", metavar="STORE.h5")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_compact)
+
+
+def _store(path: str):
+    from ingest import Store
+
+    return Store(path, create=False)
+
+
+def cmd_meta(args) -> int:
+    from ingest.metadata import parse_assignments
+
+    store = _store(args.store)
+    changes = parse_assignments(args.changes, "--set")
+    n_before = len(store.metadata_history(args.recording))
+    if changes:
+        store.set_metadata(args.recording, **changes)
+    info = next(i for i in store.list_recordings() if i.name == args.recording)
+    history = store.metadata_history(args.recording)
+    payload = {"store": store.path, "recording": args.recording, "metadata": info.metadata.to_json(),
+               "channels": [dict(c) for c in info.channel_labels], "changes": history[n_before:]}
+    if args.history or args.json:
+        payload["history"] = history
+    md = info.metadata
+    rows = [[k, md.value(k)] for k in ("point", "speed_m_s", "field", "condition", "notes")]
+    rows += [[k, v] for k, v in md.extra.items()]
+    text = format_table(rows, ["key", "value"])
+    text += "\n\n" + format_table([[c["name"], c["unit"], c["axis"], "" if c["sensitivity"] is None else c["sensitivity"]]
+                                   for c in info.channel_labels], ["channel", "unit", "axis", "sensitivity"])
+    if args.history:
+        text += "\n\nhistory:\n" + format_table([[h["time_utc"], h["field"], h["old"], h["new"]] for h in history],
+                                                ["time (UTC)", "field", "old", "new"])
+    emit(args, payload, text)
+    return 0
+
+
+def cmd_rename(args) -> int:
+    store = _store(args.store)
+    final = store.rename_recording(args.recording, args.new)
+    emit(args, {"store": store.path, "old": args.recording, "new": final},
+         f"{args.recording} -> {final}")
+    return 0
+
+
+def cmd_relabel(args) -> int:
+    labels = {k: v for k, v in (("name", args.name), ("unit", args.unit), ("sensitivity", args.sensitivity))
+              if v is not None}
+    if args.axis is not None:
+        labels["axis"] = "" if args.axis == "none" else args.axis
+    if not labels:
+        raise HarvibError("relabel: give at least one of --name, --axis, --unit, --sensitivity")
+    store = _store(args.store)
+    store.relabel_channel(args.recording, args.channel, **labels)
+    info = next(i for i in store.list_recordings() if i.name == args.recording)
+    emit(args, {"store": store.path, "recording": args.recording, "channels": [dict(c) for c in info.channel_labels]},
+         format_table([[c["name"], c["unit"], c["axis"], "" if c["sensitivity"] is None else c["sensitivity"]]
+                       for c in info.channel_labels], ["channel", "unit", "axis", "sensitivity"]))
+    return 0
+
+
+def cmd_delete(args) -> int:
+    store = _store(args.store)
+    store.recording_metadata(args.recording)  # a missing recording is named before asking
+    if not args.yes:
+        if not sys.stdin.isatty():
+            raise HarvibError(f"delete {args.recording!r}: not on a terminal, so not asking; add --yes to delete it")
+        answer = input(f"delete recording {args.recording!r} from {store.path}? [y/N] ")
+        if answer.strip().lower() not in ("y", "yes"):
+            emit(args, {"store": store.path, "deleted": None}, "nothing deleted")
+            return 1
+    before = store.size_bytes()
+    store.delete_recording(args.recording)
+    after = store.size_bytes()
+    emit(args, {"store": store.path, "deleted": args.recording, "bytes_before": before, "bytes_after": after},
+         f"deleted {args.recording!r}; the store takes {after / 1e6:.3g} MB (was {before / 1e6:.3g} MB)")
+    return 0
+
+
+def cmd_compact(args) -> int:
+    store = _store(args.store)
+    before, after = store.compact()
+    emit(args, {"store": store.path, "bytes_before": before, "bytes_after": after},
+         f"compacted {store.path}: {before / 1e6:.3g} MB -> {after / 1e6:.3g} MB")
+    return 0
