@@ -76,7 +76,8 @@ class IngestOutcome:
 def ingest_bytes(
     files: Sequence[tuple[str, bytes]], store_path: str | os.PathLike, *, fs: float | None = None
 ) -> list[IngestOutcome]:
-    """Ingest uploaded exports (filename, content) into the store; each bad file gives a message, not an exception.
+    """Ingest uploaded exports (filename, content) into the store as ``harvib ingest --keep-going`` does:
+    every good file is stored (one commit), every bad file gives its message, not an exception.
 
     Files are written under their own name in a temporary folder (format sniffing reads the
     name and the content) and read with ``ingest.read_file``; the recording is named after the
@@ -86,7 +87,7 @@ def ingest_bytes(
 
     out: list[IngestOutcome] = []
     store = ingest.Store(store_path)
-    with tempfile.TemporaryDirectory(prefix="harvib-upload-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="harvib-upload-") as tmp, store.batch() as batch:
         for filename, content in files:
             safe = os.path.basename(filename) or "upload"
             path = Path(tmp) / safe
@@ -95,7 +96,7 @@ def ingest_bytes(
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
                     rec = ingest.read_file(path, fs=fs)
-                    result = store.write_recording(rec, name=Path(safe).stem)
+                    result = batch.write_recording(rec, name=Path(safe).stem)
             except HarvibError as exc:
                 out.append(IngestOutcome(safe, False, str(exc).replace(str(tmp) + os.sep, "")))
                 continue

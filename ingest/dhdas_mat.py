@@ -16,9 +16,27 @@ from ingest.mat5 import read_mat5
 from ingest.recording import Channel, Recording
 
 REQUIRED = ("SampleFrequency", "DataCount", "LineCount", "Data")
+NAME_VARIABLES = ("ChannelNames", "ChannelName", "Names", "Name")  # not in DHDAS.md: used when a file holds one
+UNIT_VARIABLES = ("ChannelUnits", "ChannelUnit", "Units", "Unit")
+
+
+def _labels(mat: dict, keys: tuple[str, ...], n: int) -> list[str] | None:
+    """Per-column text from a char variable the file holds (one row per column, or one delimited row)."""
+    for key in keys:
+        value = mat.get(key)
+        if value is None or value.dtype.kind != "U":
+            continue
+        rows = [str(v).strip() for v in value.reshape(-1)]
+        if len(rows) == 1 and n > 1:
+            rows = [x.strip() for x in rows[0].replace(";", ",").replace("\t", ",").split(",")]
+        if len(rows) == n and all(rows):
+            return rows
+    return None
 
 
 def _scalar(path: str, mat: dict, key: str) -> float:
+    if mat[key].dtype.kind == "U":
+        raise IngestError(path, None, f"variable {key!r}: expected a number, got text {mat[key].tolist()!r}")
     value = np.asarray(mat[key], dtype=np.float64)
     if value.size != 1 or not np.isfinite(value).all():
         raise IngestError(path, None, f"variable {key!r}: expected a finite 1×1 number, got shape {value.shape}")
@@ -41,6 +59,7 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
     if raw.startswith(b"MATLAB 7.3 MAT-file"):
         raise IngestError(path, None, "MAT v7.3 (HDF5) is not a DHDAS export format; save as level 5")
     mat, skipped = read_mat5(path, raw)
+    skipped += [k for k, v in mat.items() if v.dtype.kind == "U" and k not in NAME_VARIABLES + UNIT_VARIABLES]
     if skipped:
         warnings.append(f"non-numeric or complex variables ignored: {', '.join(skipped)}")
     missing = [k for k in REQUIRED if k not in mat]
@@ -54,7 +73,7 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
         raise IngestError(path, None, f"SampleFrequency is {rate:g} Hz but fs={fs:g} Hz was given")
     count, lines = int(_scalar(path, mat, "DataCount")), int(_scalar(path, mat, "LineCount"))
     data = np.asarray(mat["Data"])
-    if data.ndim != 2:
+    if data.ndim != 2 or data.dtype.kind == "U":
         raise IngestError(path, None, f"variable 'Data': expected a 2-D numeric matrix, got {data.dtype} {data.shape}")
     data = data.astype(np.float64, copy=False)
     if data.shape != (count, lines):
@@ -79,11 +98,18 @@ def read_dhdas_mat(path: str, *, fs: float | None = None, channels: list[str] | 
                 path, None, f"{len(channels)} channel names given but Data holds {len(columns)} signal columns"
             )
         names = list(channels)
+    elif (held := _labels(mat, NAME_VARIABLES, len(columns))) is not None:
+        names = held
     else:
         names = [f"ch{i + 1}" for i in range(len(columns))]
-        warnings.append("a MAT export carries no channel names: named ch1..; pass channels=X,Y,Z to name them")
-    warnings.append("a MAT export carries no units: unit left empty")
-    out = [Channel(name=n, unit="", axis=guess_axis(n), description="", data=x) for n, x in zip(names, columns, strict=True)]
+        warnings.append("a MAT export carries no channel names: named ch1..; pass channels=X,Y,Z to name them "
+                        "(or name.ch1=X … in --meta or campaign.toml)")
+    units = _labels(mat, UNIT_VARIABLES, len(columns))
+    if units is None:
+        units = [""] * len(columns)
+        warnings.append("a MAT export carries no units: unit left empty")
+    out = [Channel(name=n, unit=u, axis=guess_axis(n), description="", data=x)
+           for n, u, x in zip(names, units, columns, strict=True)]
     warnings += length_warnings(count, rate)
     return Recording(
         fs=rate,

@@ -68,13 +68,19 @@ def normalise_label(label: str) -> str:
     return _BLANKS.sub("", label).lower()
 
 
-def _split_label(line: str) -> tuple[str, str] | None:
+def _split_label(line: str, delimiter: str = "\t") -> tuple[str, str] | None:
+    """(label, rest) of a header line: ``label：value`` or ``label:value``, else a known label followed by
+    the delimiter instead of a colon (``测点描述<TAB>X向加速度<TAB>…``, ``最大值<TAB>1.2<TAB>…``)."""
     for colon in ("：", ":"):
         idx = line.find(colon)
         if idx > 0:
             label = line[:idx]
-            if "[" not in label and "\t" not in label and len(label) <= 40:
+            if "[" not in label and "\t" not in label and len(label) <= 40 and normalise_label(label) in LABELS:
                 return label, line[idx + 1 :]
+    for sep in dict.fromkeys((delimiter, "\t")):
+        label, found, rest = line.partition(sep)
+        if found and normalise_label(label) in LABELS:
+            return label, rest
     return None
 
 
@@ -129,7 +135,7 @@ def parse_header(lines: list[bytes], path: str, delimiter: str, warnings: list[s
         line = line.lstrip("\ufeff")
         if not line.strip():
             continue
-        split = _split_label(line)
+        split = _split_label(line, delimiter if delimiter != " " else "\t")
         key = LABELS.get(normalise_label(split[0])) if split else None
         if key:
             fields, _ = split_fields(split[1], delimiter if delimiter != " " else "\t")

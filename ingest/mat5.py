@@ -1,4 +1,4 @@
-"""A small, bounds-checked reader of MATLAB level-5 MAT files (numeric real matrices only).
+"""A small, bounds-checked reader of MATLAB level-5 MAT files (numeric real matrices, and char matrices as text).
 
 scipy.io.loadmat can crash the interpreter on a damaged file; this reader checks every tag and
 size before it reads, so a damaged file is an ``IngestError`` (MAT-File Format, MathWorks, ch. 1).
@@ -16,11 +16,14 @@ from ingest.errors import IngestError
 MI_MATRIX, MI_COMPRESSED = 14, 15
 MI_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
 NUMERIC_CLASSES = set(range(6, 16))  # mxDOUBLE .. mxUINT64
+MX_CHAR = 4
+TEXT_TYPES = {16: "utf-8", 4: "utf-16", 2: "latin-1", 17: "utf-16"}  # miUTF8, miUINT16, miUINT8, miUTF16
 MAX_DECOMPRESSED = 1 << 34
 
 
 def read_mat5(path: str, raw: bytes) -> tuple[dict[str, np.ndarray], list[str]]:
-    """Numeric real matrices of a level-5 MAT file (its bytes ``raw``) by name, and the names of variables skipped."""
+    """Numeric real matrices (float64 arrays) and char matrices (arrays of ``str``, one per row) of a level-5 MAT
+    file (its bytes ``raw``) by name, and the names of variables skipped."""
     if len(raw) < 128 or not raw.startswith(b"MATLAB 5.0 MAT-file"):
         raise IngestError(path, None, "not a MATLAB level-5 MAT file (no 'MATLAB 5.0 MAT-file' header)")
     order = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
@@ -84,6 +87,8 @@ def _matrix(path: str, body: bytes, order: str) -> tuple[str, np.ndarray | None]
         raise IngestError(path, None, f"MAT matrix with negative dimensions {dims}")
     kind, name_raw, pos = _element(path, body, pos, order)
     name = name_raw.decode("latin-1")
+    if mx_class == MX_CHAR and len(dims) == 2:
+        return name, _text(path, name, body, pos, order, dims)
     if mx_class not in NUMERIC_CLASSES or is_complex:
         return name, None
     kind, data, pos = _element(path, body, pos, order)
@@ -97,3 +102,20 @@ def _matrix(path: str, body: bytes, order: str) -> tuple[str, np.ndarray | None]
         )
     values = np.frombuffer(data, dtype=dtype).astype(np.float64).reshape(dims, order="F")
     return name, values
+
+
+def _text(path: str, name: str, body: bytes, pos: int, order: str, dims: tuple[int, ...]) -> np.ndarray | None:
+    """A char matrix as its rows (trailing blanks stripped); None if its encoding is not one MATLAB writes."""
+    kind, data, _ = _element(path, body, pos, order)
+    if kind not in TEXT_TYPES:
+        return None
+    rows, cols = dims
+    if kind in (4, 17):
+        if len(data) != 2 * rows * cols:
+            raise IngestError(path, None, f"variable {name!r}: char {dims} needs {rows * cols} characters")
+        codes = np.frombuffer(data, dtype=np.dtype(order + "u2")).reshape((rows, cols), order="F")
+        return np.array(["".join(map(chr, r)).rstrip() for r in codes], dtype=str)
+    text = data.decode(TEXT_TYPES[kind], errors="replace")
+    if len(text) != rows * cols:
+        return np.array([text.rstrip()] if rows <= 1 else [], dtype=str)
+    return np.array(["".join(text[i + rows * j] for j in range(cols)).rstrip() for i in range(rows)], dtype=str)

@@ -179,4 +179,10 @@ def apply_to_recording(rec, changes: dict[str, str]):
     names = [c.name for c in channels]
     if len(set(names)) != len(names):
         raise HarvibError(f"{rec.source_path}: channel names would repeat: {', '.join(names)}")
-    return (copy_with(rec, channels=tuple(channels)) if per_channel else rec), metadata
+    if not per_channel:
+        return rec, metadata
+    warnings = list(rec.warnings)
+    for label, phrase in (("name", "carries no channel names"), ("unit", "carries no units")):
+        if sum(label in labels for labels in per_channel.values()) == len(channels):  # all given: the note is moot
+            warnings = [w for w in warnings if phrase not in w]
+    return copy_with(rec, channels=tuple(channels), warnings=tuple(warnings)), metadata

@@ -136,7 +136,12 @@ def campaign_toml() -> str:
     ]
     for run in RUNS:
         lines += ["[[files]]", f'glob = "*_run{run.number:02d}_*"', f'notes = "run {run.number:02d}, {run.style} export, '
-                  f'{run.fs:g} Hz, started {run.start:%H:%M:%S}"', ""]
+                  f'{run.fs:g} Hz, started {run.start:%H:%M:%S}"']
+        if run.style == "mat":  # the MAT holds no names or units (DHDAS.md): say which column is which
+            lines += ["# the MAT export holds no channel names or units: its columns ch1..ch3 are X, Y, Z in m/s²"]
+            lines += [f'"{k}.ch{i}" = "{v}"' for i, a in enumerate("XYZ", start=1)
+                      for k, v in (("name", a), ("axis", a), ("unit", "m/s²"))]
+        lines.append("")
     return "\n".join(lines)
 
 
