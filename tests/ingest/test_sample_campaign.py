@@ -14,7 +14,7 @@ from ingest import IngestWarning, read_file
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAMPAIGN = os.path.join(REPO, "sample_data", "campaign")
-FILES = sorted(f for f in os.listdir(CAMPAIGN) if not f.endswith(".md")) if os.path.isdir(CAMPAIGN) else []
+FILES = sorted(f for f in os.listdir(CAMPAIGN) if not f.endswith((".md", ".toml"))) if os.path.isdir(CAMPAIGN) else []
 
 
 def generator():
@@ -60,3 +60,16 @@ def test_files_are_what_the_generator_writes_and_z_is_the_model():
     assert abs(freq[np.argmax(spectrum[freq > 5]) + np.count_nonzero(freq <= 5)] - gen.BIN_HZ) < 0.05
     ratio = np.std(rec.channel("X").data) / rms(z_model)
     assert 0.3 < ratio < 0.6
+
+
+def test_campaign_file_is_the_generators_and_gives_every_run_its_point_and_speed():
+    from ingest.campaign_file import metadata_for
+
+    gen = generator()
+    with open(os.path.join(CAMPAIGN, "campaign.toml"), encoding="utf-8") as fh:
+        assert fh.read() == gen.campaign_toml()
+    point = f"{gen.SENSOR['body']}:{gen.SENSOR['longitudinal_m']:g}:{gen.SENSOR['lateral_m']:g}"
+    for name in FILES:
+        meta = metadata_for(os.path.join(CAMPAIGN, name))
+        assert meta["point"] == point == "frame:3.5:0" and float(meta["speed_m_s"]) == gen.SPEED_M_S
+        assert meta["notes"].startswith("run " + name.split("_run")[1][:2])
