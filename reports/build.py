@@ -80,7 +80,7 @@ def build_report(
     bo_name: str | None = None,
     model_path=None,
     channel: str = "Z",
-    dof="x1",
+    dof=None,
     tolerance_percent: float = 5.0,
     psd_resolution_hz: float = 0.5,
     spectrogram_resolution_hz: float = 1.0,

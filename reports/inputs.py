@@ -78,7 +78,17 @@ def parse_dof(dof) -> str | tuple[str, float, float]:
         raise ReportError(f"{exc} (or a DOF name such as x1)") from None
 
 
-def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
+def _metadata_point(info, store_path: str) -> str:
+    """The recording's measurement point (its metadata); refused with how to set it when there is none."""
+    from ingest.metadata import HOW_TO_SET_POINT
+
+    if not info.metadata.point:
+        raise ReportError(f"{store_path}: recording {info.name!r} has no measurement point in its metadata and no "
+                          f"dof was given: set it with `{HOW_TO_SET_POINT}` (or give dof, e.g. x1)")
+    return info.metadata.point
+
+
+def _simulated_signal(sim, dof, sim_path: str, *, from_metadata: bool = False) -> SimulatedSignal:
     spec = parse_dof(dof)
     if isinstance(spec, str):
         if spec not in sim.acceleration.columns:
@@ -94,7 +104,8 @@ def _simulated_signal(sim, dof, sim_path: str) -> SimulatedSignal:
         raise ReportError(f"{sim_path}: --dof {body}:{lon:g}:{lat:g}: {exc}") from None
     return SimulatedSignal(
         label=f"{body} @ {lon:g} m, {lat:g} m",
-        description=f"vertical acceleration of {body} at {lon:g} m longitudinal, {lat:g} m lateral",
+        description=f"vertical acceleration of {body} at {lon:g} m longitudinal, {lat:g} m lateral"
+                    + (" (the measurement point in the recording's metadata)" if from_metadata else ""),
         data=np.asarray(data),
     )
 
@@ -148,12 +159,15 @@ def load_inputs(
     channel: str = "Z",
     sim_path=None,
     sim_name: str | None = None,
-    dof="x1",
+    dof=None,
     bo_path=None,
     bo_name: str | None = None,
     model_path=None,
 ) -> ReportInputs:
-    """Read the recording, simulation and optimisation run and check that they belong together."""
+    """Read the recording, simulation and optimisation run and check that they belong together.
+
+    ``dof`` is a DOF name or a point; None takes the measurement point from the recording's metadata
+    (refused when it has none)."""
     store_path = os.fspath(store_path)
     if not os.path.exists(store_path):
         raise ReportError(f"{store_path}: no such campaign store")
@@ -191,7 +205,9 @@ def load_inputs(
                 f"{rec.fs:g} Hz; simulate with --fs {rec.fs:g}"
             )
         measured_si, unit_note = measured_in_si(ch, store_path, recording)
-        simulated = _simulated_signal(sim, dof, sim_path)
+        from_metadata = dof is None or dof == ""
+        target = _metadata_point(infos[recording], store_path) if from_metadata else dof
+        simulated = _simulated_signal(sim, target, sim_path, from_metadata=from_metadata)
         if simulated.data.size != rec.n_samples:
             raise ReportError(
                 f"--sim {sim_path} run {sim.name!r} has {simulated.data.size} samples ({simulated.data.size / sim.fs:g} s) "

@@ -420,7 +420,8 @@ def command_line(inp: ReportInputs, *, out_path, tolerance_percent: float, dof, 
     parts = ["harvib", "report", inp.store_path, inp.recording_name, "--channel", inp.channel.name]
     if inp.sim_path:
         parts += ["--sim", inp.sim_path] + (["--sim-name", sim_name] if sim_name else [])
-        parts += ["--dof", dof if isinstance(dof, str) else ":".join(str(v) for v in dof)]
+        if dof not in (None, ""):  # else the point came from the recording's metadata, and will again
+            parts += ["--dof", dof if isinstance(dof, str) else ":".join(str(v) for v in dof)]
         parts += ["--tolerance", f"{tolerance_percent:g}"]
     if inp.bo_path:
         parts += ["--bo", inp.bo_path] + (["--bo-name", bo_name] if bo_name else [])

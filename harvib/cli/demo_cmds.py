@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shlex
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -21,7 +22,6 @@ SAMPLE_DATA = Path(__file__).resolve().parents[2] / "sample_data"
 MODEL = SAMPLE_DATA / "harvester_paper.toml"
 CAMPAIGN = SAMPLE_DATA / "campaign"
 RECORDING = "2025-09-14_field3_run01_frontframe"
-SENSOR = "frame:3.5:0"  # the paper's accelerometer at the front end of the frame
 OUTPUTS = ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "spectrum_Z.csv",
            "paper_reproduction.csv")
 
@@ -56,15 +56,16 @@ def cmd_reproduce(args) -> int:
 
 def demo_steps(out: Path, quick: bool) -> list[tuple[str, list[str]]]:
     m, store, sim, bo = str(MODEL), str(out / "campaign.h5"), str(out / "simulation.h5"), str(out / "optimization.h5")
-    mat = str(next(CAMPAIGN.glob("*run06*.mat")))
     n_calls = "12" if quick else "30"
     return [
         ("Modes of the paper's 12-DOF model", ["modes", m]),
         ("The paper's published numbers next to ours", ["reproduce", m, "--csv", str(out / "paper_reproduction.csv")]),
-        ("Ingest the MAT export first, naming its columns", ["ingest", mat, "--store", store, "--channels", "X,Y,Z"]),
-        ("Ingest the whole field day (the MAT is skipped: same SHA-256; run 03's one-file-per-channel X/Y/Z "
-         "exports become one recording)", ["ingest", str(CAMPAIGN), "--store", store, "--merge-channels"]),
+        ("Ingest the whole field day (campaign.toml beside the exports gives each run its point, speed and "
+         "notes, and names the MAT's columns; run 03's one-file-per-channel X/Y/Z exports become one recording)",
+         ["ingest", str(CAMPAIGN), "--store", store, "--merge-channels"]),
         ("What the campaign store holds", ["list", store]),
+        ("One run's metadata (change it with --set KEY=VALUE; every change is kept in the history)",
+         ["meta", store, RECORDING, "--history"]),
         ("Statistics of one run", ["stats", store, RECORDING]),
         ("Welch PSD of the vertical channel", ["spectrum", store, RECORDING, "--channel", "Z",
                                                "--csv", str(out / "spectrum_Z.csv")]),
@@ -75,14 +76,14 @@ def demo_steps(out: Path, quick: bool) -> list[tuple[str, list[str]]]:
         ("Simulate 30 s of the same field (another realisation of its roughness)", ["simulate", m, "--excitation", "road", "--road-class", "D",
                                              "--speed", "0.58", "--duration", "30", "--seed", "101", "--out", sim,
                                              "--name", "road_D_seed101"]),
-        ("Measured vs simulated at the sensor (Table 6)", ["compare", store, RECORDING, "--channel", "Z", "--sim", sim,
-                                                          "--point", SENSOR]),
-        ("Road roughness that explains the measured RMS", ["road-class", m, "--store", store, "--recording", RECORDING,
-                                                           "--channel", "Z", "--point", SENSOR]),
+        ("Measured vs simulated at the run's measurement point (Table 6)",
+         ["compare", store, RECORDING, "--channel", "Z", "--sim", sim]),
+        ("Road roughness that explains the measured RMS (at the run's point and speed)",
+         ["road-class", m, "--store", store, "--recording", RECORDING, "--channel", "Z"]),
         ("Bayesian optimisation of k4, c4, k6, c6 (the paper's pulse and weights)",
          ["optimize", m, "--excitation", "pulse", "--fs", "200", "--n-calls", n_calls, "--seed", "0",
           "--out", bo, "--name", "bo_pulse"]),
-        ("The PDF validation report", ["report", store, RECORDING, "--sim", sim, "--dof", SENSOR, "--bo", bo,
+        ("The PDF validation report", ["report", store, RECORDING, "--sim", sim, "--bo", bo,
                                        "--model", m, "--out", str(out / "report.pdf")]),
     ]
 
@@ -94,6 +95,7 @@ def cmd_demo(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for name in OUTPUTS:  # a rerun starts clean; nothing else in the folder is touched
         (out / name).unlink(missing_ok=True)
+    shutil.rmtree(out / "campaign.h5.d", ignore_errors=True)  # the store's sample files (docs/store.md)
     summary = []
     steps = demo_steps(out, args.quick)
     t_all = time.perf_counter()

@@ -18,8 +18,9 @@ def register(sub) -> None:
     p.add_argument("--channel", default="Z", help="channel name or axis X/Y/Z to analyse and validate (default Z)")
     p.add_argument("--sim", help="simulation run file (harvib simulate --out SIM.h5) to validate against")
     p.add_argument("--sim-name", help="run name inside --sim (needed when it holds several)")
-    p.add_argument("--dof", default="x1",
-                   help="simulated signal: a DOF (x1) or a point BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0")
+    p.add_argument("--dof", default=None,
+                   help="simulated signal: a DOF (x1) or a point BODY:LONGITUDINAL_M:LATERAL_M, e.g. frame:3.5:0 "
+                        "(default: the recording's measurement point, harvib meta STORE REC --set point=...)")
     p.add_argument("--tolerance", type=float, default=5.0, metavar="PERCENT",
                    help="pass when the RMS error is at most this many percent (default 5)")
     p.add_argument("--bo", help="optimisation run file (harvib optimize --out BO.h5)")

@@ -64,9 +64,10 @@ def register(sub) -> None:
     p.add_argument("--sim", required=True, metavar="SIM.h5", help="file holding the simulated run")
     p.add_argument("--sim-name", default=None, help="run name in SIM.h5 (default: the only one)")
     side = p.add_mutually_exclusive_group()
-    side.add_argument("--dof", default=None, help="simulated DOF (default x1, the frame heave)")
+    side.add_argument("--dof", default=None, help="simulated DOF, e.g. x1 (the frame heave)")
     side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
-                      help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
+                      help="vertical acceleration of a point of a body, e.g. frame:3.5:0 (default: the "
+                           "recording's measurement point, harvib meta STORE REC --set point=...)")  # fmt: skip
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
     p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
     _window_options(p)
@@ -80,11 +81,13 @@ def register(sub) -> None:
     src.add_argument("--store", default=None, metavar="STORE.h5", help="take the RMS of --recording/--channel")
     p.add_argument("--recording", default=None)
     p.add_argument("--channel", default=None, metavar="CH")
-    p.add_argument("--speed", type=float, default=2.1 / 3.6, metavar="M_S", help="speed, m/s (paper: 2.1 km/h)")
+    p.add_argument("--speed", type=float, default=None, metavar="M_S",
+                   help="speed, m/s (default: the recording's speed_m_s; the paper's is 0.58 = 2.1 km/h)")
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate of the RMS (default: the recording's, else 1000)")
     side = p.add_mutually_exclusive_group()
-    side.add_argument("--dof", default="x1")
-    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M")
+    side.add_argument("--dof", default=None, help="model DOF, e.g. x1")
+    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
+                      help="point of a body (default: the recording's measurement point)")
     p.add_argument("--no-internal", action="store_true", help="ignore the internal sources' contribution")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
     _window_options(p)
@@ -251,16 +254,20 @@ def cmd_compare(args) -> int:
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
 
-    name, rec = _recording(_store(args.store), args.recording)
+    from harvib.cli.run_metadata import comparison_target
+
+    store = _store(args.store)
+    name, rec = _recording(store, args.recording)
     ch = rec.channel(args.channel)
+    kind, target = comparison_target(store, name, point=args.point, dof=args.dof)
     sim = load_simulation(args.sim, args.sim_name)
-    if args.point:
-        body, lon, lat = parse_point(args.point)
+    if kind == "point":
+        body, lon, lat = parse_point(target, "--point" if args.point else f"recording {name!r} point")
         sim.model.body(body)
         simulated = sim.point_acceleration(body=body, longitudinal_m=lon, lateral_m=lat)
         source = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m (heave + pitch + roll)"
     else:
-        dof = args.dof or "x1"
+        dof = target
         if dof not in sim.acceleration.columns:
             raise HarvibError(f"--dof {dof!r}: the run has {', '.join(sim.acceleration.columns)}")
         simulated = sim.acceleration[dof].to_numpy()
@@ -298,13 +305,17 @@ def cmd_road_class(args) -> int:
     from toolkit.roughness import road_coefficient_from_rms
     from toolkit.signals import time_stats
 
+    from harvib.cli.run_metadata import comparison_target, run_speed
+
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     notes: list[str] = []
+    store = name = None
     with _collected_warnings(notes):
         if args.store:
             if not args.channel:
                 raise HarvibError("--store needs --channel (and --recording when the store holds several)")
-            name, rec = _recording(_store(args.store), args.recording)
+            store = _store(args.store)
+            name, rec = _recording(store, args.recording)
             ch = rec.channel(args.channel)
             data, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name,
                                                  where=f"{args.store}: recording {name!r}")
@@ -317,8 +328,11 @@ def cmd_road_class(args) -> int:
             origin = f"{name}/{args.channel}"
         else:
             measured, fs, origin = args.rms, args.fs or 1000.0, "--rms"
-        point = parse_point(args.point) if args.point else None
-        est = road_coefficient_from_rms(model, measured, speed_m_s=args.speed, fs=fs, dof=args.dof, point=point,
+        kind, target = comparison_target(store, name, point=args.point, dof=args.dof)
+        speed = run_speed(store, name, speed=args.speed)
+        response = ({"point": parse_point(target, "--point" if args.point else f"recording {name!r} point")}
+                    if kind == "point" else {"dof": target})
+        est = road_coefficient_from_rms(model, measured, speed_m_s=speed, fs=fs, **response,
                                         internal_sources=not args.no_internal)  # fmt: skip
     payload = {**est.to_dict(), "measured_from": origin, "warnings": notes}
     rng = est.class_range_m3

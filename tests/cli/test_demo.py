@@ -21,7 +21,10 @@ def test_demo_runs_every_step(tmp_path, capsys):
     assert main(["list", str(out / "campaign.h5"), "--json"]) == 0
     listing = json.loads(capsys.readouterr().out)["recordings"]
     sources = sorted(os.path.basename(s["path"]) for r in listing for s in r["sources"])
-    assert sources == sorted(p.name for p in CAMPAIGN.iterdir() if p.suffix != ".md")
+    assert sources == sorted(p.name for p in CAMPAIGN.iterdir() if p.suffix not in (".md", ".toml"))
+    # campaign.toml gave every run the point and speed it was generated at, and named the MAT's columns
+    assert {(r["metadata"]["point"], r["metadata"]["speed_m_s"]) for r in listing} == {("frame:3.5:0", 0.58)}
+    assert all(r["channels"] == ["X", "Y", "Z"] for r in listing)
     run03 = [r for r in listing if len(r["sources"]) > 1]
     assert len(listing) == len(sources) - 2 and len(run03) == 1 and run03[0]["channels"] == ["X", "Y", "Z"]
     # a rerun starts clean and succeeds again

@@ -108,12 +108,38 @@ def test_compare_prints_table6(capsys, campaign):
 
 
 def test_road_class(capsys, campaign):
-    out = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--rms", "3.22")
+    out = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--rms", "3.22", "--dof", "x1", "--speed", str(2.1 / 3.6))
     assert out["iso_class"] == "D" and out["gq_n0_m3"] == pytest.approx(7.42e-4, rel=0.01)
     store, _ = campaign
     rec = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z",
-                   "--speed", "0.58")  # fmt: skip
+                   "--speed", "0.58", "--dof", "x1")  # fmt: skip
     assert rec["iso_class"] == "D"  # the recording was simulated on a class D (mean) road
+
+
+def test_compare_and_road_class_take_point_and_speed_from_the_metadata(capsys, campaign):
+    """No point given and none stored: refused with how to set it; once stored, the same as giving it."""
+    store, sim = campaign
+    for argv in (["compare", str(store), "field", "--channel", "Z", "--sim", str(sim)],
+                 ["road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z", "--speed", "0.58"],
+                 ["road-class", str(PAPER_MODEL_PATH), "--rms", "3.22", "--speed", "0.58"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "no measurement point" in err or "no recording is given" in err
+        assert "--set point=frame:3.5:0" in err
+    assert main(["meta", str(store), "field", "--set", "point=frame:3.0:0"]) == 0
+    assert main(["road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z"]) == 2
+    assert f"harvib meta {store} field --set speed_m_s=0.58" in capsys.readouterr().err
+    assert main(["meta", str(store), "field", "--set", "speed_m_s=0.58"]) == 0
+    capsys.readouterr()
+    stored = run_json(capsys, "compare", str(store), "field", "--channel", "Z", "--sim", str(sim))
+    given = run_json(capsys, "compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--point", "frame:3:0")
+    assert stored["rms_error_percent"] == given["rms_error_percent"]
+    assert stored["rms_error_percent"] != run_json(capsys, "compare", str(store), "field", "--channel", "Z", "--sim",
+                                                   str(sim), "--dof", "x1")["rms_error_percent"]
+    rc = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z")
+    rc_given = run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), "--channel", "Z",
+                        "--speed", "0.58", "--point", "frame:3:0")
+    assert rc["gq_n0_m3"] == rc_given["gq_n0_m3"] and rc["speed_m_s"] == 0.58
 
 
 def test_compare_and_road_class_convert_a_channel_in_g(capsys, campaign, tmp_path):
@@ -133,11 +159,11 @@ def test_compare_and_road_class_convert_a_channel_in_g(capsys, campaign, tmp_pat
     assert in_g["rms_error_percent"] == pytest.approx(si["rms_error_percent"], rel=1e-12)
     assert in_g["measured"]["rms"] == pytest.approx(si["measured"]["rms"], rel=1e-12)
     assert any("compared in m/s² (× 9.80665)" in w for w in in_g["warnings"])
-    rc = ["--channel", "Z", "--speed", "0.58"]
+    rc = ["--channel", "Z", "--speed", "0.58", "--dof", "x1"]
     assert (run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(g_store), *rc)["gq_n0_m3"]
             == pytest.approx(run_json(capsys, "road-class", str(PAPER_MODEL_PATH), "--store", str(store), *rc)["gq_n0_m3"],
                              rel=1e-10))  # fmt: skip
-    assert main(["compare", str(g_store), "field_g", "--channel", "V", "--sim", str(sim)]) == 2
+    assert main(["compare", str(g_store), "field_g", "--channel", "V", "--sim", str(sim), "--dof", "x1"]) == 2
     err = capsys.readouterr().err
     assert "in_g.h5: recording 'field_g' channel 'V' is in 'm/s', not an acceleration" in err
 
@@ -151,7 +177,7 @@ def test_compare_and_road_class_convert_a_channel_in_g(capsys, campaign, tmp_pat
     (["fit-sines", "{store}", "field", "--channel", "X", "--fmin", "50", "--fmax", "10"], "--fmin"),
     (["compare", "{store}", "field", "--channel", "Z", "--sim", "{sim}", "--dof", "x99"], "--dof 'x99'"),
     (["compare", "{store}", "field", "--channel", "Z", "--sim", "{sim}", "--point", "frame:3"], "--point"),
-    (["road-class", str(PAPER_MODEL_PATH), "--rms", "-2"], "measured RMS"),
+    (["road-class", str(PAPER_MODEL_PATH), "--rms", "-2", "--dof", "x1", "--speed", "0.58"], "measured RMS"),
 ])  # fmt: skip
 def test_bad_input_exits_2(capsys, campaign, argv, needle):
     store, sim = campaign
