@@ -61,10 +61,49 @@ def excitation_picker(key: str, *, allow_none: bool = True):
     return NoExcitation()
 
 
-def _simulated_signal(result, target: str, longitudinal: float, lateral: float):
-    if target == "frame point":
-        return result.point_acceleration("frame", longitudinal, lateral)
+POINT_TARGET = "measurement point"
+
+
+def _simulated_signal(result, target: str, point: tuple[str, float, float]):
+    if target == POINT_TARGET:
+        return result.point_acceleration(*point)
     return result.acceleration[target].to_numpy()
+
+
+def _stored_point(store: str | None, name: str | None) -> tuple[str, float, float] | None:
+    """The recording's measurement point from its metadata (``harvib meta … --set point=…``), if it has one."""
+    if not store or not name:
+        return None
+    from toolkit.model import parse_point
+
+    row = next((r for r in state.list_recordings(store) if r["name"] == name), None)
+    point = (row or {}).get("metadata", {}).get("point")
+    return parse_point(point, f"recording {name!r} point") if point else None
+
+
+def _point_inputs(store, name, target: str, col_long, col_lat) -> tuple[str, float, float] | None:
+    """Body and offsets of the compared point: the recording's stored point, as editable defaults; None
+    (and a message saying how to set it) when the recording has none and none is typed in."""
+    stored = _stored_point(store, name)
+    if st.session_state.get("_model_point_of") != (store, name):  # a new recording: show its own point
+        st.session_state["_model_point_of"] = (store, name)
+        st.session_state["model_long"] = stored[1] if stored else None
+        st.session_state["model_lat"] = stored[2] if stored else None
+    body = stored[0] if stored else "frame"
+    off = target != POINT_TARGET
+    longitudinal = col_long.number_input("Sensor longitudinal offset (m)", key="model_long", disabled=off,
+                                         placeholder="not stored")
+    lateral = col_lat.number_input("Sensor lateral offset (m)", key="model_lat", disabled=off, placeholder="not stored")
+    if off:
+        return None
+    col_long.caption(f"on body {body!r}" + (" (the recording's stored point)" if stored else ""))
+    if longitudinal is None or lateral is None:
+        from ingest.metadata import HOW_TO_SET_POINT
+
+        st.warning(f"Recording {name!r} has no measurement point in its metadata: type the sensor offsets, or "
+                   f"set it on the Recordings page or with `{HOW_TO_SET_POINT}`.")
+        return None
+    return body, float(longitudinal), float(lateral)
 
 
 def render() -> None:
@@ -106,14 +145,12 @@ def render() -> None:
     if rec is not None:
         with d1:
             channel = state.select_channel(rec, label="Measured channel", key="model_channel")
-    target = d2.selectbox("Simulated quantity", ["frame point", *model.dofs], key="model_target")
-    longitudinal = d3.number_input("Sensor longitudinal offset (m)", value=0.0, key="model_long",
-                                   disabled=target != "frame point")
-    lateral = d4.number_input("Sensor lateral offset (m)", value=0.0, key="model_lat",
-                              disabled=target != "frame point")
+    target = d2.selectbox("Simulated quantity", [POINT_TARGET, *model.dofs], key="model_target")
+    point = _point_inputs(store, name, target, d3, d4)
     tolerance = st.slider("Tolerance (%) for agreement", 1.0, 50.0, 5.0, 1.0, key="model_tolerance")
     # Remembered for the Report page (widget values are dropped when the page changes).
-    st.session_state[DOF_KEY] = target if target != "frame point" else f"frame:{longitudinal:g}:{lateral:g}"
+    st.session_state[DOF_KEY] = target if target != POINT_TARGET else (
+        f"{point[0]}:{point[1]:g}:{point[2]:g}" if point else "")
     st.session_state[TOLERANCE_KEY] = float(tolerance)
 
     if exc is not None and st.button("Simulate", type="primary", key="model_run"):
@@ -132,8 +169,10 @@ def render() -> None:
         return
     st.subheader("Simulated RMS acceleration")
     st.dataframe(result.rms_acceleration.to_frame().T, width="stretch")
-    sim = _simulated_signal(result, target, longitudinal, lateral)
-    label = target if target != "frame point" else f"frame point ({longitudinal:g}, {lateral:g}) m"
+    if target == POINT_TARGET and point is None:
+        return
+    sim = _simulated_signal(result, target, point)
+    label = target if target != POINT_TARGET else f"{point[0]} point ({point[1]:g}, {point[2]:g}) m"
     _save_controls(result, store)
     if rec is None or channel is None:
         st.plotly_chart(figures.overlay_figure({f"simulated {label}": (result.t, sim)}, unit="m/s²"),

@@ -53,8 +53,8 @@ def render() -> None:
     with c2:
         opt_choice = _run_choice("Optimisation run", store, "optimizations", CURRENT_OPT, opt_current, "report_opt")
     d1, d2 = st.columns(2)
-    dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M)",
-                        value=st.session_state.get(DOF_KEY, "x1"), key="report_dof")
+    dof = d1.text_input("Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M; empty: the "
+                        "recording's measurement point)", value=st.session_state.get(DOF_KEY, ""), key="report_dof")
     tolerance = d2.number_input("Tolerance (%)", min_value=0.1, value=float(st.session_state.get(TOLERANCE_KEY, 5.0)),
                                 key="report_tolerance")
     if st.button("Build PDF report", type="primary", key="report_build"):
@@ -70,7 +70,7 @@ def render() -> None:
             bar.progress(0.3, text="Laying out the report (statistics, spectra, fits, figures)…")
             out = tmp / f"harvib_report_{name}_{channel}.pdf"
             summary = reports.build_report(store, name, out_path=out, sim_path=sim_path, sim_name=sim_name,
-                                           bo_path=bo_path, bo_name=bo_name, channel=channel, dof=dof,
+                                           bo_path=bo_path, bo_name=bo_name, channel=channel, dof=dof or None,
                                            tolerance_percent=float(tolerance))
             st.session_state[REPORT_KEY] = (out.name, out.read_bytes(), summary.to_dict())
             bar.progress(1.0, text=f"Report ready: {summary.pages} pages")

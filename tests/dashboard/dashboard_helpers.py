@@ -82,7 +82,11 @@ def build_sample_store(d) -> str | None:
     paths = [SAMPLE_CAMPAIGN / name for name in SAMPLE_RUNS]
     if not all(p.exists() for p in paths):
         return None
+    from ingest.campaign_file import metadata_for
+    from ingest.metadata import apply_to_recording
+
     store = ingest.Store(d / "campaign.h5")
-    for p in paths:
-        store.write_recording(ingest.read_file(p))
+    for p in paths:  # with the campaign.toml metadata (point frame:3.5:0, 0.58 m/s), as harvib ingest stores it
+        rec, metadata = apply_to_recording(ingest.read_file(p), metadata_for(p))
+        store.write_recording(rec, metadata=metadata)
     return store.path

@@ -179,6 +179,12 @@ def test_model_page_simulates_and_compares(small_store):
     at.button(key="model_run").click().run()
     no_exception(at)
     assert not at.error, [e.value for e in at.error]
+    # no point stored and none typed: no comparison, and the page says how to set it (no silent frame (0, 0))
+    assert at.number_input(key="model_long").value is None and len(at.dataframe) == 2
+    assert any("harvib meta STORE REC --set point=frame:3.5:0" in w.value for w in at.warning)
+    at.number_input(key="model_long").set_value(0.0)
+    at.number_input(key="model_lat").set_value(0.0).run()
+    no_exception(at)
     rms = at.dataframe[1].value  # modes table first, then the simulated RMS row
     assert list(rms.columns[:3]) == ["x1", "alpha", "beta"]
     assert (rms.iloc[0] > 0).all()
@@ -199,6 +205,7 @@ def test_model_page_simulates_and_compares(small_store):
 
 def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_path):
     import ingest
+    from ingest.metadata import RunMetadata
     from ingest.recording import Channel, Recording
 
     fs, n = 200.0, 2000
@@ -208,9 +215,10 @@ def test_model_page_compares_a_channel_in_g_in_si_and_refuses_a_velocity(tmp_pat
     rec = Recording(fs=fs, start_time=None, raw_header="", source_path="g.csv", sha256="1" * 64,
                     source_format="csv", channels=channels)
     store = tmp_path / "g.h5"
-    ingest.Store(store).write_recording(rec, name="in_g")
+    ingest.Store(store).write_recording(rec, name="in_g", metadata=RunMetadata(point="frame:0:0"))
     at = page_app("model", str(store))
     at.run()
+    assert at.number_input(key="model_long").value == 0.0  # the stored point
     at.number_input(key="model_duration").set_value(10.0)
     at.number_input(key="model_fs").set_value(100.0)
     at.button(key="model_run").click().run()

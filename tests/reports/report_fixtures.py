@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ingest import Recording, Store, read_file
+from ingest.metadata import RunMetadata
 from ingest.recording import Channel
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.optimize import optimize, save_optimization
@@ -62,7 +63,7 @@ def make_campaign(folder) -> dict:
         warnings.simplefilter("error")  # the sample export is clean
         rec = read_file(SAMPLE_RUN)
     assert (rec.fs, rec.duration_s) == (SAMPLE_FS, SAMPLE_DURATION_S)
-    Store(store).write_recording(rec, "run01")
+    Store(store).write_recording(rec, "run01", metadata=RunMetadata(point="frame:3.5:0", speed_m_s=0.58))  # as generated
     model = paper_model()
     sim = folder / "sim.h5"
     save_simulation(simulate(model, duration_s=SAMPLE_DURATION_S, fs=SAMPLE_FS, seed=11), sim, "road_D")
