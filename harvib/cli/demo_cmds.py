@@ -23,7 +23,7 @@ MODEL = SAMPLE_DATA / "harvester_paper.toml"
 CAMPAIGN = SAMPLE_DATA / "campaign"
 RECORDING = "2025-09-14_field3_run01_frontframe"
 OUTPUTS = ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "spectrum_Z.csv",
-           "paper_reproduction.csv")
+           "paper_reproduction.csv", "campaign_stats.csv", "day.pdf")
 
 
 def register(sub) -> None:
@@ -85,6 +85,12 @@ def demo_steps(out: Path, quick: bool) -> list[tuple[str, list[str]]]:
           "--out", bo, "--name", "bo_pulse"]),
         ("The PDF validation report", ["report", store, RECORDING, "--sim", sim, "--bo", bo,
                                        "--model", m, "--out", str(out / "report.pdf")]),
+        ("Statistics of every run with its metadata (one row per run; --channel Z)",
+         ["stats", store, "--all", "--channel", "Z", "--csv", str(out / "campaign_stats.csv")]),
+        ("Export every run for MATLAB (one struct per file; also csv, xlsx, parquet)",
+         ["export", store, "--format", "mat", "--out", str(out / "export_mat")]),
+        ("The day's report: every run against the model at its own point and speed, then RMS against speed",
+         ["report", store, "--campaign", "--model", m, "--out", str(out / "day.pdf")]),
     ]
 
 

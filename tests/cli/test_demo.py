@@ -27,5 +27,12 @@ def test_demo_runs_every_step(tmp_path, capsys):
     assert all(r["channels"] == ["X", "Y", "Z"] for r in listing)
     run03 = [r for r in listing if len(r["sources"]) > 1]
     assert len(listing) == len(sources) - 2 and len(run03) == 1 and run03[0]["channels"] == ["X", "Y", "Z"]
+    # the day's report: summary, one page per run, RMS against speed; every run compared at its own point
+    assert len(PdfReader(out / "day.pdf").pages) == 1 + len(listing) + 1
+    import pandas as pd
+
+    stats = pd.read_csv(out / "campaign_stats.csv")
+    assert len(stats) == len(listing) and set(stats["point"]) == {"frame:3.5:0"}
+    assert len(list((out / "export_mat").glob("*.mat"))) == len(listing)
     # a rerun starts clean and succeeds again
     assert main(["demo", "--out", str(out), "--quick"]) == 0
