@@ -39,17 +39,37 @@ def rms_against_speed_figure(
             sel = [i for i, d in enumerate(verdicts) if (d or "") == key and np.isfinite(v[i]) and np.isfinite(r[i])]
             if sel:
                 ax.plot(v[sel], r[sel], linestyle="none", markersize=5, label=VERDICT_LABELS[key], **VERDICT_MARKERS[key])
-        shown = [i for i in np.argsort(v, kind="stable") if np.isfinite(v[i]) and np.isfinite(r[i])]
-        for k, i in enumerate(shown):  # labels alternate above and below so neighbours do not overwrite
-            ax.annotate(labels[i], (v[i], r[i]), xytext=(3, 4 if k % 2 == 0 else -9), textcoords="offset points",
-                        fontsize=6)
         if model_curve is not None:
             xs, ys, label = model_curve
             ax.plot(xs, ys, color="black", linestyle=":", linewidth=0.9, label=label)
         ax.set_xlabel("forward speed (m/s)")
         ax.set_ylabel(f"RMS of {channel} ({unit})")
         ax.set_ylim(bottom=0)
+        _label_points(ax, v, r, labels)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="best")
+            ax.legend(loc="lower right")
         fig.suptitle(title)
     return fig
+
+
+def _label_points(ax, x: np.ndarray, y: np.ndarray, labels: Sequence[str]) -> None:
+    """Name each point (call after the axis limits are final). Points within 8 % of the x range of each
+    other form a group whose labels stand in a column to its right, one line apart, with leader lines,
+    so a day at one speed still reads."""
+    ok = np.flatnonzero(np.isfinite(x) & np.isfinite(y))
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    x_span, gap = x1 - x0, 0.05 * (y1 - y0)
+    groups: list[list[int]] = []
+    for i in ok[np.argsort(x[ok], kind="stable")]:
+        if groups and x[i] - x[groups[-1][-1]] < 0.08 * x_span:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    for group in groups:
+        group.sort(key=lambda i: y[i])
+        centre, n = float(np.mean(y[group])), len(group)
+        lx = float(np.max(x[group])) + 0.03 * x_span
+        for k, i in enumerate(group):
+            ly = centre + (k - (n - 1) / 2) * gap if n > 1 else float(y[i])
+            ax.annotate(labels[i], (x[i], y[i]), xytext=(lx, ly), textcoords="data", fontsize=6, va="center",
+                        arrowprops={"arrowstyle": "-", "color": "0.55", "linewidth": 0.4})

@@ -158,17 +158,28 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
     return rec, RunRow(**base, check=check)
 
 
+def common_metadata(rows: list[RunRow], keys=("field", "condition")) -> dict:
+    """The metadata of ``keys`` every run shares (said once above the table instead of in every row)."""
+    out = {}
+    for k in keys:
+        values = {r.metadata.get(k, "") for r in rows}
+        if len(rows) > 1 and len(values) == 1 and values != {""}:
+            out[k] = values.pop()
+    return out
+
+
 def _summary_table(doc, rows: list[RunRow], st, channel: str):
     header = ["run", "point", "speed (m/s)", "field, condition", f"RMS {channel} ({SI_ACCELERATION})", "crest (-)",
               "kurt. (-)", "G_q(n0) (10⁻⁶ m³)", "class", "RMS error (%)", "worst band (dB)", "verdict"]  # fmt: skip
+    shared = common_metadata(rows)
     body = []
     for r in rows:
         md, c = r.metadata, r.check
-        where = ", ".join(v for v in (md.get("field"), md.get("condition")) if v) or "-"
+        where = ", ".join(str(md[k]) for k in ("field", "condition") if md.get(k) and k not in shared) or "-"
         body.append([
-            r.label, md.get("point", "-"), f"{md['speed_m_s']:g}" if md.get("speed_m_s") is not None else "-", where, fmt(r.rms_m_s2), fmt(r.crest_factor),
-            fmt(r.kurtosis), fmt(c.road.gq_n0_m3 * 1e6) if c else "-", c.road.iso_class if c else "-",
-            fmt(c.rms_error_percent) if c else "-", fmt(c.worst_band_db) if c else "-",
+            r.label, md.get("point", "-"), f"{md['speed_m_s']:g}" if md.get("speed_m_s") is not None else "-", where,
+            fmt(r.rms_m_s2), fmt(r.crest_factor), fmt(r.kurtosis), fmt(c.road.gq_n0_m3 * 1e6) if c else "-",
+            c.road.iso_class if c else "-", fmt(c.rms_error_percent) if c else "-", fmt(c.worst_band_db) if c else "-",
             c.verdict.upper() if c else "not compared",
         ])  # fmt: skip
     widths = [12, 19, 12, 18, 14, 11, 12, 16, 11, 13, 13, 0]
@@ -274,7 +285,7 @@ def build_campaign_report(
     if not os.path.exists(store_path):
         raise ReportError(f"{store_path}: no such campaign store")
     store = Store(store_path, create=False)
-    infos = store.list_recordings()
+    infos = sorted(store.list_recordings(), key=lambda i: i.name)  # run01, run02, … whatever order they came in
     if not infos:
         raise ReportError(f"{store_path}: the store holds no recordings")
     model = load_model(model_path)
@@ -301,6 +312,9 @@ def build_campaign_report(
     kv = [("store", store_path), ("model", f"{model.name} ({model.source_path}, SHA-256 {text_sha256(model.text)[:12]})"),
           ("verdicts", ", ".join(f"{v}: {n}" for v, n in sorted(counts.items()))),
           ("generated", f"{when}, harvib {harvib.__version__}"), ("command", command)]
+    shared = common_metadata(runs)
+    if shared:
+        kv.insert(1, ("every run", "; ".join(f"{k} {v}" for k, v in shared.items())))
     if labels != names:
         kv.insert(1, ("run labels", "the part of each recording name that differs (full names on each run's page)"))
     doc.add(table(["item", "value"], [(k, Paragraph(markup(v), st["cell"])) for k, v in kv], st,
