@@ -60,7 +60,8 @@ def test_cli_and_refusals(day, tmp_path, capsys):
     assert main(["report", small, "--campaign", "--model", str(PAPER_MODEL_PATH), "--out", str(out), "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["n_runs"] == 2 and payload["verdicts"]["not compared"] == 1 and out.exists()
-    assert payload["runs"][1]["iso_class"] and payload["runs"][1]["metadata"]["speed_m_s"] == 0.58
+    assert [r["recording"] for r in payload["runs"]] == [RUNS[0][0], RUNS[3][0]]  # in name order
+    assert payload["runs"][0]["iso_class"] and payload["runs"][0]["metadata"]["speed_m_s"] == 0.58
     assert main(["report", store, "--campaign", "--out", str(tmp_path / "e.pdf")]) == 2
     assert "--campaign needs --model" in capsys.readouterr().err
     assert main(["report", store, "--out", str(tmp_path / "e.pdf")]) == 2
