@@ -30,7 +30,16 @@ from harvib.base.errors import HarvibError, HarvibWarning
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
 from reports import campaign_figures, figures
 from reports.inputs import text_sha256
-from reports.pdf import TEXT_WIDTH, ReportDocument, ReportError, markup, spacer, styles, table, write_atomically
+from reports.pdf import (
+    TEXT_WIDTH,
+    ReportDocument,
+    ReportError,
+    markup,
+    spacer,
+    styles,
+    table,
+    write_atomically,
+)
 from reports.sections import fmt, stats_table_rows
 
 __all__ = ["CampaignReportSummary", "RunRow", "build_campaign_report"]
