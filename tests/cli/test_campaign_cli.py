@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si
 
 from harvib.cli.main import main  # noqa: E402
 

@@ -7,9 +7,9 @@ import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from campaign_fixtures import build_campaign_store
 from test_browser import (
     APP,
     CHROMIUM,
@@ -22,15 +22,10 @@ from test_browser import (
     _open,
     _settle,
     _wait_healthy,
+    chromium,  # noqa: F401 - the fixture that requires Chromium (skip off CI, fail in CI)
 )
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import build_campaign_store  # noqa: E402
-
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)"),
-]
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
 
 
 @pytest.fixture(scope="module")

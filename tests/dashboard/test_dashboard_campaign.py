@@ -4,15 +4,11 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si
 from streamlit.testing.v1 import AppTest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
 
 TIMEOUT_S = 90
 

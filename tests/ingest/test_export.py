@@ -4,15 +4,12 @@ pyarrow) gives the stored samples bit for bit, the units and the run metadata.""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import FS, RUNS, build_campaign_store  # noqa: E402
+from campaign_fixtures import FS, RUNS, build_campaign_store
 
 from harvib.base.errors import HarvibError  # noqa: E402
 from ingest import Store  # noqa: E402

@@ -3,14 +3,10 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si
 from pypdf import PdfReader
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
 
 from harvib.cli.main import main  # noqa: E402
 from reports.campaign_report import build_campaign_report, short_labels  # noqa: E402

@@ -3,14 +3,10 @@
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si  # noqa: E402
+from campaign_fixtures import RUNS, build_campaign_store, expected_z_rms_si
 
 from harvib.base.errors import HarvibError  # noqa: E402
 from toolkit.campaign import campaign_stats, recording_stats  # noqa: E402
