@@ -1,6 +1,6 @@
 """harvib dashboard: ``streamlit run dashboard/app.py [-- --store STORE.h5]`` (or ``harvib dashboard``).
 
-Six pages, one module each under ``dashboard/views/``; the sidebar (store path, uploads) is shared.
+Seven pages, one module each under ``dashboard/views/``; the sidebar (store path, uploads) is shared.
 """
 
 from __future__ import annotations
