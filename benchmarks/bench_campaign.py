@@ -89,7 +89,8 @@ def main() -> int:
     folder.mkdir(parents=True, exist_ok=True)
     store = folder / "campaign.h5"
     gen_s = generate(store, args.recordings) if not store.exists() else float("nan")
-    size_mb = store.stat().st_size / 1e6
+    # the index file plus the recordings' sample files beside it (docs/store.md)
+    size_mb = sum(p.stat().st_size for p in {store, *Path(f"{store}.d").rglob("*")} if p.is_file()) / 1e6
 
     read_all(store)  # warm the page cache for every measurement alike
     baseline_s, baseline_cpu, _ = timed(lambda: read_all(store))
