@@ -10,6 +10,7 @@ repository clean; ``HARVIB_SCREENSHOTS=docs/screenshots`` refreshes the README's
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import socket
@@ -63,16 +64,10 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
     raise TimeoutError(f"{url}/_stcore/health did not answer within {timeout_s:g} s")
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    import ingest
-
-    d = tmp_path_factory.mktemp("browser_store")
-    # The checked-in sample field day (runs 01 and 02); a generated record if it is not there.
-    store = build_sample_store(d) or build_field_store(d, duration_s=20.0)
-    first = ingest.Store(store, create=False).list_recordings()[0]
+@contextlib.contextmanager
+def streamlit_server(store: str, log: Path):
+    """``streamlit run dashboard/app.py -- --store STORE`` on a free localhost port; yields its URL."""
     port = _free_port()
-    log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
            "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
@@ -82,7 +77,7 @@ def server(tmp_path_factory):
     url = f"http://127.0.0.1:{port}"
     try:
         _wait_healthy(url, proc)
-        yield url, first.n / first.fs
+        yield url
     finally:
         proc.terminate()
         try:
@@ -90,6 +85,18 @@ def server(tmp_path_factory):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    import ingest
+
+    d = tmp_path_factory.mktemp("browser_store")
+    # The checked-in sample field day (runs 01 and 02); a generated record if it is not there.
+    store = build_sample_store(d) or build_field_store(d, duration_s=20.0)
+    first = ingest.Store(store, create=False).list_recordings()[0]
+    with streamlit_server(store, tmp_path_factory.mktemp("browser_log") / "streamlit.log") as url:
+        yield url, first.n / first.fs
 
 
 def _settle(page) -> None:
