@@ -10,10 +10,11 @@ channels are converted to m/s² first (``harvib.base.units``) so runs in g and i
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Iterable, Sequence
 
 import pandas as pd
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
@@ -35,11 +36,24 @@ def metadata_row(meta) -> dict:
     return row
 
 
+_STORES: dict[str, object] = {}  # one checked Store per path and process (each read opens the file anew)
+_THREADPOOLS: list[ThreadpoolController] = []  # inspected once per process: a new inspection costs ~3 ms
+
+
 def _read(store_path, name: str):
     from ingest import Store
 
-    store = Store(store_path, create=False)
+    key = os.path.abspath(os.fspath(store_path))
+    if key not in _STORES or not os.path.exists(key):  # a store gone since: Store() says so
+        _STORES[key] = Store(store_path, create=False)
+    store = _STORES[key]
     return store, store.read_recording(name)
+
+
+def _one_blas_thread():
+    if not _THREADPOOLS:
+        _THREADPOOLS.append(ThreadpoolController())
+    return _THREADPOOLS[0].limit(limits=1, user_api="blas")
 
 
 def recording_stats(
@@ -59,7 +73,7 @@ def recording_stats(
     by default it is read from the store. Acceleration channels are reported in m/s²; any other
     unit is kept as stored (column ``unit``).
     """
-    with threadpool_limits(limits=1, user_api="blas"):  # BLAS threads only slow np.dot of one record (see below)
+    with _one_blas_thread():  # BLAS threads only slow np.dot of one record (see below)
         return _recording_stats(store_path, name, channel, dict(start_s=start_s, end_s=end_s, detrend=detrend,
                                                                 highpass_hz=highpass_hz), metadata)  # fmt: skip
 
