@@ -65,3 +65,24 @@ def test_cli_and_refusals(day, tmp_path, capsys):
     with pytest.raises(ReportError, match="ending in .pdf"):
         build_campaign_report(store, model_path=PAPER_MODEL_PATH, out_path=tmp_path / "x.txt")
     assert not (tmp_path / "e.pdf").exists()
+
+
+def test_pdftoppm_renders_every_page(day, tmp_path):
+    """poppler renders each page without error, and the figure pages carry drawn figures (not blank boxes)."""
+    import shutil
+    import subprocess
+
+    from matplotlib.image import imread
+    from needs import require
+
+    require(shutil.which("pdftoppm") is not None, "pdftoppm (Debian poppler-utils) is not installed")
+    _, out, summary = day
+    proc = subprocess.run(["pdftoppm", "-r", "30", "-png", str(out), str(tmp_path / "page")], capture_output=True,
+                          text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 0 and "error" not in proc.stderr.lower(), proc.stderr
+    pngs = sorted(tmp_path.glob("page-*.png"))
+    assert len(pngs) == summary.pages
+    ink = [(imread(p)[..., :3] < 0.5).mean() for p in pngs]
+    assert all(v > 0.002 for v in ink), ink
+    # a run page with its PSD figure holds more ink than the page of the run that was not compared
+    assert min(ink[1:4]) > ink[4]
