@@ -219,7 +219,8 @@ class Store:
     def list_recordings(self) -> list[RecordingInfo]:
         out = []
         with self._read() as f:
-            for name, g in f["recordings"].items():
+            for name in f["recordings"]:
+                g = self._group(f, name)
                 order = json.loads(_attr(g.attrs.get("channel_order", "[]"))) or list(g.keys())
                 first = g[order[0]] if order else None
                 labels = tuple(smeta.channel_labels(f, name, k, g[k]) for k in order)

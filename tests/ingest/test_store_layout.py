@@ -192,3 +192,12 @@ def test_kill_9_mid_metadata_change_leaves_the_old_or_the_new_metadata(tmp_path,
     assert hashlib.sha256(sample).digest() == digest.digest()  # the samples were never touched
     store.set_metadata("run", notes="after")
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".c.h5.tmp-")]
+
+
+def test_a_missing_sample_file_is_named(tmp_path):
+    store = Store(tmp_path / "c.h5")
+    store.write_recording(make_recording())
+    shutil.move(tmp_path / "c.h5.d", tmp_path / "elsewhere")
+    for call in (store.list_recordings, lambda: store.read_recording("run")):
+        with pytest.raises(HarvibError, match=r"recording 'run': its sample file c\.h5\.d/.*\.h5 cannot be opened"):
+            call()
