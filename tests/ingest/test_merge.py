@@ -187,7 +187,7 @@ def test_a_subset_that_agrees_still_groups(tmp_path):
 
 @pytest.mark.filterwarnings("ignore::ingest.IngestWarning")
 def test_the_sample_campaign_has_one_group_run03():
-    files = sorted(p for p in CAMPAIGN.iterdir() if p.suffix != ".md")
+    files = sorted(p for p in CAMPAIGN.iterdir() if p.suffix not in (".md", ".toml"))
     recs = [read_file(p, channels="X,Y,Z" if p.suffix == ".mat" else None) for p in files]
     grouping = group_channel_files(recs)
     assert [(g.name, [files[i] for i in g.indices]) for g in grouping.groups] == [(RUN03, RUN03_FILES)]
