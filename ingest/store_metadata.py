@@ -12,7 +12,6 @@ empty metadata and the labels its datasets carry.
 
 from __future__ import annotations
 
-import json
 import math
 from datetime import datetime, timezone
 
@@ -141,5 +140,3 @@ def drop_metadata(f: h5py.File, rec: str) -> None:
         del f[META][rec]
 
 
-def dumps(value) -> str:
-    return json.dumps(value, ensure_ascii=False)

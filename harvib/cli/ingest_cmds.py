@@ -158,10 +158,8 @@ def _refusal_text(refused: list[dict], store: str) -> str:
 def _ingest_files(run: IngestRun, paths, args) -> None:
     """Read every file and write it; with ``--merge-channels`` single-channel files wait until all are
     read and are then grouped (only they are held in memory), else the groups found become a hint."""
-    from ingest import read_file
+    from ingest import IngestError, read_file
     from ingest.merge import SourceSummary, group_channel_files
-
-    from ingest import IngestError
 
     single: list = []
     for path in paths:

@@ -250,11 +250,10 @@ def cmd_fit_sines(args) -> int:
 
 def cmd_compare(args) -> int:
     from harvib.base.units import acceleration_in_si
+    from harvib.cli.run_metadata import comparison_target
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
-
-    from harvib.cli.run_metadata import comparison_target
 
     store = _store(args.store)
     name, rec = _recording(store, args.recording)
@@ -301,11 +300,10 @@ def cmd_compare(args) -> int:
 
 def cmd_road_class(args) -> int:
     from harvib.base.units import acceleration_in_si
+    from harvib.cli.run_metadata import comparison_target, run_speed
     from toolkit.model import load_model, parse_point
     from toolkit.roughness import road_coefficient_from_rms
     from toolkit.signals import time_stats
-
-    from harvib.cli.run_metadata import comparison_target, run_speed
 
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     notes: list[str] = []
