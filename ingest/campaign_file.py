@@ -21,7 +21,7 @@ import tomllib
 from functools import lru_cache
 
 from harvib.base.errors import HarvibError
-from ingest.metadata import check_channel_value, check_value, split_changes
+from ingest.metadata import check_changes
 
 FILE_NAME = "campaign.toml"
 
@@ -76,12 +76,7 @@ def _values(path: str, where: str, table) -> dict[str, str]:
             raise HarvibError(f"{path}: [{where}] {key}: expected text or a number")
         text = str(value)
         try:
-            run, channels = split_changes({key: text})
-            for k, v in run.items():
-                check_value(k, v)
-            for channel, labels in channels.items():
-                for label, v in labels.items():
-                    check_channel_value(label, v, channel)
+            check_changes({key: text})
         except HarvibError as exc:
             raise HarvibError(f"{path}: [{where}] {exc}") from None
         out[key] = text

@@ -132,6 +132,16 @@ def check_channel_value(key: str, value, channel: str = ""):
     raise HarvibError(f"channel key {key!r}: expected one of {', '.join(CHANNEL_KEYS)}")
 
 
+def check_changes(changes: dict[str, str]) -> None:
+    """Check every ``KEY=VALUE`` change (run metadata and ``unit.Z``-style channel labels) without applying it."""
+    run, channels = split_changes(changes)
+    for key, value in run.items():
+        check_value(key, value)
+    for channel, labels in channels.items():
+        for label, value in labels.items():
+            check_channel_value(label, value, channel)
+
+
 def parse_assignments(items: list[str] | None, what: str = "--meta") -> dict[str, str]:
     """``KEY=VALUE`` strings -> {key: value} (the last one wins); ``KEY.CHANNEL=VALUE`` keeps its dot."""
     out: dict[str, str] = {}
@@ -163,8 +173,6 @@ def split_changes(changes: dict[str, str]) -> tuple[dict[str, str], dict[str, di
 def apply_to_recording(rec, changes: dict[str, str]):
     """(``rec`` with the per-channel labels of ``changes`` applied, its ``RunMetadata``) for an ingest;
     a channel is named by its name or, when unique, its axis."""
-    from dataclasses import replace as copy_with
-
     run, per_channel = split_changes(changes)
     metadata = RunMetadata().with_changes(run)
     channels = list(rec.channels)
@@ -175,7 +183,7 @@ def apply_to_recording(rec, changes: dict[str, str]):
             raise HarvibError(f"{rec.source_path}: no channel {channel!r} for {'/'.join(labels)}.{channel} "
                               f"(channels: {', '.join(c.name for c in channels)})")
         i = hits[0]
-        channels[i] = copy_with(channels[i], **{k: check_channel_value(k, v, channel) for k, v in labels.items()})
+        channels[i] = replace(channels[i], **{k: check_channel_value(k, v, channel) for k, v in labels.items()})
     names = [c.name for c in channels]
     if len(set(names)) != len(names):
         raise HarvibError(f"{rec.source_path}: channel names would repeat: {', '.join(names)}")
@@ -185,4 +193,4 @@ def apply_to_recording(rec, changes: dict[str, str]):
     for label, phrase in (("name", "carries no channel names"), ("unit", "carries no units")):
         if sum(label in labels for labels in per_channel.values()) == len(channels):  # all given: the note is moot
             warnings = [w for w in warnings if phrase not in w]
-    return copy_with(rec, channels=tuple(channels), warnings=tuple(warnings)), metadata
+    return replace(rec, channels=tuple(channels), warnings=tuple(warnings)), metadata

@@ -134,15 +134,10 @@ def cmd_ingest(args) -> int:
 
 def _checked_meta(meta: dict[str, str]) -> dict[str, str]:
     """``--meta`` values checked before any file is read (an error names the key)."""
-    from ingest.metadata import check_channel_value, check_value, split_changes
+    from ingest.metadata import check_changes
 
-    run, channels = split_changes(meta)
     try:
-        for key, value in run.items():
-            check_value(key, value)
-        for channel, labels in channels.items():
-            for label, value in labels.items():
-                check_channel_value(label, value, channel)
+        check_changes(meta)
     except HarvibError as exc:
         raise HarvibError(f"--meta {exc}") from None
     return meta
