@@ -164,6 +164,9 @@ def split_changes(changes: dict[str, str]) -> tuple[dict[str, str], dict[str, di
             if not channel:
                 raise HarvibError(f"metadata key {key!r}: expected {head}.CHANNEL, e.g. {head}.Z")
             channels.setdefault(channel, {})[head] = value
+        elif key in CHANNEL_KEYS:
+            raise HarvibError(f"metadata key {key!r}: a channel label, expected {key}.CHANNEL (e.g. {key}.Z)"
+                              + ("; a recording is renamed with harvib rename" if key == "name" else ""))
         else:
             check_key(key)
             run[key] = value

@@ -55,6 +55,8 @@ def test_metadata_is_plain_h5py_and_its_history_records_old_new_and_utc_time(tmp
     ({"axis.Z": "W"}, "axis 'W'"),
     ({"sensitivity.Z": "abc"}, "sensitivity 'abc'"),
     ({"unit.Q": "g"}, "no channel 'Q'"),
+    ({"name": "other"}, "expected name.CHANNEL .*harvib rename"),
+    ({"unit": "g"}, "expected unit.CHANNEL"),
 ])
 def test_bad_metadata_is_refused_by_key_and_nothing_changes(tmp_path, changes, message):
     store = Store(tmp_path / "c.h5")
