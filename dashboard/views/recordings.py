@@ -6,6 +6,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import figures, state
+from dashboard.views import recording_admin
 from toolkit.signals import time_stats
 
 TITLE = "Recordings"
@@ -71,6 +72,7 @@ def render() -> None:
     )
     for w in rec.warnings:
         st.warning(f"ingest: {w}")
+    recording_admin.render(store, name, rec)
 
     default = [c.name for c in rec.channels if c.axis in ("X", "Y", "Z")] or list(rec.channel_names[:3])
     shown = st.multiselect("Channels", list(rec.channel_names), default=default, key="recordings_channels")
