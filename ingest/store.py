@@ -143,11 +143,15 @@ class Store:
         """Temporary files of a writer that died and sample files no index links (we hold the lock, so
         nobody else owns them)."""
         for stale in glob.glob(self._temp_pattern()):
-            with contextlib.suppress(OSError):
-                os.remove(stale)
+            if os.path.normpath(stale) not in files.IN_FLIGHT:
+                with contextlib.suppress(OSError):
+                    os.remove(stale)
         if os.path.isdir(files.data_dir(self.path)) and os.path.exists(self.path):
-            with contextlib.suppress(OSError), self._read() as f:
-                keep = files.linked_files(f, self.path)
+            try:
+                with self._read() as f:
+                    keep = files.linked_files(f, self.path)
+            except OSError:  # an index we cannot read: delete nothing
+                return
             files.remove_orphans(self.path, keep)
 
     def _create_empty(self) -> None:
@@ -175,6 +179,8 @@ class Store:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
             raise
+        finally:
+            files.IN_FLIGHT.discard(os.path.normpath(tmp))
 
     @contextlib.contextmanager
     def _commit(self, copy: bool = True) -> Iterator[_Commit]:
@@ -189,6 +195,8 @@ class Store:
                 with contextlib.suppress(OSError):
                     os.remove(path)
             raise
+        finally:
+            files.IN_FLIGHT.difference_update(commit.published)
 
     def _read(self) -> h5py.File:
         return h5py.File(self.path, "r")
@@ -513,6 +521,7 @@ class _Commit:
         except BaseException:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
+            files.IN_FLIGHT.discard(os.path.normpath(tmp))
             raise
         self.f["recordings"][name] = h5py.ExternalLink(relative, files.LINK_TARGET)
 

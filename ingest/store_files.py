@@ -19,6 +19,7 @@ import h5py
 DATA_SUFFIX = ".d"
 DATA_EXT = ".h5"
 LINK_TARGET = "/recording"  # the group inside a sample file that /recordings/<name> links to
+IN_FLIGHT: set[str] = set()  # temp and sample files of this process's open commits: never swept as leftovers
 
 
 def data_dir(store_path: str) -> str:
@@ -40,6 +41,7 @@ def create_private(tmp: str, like: str) -> None:
     """Create ``tmp`` with 0666 less the umask (as open() does, no process-wide os.umask round trip); when
     ``like`` exists, give it that file's permissions."""
     os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    IN_FLIGHT.add(os.path.normpath(tmp))
     with contextlib.suppress(FileNotFoundError):
         os.chmod(tmp, os.stat(like).st_mode & 0o7777)
 
@@ -70,9 +72,11 @@ def new_data_name(store_path: str) -> str:
 def publish(tmp: str, store_path: str, relative: str) -> str:
     """fsync ``tmp`` and rename it to ``relative`` (under the store's folder); returns the absolute path."""
     fsync_file(tmp)
-    final = os.path.join(os.path.dirname(store_path), relative)
+    final = os.path.normpath(os.path.join(os.path.dirname(store_path), relative))
     os.makedirs(os.path.dirname(final), exist_ok=True)
+    IN_FLIGHT.add(final)
     os.replace(tmp, final)
+    IN_FLIGHT.discard(os.path.normpath(tmp))
     fsync_dir(os.path.dirname(final))
     return final
 
@@ -93,7 +97,7 @@ def remove_orphans(store_path: str, keep: set[str]) -> None:
     """Remove the sample files in the data folder that are not in ``keep`` (call under the lock)."""
     folder = data_dir(store_path)
     for path in glob.glob(os.path.join(folder, "*" + DATA_EXT)) + glob.glob(os.path.join(folder, ".*")):
-        if os.path.normpath(path) not in keep:
+        if os.path.normpath(path) not in keep and os.path.normpath(path) not in IN_FLIGHT:
             with contextlib.suppress(OSError):
                 os.remove(path)
 

@@ -203,3 +203,15 @@ def test_a_missing_sample_file_is_named(tmp_path):
     for call in (store.list_recordings, lambda: store.read_recording("run")):
         with pytest.raises(HarvibError, match=r"recording 'run': its sample file c\.h5\.d/.*\.h5 cannot be opened"):
             call()
+
+
+def test_an_open_batch_keeps_its_sample_files_and_an_unreadable_index_deletes_nothing(tmp_path):
+    store = Store(tmp_path / "c.h5")
+    with store.batch() as batch:
+        batch.write_recording(make_recording())
+        Store(tmp_path / "c.h5")._remove_stale_temps()  # the orphan sweep sees the batch's file as in flight
+    assert store.read_recording("run") == make_recording()
+    (tmp_path / "c.h5.d" / "0123456789abcdef.h5").write_bytes(b"x")
+    (tmp_path / "c.h5").write_bytes(b"damaged")
+    store._remove_stale_temps()
+    assert len(os.listdir(tmp_path / "c.h5.d")) == 2  # nothing removed on the word of an unreadable index
