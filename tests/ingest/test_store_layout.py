@@ -55,6 +55,8 @@ def test_metadata_is_plain_h5py_and_its_history_records_old_new_and_utc_time(tmp
     ({"axis.Z": "W"}, "axis 'W'"),
     ({"sensitivity.Z": "abc"}, "sensitivity 'abc'"),
     ({"unit.Q": "g"}, "no channel 'Q'"),
+    ({"name": "other"}, "expected name.CHANNEL .*harvib rename"),
+    ({"unit": "g"}, "expected unit.CHANNEL"),
 ])
 def test_bad_metadata_is_refused_by_key_and_nothing_changes(tmp_path, changes, message):
     store = Store(tmp_path / "c.h5")
@@ -192,3 +194,24 @@ def test_kill_9_mid_metadata_change_leaves_the_old_or_the_new_metadata(tmp_path,
     assert hashlib.sha256(sample).digest() == digest.digest()  # the samples were never touched
     store.set_metadata("run", notes="after")
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".c.h5.tmp-")]
+
+
+def test_a_missing_sample_file_is_named(tmp_path):
+    store = Store(tmp_path / "c.h5")
+    store.write_recording(make_recording())
+    shutil.move(tmp_path / "c.h5.d", tmp_path / "elsewhere")
+    for call in (store.list_recordings, lambda: store.read_recording("run")):
+        with pytest.raises(HarvibError, match=r"recording 'run': its sample file c\.h5\.d/.*\.h5 cannot be opened"):
+            call()
+
+
+def test_an_open_batch_keeps_its_sample_files_and_an_unreadable_index_deletes_nothing(tmp_path):
+    store = Store(tmp_path / "c.h5")
+    with store.batch() as batch:
+        batch.write_recording(make_recording())
+        Store(tmp_path / "c.h5")._remove_stale_temps()  # the orphan sweep sees the batch's file as in flight
+    assert store.read_recording("run") == make_recording()
+    (tmp_path / "c.h5.d" / "0123456789abcdef.h5").write_bytes(b"x")
+    (tmp_path / "c.h5").write_bytes(b"damaged")
+    store._remove_stale_temps()
+    assert len(os.listdir(tmp_path / "c.h5.d")) == 2  # nothing removed on the word of an unreadable index
