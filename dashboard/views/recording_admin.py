@@ -79,4 +79,4 @@ def render(store: str, name: str, rec) -> None:
         history = db.metadata_history(name)
         if history:
             st.caption("History of changes (UTC)")
-            st.dataframe(pd.DataFrame(history), width="stretch", hide_index=True)
+            st.table(pd.DataFrame(history).set_index("time_utc"))

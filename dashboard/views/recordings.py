@@ -72,7 +72,6 @@ def render() -> None:
     )
     for w in rec.warnings:
         st.warning(f"ingest: {w}")
-    recording_admin.render(store, name, rec)
 
     default = [c.name for c in rec.channels if c.axis in ("X", "Y", "Z")] or list(rec.channel_names[:3])
     shown = st.multiselect("Channels", list(rec.channel_names), default=default, key="recordings_channels")
@@ -93,6 +92,7 @@ def render() -> None:
     st.session_state[state.window_key(store, name)] = window
     if not shown:
         st.info("Pick at least one channel to plot.")
+        recording_admin.render(store, name, rec)
         return
     units = {rec.channel(c).unit for c in shown}
     t = rec.time()
@@ -115,3 +115,4 @@ def render() -> None:
             col.metric(f"RMS {c}", f"{stats[c]['rms']:.4g} {stats[c]['unit']}")
         st.dataframe(table, width="stretch")
         st.caption(f"{stats[first]['n']} samples per channel at {rec.fs:g} Hz; kurtosis is Pearson's (normal = 3).")
+    recording_admin.render(store, name, rec)  # metadata and housekeeping, below the analysis
