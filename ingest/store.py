@@ -6,27 +6,35 @@ optimisation runs): it is copied to a hidden temporary file, changed and fsynced
 swaps it in. A recording's samples go to their own file, written once and renamed into ``<store>.d/``
 before the index that links them is committed. A crash, Ctrl-C or kill -9 at any moment leaves either the
 old or the new store, never a half-written one, and a metadata change costs the same whatever the size of
-the recordings. A lock file (``<store>.lock``) keeps a second writer out with a clear message.
+the recordings. An OS lock on ``<store>.lock`` (``ingest.lock``) keeps a second writer out with a clear
+message; it dies with its process and its file is removed when the writer ends. A temporary copy left by a
+killed writer is removed by the next writer, which says so (``Store.notes``). An OS error while writing
+(full disk, read-only folder or store) becomes a ``StoreWriteError`` naming the store; the old store is kept.
+Reads are validated by ``ingest.store_check``: a damaged recording gives a message naming the store,
+the recording and the field, and data stored outside the file is refused unless ``allow_external`` (the
+store's own sample files excepted).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import glob
 import json
 import os
 import re
+import secrets
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from datetime import datetime
 
 import h5py
 import numpy as np
-from filelock import FileLock, Timeout
 
 import harvib
 from harvib.base.errors import HarvibError
+from ingest import lock as lock_module
+from ingest import store_check
 from ingest import store_files as files
 from ingest import store_metadata as smeta
 from ingest.metadata import KNOWN_KEYS, RunMetadata, check_channel_value, split_changes
@@ -36,6 +44,14 @@ LAYOUT_VERSION = 2  # 1: recordings inline in the one file (still read; `compact
 RUN_KINDS = {"simulations": "simulations", "simulation": "simulations", "optimizations": "optimizations",
              "optimization": "optimizations"}
 _STR = h5py.string_dtype("utf-8")
+ENV_ALLOW_EXTERNAL = "HARVIB_ALLOW_EXTERNAL"  # "1": read data stored outside the file (``--allow-external``)
+_WRITE_ERRNOS = {errno.ENOSPC: "the file system is full", errno.EDQUOT: "the disk quota is exceeded",
+                 errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
+                 errno.EPERM: "operation not permitted", errno.EFBIG: "the file is too large for this file system"}
+
+
+class StoreWriteError(HarvibError):
+    """The OS refused a write to the store (full disk, read-only folder, permissions); the store is unchanged."""
 
 
 @dataclass(frozen=True)
@@ -60,13 +76,14 @@ class RecordingInfo:
     sha256: str
     source_format: str
     position: str = ""
+    problem: str = ""  # non-empty: the recording is damaged (what ``read_recording`` would refuse)
     metadata: RunMetadata = field(default_factory=RunMetadata)
     channel_labels: tuple[dict, ...] = ()  # per channel: name, unit, axis, sensitivity (None unset)
 
     def to_json(self) -> dict:
         return {"name": self.name, "fs": self.fs, "n": self.n, "start": self.start, "channels": self.channels,
                 "source": self.source, "sha256": self.sha256, "source_format": self.source_format,
-                "position": self.position, "metadata": self.metadata.to_json(),
+                "position": self.position, "problem": self.problem, "metadata": self.metadata.to_json(),
                 "channel_labels": [dict(c) for c in self.channel_labels]}
 
 
@@ -97,12 +114,19 @@ def _attr(value):
 
 
 class Store:
-    """A campaign HDF5 store at ``path`` (created empty when missing and ``create``)."""
+    """A campaign HDF5 store at ``path`` (created empty when missing and ``create``).
 
-    def __init__(self, path, *, create: bool = True, lock_timeout_s: float = 1.0):
+    ``notes`` collects what the store cleaned up on the way (a stale temporary copy or lock of a killed
+    writer), for the caller to show. ``allow_external`` (default: ``HARVIB_ALLOW_EXTERNAL=1``) lets reads
+    follow external links and external or virtual storage, which a crafted store could point anywhere.
+    """
+
+    def __init__(self, path, *, create: bool = True, lock_timeout_s: float = 1.0, allow_external: bool | None = None):
         self.path = os.path.abspath(os.fspath(path))
         self.lock_path = self.path + ".lock"
         self.lock_timeout_s = lock_timeout_s
+        self.allow_external = (os.environ.get(ENV_ALLOW_EXTERNAL) == "1") if allow_external is None else allow_external
+        self.notes: list[str] = []
         if not os.path.exists(self.path):
             if not create:
                 raise HarvibError(f"{self.path}: no such store (create it with harvib ingest ... --store)")
@@ -115,22 +139,30 @@ class Store:
     def _check_readable(self) -> None:
         try:
             with h5py.File(self.path, "r") as f:
-                if "recordings" not in f:
-                    raise HarvibError(f"{self.path}: an HDF5 file but not a harvib store (no /recordings group)")
+                store_check.check_top(f, self.path, allow_external=self.allow_external)
         except OSError as exc:
             raise HarvibError(f"{self.path}: not a readable HDF5 store ({exc})") from None
 
+    def _write_error(self, exc: OSError, doing: str) -> StoreWriteError:
+        reason = _WRITE_ERRNOS.get(exc.errno) or (exc.strerror or str(exc))
+        if exc.errno is None and "No space left" in str(exc):
+            reason = _WRITE_ERRNOS[errno.ENOSPC]
+        where = os.path.dirname(self.path) or "."
+        return StoreWriteError(f"{self.path}: cannot write the store ({doing} in {where}: {reason}); "
+                               "the store is unchanged")
+
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:
-        lock = FileLock(self.lock_path, timeout=self.lock_timeout_s)
+        if os.path.exists(self.path) and not os.stat(self.path).st_mode & 0o222:
+            raise StoreWriteError(f"{self.path}: the store is read-only (mode {os.stat(self.path).st_mode & 0o777:04o});"
+                                  " make it writable (chmod u+w) to change it; the store is unchanged")
+        lock = lock_module.WriterLock(self.lock_path, timeout_s=self.lock_timeout_s, what=self.path)
         try:
             lock.acquire()
-        except Timeout:
-            raise HarvibError(
-                f"{self.path}: another process is writing this store (lock {self.lock_path} is held); "
-                "wait for it to finish and try again"
-            ) from None
+        except OSError as exc:
+            raise self._write_error(exc, "taking the lock file") from None
         try:
+            self.notes += lock.notes
             self._remove_stale_temps()
             yield
         finally:
@@ -139,13 +171,30 @@ class Store:
     def _temp_pattern(self) -> str:
         return files.temp_pattern(self.path)
 
+    def stale_temporaries(self) -> list[str]:
+        """Temporary copies left by a writer that died (none while a live writer holds the lock)."""
+        if lock_module.is_held(self.lock_path):
+            return []
+        out = []
+        for path in sorted(glob.glob(self._temp_pattern())):
+            with contextlib.suppress(OSError):
+                out.append(f"{path}: a temporary copy ({os.path.getsize(path) / 1e6:.3g} MB) left by a writer "
+                           "that was killed; the next write to the store removes it")
+        return out
+
     def _remove_stale_temps(self) -> None:
         """Temporary files of a writer that died and sample files no index links (we hold the lock, so
         nobody else owns them)."""
         for stale in glob.glob(self._temp_pattern()):
-            if os.path.normpath(stale) not in files.IN_FLIGHT:
-                with contextlib.suppress(OSError):
-                    os.remove(stale)
+            if os.path.normpath(stale) in files.IN_FLIGHT:
+                continue
+            try:
+                size = os.path.getsize(stale)
+                os.remove(stale)
+            except OSError:
+                continue
+            self.notes.append(f"{self.path}: removed {os.path.basename(stale)} ({size / 1e6:.3g} MB), a temporary "
+                              "copy left by a writer that was killed")
         if os.path.isdir(files.data_dir(self.path)) and os.path.exists(self.path):
             try:
                 with self._read() as f:
@@ -163,21 +212,51 @@ class Store:
 
     @contextlib.contextmanager
     def _transaction(self, copy: bool = True) -> Iterator[h5py.File]:
-        """Open a private copy for writing; on success fsync and swap it in, on any failure drop it."""
-        tmp = files.temp_path(self.path)
-        files.create_private(tmp, self.path)  # an existing store's own permissions are kept
+        """Open a private copy for writing; on success fsync and swap it in, on any failure drop it.
+
+        An OS error on the way (full disk, read-only folder) becomes a ``StoreWriteError``. The copy is
+        opened without a chunk cache, so a failed chunk write raises at once, while the file can still be
+        closed cleanly, instead of failing later inside HDF5's cleanup (which crashed the process)."""
+        d, base = os.path.split(self.path)
+        tmp = os.path.join(d, f".{base}.tmp-{os.getpid()}-{secrets.token_hex(6)}")
+        step = "creating a temporary copy"
         try:
+            # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
+            # threaded); an existing store's own permissions are applied before the swap
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666))
+            files.IN_FLIGHT.add(os.path.normpath(tmp))
             if copy:
+                step = "copying the store"
                 shutil.copyfile(self.path, tmp)
-            with h5py.File(tmp, "r+" if copy else "w", track_order=True) as f:
-                yield f
-                f.flush()
-            files.fsync_file(tmp)
+            step = "writing the temporary copy"
+            with h5py.File(tmp, "r+" if copy else "w", track_order=True, rdcc_nbytes=0) as f:
+                try:
+                    yield f
+                    f.flush()
+                except OSError as exc:
+                    if exc.errno in _WRITE_ERRNOS or "write failed" in str(exc):
+                        raise self._write_error(exc, step) from None
+                    raise
+            step = "syncing the temporary copy"
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            with contextlib.suppress(FileNotFoundError):
+                os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
+            step = "replacing the store"
             os.replace(tmp, self.path)
-            files.fsync_dir(os.path.dirname(self.path))
-        except BaseException:
+            with contextlib.suppress(OSError):
+                dir_fd = os.open(d or ".", os.O_RDONLY)
+                try:
+                    os.fsync(dir_fd)
+                finally:
+                    os.close(dir_fd)
+        except BaseException as exc:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
+            if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, HarvibError) and (
+                    step != "writing the temporary copy" or "write failed" in str(exc)):
+                err = exc if isinstance(exc, OSError) else OSError(None, str(exc))
+                raise self._write_error(err, step) from None
             raise
         finally:
             files.IN_FLIGHT.discard(os.path.normpath(tmp))
@@ -208,7 +287,7 @@ class Store:
         with its run ``metadata``."""
         with self._locked():
             with self._read() as f:
-                existing = _find_sha(f, rec.sha256)
+                existing = _find_sha(f, rec.sha256, self.path)
             if existing is not None:
                 return _skipped(rec, existing)
             with self._commit() as commit:
@@ -225,19 +304,23 @@ class Store:
         return files.size_bytes(self.path)
 
     def list_recordings(self) -> list[RecordingInfo]:
+        """Every recording; a damaged one is listed with ``problem`` set and does not hide the healthy ones."""
         out = []
         with self._read() as f:
-            for name in f["recordings"]:
-                g = self._group(f, name)
-                order = json.loads(_attr(g.attrs.get("channel_order", "[]"))) or list(g.keys())
-                first = g[order[0]] if order else None
-                labels = tuple(smeta.channel_labels(f, name, k, g[k]) for k in order)
+            for name in f["recordings"].keys():
+                try:
+                    g, layout = store_check.recording(f, self.path, name, allow_external=self.allow_external)
+                except HarvibError as exc:
+                    out.append(RecordingInfo(name=name, fs=float("nan"), n=0, start="", channels=[], source="",
+                                             sha256="", source_format="", problem=str(exc)))
+                    continue
+                labels = tuple(smeta.channel_labels(f, name, k, g[k]) for k in layout.keys)
                 out.append(
                     RecordingInfo(
                         name=name,
-                        fs=float(g.attrs["fs"]),
-                        n=int(first.shape[0]) if first is not None else 0,
-                        start=_attr(g.attrs.get("start_time", "")),
+                        fs=layout.fs,
+                        n=layout.n,
+                        start=layout.start.isoformat() if layout.start else "",
                         channels=[c["name"] for c in labels],
                         source=_attr(g.attrs.get("source_file", "")),
                         sha256=_attr(g.attrs.get("source_sha256", "")),
@@ -250,12 +333,14 @@ class Store:
         return out
 
     def read_recording(self, name: str) -> Recording:
-        """The stored recording, bit-exact as it was written, with the channel labels as they are now."""
+        """The stored recording, bit-exact as it was written (``StoreDamaged`` if it is damaged)."""
         with self._read() as f:
-            g = self._group(f, name)
-            order = json.loads(_attr(g.attrs["channel_order"]))
+            if name not in f["recordings"]:
+                names = ", ".join(f["recordings"].keys()) or "none"
+                raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
+            g, layout = store_check.recording(f, self.path, name, allow_external=self.allow_external)
             channels = []
-            for key in order:
+            for key in layout.keys:
                 ds = g[key]
                 labels = smeta.channel_labels(f, name, key, ds)
                 channels.append(
@@ -263,43 +348,44 @@ class Store:
                         name=labels["name"], unit=labels["unit"], axis=labels["axis"],
                         sensitivity=labels["sensitivity"],
                         description=_attr(ds.attrs.get("description", "")),
-                        data=ds[()],
+                        data=store_check.read_samples(ds, f"{self.path}: recording {name!r}: channel {key!r}"),
                     )
                 )
-            start = _attr(g.attrs.get("start_time", ""))
             return Recording(
-                fs=float(g.attrs["fs"]),
-                start_time=datetime.fromisoformat(start) if start else None,
+                fs=layout.fs,
+                start_time=layout.start,
                 channels=tuple(channels),
                 raw_header=_attr(g.attrs.get("raw_header", "")),
                 source_path=_attr(g.attrs.get("source_file", "")),
                 sha256=_attr(g.attrs.get("source_sha256", "")),
                 source_format=_attr(g.attrs.get("source_format", "")),
-                warnings=tuple(json.loads(_attr(g.attrs.get("warnings", "[]")))),
+                warnings=layout.warnings,
             )
 
     def _group(self, f: h5py.File, name: str) -> h5py.Group:
+        """Recording ``name``'s group, validated by ``store_check`` (a missing sample file is named)."""
         if name not in f["recordings"]:
             names = ", ".join(f["recordings"].keys()) or "none"
             raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
-        try:
-            return f["recordings"][name]
-        except (KeyError, OSError):
-            link = f["recordings"].get(name, getlink=True)
-            target = getattr(link, "filename", "")
-            raise HarvibError(f"{self.path}: recording {name!r}: its sample file {target} cannot be opened "
-                              "(the store's .d folder must stay beside it)") from None
+        return store_check.recording(f, self.path, name, allow_external=self.allow_external)[0]
+
+    def _require(self, f: h5py.File, name: str) -> None:
+        """Recording ``name`` is in the index ``f`` (its link is not followed: inside a write transaction that
+        would open the sample file writable, and sample files are never changed)."""
+        if name not in f["recordings"]:
+            names = ", ".join(f["recordings"].keys()) or "none"
+            raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
 
     # -- metadata and housekeeping (each change one commit, recorded in /history) -----------------
     def recording_metadata(self, name: str) -> RunMetadata:
         with self._read() as f:
-            self._group(f, name)
+            self._require(f, name)
             return smeta.read_run_metadata(f, name)
 
     def metadata_history(self, name: str) -> list[dict]:
         """The changes of recording ``name`` (following its renames), oldest first: time_utc, field, old, new."""
         with self._read() as f:
-            self._group(f, name)
+            self._require(f, name)
             return smeta.history_of(smeta.read_history(f), name)
 
     def set_metadata(self, name: str, /, **changes) -> RunMetadata:
@@ -322,7 +408,7 @@ class Store:
         """Give recording ``name`` the name ``new`` (refused when taken); returns the name used."""
         final = _clean_name(new)
         with self._locked(), self._transaction() as f:
-            self._group(f, name)
+            self._require(f, name)
             if final in f["recordings"]:
                 raise HarvibError(f"{self.path}: a recording {final!r} exists already; choose another name")
             f["recordings"].move(name, final)
@@ -331,7 +417,7 @@ class Store:
         return final
 
     def _apply_metadata(self, f: h5py.File, name: str, run: dict) -> list[tuple[str, str, str, str]]:
-        self._group(f, name)
+        self._require(f, name)
         old = smeta.read_run_metadata(f, name)
         new = old.with_changes(run)
         rows = [(name, k, old.value(k), new.value(k)) for k in run if old.value(k) != new.value(k)]
@@ -340,9 +426,11 @@ class Store:
         return rows
 
     def _apply_labels(self, f: h5py.File, name: str, channel: str, labels: dict) -> list[tuple[str, str, str, str]]:
-        g = self._group(f, name)
-        order = json.loads(_attr(g.attrs["channel_order"]))
-        current = {k: smeta.channel_labels(f, name, k, g[k]) for k in order}
+        self._require(f, name)
+        with self._read() as ro:  # the committed store, read-only: the sample file is opened read-only
+            g = self._group(ro, name)
+            order = json.loads(_attr(g.attrs["channel_order"]))
+            current = {k: smeta.channel_labels(f, name, k, g[k]) for k in order}  # labels as changed so far
         key = _channel_key(current, channel)
         if key is None:
             have = ", ".join(c["name"] for c in current.values())
@@ -383,7 +471,7 @@ class Store:
         with self._locked():
             with self._commit() as commit:
                 f = commit.f
-                self._group(f, name)
+                self._require(f, name)
                 link = f["recordings"].get(name, getlink=True)
                 del f["recordings"][name]
                 smeta.drop_metadata(f, name)
@@ -459,10 +547,10 @@ class Store:
             if group_name not in f or name not in f[group_name]:
                 have = ", ".join(f[group_name].keys()) if group_name in f else ""
                 raise HarvibError(f"{self.path}: no {group_name[:-1]} run {name!r} (runs: {have or 'none'})")
-            g = f[group_name][name]
+            g = store_check.run_group(f, self.path, group_name, name, allow_external=self.allow_external)
             arrays = {}
             for key, ds in g.items():
-                value = ds[()]
+                value = store_check.read_samples(ds, f"{self.path}: /{group_name}/{name}/{key}")
                 if ds.dtype.kind == "O":
                     value = np.array([v.decode() if isinstance(v, bytes) else v for v in np.ravel(value)]).reshape(
                         ds.shape
@@ -487,9 +575,8 @@ class _Commit:
 
     def find_sha(self, sha256: str) -> str | None:
         if self._shas is None:  # read once: each recording's attributes live in its own file
-            self._shas = {}
-            for existing, group in self.f["recordings"].items():
-                self._shas.setdefault(_attr(group.attrs.get("source_sha256", "")), existing)
+            with self.store._read() as ro:  # read-only: never open a sample file writable
+                self._shas = _stored_shas(ro, self.store.path)
         return self._shas.get(sha256)
 
     def add(self, rec: Recording, name: str | None, position: str | None,
@@ -513,15 +600,22 @@ class _Commit:
         path = self.store.path
         relative = files.new_data_name(path)
         tmp = files.temp_path(path)
-        files.create_private(tmp, path)
+        step = "creating a sample file"
         try:
-            with h5py.File(tmp, "w", track_order=True) as data:
+            files.create_private(tmp, path)
+            step = "writing a sample file"
+            # no chunk cache: a failed chunk write (full disk) raises here, not in HDF5's cleanup (a segfault)
+            with h5py.File(tmp, "w", track_order=True, rdcc_nbytes=0) as data:
                 fill(data)
+            step = "syncing a sample file"
             self.published.append(files.publish(tmp, path, relative))
-        except BaseException:
+        except BaseException as exc:
             with contextlib.suppress(OSError):
                 os.remove(tmp)
             files.IN_FLIGHT.discard(os.path.normpath(tmp))
+            if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, HarvibError):
+                raise self.store._write_error(exc if isinstance(exc, OSError) else OSError(None, str(exc)),
+                                              step) from None
             raise
         self.f["recordings"][name] = h5py.ExternalLink(relative, files.LINK_TARGET)
 
@@ -553,11 +647,22 @@ def _label_text(value) -> str:
     return "" if value is None else str(value)
 
 
-def _find_sha(f: h5py.File, sha256: str) -> str | None:
-    for existing, group in f["recordings"].items():
-        if _attr(group.attrs.get("source_sha256", "")) == sha256:
-            return existing
-    return None
+def _stored_shas(f: h5py.File, path: str) -> dict[str, str]:
+    """source SHA-256 -> recording name, over the recordings held inline or in the store's own sample files."""
+    recordings = f["recordings"]
+    out: dict[str, str] = {}
+    for existing in recordings.keys():
+        link = recordings.get(existing, getlink=True)
+        if not (isinstance(link, h5py.HardLink) or (isinstance(link, h5py.ExternalLink)
+                                                    and store_check.is_own_sample(path, link))):
+            continue  # never follow a foreign link (it could point outside the store) to compare a checksum
+        with contextlib.suppress(KeyError, OSError):
+            out.setdefault(_attr(recordings[existing].attrs.get("source_sha256", "")), existing)
+    return out
+
+
+def _find_sha(f: h5py.File, sha256: str, path: str) -> str | None:
+    return _stored_shas(f, path).get(sha256)
 
 
 def _skipped(rec: Recording, existing: str) -> WriteResult:

@@ -73,7 +73,11 @@ def publish(tmp: str, store_path: str, relative: str) -> str:
     """fsync ``tmp`` and rename it to ``relative`` (under the store's folder); returns the absolute path."""
     fsync_file(tmp)
     final = os.path.normpath(os.path.join(os.path.dirname(store_path), relative))
-    os.makedirs(os.path.dirname(final), exist_ok=True)
+    folder = os.path.dirname(final)
+    if not os.path.isdir(folder):  # who may write the store's folder may write its data folder (as replacing
+        os.makedirs(folder, exist_ok=True)  # the index in that folder is how a store is written)
+        with contextlib.suppress(OSError):
+            os.chmod(folder, os.stat(os.path.dirname(folder)).st_mode & 0o7777)
     IN_FLIGHT.add(final)
     os.replace(tmp, final)
     IN_FLIGHT.discard(os.path.normpath(tmp))

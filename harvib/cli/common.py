@@ -15,7 +15,7 @@ API_FLAGS = {
     "start_s": "--start", "end_s": "--end", "fmin_hz": "--fmin", "fmax_hz": "--fmax", "n_sines": "--n-sines",
     "n_calls": "--n-calls", "n_initial_points": "--n-initial-points", "n_parallel": "--n-parallel",
     "points_per_dim": "--points-per-dim", "acq_func": "--acq-func", "road_method": "--road-method",
-    "duration_s": "--duration", "max_n_calls": "--max-n-calls", "weights": "--weights",
+    "duration_s": "--duration", "max_n_calls": "--max-calls", "weights": "--weights",
     "parameter range": "--param",
 }  # fmt: skip
 _API_WORDS = re.compile(r"(?<![\w-])(" + "|".join(re.escape(k) for k in sorted(API_FLAGS, key=len, reverse=True))

@@ -33,7 +33,8 @@ def register(sub) -> None:
     p.add_argument("--method", choices=["bo", "random", "grid"], default="bo",
                    help="bo (GP + expected improvement), or a random / full-grid baseline on the same budget")
     p.add_argument("--n-calls", type=int, default=D.n_calls, help="objective evaluations (grid: largest grid within it)")
-    p.add_argument("--max-n-calls", type=int, default=D.max_n_calls, help="refuse a larger --n-calls than this")
+    p.add_argument("--max-calls", type=int, default=D.max_n_calls,
+                   help=f"cap on --n-calls and on a grid's size (default {D.max_n_calls}), against runs without end")
     p.add_argument("--n-initial-points", type=int, default=D.n_initial_points,
                    help="Latin-hypercube points before the GP (at most --n-calls)")
     p.add_argument("--points-per-dim", type=int, default=None, help="grid points per parameter (overrides --n-calls)")
@@ -96,7 +97,7 @@ def cmd_optimize(args) -> int:
         weights=ObjectiveSpec.parse(args.weights).weights, excitation=excitation, road_method=args.road_method,
         fs=args.fs, duration_s=args.duration, seeds=_seeds(args.seeds), internal_sources=not args.no_internal,
         n_calls=args.n_calls, n_initial_points=args.n_initial_points, acq_func=args.acq_func, seed=args.seed,
-        n_parallel=args.n_parallel, points_per_dim=args.points_per_dim, max_n_calls=args.max_n_calls)
+        n_parallel=args.n_parallel, points_per_dim=args.points_per_dim, max_n_calls=args.max_calls)
     if args.method == "bo":
         settings.check_bo_budget()
     previous, name = _resume_from(args) if args.resume else (None, args.name)

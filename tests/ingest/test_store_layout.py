@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import time
 
@@ -200,9 +201,12 @@ def test_a_missing_sample_file_is_named(tmp_path):
     store = Store(tmp_path / "c.h5")
     store.write_recording(make_recording())
     shutil.move(tmp_path / "c.h5.d", tmp_path / "elsewhere")
-    for call in (store.list_recordings, lambda: store.read_recording("run")):
-        with pytest.raises(HarvibError, match=r"recording 'run': its sample file c\.h5\.d/.*\.h5 cannot be opened"):
-            call()
+    message = r"recording 'run': is a sample file that cannot be opened, c\.h5\.d/[0-9a-f]{16}\.h5"
+    with pytest.raises(HarvibError, match=message):
+        store.read_recording("run")
+    (info,) = store.list_recordings()  # listed as damaged, with the same message
+    assert re.search(message, info.problem)
+    assert store.recording_metadata("run") == RunMetadata()  # the index alone still answers
 
 
 def test_an_open_batch_keeps_its_sample_files_and_an_unreadable_index_deletes_nothing(tmp_path):
