@@ -10,7 +10,6 @@ repository clean; ``HARVIB_SCREENSHOTS=docs/screenshots`` refreshes the README's
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
 import socket
@@ -64,29 +63,6 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
     raise TimeoutError(f"{url}/_stcore/health did not answer within {timeout_s:g} s")
 
 
-@contextlib.contextmanager
-def streamlit_server(store: str, log: Path):
-    """``streamlit run dashboard/app.py -- --store STORE`` on a free localhost port; yields its URL."""
-    port = _free_port()
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
-           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        _wait_healthy(url, proc)
-        yield url
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     import ingest
@@ -95,8 +71,25 @@ def server(tmp_path_factory):
     # The checked-in sample field day (runs 01 and 02); a generated record if it is not there.
     store = build_sample_store(d) or build_field_store(d, duration_s=20.0)
     first = ingest.Store(store, create=False).list_recordings()[0]
-    with streamlit_server(store, tmp_path_factory.mktemp("browser_log") / "streamlit.log") as url:
+    port = _free_port()
+    log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), HARVIB_ROOT=str(d))
+    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
+           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_healthy(url, proc)
         yield url, first.n / first.fs
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def _settle(page) -> None:
@@ -214,7 +207,8 @@ def test_every_page_in_a_real_browser(server):
             page.get_by_role("button", name="Run optimisation", exact=True).click()
             # any progress line at or past the third evaluation (the text changes with every evaluation)
             page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
-            page.get_by_role("button", name="Stop", exact=True).click()
+            # the page's own Stop button (Streamlit's header shows another "Stop" while the script runs)
+            page.get_by_test_id("stMainBlockContainer").get_by_role("button", name="Stop", exact=True).click()
             _settle(page)
             stopped = page.get_by_text("Stopped early after")
             assert stopped.count() == 1
