@@ -100,8 +100,11 @@ def _point_inputs(store, name, target: str, col_long, col_lat) -> tuple[str, flo
     if longitudinal is None or lateral is None:
         from ingest.metadata import HOW_TO_SET_POINT
 
-        st.warning(f"Recording {name!r} has no measurement point in its metadata: type the sensor offsets, or "
-                   f"set it on the Recordings page or with `{HOW_TO_SET_POINT}`.")
+        if name is None:
+            st.info("Type the sensor offsets of the point to simulate (a recording's stored point fills them in).")
+        else:
+            st.warning(f"Recording {name!r} has no measurement point in its metadata: type the sensor offsets, "
+                       f"or set it on the Recordings page or with `{HOW_TO_SET_POINT}`.")
         return None
     return body, float(longitudinal), float(lateral)
 
@@ -169,11 +172,11 @@ def render() -> None:
         return
     st.subheader("Simulated RMS acceleration")
     st.dataframe(result.rms_acceleration.to_frame().T, width="stretch")
+    _save_controls(result, store)
     if target == POINT_TARGET and point is None:
         return
     sim = _simulated_signal(result, target, point)
     label = target if target != POINT_TARGET else f"{point[0]} point ({point[1]:g}, {point[2]:g}) m"
-    _save_controls(result, store)
     if rec is None or channel is None:
         st.plotly_chart(figures.overlay_figure({f"simulated {label}": (result.t, sim)}, unit="m/s²"),
                         width="stretch", key="model_overlay_sim")
