@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from dashboard_helpers import build_store
 from streamlit.testing.v1 import AppTest
@@ -15,6 +17,11 @@ def app(store: str) -> AppTest:
     at = AppTest.from_string("from dashboard.app import main\nmain(page='recordings')", default_timeout=120)
     at.session_state["store_path"] = store
     return at
+
+
+def txt(element) -> str:
+    """The text a message shows (backslash escapes of Markdown removed)."""
+    return re.sub(r"\\(.)", r"\1", element.value)
 
 
 def button(at: AppTest, label: str):
@@ -33,13 +40,13 @@ def test_metadata_and_relabel_are_saved_with_their_history(store):
     at.text_input(key=f"admin_point::{NAME}").input("frame:3.5:0")
     at.text_input(key=f"admin_speed::{NAME}").input("0.58")
     button(at, "Save metadata").click().run()
-    assert not at.exception and not at.error, [e.value for e in at.error]
+    assert not at.exception and not at.error, [txt(e) for e in at.error]
     md = ingest.Store(store).recording_metadata(NAME)
     assert (md.point, md.speed_m_s) == ("frame:3.5:0", 0.58)
-    assert any("metadata saved" in s.value for s in at.success)
+    assert any("metadata saved" in txt(s) for s in at.success)
     at.text_input(key=f"admin_point::{NAME}").input("frame:3.5")
     button(at, "Save metadata").click().run()
-    assert any("expected BODY:LONGITUDINAL_M:LATERAL_M" in e.value for e in at.error)
+    assert any("expected BODY:LONGITUDINAL_M:LATERAL_M" in txt(e) for e in at.error)
     assert ingest.Store(store).recording_metadata(NAME).point == "frame:3.5:0"  # unchanged
     at.selectbox(key=f"admin_channel::{NAME}").set_value("Z").run()
     at.text_input(key=f"admin_unit::{NAME}::Z").input("g")
