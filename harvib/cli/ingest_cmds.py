@@ -28,6 +28,9 @@ def register(sub) -> None:
     p.add_argument("--keep-going", action="store_true",
                    help="store every good file and list the refused ones (exit 1 when some were refused, "
                         "2 when nothing could be stored)")
+    p.add_argument("--max-bytes", default=None, metavar="SIZE",
+                   help="refuse a file whose decoded data would exceed SIZE (e.g. 512M, 4G; default: a quarter of "
+                        "the memory this process may use)")
     p.add_argument("--merge-channels", action="store_true",
                    help="store one-file-per-channel exports of one test (run03_X/_Y/_Z.txt: same name apart from "
                         "the channel, same fs, length and start) as one recording")
@@ -103,6 +106,7 @@ def cmd_ingest(args) -> int:
     from ingest import IngestError, IngestWarning, Store
     from ingest.metadata import parse_assignments
 
+    _check_limits(args)
     meta = _checked_meta(parse_assignments(args.meta, "--meta"))
     files, skipped = expand_inputs(args.files)
     existed = os.path.exists(args.store)
@@ -126,7 +130,8 @@ def cmd_ingest(args) -> int:
         if isinstance(exc, _Refused):
             raise HarvibError(_refusal_text(run.refused, args.store)) from None
         if isinstance(exc, IngestError):
-            raise HarvibError(f"{exc}; nothing was written to {args.store}") from None
+            text = str(exc).replace("(max_bytes)", "(--max-bytes)").replace("smaller max_bytes", "smaller --max-bytes")
+            raise HarvibError(f"{text}; nothing was written to {args.store}") from None
         raise
     bar.close()
     nothing = not run.payload
@@ -161,6 +166,22 @@ def _refusal_text(refused: list[dict], store: str) -> str:
             "(fix or remove them, or use --keep-going to store the good files and list the refused ones)")
 
 
+def _check_limits(args) -> None:
+    """``--fs`` inside the range the readers accept, ``--max-bytes`` a size (kept as bytes in args)."""
+    from ingest import limits
+
+    if args.fs is not None:
+        try:
+            limits.check_fs(args.fs, what="--fs")
+        except HarvibError as exc:
+            raise HarvibError(str(exc).removeprefix("<input>: ")) from None
+    if args.max_bytes is not None:
+        try:
+            args.max_bytes = limits.parse_size(args.max_bytes)
+        except ValueError:
+            raise HarvibError(f"--max-bytes {args.max_bytes!r}: expected a size like 512M, 4G or 1000000") from None
+
+
 def _ingest_files(run: IngestRun, paths, args) -> None:
     """Read every file and write it; with ``--merge-channels`` single-channel files wait until all are
     read and are then grouped (only they are held in memory), else the groups found become a hint."""
@@ -171,7 +192,7 @@ def _ingest_files(run: IngestRun, paths, args) -> None:
     for path in paths:
         paths.set_postfix_str(os.path.basename(path))
         try:
-            rec = read_file(path, fs=args.fs, channels=args.channels)
+            rec = read_file(path, fs=args.fs, channels=args.channels, max_bytes=getattr(args, "max_bytes", None))
         except IngestError as exc:
             run.refuse(path, exc)
             continue

@@ -37,6 +37,7 @@ from toolkit.model import PAPER_MODEL_PATH
 from toolkit.optimize import load_optimization, optimize, save_optimization
 from toolkit.signals import time_stats
 from toolkit.simulate import save_simulation, simulate
+from toolkit.validation import validate
 
 # Caption start -> the figure's own (matplotlib) title: both must be on the same page.
 FIGURE_TITLES = {
@@ -48,6 +49,8 @@ FIGURE_TITLES = {
     "Welch PSDs of the measured": "PSD overlay",
     "Objective of each evaluation": "Convergence",
     "RMS acceleration of frame": "RMS changes",
+    "Running RMS (1 s": "Whole-body vibration",
+    "Mean square per 1/3-octave band": "Source contributions per band",
 }
 
 
@@ -73,9 +76,10 @@ def test_page_count_sections_and_every_figure(campaign):
     s = campaign["summary"]
     reader = PdfReader(campaign["out"])
     assert len(reader.pages) == s.pages
-    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation.
-    assert s.pages == 8
-    assert len(s.figures) == len(FIGURE_TITLES) == 8
+    # Title page, measurement (2 pages), validation (2 pages), excitation, optimisation (2 pages), whole-body
+    # vibration, source contributions.
+    assert s.pages == 10
+    assert len(s.figures) == len(FIGURE_TITLES) == 10
     texts = _pages_text(campaign["out"])
     for caption in s.figures:
         start = caption.split(". ", 1)[1]
@@ -89,6 +93,33 @@ def test_page_count_sections_and_every_figure(campaign):
         assert any(heading in t.replace("\n", " ") for t in texts), heading
     for i, t in enumerate(texts, start=1):
         assert f"page {i} of {s.pages}" in t
+
+
+def test_comfort_section_prints_the_toolkit_numbers(campaign):
+    from reports.sections import fmt
+    from toolkit.comfort import comfort_metrics
+
+    rec = Store(campaign["store"], create=False).read_recording("run01")
+    axes = {c.axis: c.data for c in rec.channels if c.axis in ("X", "Y", "Z")}
+    ref = comfort_metrics(axes, rec.fs)
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Whole-body vibration (ISO 2631-1" in text
+    for value in (ref.av_m_s2, ref.a8_m_s2, ref.vdv_daily_m_s175, *(a.aw_m_s2 for a in ref.axes.values())):
+        assert fmt(value) in text, value
+
+
+def test_contributions_section_prints_the_lyapunov_total_before_and_after(campaign):
+    from reports.sections import fmt
+    from toolkit.simulate import load_simulation
+    from toolkit.stationary import expected_rms
+
+    sim = load_simulation(campaign["sim"])
+    best = load_optimization(campaign["bo"]).best
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    assert "Source contributions at frame:0:0" in text  # x1 is the frame's heave at its reference point
+    for model in (sim.model, sim.model.with_params(best)):
+        exact = expected_rms(model, sim.excitation, fs=sim.fs, internal_sources=True)["x1"]
+        assert fmt(exact) in text, exact
 
 
 def test_title_block_names_everything_needed_to_reproduce(campaign):
@@ -129,10 +160,28 @@ def test_table6_and_verdict_match_compare(campaign):
     sim = load_simulation(campaign["sim"])
     cmp = compare_signals(rec.channel("Z").data, rec.fs, sim.acceleration["x1"].to_numpy(), sim.fs)
     assert s.rms_error_percent == pytest.approx(cmp.rms_error_percent, rel=1e-12)
-    assert s.verdict == ("pass" if cmp.rms_error_percent <= 5.0 else "fail")
-    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
+    verdict = validate(cmp)  # the one rule (toolkit.validation), default spec
+    assert s.verdict == ("pass" if verdict.passed else "fail")
+    assert [c["name"] for c in s.criteria] == [c.name for c in verdict.criteria]
+    assert [c["pass"] for c in s.criteria] == [c.passed for c in verdict.criteria]
+    pages = _pages_text(campaign["out"])
+    text = " ".join(pages).replace("\n", " ")
     assert f"RMS value of acceleration {fmt(cmp.measured.rms)} {fmt(cmp.simulated.rms)}" in text
-    assert f"Verdict: {s.verdict.upper()}. RMS error {fmt(cmp.rms_error_percent)} %" in text
+    assert f"Model validation: {s.verdict.upper()} ({len(verdict.criteria)} criteria, all must pass)" in text
+    first = pages[0].replace("\n", " ")
+    for c in verdict.criteria:  # page 1 lists every criterion with its value and result
+        assert c.name in first
+
+
+def test_page_one_says_which_excitation_and_point_each_number_belongs_to(campaign):
+    s = campaign["summary"]
+    first = _pages_text(campaign["out"])[0].replace("\n", " ")
+    assert "belongs to (excitation, point)" in first
+    assert "road validation: road class D, 0.58 m/s; simulated x1" in first  # the fixture compares DOF x1
+    assert "pulse optimisation: pulse 1 m, 0.5 s at 2 s" in first
+    assert "measurement, channel Z" in first
+    # every key number has its context: the rows in the summary carry one each
+    assert s.rms_error_percent is not None
 
 
 def test_optimisation_numbers(campaign):
@@ -141,7 +190,7 @@ def test_optimisation_numbers(campaign):
     assert set(o["rms"]) == {"x1", "x4", "x6"}
     for d in ("x1", "x4", "x6"):
         assert o["rms"][d]["change"] == pytest.approx(opt.best_rms[d] - opt.baseline_rms[d])
-    text = " ".join(_pages_text(campaign["out"])[-2:]).replace("\n", " ")
+    text = " ".join(_pages_text(campaign["out"])).replace("\n", " ")
     assert f"frame (x1) {fmt(opt.baseline_rms['x1'])} {fmt(opt.best_rms['x1'])}" in text
     # the optimum's place in the box is stated with the run (the six-call fixture need not end on a bound)
     assert o["on_bounds"] == list(opt.on_bounds())
@@ -200,7 +249,7 @@ def test_measurement_only_report(campaign, tmp_path):
     s = build_report(campaign["store"], "run01", out_path=out, channel="Y")
     assert s.verdict is None and s.comparison is None and s.optimisation is None
     assert s.pages == len(PdfReader(out).pages)
-    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram"]
+    assert [c.split(". ")[1].split(" ")[0] for c in s.figures] == ["Time", "Amplitude", "Spectrogram", "Running"]
     assert "No simulation given" in _pages_text(out)[0]
 
 
@@ -221,7 +270,7 @@ def test_cli_point_on_the_frame_and_a_strict_tolerance(campaign, tmp_path, capsy
     assert payload["verdict"] == "fail" and payload["pages"] == len(PdfReader(out).pages)
     assert payload["measured"]["Z"]["rms"] == pytest.approx(time_stats(z, SAMPLE_FS).rms, rel=1e-12)
     text = " ".join(_pages_text(out)).replace("\n", " ")
-    assert "Verdict: FAIL" in text and "frame @ 3.5 m, 0 m" in text
+    assert "Model validation: FAIL" in text and "Failed: RMS error" in text and "frame @ 3.5 m, 0 m" in text
     rc = main(["report", str(campaign["store"]), "run01", "--channel", "Q", "--out", str(tmp_path / "bad.pdf")])
     assert rc == 2
     err = capsys.readouterr().err
@@ -376,7 +425,7 @@ def test_store_without_axes_or_start_time_and_sim_in_the_same_store(tmp_path):
     text = _pages_text(out)
     assert "not in the export" in text[0]
     assert "acc (前机架Z向(垂直))" in text[0]  # DHDAS's Chinese labels are set in a CJK font, not dropped
-    assert f"RMS of measured acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
+    assert f"RMS of measured acc measurement, channel acc m/s² {fmt(time_stats(z, FS).rms)}" in text[0].replace("\n", " ")
     assert s.figures[0].startswith("Figure 1. Time histories of acc")
     with pytest.raises(ReportError, match="no channel 'Z'"):
         build_report(store, "plain", out_path=tmp_path / "z.pdf")
