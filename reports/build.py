@@ -123,7 +123,7 @@ def build_report(
     fit = sections.measured_sine_fit(inp, sine_fit_max_s)
     calibration = section_calibration.load_calibration(calibration_path) if calibration_path else None
     comfort = section_comfort.comfort_numbers(inp)
-    contributions = section_contributions.contributions_numbers(inp, dof)
+    contributions = section_contributions.contributions_numbers(inp, dof or inp.stored_point or None)
 
     numbers = iter(range(1, 10))
     plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]

@@ -56,6 +56,7 @@ class ReportInputs:
     expected_model: object | None = None  # toolkit.model.Model the report is about
     measured_si: np.ndarray | None = None  # the channel in m/s², what the model is compared with
     unit_note: str = ""
+    stored_point: str = ""  # the recording's measurement point (its metadata), '' when it has none
 
 
 def text_sha256(text: str) -> str:
@@ -247,5 +248,6 @@ def load_inputs(
         expected_model=expected,
         measured_si=measured_si,
         unit_note=unit_note,
+        stored_point=infos[recording].metadata.point or "",
     )
 
