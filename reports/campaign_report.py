@@ -238,15 +238,15 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
         f"model is simulated on that road (seed {c.seed}), so the RMS agrees by construction up to the realisation's "
         f"scatter; the largest octave-band difference, {fmt(c.worst_band_db)} dB, tests the spectrum's shape.",
         st["small"]))
-    doc.add(Paragraph(f"Verdict: {c.verdict.upper()}. RMS error {fmt(c.rms_error_percent)} % "
-                      f"{'≤' if c.verdict == 'pass' else '>'} tolerance {c.tolerance_percent:g} %.",
-                      st["verdict_pass" if c.verdict == "pass" else "verdict_fail"]))  # fmt: skip
+    doc.add(Paragraph(f"Verdict: {c.verdict.upper()}. RMS error {fmt(c.rms_error_percent)} % (tolerance "
+                      f"{c.tolerance_percent:g} %).", st["verdict_pass" if c.verdict == "pass" else "verdict_fail"]))
+    doc.add(Paragraph(markup(f"toolkit.validation: {c.validation.summary()}"), st["small"]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         meas = welch_psd(cmp.measured_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
         sim = welch_psd(cmp.simulated_signal, cmp.fs, resolution_hz=psd_resolution_hz, unit=SI_ACCELERATION)
     fig = figures.psd_overlay_figure(meas, sim, unit=SI_ACCELERATION, title=f"Run {r.label}: PSD of {channel}")
-    fig.set_size_inches(figures.PAGE_WIDTH_IN, 2.4)
+    fig.set_size_inches(figures.PAGE_WIDTH_IN, 2.1)
     doc.add_figure(f"psd_{r.name}", fig, f"Welch PSD of run {markup(r.label)}, measured (solid) and model (dashed), "
                    f"{psd_resolution_hz:g} Hz bins, with confidence bands.", st)  # fmt: skip
 
@@ -277,7 +277,7 @@ def build_campaign_report(
     model_path,
     out_path,
     channel: str = "Z",
-    tolerance_percent: float = 5.0,
+    tolerance_percent: float | None = None,
     seed: int = 0,
     psd_resolution_hz: float = 0.5,
     progress=None,
@@ -286,7 +286,10 @@ def build_campaign_report(
     """Check the inputs, compare every run with the model, lay out and write the PDF atomically."""
     from ingest import Store
     from toolkit.model import load_model
+    from toolkit.validation import ValidationSpec
 
+    if tolerance_percent is None:  # the one default of every verdict (docs/validation.md)
+        tolerance_percent = ValidationSpec().rms_error_max_percent
     if not (isinstance(tolerance_percent, (int, float)) and math.isfinite(tolerance_percent) and tolerance_percent > 0):
         raise ReportError(f"tolerance_percent={tolerance_percent!r}: expected a positive percentage, e.g. 5")
     out = _check_out(out_path)
@@ -333,7 +336,8 @@ def build_campaign_report(
         f"Statistics of channel {markup(channel)} in m/s² over the whole record (toolkit.signals.time_stats; Pearson "
         f"kurtosis, normal = 3). Each run is compared with model {markup(model.name)} at its own measurement point "
         f"and forward speed from its metadata, on the road whose G_q(n0) explains its RMS (toolkit.run_check): "
-        f"verdict PASS when the RMS error is at most {tolerance_percent:g} %; 'worst band' is the largest "
+        f"verdict PASS when every criterion of toolkit.validation passes (RMS error at most {tolerance_percent:g} %, "
+        f"band RMS ratios, PSD inside the measured confidence band); 'worst band' is the largest "
         f"octave-band RMS difference between model and run.", st["small"]))
     for r in runs:
         if r.note:

@@ -11,7 +11,7 @@ spectral shape matches; it does not test the roughness.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -22,6 +22,7 @@ from toolkit.model import Model
 from toolkit.roughness import RoadEstimate, road_coefficient_from_rms
 from toolkit.signals import rms
 from toolkit.simulate import simulate
+from toolkit.validation import ValidationSpec, Verdict, validate
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,6 +36,7 @@ class RunCheck:
     speed_m_s: float
     seed: int
     tolerance_percent: float
+    validation: Verdict
 
     @property
     def rms_error_percent(self) -> float:
@@ -49,14 +51,15 @@ class RunCheck:
 
     @property
     def verdict(self) -> str:
-        """``pass`` when the RMS error is at most the tolerance (as ``harvib report``), else ``fail``."""
-        return "pass" if self.rms_error_percent <= self.tolerance_percent else "fail"
+        """``pass`` when every criterion of ``toolkit.validation`` passes (RMS error within the tolerance,
+        band RMS ratios, PSD inside the measured confidence band), else ``fail``."""
+        return "pass" if self.validation.passed else "fail"
 
     def to_dict(self) -> dict:
         return {"road": self.road.to_dict(), "comparison": self.comparison.to_dict(), "point": list(self.point),
                 "speed_m_s": self.speed_m_s, "seed": self.seed, "tolerance_percent": self.tolerance_percent,
                 "rms_error_percent": self.rms_error_percent, "worst_band_db": self.worst_band_db,
-                "verdict": self.verdict}  # fmt: skip
+                "verdict": self.verdict, "validation": self.validation.to_dict()}  # fmt: skip
 
 
 def check_run(
@@ -82,5 +85,7 @@ def check_run(
     source = f"point on {body} at {lon:g} m, {lat:g} m"
     cmp = compare_signals(x, fs, simulated, fs, label_measured=label, label_simulated=f"model, {source}",
                           simulated_source=source, detrend="constant")  # fmt: skip
+    spec = replace(ValidationSpec(), rms_error_max_percent=float(tolerance_percent))
     return RunCheck(road=road, comparison=cmp, bands=cmp.by_band(resolution_hz=resolution_hz), point=(body, lon, lat),
-                    speed_m_s=float(speed_m_s), seed=seed, tolerance_percent=float(tolerance_percent))  # fmt: skip
+                    speed_m_s=float(speed_m_s), seed=seed, tolerance_percent=float(tolerance_percent),
+                    validation=validate(cmp, spec))  # fmt: skip
