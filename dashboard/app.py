@@ -1,6 +1,6 @@
 """harvib dashboard: ``streamlit run dashboard/app.py [-- --store STORE.h5]`` (or ``harvib dashboard``).
 
-Six pages, one module each under ``dashboard/views/``; the sidebar (store path, uploads) is shared.
+Seven pages, one module each under ``dashboard/views/``; the sidebar (store path, uploads) is shared.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from dashboard import sidebar  # noqa: E402
 PAGES = [
     ("recordings", "recordings", ":material/table_chart:"),
     ("spectra", "spectra", ":material/graphic_eq:"),
+    ("campaign", "campaign", ":material/view_list:"),
     ("model", "model", ":material/precision_manufacturing:"),
     ("excitation", "excitation", ":material/waves:"),
     ("optimisation", "optimisation", ":material/tune:"),

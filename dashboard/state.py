@@ -87,7 +87,8 @@ class IngestOutcome:
 
 
 def ingest_bytes(files: Sequence, store_path: str | os.PathLike, *, fs: float | None = None) -> list[IngestOutcome]:
-    """Ingest uploaded exports into the store; each bad file gives a message, not an exception.
+    """Ingest uploaded exports into the store as ``harvib ingest --keep-going`` does: every good file is
+    stored (one commit), every bad file gives its message, not an exception.
 
     ``files`` are uploads (``name``/``size``/``read``, as Streamlit's) or ``(filename, bytes)`` pairs. They
     are copied to disk in blocks under short safe names in a temporary folder (format sniffing reads the
@@ -102,25 +103,33 @@ def ingest_bytes(files: Sequence, store_path: str | os.PathLike, *, fs: float | 
         saved = safety.save_uploads(files, tmp)
         with safety.WRITE_LOCK:
             store = ingest.Store(store_path)
-            for upload in saved:
-                safe, path = upload.path.name, upload.path
-                try:
-                    with warnings.catch_warnings(record=True) as caught:
-                        warnings.simplefilter("always")
-                        rec = ingest.read_file(path, fs=fs)
-                        result = store.write_recording(rec, name=Path(safe).stem)
-                except HarvibError as exc:
-                    out.append(IngestOutcome(upload.filename, False, str(exc).replace(str(tmp) + os.sep, "")))
-                    continue
-                except Exception as exc:  # noqa: BLE001 - any unreadable upload becomes a message, not a traceback
-                    out.append(IngestOutcome(upload.filename, False,
-                                             f"{upload.filename}: cannot be read ({type(exc).__name__}: {exc})"))
-                    continue
-                notes = tuple(str(w.message) for w in caught) + tuple(store.notes)
-                store.notes.clear()
-                out.append(IngestOutcome(upload.filename, True, result.message, result.name, notes))
+            with store.batch() as batch:
+                _ingest_saved(saved, batch, store, fs, tmp, out)
     list_recordings.clear()
     return out
+
+
+def _ingest_saved(saved, batch, store, fs, tmp: str, out: list[IngestOutcome]) -> None:
+    """Read each saved upload and write it into ``batch``; a bad one becomes its message in ``out``."""
+    import ingest
+
+    for upload in saved:
+        safe, path = upload.path.name, upload.path
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                rec = ingest.read_file(path, fs=fs)
+                result = batch.write_recording(rec, name=Path(safe).stem)
+        except HarvibError as exc:
+            out.append(IngestOutcome(upload.filename, False, str(exc).replace(str(tmp) + os.sep, "")))
+            continue
+        except Exception as exc:  # noqa: BLE001 - any unreadable upload becomes a message, not a traceback
+            out.append(IngestOutcome(upload.filename, False,
+                                     f"{upload.filename}: cannot be read ({type(exc).__name__}: {exc})"))
+            continue
+        notes = tuple(str(w.message) for w in caught) + tuple(store.notes)
+        store.notes.clear()
+        out.append(IngestOutcome(upload.filename, True, result.message, result.name, notes))
 
 
 def upload_store_path() -> str:

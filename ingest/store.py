@@ -1,14 +1,18 @@
-"""The campaign store: one HDF5 file per campaign, layout of docs/ingest_and_store.md, readable with plain h5py.
+"""The campaign store: an HDF5 index file per campaign plus one sample file per recording, readable with
+plain h5py through the index's external links (layout and commit design: docs/store.md).
 
-Every change is copy-on-write: the store is copied to a hidden temporary file next to it, the
-change is written and flushed there, and ``os.replace`` swaps it in. A crash, Ctrl-C or kill -9
-at any moment leaves either the old or the new store, never a half-written one. An OS lock on
-``<store>.lock`` (``ingest.lock``) keeps a second writer out with a clear message; it dies with its
-process and its file is removed when the writer ends. A temporary copy left by a killed writer is
-removed by the next writer, which says so (``Store.notes``). An OS error while writing (full disk,
-read-only folder or store) becomes a ``StoreWriteError`` naming the store; the old store is kept.
+Every change commits by copy-on-write of the *index* (small: links, metadata, history, simulation and
+optimisation runs): it is copied to a hidden temporary file, changed and fsynced there, and ``os.replace``
+swaps it in. A recording's samples go to their own file, written once and renamed into ``<store>.d/``
+before the index that links them is committed. A crash, Ctrl-C or kill -9 at any moment leaves either the
+old or the new store, never a half-written one, and a metadata change costs the same whatever the size of
+the recordings. An OS lock on ``<store>.lock`` (``ingest.lock``) keeps a second writer out with a clear
+message; it dies with its process and its file is removed when the writer ends. A temporary copy left by a
+killed writer is removed by the next writer, which says so (``Store.notes``). An OS error while writing
+(full disk, read-only folder or store) becomes a ``StoreWriteError`` naming the store; the old store is kept.
 Reads are validated by ``ingest.store_check``: a damaged recording gives a message naming the store,
-the recording and the field, and data stored outside the file is refused unless ``allow_external``.
+the recording and the field, and data stored outside the file is refused unless ``allow_external`` (the
+store's own sample files excepted).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import re
 import secrets
 import shutil
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
@@ -31,9 +35,12 @@ import harvib
 from harvib.base.errors import HarvibError
 from ingest import lock as lock_module
 from ingest import store_check
+from ingest import store_files as files
+from ingest import store_metadata as smeta
+from ingest.metadata import KNOWN_KEYS, RunMetadata, check_channel_value, split_changes
 from ingest.recording import Channel, Recording
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2  # 1: recordings inline in the one file (still read; `compact` moves them out)
 RUN_KINDS = {"simulations": "simulations", "simulation": "simulations", "optimizations": "optimizations",
              "optimization": "optimizations"}
 _STR = h5py.string_dtype("utf-8")
@@ -70,11 +77,14 @@ class RecordingInfo:
     source_format: str
     position: str = ""
     problem: str = ""  # non-empty: the recording is damaged (what ``read_recording`` would refuse)
+    metadata: RunMetadata = field(default_factory=RunMetadata)
+    channel_labels: tuple[dict, ...] = ()  # per channel: name, unit, axis, sensitivity (None unset)
 
     def to_json(self) -> dict:
         return {"name": self.name, "fs": self.fs, "n": self.n, "start": self.start, "channels": self.channels,
                 "source": self.source, "sha256": self.sha256, "source_format": self.source_format,
-                "position": self.position, "problem": self.problem}
+                "position": self.position, "problem": self.problem, "metadata": self.metadata.to_json(),
+                "channel_labels": [dict(c) for c in self.channel_labels]}
 
 
 def _clean_name(name: str) -> str:
@@ -159,8 +169,7 @@ class Store:
             lock.release()
 
     def _temp_pattern(self) -> str:
-        d, base = os.path.split(self.path)
-        return os.path.join(d, f".{base}.tmp-*")
+        return files.temp_pattern(self.path)
 
     def stale_temporaries(self) -> list[str]:
         """Temporary copies left by a writer that died (none while a live writer holds the lock)."""
@@ -174,8 +183,11 @@ class Store:
         return out
 
     def _remove_stale_temps(self) -> None:
-        """Temporary files of a writer that died (we hold the lock, so nobody else owns them)."""
+        """Temporary files of a writer that died and sample files no index links (we hold the lock, so
+        nobody else owns them)."""
         for stale in glob.glob(self._temp_pattern()):
+            if os.path.normpath(stale) in files.IN_FLIGHT:
+                continue
             try:
                 size = os.path.getsize(stale)
                 os.remove(stale)
@@ -183,6 +195,13 @@ class Store:
                 continue
             self.notes.append(f"{self.path}: removed {os.path.basename(stale)} ({size / 1e6:.3g} MB), a temporary "
                               "copy left by a writer that was killed")
+        if os.path.isdir(files.data_dir(self.path)) and os.path.exists(self.path):
+            try:
+                with self._read() as f:
+                    keep = files.linked_files(f, self.path)
+            except OSError:  # an index we cannot read: delete nothing
+                return
+            files.remove_orphans(self.path, keep)
 
     def _create_empty(self) -> None:
         with self._transaction(copy=False) as f:
@@ -205,6 +224,7 @@ class Store:
             # 0666 less the umask, as open() gives a new file (os.umask() would be process-wide: the dashboard is
             # threaded); an existing store's own permissions are applied before the swap
             os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666))
+            files.IN_FLIGHT.add(os.path.normpath(tmp))
             if copy:
                 step = "copying the store"
                 shutil.copyfile(self.path, tmp)
@@ -238,26 +258,50 @@ class Store:
                 err = exc if isinstance(exc, OSError) else OSError(None, str(exc))
                 raise self._write_error(err, step) from None
             raise
+        finally:
+            files.IN_FLIGHT.discard(os.path.normpath(tmp))
+
+    @contextlib.contextmanager
+    def _commit(self, copy: bool = True) -> Iterator[_Commit]:
+        """An index transaction that may add sample files; if it fails, the files it published go too."""
+        commit = _Commit(self)
+        try:
+            with self._transaction(copy=copy) as f:
+                commit.f = f
+                yield commit
+        except BaseException:
+            for path in commit.published:
+                with contextlib.suppress(OSError):
+                    os.remove(path)
+            raise
+        finally:
+            files.IN_FLIGHT.difference_update(commit.published)
 
     def _read(self) -> h5py.File:
         return h5py.File(self.path, "r")
 
     # -- recordings -----------------------------------------------------------------------------
-    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
-        """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)."""
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None,
+                        metadata: RunMetadata | None = None) -> WriteResult:
+        """Add a recording under ``name`` (default: the source file's stem; a taken name gets ``_2``, ``_3`` …)
+        with its run ``metadata``."""
         with self._locked():
             with self._read() as f:
-                existing = _find_sha(f, rec.sha256)
+                existing = _find_sha(f, rec.sha256, self.path)
             if existing is not None:
                 return _skipped(rec, existing)
-            with self._transaction() as f:
-                return _add_recording(f, rec, name, position)
+            with self._commit() as commit:
+                return commit.add(rec, name, position, metadata)
 
     @contextlib.contextmanager
     def batch(self) -> Iterator[Batch]:
         """Several writes committed together: all of them, or (on any error or kill) none of them."""
-        with self._locked(), self._transaction() as f:
-            yield Batch(f)
+        with self._locked(), self._commit() as commit:
+            yield Batch(commit)
+
+    def size_bytes(self) -> int:
+        """Bytes on disk: the index file plus the sample files."""
+        return files.size_bytes(self.path)
 
     def list_recordings(self) -> list[RecordingInfo]:
         """Every recording; a damaged one is listed with ``problem`` set and does not hide the healthy ones."""
@@ -270,17 +314,20 @@ class Store:
                     out.append(RecordingInfo(name=name, fs=float("nan"), n=0, start="", channels=[], source="",
                                              sha256="", source_format="", problem=str(exc)))
                     continue
+                labels = tuple(smeta.channel_labels(f, name, k, g[k]) for k in layout.keys)
                 out.append(
                     RecordingInfo(
                         name=name,
                         fs=layout.fs,
                         n=layout.n,
                         start=layout.start.isoformat() if layout.start else "",
-                        channels=[_attr(g[d].attrs.get("name", d)) for d in layout.keys],
+                        channels=[c["name"] for c in labels],
                         source=_attr(g.attrs.get("source_file", "")),
                         sha256=_attr(g.attrs.get("source_sha256", "")),
                         source_format=_attr(g.attrs.get("source_format", "")),
                         position=_attr(g.attrs.get("position", "")),
+                        metadata=smeta.read_run_metadata(f, name),
+                        channel_labels=labels,
                     )
                 )
         return out
@@ -295,11 +342,11 @@ class Store:
             channels = []
             for key in layout.keys:
                 ds = g[key]
+                labels = smeta.channel_labels(f, name, key, ds)
                 channels.append(
                     Channel(
-                        name=_attr(ds.attrs.get("name", key)),
-                        unit=_attr(ds.attrs.get("unit", "")),
-                        axis=_attr(ds.attrs.get("axis", "")),
+                        name=labels["name"], unit=labels["unit"], axis=labels["axis"],
+                        sensitivity=labels["sensitivity"],
                         description=_attr(ds.attrs.get("description", "")),
                         data=store_check.read_samples(ds, f"{self.path}: recording {name!r}: channel {key!r}"),
                     )
@@ -315,6 +362,91 @@ class Store:
                 warnings=layout.warnings,
             )
 
+    def _group(self, f: h5py.File, name: str) -> h5py.Group:
+        """Recording ``name``'s group, validated by ``store_check`` (a missing sample file is named)."""
+        if name not in f["recordings"]:
+            names = ", ".join(f["recordings"].keys()) or "none"
+            raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
+        return store_check.recording(f, self.path, name, allow_external=self.allow_external)[0]
+
+    def _require(self, f: h5py.File, name: str) -> None:
+        """Recording ``name`` is in the index ``f`` (its link is not followed: inside a write transaction that
+        would open the sample file writable, and sample files are never changed)."""
+        if name not in f["recordings"]:
+            names = ", ".join(f["recordings"].keys()) or "none"
+            raise HarvibError(f"{self.path}: no recording {name!r} (recordings: {names})")
+
+    # -- metadata and housekeeping (each change one commit, recorded in /history) -----------------
+    def recording_metadata(self, name: str) -> RunMetadata:
+        with self._read() as f:
+            self._require(f, name)
+            return smeta.read_run_metadata(f, name)
+
+    def metadata_history(self, name: str) -> list[dict]:
+        """The changes of recording ``name`` (following its renames), oldest first: time_utc, field, old, new."""
+        with self._read() as f:
+            self._require(f, name)
+            return smeta.history_of(smeta.read_history(f), name)
+
+    def set_metadata(self, name: str, /, **changes) -> RunMetadata:
+        """Change run metadata (``point=``, ``speed_m_s=``, ``field=`` …, '' or None unsets) and channel labels
+        (``**{"unit.Z": "g", "sensitivity.Z": 10.2}``) in one commit; returns the new run metadata."""
+        run, per_channel = split_changes(changes)
+        with self._locked(), self._transaction() as f:
+            rows = self._apply_metadata(f, name, run)
+            for channel, labels in per_channel.items():
+                rows += self._apply_labels(f, name, channel, labels)
+            smeta.append_history(f, rows)
+            return smeta.read_run_metadata(f, name)
+
+    def relabel_channel(self, recording: str, channel: str, /, **labels) -> None:
+        """Change a channel's ``name``, ``unit``, ``axis`` or ``sensitivity`` (found by name or by axis)."""
+        with self._locked(), self._transaction() as f:
+            smeta.append_history(f, self._apply_labels(f, recording, channel, labels))
+
+    def rename_recording(self, name: str, new: str) -> str:
+        """Give recording ``name`` the name ``new`` (refused when taken); returns the name used."""
+        final = _clean_name(new)
+        with self._locked(), self._transaction() as f:
+            self._require(f, name)
+            if final in f["recordings"]:
+                raise HarvibError(f"{self.path}: a recording {final!r} exists already; choose another name")
+            f["recordings"].move(name, final)
+            smeta.move_metadata(f, name, final)
+            smeta.append_history(f, [(final, "name", name, final)])
+        return final
+
+    def _apply_metadata(self, f: h5py.File, name: str, run: dict) -> list[tuple[str, str, str, str]]:
+        self._require(f, name)
+        old = smeta.read_run_metadata(f, name)
+        new = old.with_changes(run)
+        rows = [(name, k, old.value(k), new.value(k)) for k in run if old.value(k) != new.value(k)]
+        if rows or f.get(f"{smeta.META}/{name}") is None:
+            smeta.write_run_metadata(f, name, new)
+        return rows
+
+    def _apply_labels(self, f: h5py.File, name: str, channel: str, labels: dict) -> list[tuple[str, str, str, str]]:
+        self._require(f, name)
+        with self._read() as ro:  # the committed store, read-only: the sample file is opened read-only
+            g = self._group(ro, name)
+            order = json.loads(_attr(g.attrs["channel_order"]))
+            current = {k: smeta.channel_labels(f, name, k, g[k]) for k in order}  # labels as changed so far
+        key = _channel_key(current, channel)
+        if key is None:
+            have = ", ".join(c["name"] for c in current.values())
+            raise HarvibError(f"{self.path}: recording {name!r} has no channel {channel!r} (channels: {have})")
+        old = current[key]
+        new = dict(old)
+        for label, value in labels.items():
+            new[label] = check_channel_value(label, value, old["name"])
+        if new["name"] != old["name"] and any(c["name"] == new["name"] for k, c in current.items() if k != key):
+            raise HarvibError(f"{self.path}: recording {name!r} has a channel {new['name']!r} already")
+        rows = [(name, f"channel.{old['name']}.{label}", _label_text(old[label]), _label_text(new[label]))
+                for label in labels if old[label] != new[label]]
+        if rows:
+            smeta.write_channel_labels(f, name, key, new)
+        return rows
+
     def discard_if_empty(self) -> bool:
         """Remove the store and its lock file if it holds nothing (an ingest that created it and failed).
 
@@ -324,33 +456,57 @@ class Store:
                 if any(len(f[g]) for g in ("recordings", "simulations", "optimizations") if g in f):
                     return False
             os.remove(self.path)
+            files.remove_orphans(self.path, set())
+            with contextlib.suppress(OSError):
+                os.rmdir(files.data_dir(self.path))
         with contextlib.suppress(OSError):
             if not os.path.exists(self.path):
                 os.remove(self.lock_path)
         return True
 
     def delete_recording(self, name: str) -> None:
-        """Remove a recording; the store is rewritten compactly (HDF5 does not shrink in place)."""
+        """Remove a recording: its link and metadata leave the index (one commit, in the history), then its
+        sample file is removed, so the store shrinks at once. A recording held inline by a layout-1 store
+        leaves free space in the index that ``compact`` gives back."""
         with self._locked():
-            with self._read() as f:
-                if name not in f["recordings"]:
-                    raise HarvibError(f"{self.path}: no recording {name!r} to delete")
-            with self._repacked(skip=("recordings", name)):
-                pass
+            with self._commit() as commit:
+                f = commit.f
+                self._require(f, name)
+                link = f["recordings"].get(name, getlink=True)
+                del f["recordings"][name]
+                smeta.drop_metadata(f, name)
+                smeta.append_history(f, [(name, "deleted", name, "")])
+            if isinstance(link, h5py.ExternalLink):
+                with contextlib.suppress(OSError):
+                    os.remove(os.path.join(os.path.dirname(self.path), link.filename))
 
-    @contextlib.contextmanager
-    def _repacked(self, skip: tuple[str, str]) -> Iterator[h5py.File]:
-        with self._transaction(copy=False) as new, self._read() as old:
-            for key, value in old.attrs.items():
-                new.attrs[key] = value
-            for top in old:
-                group = new.create_group(top, track_order=True)
-                for key, value in old[top].attrs.items():
-                    group.attrs[key] = value
-                for child in old[top]:
-                    if (top, child) != skip:
-                        old.copy(old[top][child], group, name=child)
-            yield new
+    def compact(self) -> tuple[int, int]:
+        """Rewrite the index without the free space that deletes and commits left in it, and move recordings
+        held inline (layout 1) into sample files of their own; returns the store's bytes (before, after)."""
+        with self._locked():
+            before = self.size_bytes()
+            with self._commit(copy=False) as commit, self._read() as old:
+                new = commit.f
+                for key, value in old.attrs.items():
+                    new.attrs[key] = value
+                new.attrs["harvib_store_layout"] = LAYOUT_VERSION
+                for top in old:
+                    if old.get(top, getclass=True) is h5py.Dataset:
+                        old.copy(old[top], new, name=top)
+                        continue
+                    group = new.create_group(top, track_order=True)
+                    for key, value in old[top].attrs.items():
+                        group.attrs[key] = value
+                    for child in old[top]:
+                        link = old[top].get(child, getlink=True)
+                        if top == "recordings" and isinstance(link, h5py.ExternalLink):
+                            group[child] = h5py.ExternalLink(link.filename, link.path)
+                        elif top == "recordings":
+                            commit.move_out(old[top][child], child)
+                        else:
+                            old.copy(old[top][child], group, name=child)
+            self._remove_stale_temps()
+            return before, self.size_bytes()
 
     # -- simulation and optimisation runs --------------------------------------------------------
     def write_run(
@@ -408,27 +564,105 @@ class Store:
             return list(f[group_name].keys()) if group_name in f else []
 
 
+class _Commit:
+    """One index transaction: its open index ``f``, and the sample files it has published so far."""
+
+    def __init__(self, store: Store):
+        self.store = store
+        self.f: h5py.File | None = None
+        self.published: list[str] = []
+        self._shas: dict[str, str] | None = None
+
+    def find_sha(self, sha256: str) -> str | None:
+        if self._shas is None:  # read once: each recording's attributes live in its own file
+            with self.store._read() as ro:  # read-only: never open a sample file writable
+                self._shas = _stored_shas(ro, self.store.path)
+        return self._shas.get(sha256)
+
+    def add(self, rec: Recording, name: str | None, position: str | None,
+            metadata: RunMetadata | None) -> WriteResult:
+        """Write ``rec`` to a new sample file, publish it, and link it from the index under a free name."""
+        f = self.f
+        base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
+        final = _free_name(base, set(f["recordings"].keys()))
+        self._sample_file(final, lambda data: _write_recording_group(data, files.LINK_TARGET.strip("/"), rec, position))
+        _record_new(f, final, rec, metadata)
+        if self._shas is not None:
+            self._shas.setdefault(rec.sha256, final)
+        note = f" (name {base!r} was taken)" if final != base else ""
+        return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+
+    def move_out(self, group: h5py.Group, name: str) -> None:
+        """Copy a recording held inline (layout 1) into a sample file of its own, linked as ``name``."""
+        self._sample_file(name, lambda data: group.file.copy(group, data, name=files.LINK_TARGET.strip("/")))
+
+    def _sample_file(self, name: str, fill) -> None:
+        path = self.store.path
+        relative = files.new_data_name(path)
+        tmp = files.temp_path(path)
+        step = "creating a sample file"
+        try:
+            files.create_private(tmp, path)
+            step = "writing a sample file"
+            # no chunk cache: a failed chunk write (full disk) raises here, not in HDF5's cleanup (a segfault)
+            with h5py.File(tmp, "w", track_order=True, rdcc_nbytes=0) as data:
+                fill(data)
+            step = "syncing a sample file"
+            self.published.append(files.publish(tmp, path, relative))
+        except BaseException as exc:
+            with contextlib.suppress(OSError):
+                os.remove(tmp)
+            files.IN_FLIGHT.discard(os.path.normpath(tmp))
+            if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, HarvibError):
+                raise self.store._write_error(exc if isinstance(exc, OSError) else OSError(None, str(exc)),
+                                              step) from None
+            raise
+        self.f["recordings"][name] = h5py.ExternalLink(relative, files.LINK_TARGET)
+
+
 class Batch:
     """Writes inside ``Store.batch()``: same rules as ``Store.write_recording``, one commit at the end."""
 
-    def __init__(self, f: h5py.File):
-        self._f = f
+    def __init__(self, commit: _Commit):
+        self._commit = commit
 
-    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None) -> WriteResult:
-        existing = _find_sha(self._f, rec.sha256)
+    def write_recording(self, rec: Recording, name: str | None = None, *, position: str | None = None,
+                        metadata: RunMetadata | None = None) -> WriteResult:
+        existing = self._commit.find_sha(rec.sha256)
         if existing is not None:
             return _skipped(rec, existing)
-        return _add_recording(self._f, rec, name, position)
+        return self._commit.add(rec, name, position, metadata)
 
 
-def _find_sha(f: h5py.File, sha256: str) -> str | None:
+def _channel_key(labels: dict[str, dict], channel: str) -> str | None:
+    """The dataset key of ``channel``: by current name, else the only channel on that axis."""
+    for key, c in labels.items():
+        if c["name"] == channel:
+            return key
+    on_axis = [key for key, c in labels.items() if c["axis"] and c["axis"] == channel.upper()]
+    return on_axis[0] if len(on_axis) == 1 else None
+
+
+def _label_text(value) -> str:
+    return "" if value is None else str(value)
+
+
+def _stored_shas(f: h5py.File, path: str) -> dict[str, str]:
+    """source SHA-256 -> recording name, over the recordings held inline or in the store's own sample files."""
     recordings = f["recordings"]
+    out: dict[str, str] = {}
     for existing in recordings.keys():
-        if not isinstance(recordings.get(existing, getlink=True), h5py.HardLink):
-            continue  # never follow a link (it could point outside the file) to compare a checksum
-        if _attr(recordings[existing].attrs.get("source_sha256", "")) == sha256:
-            return existing
-    return None
+        link = recordings.get(existing, getlink=True)
+        if not (isinstance(link, h5py.HardLink) or (isinstance(link, h5py.ExternalLink)
+                                                    and store_check.is_own_sample(path, link))):
+            continue  # never follow a foreign link (it could point outside the store) to compare a checksum
+        with contextlib.suppress(KeyError, OSError):
+            out.setdefault(_attr(recordings[existing].attrs.get("source_sha256", "")), existing)
+    return out
+
+
+def _find_sha(f: h5py.File, sha256: str, path: str) -> str | None:
+    return _stored_shas(f, path).get(sha256)
 
 
 def _skipped(rec: Recording, existing: str) -> WriteResult:
@@ -438,12 +672,13 @@ def _skipped(rec: Recording, existing: str) -> WriteResult:
     )
 
 
-def _add_recording(f: h5py.File, rec: Recording, name: str | None, position: str | None) -> WriteResult:
-    base = _clean_name(name or os.path.splitext(os.path.basename(rec.source_path))[0])
-    final = _free_name(base, set(f["recordings"].keys()))
-    _write_recording_group(f["recordings"], final, rec, position)
-    note = f" (name {base!r} was taken)" if final != base else ""
-    return WriteResult(final, False, f"{os.path.basename(rec.source_path)}: stored as {final!r}{note}")
+def _record_new(f: h5py.File, final: str, rec: Recording, metadata: RunMetadata | None) -> None:
+    """The new recording's run metadata and its history rows (ingested, then each key set)."""
+    metadata = metadata or RunMetadata()
+    smeta.write_run_metadata(f, final, metadata)
+    keys = [*KNOWN_KEYS, *sorted(metadata.extra)]
+    smeta.append_history(f, [(final, "ingested", "", rec.sha256)] + [
+        (final, k, "", metadata.value(k)) for k in keys if metadata.value(k) != ""])
 
 
 def _run_kind(kind: str) -> str:
@@ -481,4 +716,5 @@ def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, positi
         ds.attrs["axis"] = ch.axis
         ds.attrs["description"] = ch.description
         ds.attrs["name"] = ch.name
+        ds.attrs["sensitivity"] = np.nan if ch.sensitivity is None else ch.sensitivity
     g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)

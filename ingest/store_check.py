@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
 from dataclasses import dataclass, field
 from datetime import datetime
 
@@ -20,6 +22,7 @@ import h5py
 import numpy as np
 
 from harvib.base.errors import HarvibError
+from ingest.store_files import DATA_SUFFIX, LINK_TARGET
 
 RUN_GROUPS = ("simulations", "optimizations")
 EXTERNAL_HINT = "refused: data outside the store file is read only with --allow-external"
@@ -37,17 +40,29 @@ def _text(value) -> str:
     return value if isinstance(value, str) else str(value)
 
 
-def child(group: h5py.Group, name: str, where: str, *, allow_external: bool):
-    """``group[name]`` after checking its link: an external link is refused; a dangling link is a message."""
+def child(group: h5py.Group, name: str, where: str, *, allow_external: bool, own: str | None = None):
+    """``group[name]`` after checking its link: an external link is refused (unless it is one of the store's
+    own sample files, ``own`` being the store's path); a dangling link is a message."""
     link = group.get(name, getlink=True)
     if link is None:
         raise StoreDamaged(f"{where}: {name!r} is missing")
-    if isinstance(link, h5py.ExternalLink) and not allow_external:
+    if isinstance(link, h5py.ExternalLink) and not allow_external and not (own and is_own_sample(own, link)):
         raise StoreDamaged(f"{where}: {name!r} is an external link to {link.filename}:{link.path} ({EXTERNAL_HINT})")
     try:
         return group[name]
     except (KeyError, OSError) as exc:
+        if isinstance(link, h5py.ExternalLink) and own and is_own_sample(own, link):
+            raise StoreDamaged(f"{where}: {name!r} is a sample file that cannot be opened, {link.filename} (keep the "
+                               "store's .d folder beside it)") from None
         raise StoreDamaged(f"{where}: {name!r} is a link that cannot be followed ({exc})") from None
+
+
+def is_own_sample(store_path: str, link: h5py.ExternalLink) -> bool:
+    """True for a link of layout 2 (docs/store.md): ``<store>.d/<16 hex>.h5:/recording``, not a symlink."""
+    folder = os.path.basename(store_path) + DATA_SUFFIX
+    if link.path != LINK_TARGET or not re.fullmatch(re.escape(folder) + r"/[0-9a-f]{16}\.h5", link.filename):
+        return False
+    return not os.path.islink(os.path.join(os.path.dirname(store_path), link.filename))
 
 
 def check_storage(ds: h5py.Dataset, where: str, *, allow_external: bool) -> None:
@@ -88,7 +103,7 @@ def recording(f: h5py.File, path: str, name: str, *, allow_external: bool) -> tu
     """The group of recording ``name`` and its validated layout, or ``StoreDamaged`` saying what is wrong."""
     where = f"{path}: recording {name!r}"
     try:
-        g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external)
+        g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external, own=path)
     except StoreDamaged as exc:
         raise StoreDamaged(str(exc).replace(f"{path}: /recordings: {name!r}", f"{where}:", 1)) from None
     if not isinstance(g, h5py.Group):

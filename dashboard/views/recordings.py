@@ -8,6 +8,7 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import cache, choices, figures, state
+from dashboard.views import recording_admin
 from toolkit.labels import header
 
 TITLE = "Recordings"
@@ -132,6 +133,7 @@ def render() -> None:
     st.session_state[state.window_key(store, name)] = window
     if not shown:
         st.info("Pick at least one channel to plot.")
+        recording_admin.render(store, name, rec)
         return
     t = rec.time()
     fig = figures.time_figure(t, {c: rec.channel(c).data for c in shown},
@@ -149,6 +151,7 @@ def render() -> None:
             col.metric(f"RMS {c}", f"{stats[c]['rms']:.4g} {stats[c]['unit']}")
         st.dataframe(stats_table(stats), width="stretch")
         st.caption(f"{stats[first]['n']} samples per channel at {rec.fs:g} Hz; kurtosis is Pearson's (normal = 3).")
+    recording_admin.render(store, name, rec)  # metadata and housekeeping, below the analysis
 
 
 def stats_table(stats: dict[str, dict]) -> pd.DataFrame:

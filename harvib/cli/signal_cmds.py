@@ -17,6 +17,8 @@ def register(sub) -> None:
     p.add_argument("store", metavar="STORE.h5")
     p.add_argument("recording", nargs="?", default=None, help="recording name (default: the only one)")
     p.add_argument("--channel", default=None, metavar="CH", help="channel name or axis X/Y/Z (default: all)")
+    p.add_argument("--all", action="store_true", help="every recording: one row per recording x channel with metadata")
+    p.add_argument("--csv", default=None, metavar="OUT", help="with --all: write the table to this CSV file")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_stats)
@@ -65,9 +67,10 @@ def register(sub) -> None:
     p.add_argument("--sim", required=True, metavar="SIM.h5", help="file holding the simulated run")
     p.add_argument("--sim-name", default=None, help="run name in SIM.h5 (default: the only one)")
     side = p.add_mutually_exclusive_group()
-    side.add_argument("--dof", default=None, help="simulated DOF (default x1, the frame heave)")
+    side.add_argument("--dof", default=None, help="simulated DOF, e.g. x1 (the frame heave)")
     side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
-                      help="vertical acceleration of a point of a body, e.g. frame:3.0:0.0")  # fmt: skip
+                      help="vertical acceleration of a point of a body, e.g. frame:3.5:0 (default: the "
+                           "recording's measurement point, harvib meta STORE REC --set point=...)")  # fmt: skip
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
     p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
     p.add_argument("--validation", default=None, metavar="SPEC.toml",
@@ -83,11 +86,13 @@ def register(sub) -> None:
     src.add_argument("--store", default=None, metavar="STORE.h5", help="take the RMS of --recording/--channel")
     p.add_argument("--recording", default=None)
     p.add_argument("--channel", default=None, metavar="CH")
-    p.add_argument("--speed", type=float, default=2.1 / 3.6, metavar="M_S", help="speed, m/s (paper: 2.1 km/h)")
+    p.add_argument("--speed", type=float, default=None, metavar="M_S",
+                   help="speed, m/s (default: the recording's speed_m_s; the paper's is 0.58 = 2.1 km/h)")
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="sample rate of the RMS (default: the recording's, else 1000)")
     side = p.add_mutually_exclusive_group()
-    side.add_argument("--dof", default="x1")
-    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M")
+    side.add_argument("--dof", default=None, help="model DOF, e.g. x1")
+    side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
+                      help="point of a body (default: the recording's measurement point)")
     p.add_argument("--no-internal", action="store_true", help="ignore the internal sources' contribution")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a named parameter")
     _window_options(p)
@@ -144,6 +149,12 @@ def _recording(store, name: str | None):
 def cmd_stats(args) -> int:
     from toolkit.signals import time_stats
 
+    if args.all:
+        from harvib.cli.campaign_cmds import cmd_stats_all
+
+        return cmd_stats_all(args, _conditioning(args))
+    if args.csv:
+        raise HarvibError("--csv goes with --all (one row per recording x channel)")
     name, rec = _recording(_store(args.store), args.recording)
     channels = [rec.channel(args.channel)] if args.channel else list(rec.channels)
     out = {}
@@ -272,22 +283,25 @@ def cmd_fit_sines(args) -> int:
 
 def cmd_compare(args) -> int:
     from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+    from harvib.cli.run_metadata import comparison_target
     from toolkit.compare import compare_signals
     from toolkit.model import parse_point
     from toolkit.simulate import load_simulation
     from toolkit.validation import ValidationSpec, load_validation_spec, validate, verdict_rows
 
     spec = load_validation_spec(args.validation) if args.validation else ValidationSpec()
-    name, rec = _recording(_store(args.store), args.recording)
+    store = _store(args.store)
+    name, rec = _recording(store, args.recording)
     ch = rec.channel(args.channel)
+    kind, target = comparison_target(store, name, point=args.point, dof=args.dof)
     sim = load_simulation(args.sim, args.sim_name)
-    if args.point:
-        body, lon, lat = parse_point(args.point)
+    if kind == "point":
+        body, lon, lat = parse_point(target, "--point" if args.point else f"recording {name!r} point")
         sim.model.body(body)
         simulated = sim.point_acceleration(body=body, longitudinal_m=lon, lateral_m=lat)
         source = f"point on {body} at longitudinal {lon:g} m, lateral {lat:g} m (heave + pitch + roll)"
     else:
-        dof = args.dof or "x1"
+        dof = target
         if dof not in sim.acceleration.columns:
             raise HarvibError(f"--dof {dof!r}: the run has {', '.join(sim.acceleration.columns)}")
         simulated = sim.acceleration[dof].to_numpy()
@@ -326,17 +340,20 @@ def cmd_compare(args) -> int:
 
 def cmd_road_class(args) -> int:
     from harvib.base.units import acceleration_in_si
+    from harvib.cli.run_metadata import comparison_target, run_speed
     from toolkit.model import load_model, parse_point
     from toolkit.roughness import road_coefficient_from_rms
     from toolkit.signals import time_stats
 
     model = load_model(args.model).with_params(parse_assignments(args.set, "--set"))
     notes: list[str] = []
+    store = name = None
     with _collected_warnings(notes):
         if args.store:
             if not args.channel:
                 raise HarvibError("--store needs --channel (and --recording when the store holds several)")
-            name, rec = _recording(_store(args.store), args.recording)
+            store = _store(args.store)
+            name, rec = _recording(store, args.recording)
             ch = rec.channel(args.channel)
             data, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name,
                                                  where=f"{args.store}: recording {name!r}")
@@ -349,8 +366,11 @@ def cmd_road_class(args) -> int:
             origin = f"{name}/{args.channel}"
         else:
             measured, fs, origin = args.rms, args.fs or 1000.0, "--rms"
-        point = parse_point(args.point) if args.point else None
-        est = road_coefficient_from_rms(model, measured, speed_m_s=args.speed, fs=fs, dof=args.dof, point=point,
+        kind, target = comparison_target(store, name, point=args.point, dof=args.dof)
+        speed = run_speed(store, name, speed=args.speed)
+        response = ({"point": parse_point(target, "--point" if args.point else f"recording {name!r} point")}
+                    if kind == "point" else {"dof": target})
+        est = road_coefficient_from_rms(model, measured, speed_m_s=speed, fs=fs, **response,
                                         internal_sources=not args.no_internal)  # fmt: skip
     payload = {**est.to_dict(), "measured_from": origin, "warnings": notes}
     rng = est.class_range_m3

@@ -30,7 +30,8 @@ def _rec(name: str, seed: int) -> Recording:
 def _flip_first_chunk(path, dataset: str) -> None:
     with h5py.File(path, "r") as f:
         info = f[dataset].id.get_chunk_info(0)
-    with open(path, "r+b") as fh:
+        holder = f[dataset].file.filename  # the recording's sample file (docs/store.md), or the store itself
+    with open(holder, "r+b") as fh:
         fh.seek(info.byte_offset)
         fh.write(b"\xff" * 16)
 
