@@ -30,7 +30,8 @@ def recording_context(store, name: str, point: str | None, speed_m_s: float | No
     meta = {}
     get = getattr(store, "recording_metadata", None)  # hook: Store.recording_metadata of issue 12
     if callable(get):
-        meta = dict(get(name) or {})
+        found = get(name)  # an ingest.metadata.RunMetadata
+        meta = found.to_json() if hasattr(found, "to_json") else dict(found or {})
     for key, given in (("point", point), ("speed_m_s", speed_m_s)):
         if meta.get(key) and given is not None and str(meta[key]) != str(given):
             warnings.warn(f"recording {name!r}: its metadata {key} {meta[key]} is used, not {given}", HarvibWarning,
