@@ -10,7 +10,7 @@ from harvib.cli.common import add_json_flag, emit, format_table
 
 def register(sub) -> None:
     p = sub.add_parser("calibrate", help="fit model parameters to the recordings' PSDs (Whittle likelihood, "
-                                         "95 % intervals, identifiability) and write an updated model copy")
+                                         "95 %% intervals, identifiability) and write an updated model copy")
     p.add_argument("model", help="model file (TOML); never overwritten")
     p.add_argument("--store", required=True, metavar="STORE.h5")
     p.add_argument("--recording", action="append", required=True, metavar="R", help="recording name (repeat)")
