@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from harvib.base.errors import HarvibError
-from harvib.cli.common import add_json_flag, emit, format_table
+from harvib.cli.common import add_json_flag, dask_scheduler, emit, format_table
 
 EXPORT_FORMATS = ("csv", "xlsx", "mat", "parquet")  # ingest.export.FORMATS (not imported at start-up)
 SUMMARY_STATS = ("rms", "max", "min", "peak_to_peak", "crest_factor", "kurtosis")
@@ -50,7 +50,13 @@ def cmd_stats_all(args, conditioning: dict) -> int:
 
     if args.recording is not None:
         raise HarvibError(f"--all takes every recording; leave out the recording name {args.recording!r}")
-    table = campaign_stats(args.store, channel=args.channel, progress=_progress(args), **conditioning)
+    scheduler = dask_scheduler(args)
+    if scheduler is not None:
+        from toolkit.parallel import mapper
+
+        table = campaign_stats(args.store, channel=args.channel, mapper=mapper(scheduler), **conditioning)
+    else:
+        table = campaign_stats(args.store, channel=args.channel, progress=_progress(args), **conditioning)
     payload = {"store": args.store, "n_recordings": int(table["recording"].nunique()) if len(table) else 0,
                "rows": table.to_dict(orient="records")}  # fmt: skip
     if args.csv:

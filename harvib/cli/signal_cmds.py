@@ -19,6 +19,7 @@ def register(sub) -> None:
     p.add_argument("--channel", default=None, metavar="CH", help="channel name or axis X/Y/Z (default: all)")
     p.add_argument("--all", action="store_true", help="every recording: one row per recording x channel with metadata")
     p.add_argument("--csv", default=None, metavar="OUT", help="with --all: write the table to this CSV file")
+    add_dask_option(p, "the recordings (with --all)")
     _window_options(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_stats)
@@ -155,6 +156,8 @@ def cmd_stats(args) -> int:
         return cmd_stats_all(args, _conditioning(args))
     if args.csv:
         raise HarvibError("--csv goes with --all (one row per recording x channel)")
+    if args.dask:
+        raise HarvibError("--dask goes with --all (one task per recording)")
     name, rec = _recording(_store(args.store), args.recording)
     channels = [rec.channel(args.channel)] if args.channel else list(rec.channels)
     out = {}

@@ -127,6 +127,23 @@ def test_cli_spectrum_all_with_dask_equals_serial(cluster, store, capsys):
     assert "--dask nowhere: expected" in capsys.readouterr().err
 
 
+def test_cli_stats_all_with_dask_equals_serial(cluster, store, capsys):
+    import json
+
+    from harvib.cli.main import main
+
+    c, _ = cluster
+    assert main(["stats", store, "--all", "--json"]) == 0
+    serial = json.loads(capsys.readouterr().out)
+    assert main(["stats", store, "--all", "--json", "--dask", c.scheduler_address]) == 0
+    dist = json.loads(capsys.readouterr().out)
+    assert dist["rows"] == serial["rows"] and len(serial["rows"]) == 18
+    # independent of the mapping: a unit sine plus 0.1 noise has RMS sqrt(0.5 + 0.01)
+    assert all(abs(r["rms"] - (0.5 + 0.01) ** 0.5) < 0.01 for r in serial["rows"])
+    assert main(["stats", store, "run00", "--dask", c.scheduler_address]) == 2
+    assert "--dask goes with --all" in capsys.readouterr().err
+
+
 # -- optimisation batches ------------------------------------------------------------------------------------
 def test_optimize_batches_on_dask_equal_the_process_pool_run(cluster):
     from concurrent.futures import ThreadPoolExecutor
