@@ -133,9 +133,8 @@ def title_section(doc: ReportDocument, inp: ReportInputs, st, *, summary: Mappin
 
     if (line := page_one_line(inp)) is not None:
         doc.add(_p(markup(line), st, "small"))
-    doc.add(_p("Contents", st, "h2"))
-    for line in summary["sections"]:
-        doc.add(_p("• " + markup(line), st, "small"))
+    # one paragraph, so that page 1 holds it whole however many sections the report has
+    doc.add(_p("Contents", st, "h2"), _p(" · ".join(markup(line) for line in summary["sections"]), st, "small"))
 
 
 def excitation_text(exc: Mapping) -> str:
