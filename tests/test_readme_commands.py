@@ -132,7 +132,9 @@ def shown_commands(path: Path) -> list[Shown]:
         if span == "harvib":
             continue  # the package's name, not a command
         in_table = lines[line_no - 1].lstrip().startswith("|")
-        bare = _is_mention(span)
+        # a span in prose that elides part of the command (`harvib meta ... --set point=…`) cannot run as
+        # written: it is a mention, and its subcommand and flags are checked
+        bare = _is_mention(span) or (not in_table and ("..." in span or "…" in span))
         out.append(Shown(rel, line_no, span, mention=bare and not in_table, table_only=bare and in_table))
     return out
 
@@ -169,7 +171,8 @@ def placeholders(work: Path, fx: dict[str, str]) -> dict[str, str]:
         "exports/": str(ROOT / "sample_data" / "campaign"), "FILE": str(ROOT / "sample_data" / "campaign"),
         "FOLDER": str(ROOT / "sample_data" / "campaign"), "GLOB": str(ROOT / "sample_data" / "campaign" / "*.txt"),
         "HZ": "1000", "S": "5", "K": "3", "N": "0", "M_S": "0.58", "M_S2": "3.22", "A..H": "D",
-        "BODY:LONG_M:LAT_M": SENSOR, "NAME=VALUE": "k4=3000",
+        "BODY:LONG_M:LAT_M": SENSOR, "BODY:LONG:LAT": SENSOR, "NAME=VALUE": "k4=3000", "R": RUN,
+        "NAME=LOW:HIGH": "k4=2000:4000",
         "OUT": str(work / "out.csv"), "OUT.toml": str(work / "out.toml"), "REPORT.pdf": str(work / "report.pdf"),
     }
 
@@ -279,8 +282,9 @@ def test_the_documents_show_commands():
 
 @pytest.mark.parametrize("cmd", [c for c in ALL if c.mention], ids=lambda c: c.id)
 def test_a_mentioned_command_exists(cmd, tmp_path):
-    tokens = cmd.text.replace("…", " ").split()
-    subs = [t for t in tokens[1:] if not t.startswith("-") and t not in ("|", "...")]
+    tokens = cmd.text.replace("…", " ... ").split()
+    # the subcommand is the first word; words after a flag are its values, not subcommands
+    subs = [t for t in tokens[1:2] if not t.startswith("-") and t not in ("|", "...")]
     for sub in subs:
         help_text(sub, tmp_path)
     where = subs[0] if subs else ""  # a global option (`harvib --allow-external …`): the top-level help

@@ -16,7 +16,7 @@ API_FLAGS = {
     "n_calls": "--n-calls", "n_initial_points": "--n-initial-points", "n_parallel": "--n-parallel",
     "points_per_dim": "--points-per-dim", "acq_func": "--acq-func", "road_method": "--road-method",
     "duration_s": "--duration", "max_n_calls": "--max-calls", "weights": "--weights",
-    "parameter range": "--param",
+    "parameter range": "--param", "max_bytes": "--max-bytes",
 }  # fmt: skip
 _API_WORDS = re.compile(r"(?<![\w-])(" + "|".join(re.escape(k) for k in sorted(API_FLAGS, key=len, reverse=True))
                         + r")(?![\w-])")
