@@ -135,8 +135,9 @@ def test_title_block_names_everything_needed_to_reproduce(campaign):
 
 def test_statistics_table_prints_the_computed_values(campaign):
     rec = Store(campaign["store"], create=False).read_recording("run01")
-    text = _pages_text(campaign["out"])[1]
-    lines = [ln.strip() for ln in text.splitlines()]
+    # the table may start on page 2 and run onto page 3 (page 1's length depends on the paths it prints)
+    text = "\n".join(_pages_text(campaign["out"])[1:3])
+    lines = [ln.strip() for ln in text.splitlines() if not ln.strip().startswith("harvib 0.1.0 ·")]
     start = lines.index("Table 1. Time-domain statistics per channel")
     body = lines[start:]
     for key, label, _ in STAT_ROWS:
