@@ -140,17 +140,26 @@ def test_statistics_table_prints_the_computed_values(campaign):
     lines = [ln.strip() for ln in text.splitlines() if not ln.strip().startswith("harvib 0.1.0 ·")]
     start = lines.index("Table 1. Time-domain statistics per channel")
     body = lines[start:]
+    n = len(rec.channels)
+
+    def row(label: str) -> list[str]:
+        """unit and one value per channel; pypdf gives a table row as one line or a cell per line."""
+        for i, ln in enumerate(body):
+            if ln == label:
+                return body[i + 1 : i + 2 + n]
+            if ln.startswith(label + " "):
+                return ln[len(label):].split()[: 1 + n]
+        raise AssertionError(f"row {label!r} not in the statistics table")
+
     for key, label, _ in STAT_ROWS:
-        i = body.index(label)
-        printed = body[i + 2 : i + 2 + len(rec.channels)]  # label, unit, one value per channel
+        printed = row(label)[1:]
         expected = [fmt(time_stats(c.data, rec.fs).to_dict()[key]) for c in rec.channels]
         assert printed == expected, label
     # Independent check of the numbers behind the table: RMS and peak-to-peak straight from numpy.
     z = rec.channel("Z").data
-    i = body.index("RMS")
-    assert math.isclose(float(body[i + 4]), math.sqrt(np.mean(z**2)), rel_tol=1e-3)
-    i = body.index("peak-to-peak")
-    assert math.isclose(float(body[i + 4]), np.ptp(z), rel_tol=1e-3)
+    z_col = 1 + [c.name for c in rec.channels].index("Z")
+    assert math.isclose(float(row("RMS")[z_col]), math.sqrt(np.mean(z**2)), rel_tol=1e-3)
+    assert math.isclose(float(row("peak-to-peak")[z_col]), np.ptp(z), rel_tol=1e-3)
 
 
 def test_table6_and_verdict_match_compare(campaign):
