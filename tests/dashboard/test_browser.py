@@ -10,6 +10,7 @@ repository clean; ``HARVIB_SCREENSHOTS=docs/screenshots`` refreshes the README's
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import socket
@@ -63,6 +64,29 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
     raise TimeoutError(f"{url}/_stcore/health did not answer within {timeout_s:g} s")
 
 
+@contextlib.contextmanager
+def serve_dashboard(store: str, log: Path, root: str | None = None):
+    """A Streamlit server of the dashboard on ``store`` at a free localhost port; yields its URL, stops it after."""
+    port = _free_port()
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **({"HARVIB_ROOT": str(root)} if root else {}))
+    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
+           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", str(store)]
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_healthy(url, proc)
+        yield url
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     import ingest
@@ -71,25 +95,8 @@ def server(tmp_path_factory):
     # The checked-in sample field day (runs 01 and 02); a generated record if it is not there.
     store = build_sample_store(d) or build_field_store(d, duration_s=20.0)
     first = ingest.Store(store, create=False).list_recordings()[0]
-    port = _free_port()
-    log = tmp_path_factory.mktemp("browser_log") / "streamlit.log"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), HARVIB_ROOT=str(d))
-    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
-           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        _wait_healthy(url, proc)
+    with serve_dashboard(store, tmp_path_factory.mktemp("browser_log") / "streamlit.log", root=d) as url:
         yield url, first.n / first.fs
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def _settle(page) -> None:

@@ -4,26 +4,21 @@ speed names its run. Screenshot to ``$HARVIB_SCREENSHOTS/campaign.png`` (see tes
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from campaign_fixtures import build_campaign_store
 from test_browser import (
-    APP,
     CHROMIUM,
     CHROMIUM_ARGS,
-    ROOT,
     STEP_TIMEOUT_MS,
     VIEWPORT,
     _check,
-    _free_port,
     _open,
     _settle,
-    _wait_healthy,
     chromium,  # noqa: F401 - the fixture that requires Chromium (skip off CI, fail in CI)
+    serve_dashboard,
 )
 
 pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
@@ -31,28 +26,12 @@ pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
 
 @pytest.fixture(scope="module")
 def campaign_server(tmp_path_factory):
-    """As test_browser's ``server`` (kept separate so that file stays as it is), on a campaign store."""
+    """As test_browser's ``server``, on a campaign store."""
     store = os.environ.get("HARVIB_CAMPAIGN_STORE") or build_campaign_store(
         tmp_path_factory.mktemp("browser_campaign") / "day.h5")  # fmt: skip
-    port = _free_port()
     log = tmp_path_factory.mktemp("browser_campaign_log") / "streamlit.log"
-    env = dict(os.environ, PYTHONPATH=str(ROOT), HARVIB_ROOT=str(Path(store).parent))
-    cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
-           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store]
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        _wait_healthy(url, proc)
+    with serve_dashboard(store, log, root=Path(store).parent) as url:
         yield url, store
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.mark.timeout(180)

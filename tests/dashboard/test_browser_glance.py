@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import os
 import statistics
-import subprocess
-import sys
 import time
 
 import pytest
@@ -44,25 +42,8 @@ def server(tmp_path_factory):
     store = ingest.Store(d / "campaign.h5")
     for name in (TXT, MAT):
         store.write_recording(ingest.read_file(SAMPLE_CAMPAIGN / name))
-    port = tb._free_port()
-    log = d / "streamlit.log"
-    env = dict(os.environ, PYTHONPATH=str(tb.ROOT))
-    cmd = [sys.executable, "-m", "streamlit", "run", str(tb.APP), "--server.headless", "true",
-           "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", store.path]
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, cwd=tb.ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        tb._wait_healthy(url, proc)
+    with tb.serve_dashboard(store.path, d / "streamlit.log") as url:
         yield url
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.fixture
