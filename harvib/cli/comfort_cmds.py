@@ -45,11 +45,11 @@ def axis_channels(rec, text: str | None) -> dict[str, str]:
 
 def cmd_comfort(args) -> int:
     from harvib.base.units import acceleration_in_si
-    from harvib.cli.signal_cmds import _recording, _store
+    from harvib.cli.common import open_store, pick_recording
     from toolkit.comfort import comfort_metrics
     from toolkit.signals import window_slice
 
-    name, rec = _recording(_store(args.store), args.recording)
+    name, rec = pick_recording(open_store(args.store), args.recording)
     chosen = axis_channels(rec, args.axes)
     sl = window_slice(rec.n_samples, rec.fs, args.start, args.end)
     notes, axes = [], {}

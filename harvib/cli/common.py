@@ -1,4 +1,4 @@
-"""Helpers shared by the CLI command modules: JSON/human output and option parsing."""
+"""Helpers shared by the CLI command modules: opening the store, JSON/human output and option parsing."""
 
 from __future__ import annotations
 
@@ -25,6 +25,23 @@ _API_WORDS = re.compile(r"(?<![\w-])(" + "|".join(re.escape(k) for k in sorted(A
 def in_cli_terms(message: str) -> str:
     """``message`` with the API parameter names it mentions replaced by the CLI's flags."""
     return _API_WORDS.sub(lambda m: API_FLAGS[m.group(1)], message)
+
+
+def open_store(path: str):
+    """The existing store at ``path`` (ingest.Store; a missing store is an error, never created)."""
+    from ingest import Store
+
+    return Store(path, create=False)
+
+
+def pick_recording(store, name: str | None):
+    """``(name, Recording)``: the named recording, or the store's only one when ``name`` is None."""
+    if name is None:
+        names = [r.name for r in store.list_recordings()]
+        if len(names) != 1:
+            raise HarvibError(f"{store.path}: holds {len(names)} recordings ({', '.join(names) or 'none'}); name one")
+        name = names[0]
+    return name, store.read_recording(name)
 
 
 def add_json_flag(parser) -> None:

@@ -33,12 +33,10 @@ def app_path() -> Path:
     return Path(dashboard.__file__).resolve().parent / "app.py"
 
 
-def streamlit_command(store: str | None, *, port: int = 8501, address: str = "127.0.0.1",
-                      headless: bool = True) -> list[str]:
+def streamlit_command(store: str | None, *, port: int = 8501, address: str = "127.0.0.1") -> list[str]:
     """The ``streamlit run`` command line for the dashboard (the store is passed after ``--``).
 
-    ``headless`` is kept for callers; the server is always headless (no prompt, no browser of its own)."""
-    del headless
+    The server is always headless: no e-mail prompt, no browser of its own."""
     cmd = [sys.executable, "-m", "streamlit", "run", str(app_path()),
            "--server.address", address, "--server.port", str(port), "--server.headless", "true",
            "--server.maxUploadSize", str(UPLOAD_LIMIT_MB),

@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 
 from harvib.base.errors import HarvibError
-from harvib.cli.common import add_json_flag, emit, format_table
+from harvib.cli.common import add_json_flag, emit, format_table, open_store
 
 
 def register(sub) -> None:
@@ -53,16 +53,10 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_compact)
 
 
-def _store(path: str):
-    from ingest import Store
-
-    return Store(path, create=False)
-
-
 def cmd_meta(args) -> int:
     from ingest.metadata import parse_assignments
 
-    store = _store(args.store)
+    store = open_store(args.store)
     changes = parse_assignments(args.changes, "--set")
     n_before = len(store.metadata_history(args.recording))
     if changes:
@@ -87,7 +81,7 @@ def cmd_meta(args) -> int:
 
 
 def cmd_rename(args) -> int:
-    store = _store(args.store)
+    store = open_store(args.store)
     final = store.rename_recording(args.recording, args.new)
     emit(args, {"store": store.path, "old": args.recording, "new": final},
          f"{args.recording} -> {final}")
@@ -101,7 +95,7 @@ def cmd_relabel(args) -> int:
         labels["axis"] = "" if args.axis == "none" else args.axis
     if not labels:
         raise HarvibError("relabel: give at least one of --name, --axis, --unit, --sensitivity")
-    store = _store(args.store)
+    store = open_store(args.store)
     store.relabel_channel(args.recording, args.channel, **labels)
     info = next(i for i in store.list_recordings() if i.name == args.recording)
     emit(args, {"store": store.path, "recording": args.recording, "channels": [dict(c) for c in info.channel_labels]},
@@ -111,7 +105,7 @@ def cmd_relabel(args) -> int:
 
 
 def cmd_delete(args) -> int:
-    store = _store(args.store)
+    store = open_store(args.store)
     store.recording_metadata(args.recording)  # a missing recording is named before asking
     if not args.yes:
         if not sys.stdin.isatty():
@@ -129,7 +123,7 @@ def cmd_delete(args) -> int:
 
 
 def cmd_compact(args) -> int:
-    store = _store(args.store)
+    store = open_store(args.store)
     before, after = store.compact()
     emit(args, {"store": store.path, "bytes_before": before, "bytes_after": after},
          f"compacted {store.path}: {before / 1e6:.3g} MB -> {after / 1e6:.3g} MB")

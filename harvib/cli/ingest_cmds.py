@@ -9,7 +9,7 @@ import sys
 import warnings as warnings_module
 
 from harvib.base.errors import HarvibError
-from harvib.cli.common import add_json_flag, emit, format_table
+from harvib.cli.common import add_json_flag, emit, format_table, open_store
 
 EXPORT_EXTENSIONS = (".txt", ".asc", ".mat", ".uff", ".unv", ".csv")
 
@@ -344,10 +344,9 @@ def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
 
 
 def cmd_list(args) -> int:
-    from ingest import Store
     from ingest.merge import split_sources
 
-    store = Store(args.store, create=False)
+    store = open_store(args.store)
     infos = store.list_recordings()
     stale = store.stale_temporaries()
     sources = [split_sources(i.source, i.sha256) for i in infos]

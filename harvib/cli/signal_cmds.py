@@ -9,7 +9,15 @@ import sys
 import warnings
 
 from harvib.base.errors import HarvibError, HarvibWarning
-from harvib.cli.common import add_dask_option, add_json_flag, emit, format_table, parse_assignments
+from harvib.cli.common import (
+    add_dask_option,
+    add_json_flag,
+    emit,
+    format_table,
+    open_store,
+    parse_assignments,
+    pick_recording,
+)
 
 
 def register(sub) -> None:
@@ -132,21 +140,6 @@ def _print_warnings(args, notes: list[str]) -> None:
             print(f"warning: {note}", file=sys.stderr)
 
 
-def _store(path: str):
-    from ingest import Store
-
-    return Store(path, create=False)
-
-
-def _recording(store, name: str | None):
-    if name is None:
-        names = [r.name for r in store.list_recordings()]
-        if len(names) != 1:
-            raise HarvibError(f"{store.path}: holds {len(names)} recordings ({', '.join(names) or 'none'}); name one")
-        name = names[0]
-    return name, store.read_recording(name)
-
-
 def cmd_stats(args) -> int:
     from toolkit.signals import time_stats
 
@@ -158,7 +151,7 @@ def cmd_stats(args) -> int:
         raise HarvibError("--csv goes with --all (one row per recording x channel)")
     if args.dask:
         raise HarvibError("--dask goes with --all (one task per recording)")
-    name, rec = _recording(_store(args.store), args.recording)
+    name, rec = pick_recording(open_store(args.store), args.recording)
     channels = [rec.channel(args.channel)] if args.channel else list(rec.channels)
     out = {}
     notes: list[str] = []
@@ -180,7 +173,7 @@ def cmd_stats(args) -> int:
 def _channel_segment(args):
     from toolkit.signals import condition
 
-    name, rec = _recording(_store(args.store), args.recording)
+    name, rec = pick_recording(open_store(args.store), args.recording)
     ch = rec.channel(args.channel)
     c = _conditioning(args)
     seg, i0 = condition(ch.data, rec.fs, start_s=c["start_s"], end_s=c["end_s"], detrend_kind=c["detrend"],
@@ -293,8 +286,8 @@ def cmd_compare(args) -> int:
     from toolkit.validation import ValidationSpec, load_validation_spec, validate, verdict_rows
 
     spec = load_validation_spec(args.validation) if args.validation else ValidationSpec()
-    store = _store(args.store)
-    name, rec = _recording(store, args.recording)
+    store = open_store(args.store)
+    name, rec = pick_recording(store, args.recording)
     ch = rec.channel(args.channel)
     kind, target = comparison_target(store, name, point=args.point, dof=args.dof)
     sim = load_simulation(args.sim, args.sim_name)
@@ -355,8 +348,8 @@ def cmd_road_class(args) -> int:
         if args.store:
             if not args.channel:
                 raise HarvibError("--store needs --channel (and --recording when the store holds several)")
-            store = _store(args.store)
-            name, rec = _recording(store, args.recording)
+            store = open_store(args.store)
+            name, rec = pick_recording(store, args.recording)
             ch = rec.channel(args.channel)
             data, unit_note = acceleration_in_si(ch.data, ch.unit, channel=ch.name,
                                                  where=f"{args.store}: recording {name!r}")

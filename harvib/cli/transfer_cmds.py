@@ -29,17 +29,17 @@ def register(sub) -> None:
 
 
 def cmd_frf(args) -> int:
-    from harvib.cli.signal_cmds import _recording, _store
+    from harvib.cli.common import open_store, pick_recording
     from toolkit.model import load_model, parse_point
     from toolkit.transfer import frf, frf_peaks, mode_table
 
-    store = _store(args.store)
-    name, rec = _recording(store, args.recording)
+    store = open_store(args.store)
+    name, rec = pick_recording(store, args.recording)
     x_ch = rec.channel(args.input)
     notes = []
     out_rec, out_name = rec, name
     if args.other_recording:
-        out_name, out_rec = _recording(store, args.other_recording)
+        out_name, out_rec = pick_recording(store, args.other_recording)
         if out_rec.fs != rec.fs:
             raise HarvibError(f"--other-recording {out_name!r} samples at {out_rec.fs:g} Hz, {name!r} at {rec.fs:g} Hz: "
                               "an FRF needs one sample rate")
