@@ -9,11 +9,9 @@ whole files only. The layouts are in ``docs/export.md``.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import re
-import secrets
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from harvib.base.errors import HarvibError
+from harvib.base.files import replaced_atomically
 
 FORMATS = ("csv", "xlsx", "mat", "parquet")
 EXCEL_MAX_ROWS = 1_048_576  # rows of a worksheet (Excel 2007+), the header row included
@@ -65,19 +64,6 @@ def recording_record(store, name: str) -> tuple[object, dict]:
     return rec, info
 
 
-@contextlib.contextmanager
-def _atomic(path: Path):
-    """Yield a temporary path beside ``path``; rename it into place if the block succeeds."""
-    tmp = path.with_name(f".{path.name}.tmp-{secrets.token_hex(6)}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.remove(tmp)
-        raise
-
-
 def _frame(rec):
     import pandas as pd
 
@@ -103,9 +89,9 @@ def write_csv(rec, info: dict, out: Path) -> list[Path]:
     """``REC.csv`` (``time [s]`` then one ``NAME [UNIT]`` column per channel) and ``REC.metadata.json``."""
     stem = file_stem(info["recording"])
     csv_path, meta_path = out / f"{stem}.csv", out / f"{stem}.metadata.json"
-    with _atomic(csv_path) as tmp:
+    with replaced_atomically(csv_path) as tmp:
         _frame(rec).to_csv(tmp, index=False, float_format="%.17g")
-    with _atomic(meta_path) as tmp:
+    with replaced_atomically(meta_path) as tmp:
         tmp.write_text(json.dumps(info, ensure_ascii=False, indent=2) + "\n", encoding="utf-8")
     return [csv_path, meta_path]
 
@@ -135,7 +121,7 @@ def write_xlsx(rec, info: dict, out: Path) -> list[Path]:
     ws.append(["key", "value"])
     for key, value in _flat_metadata(info).items():
         ws.append([key, value if isinstance(value, (int, float, str)) or value is None else str(value)])
-    with _atomic(path) as tmp:
+    with replaced_atomically(path) as tmp:
         with open(tmp, "wb") as fh:
             wb.save(fh)
     return [path]
@@ -189,7 +175,7 @@ def write_mat(rec, info: dict, out: Path) -> list[Path]:
         "source_format": info["source_format"],
         "meta": _mat_value(info["metadata"]) or {"none": np.zeros((0, 0))},
     }
-    with _atomic(path) as tmp:
+    with replaced_atomically(path) as tmp:
         scipy.io.savemat(tmp, {MAT_VARIABLE: struct}, format="5", do_compression=True, long_field_names=True,
                          oned_as="column")  # fmt: skip
     return [path]
@@ -208,7 +194,7 @@ def write_parquet(rec, info: dict, out: Path) -> list[Path]:
         arrays.append(pa.array(np.asarray(c.data)))
     schema = pa.schema(fields, metadata={"harvib": json.dumps(info, ensure_ascii=False)})
     path = out / f"{file_stem(info['recording'])}.parquet"
-    with _atomic(path) as tmp:
+    with replaced_atomically(path) as tmp:
         pq.write_table(pa.Table.from_arrays(arrays, schema=schema), tmp)
     return [path]
 
@@ -258,7 +244,7 @@ def export_recordings(
     import pandas as pd
 
     index = out / "recordings.csv"
-    with _atomic(index) as tmp:
+    with replaced_atomically(index) as tmp:
         pd.DataFrame(rows).to_csv(tmp, index=False)
     written.append(ExportedFile("", os.fspath(index)))
     return written

@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import io
 import os
-import secrets
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +27,7 @@ from reportlab.pdfbase.cidfonts import UnicodeCIDFont
 from reportlab.pdfbase.ttfonts import TTFont
 from reportlab.platypus import Flowable, KeepTogether, Paragraph, SimpleDocTemplate, Spacer, Table, TableStyle
 
+from harvib.base import files
 from harvib.base.errors import HarvibError
 
 PAGE_SIZE = A4
@@ -247,23 +247,11 @@ def _stamp(writer, page, fig_page, where: Placement, name: str) -> None:
 
 
 def write_atomically(data: bytes, out_path: str | os.PathLike) -> Path:
-    """Write bytes to a temporary file beside ``out_path`` and rename it into place."""
+    """Write the report bytes to ``out_path`` so that a failure leaves no half-written file (harvib.base.files)."""
     out = Path(out_path)
     if out.parent and not out.parent.exists():
         raise ReportError(f"--out {out}: folder {out.parent} does not exist")
-    tmp = out.with_name(f".{out.name}.{secrets.token_hex(6)}.tmp")
-    # Mode 0666 less the umask, as open() gives; not os.umask(), which is process-wide (the dashboard is threaded).
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return out
+    return files.write_atomically(out, data)
 
 
 def table(

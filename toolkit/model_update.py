@@ -12,10 +12,10 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import re
-import tempfile
 from pathlib import Path
 
 from harvib.base.errors import HarvibError
+from harvib.base.files import write_atomically
 from toolkit.model import load_model_text
 
 
@@ -56,19 +56,8 @@ def write_updated_model(result, out_path, *, overwrite: bool = False, date: str 
         raise HarvibError(f"out_path {out}: is the input model file; write the calibrated copy elsewhere")
     if out.exists() and not overwrite:
         raise HarvibError(f"out_path {out}: exists; choose another name or allow overwrite")
-    _write_atomically(updated_model_text(result, date=date), out)
+    write_atomically(out, updated_model_text(result, date=date))
     return out
-
-
-def _write_atomically(text: str, out: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".", prefix=f".{out.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save_result(result, path, *, updated_model: str | None = None) -> str:
@@ -81,5 +70,5 @@ def save_result(result, path, *, updated_model: str | None = None) -> str:
     if out.resolve() == Path(result.model.source_path).resolve():
         raise HarvibError(f"save path {out}: is the input model file")
     payload = result.to_json(curves=True) | {"updated_model": updated_model}
-    _write_atomically(json.dumps(jsonable(payload)), out)
+    write_atomically(out, json.dumps(jsonable(payload)))
     return str(out)

@@ -16,7 +16,6 @@ the peaks, period from the interval between adjacent peaks, zero phase), kept as
 
 from __future__ import annotations
 
-import contextlib
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -30,6 +29,7 @@ import scipy.optimize
 import scipy.signal
 import threadpoolctl
 
+from harvib.base.files import write_atomically
 from toolkit.signals import SignalError, SignalWarning, as_signal, rms
 
 FALSE_ALARM = 1e-3  # probability that a noise-only spectrum yields one spurious component
@@ -571,33 +571,8 @@ def save_fit_as_source(
     model = load_model_text(new_text, source=str(out))  # raises ModelFileError (unknown body, bad number, ...)
     if sum(s.name == name for s in model.sources) > 1:
         raise SignalError(f"{src}: already has a source named {name!r}; choose another name")
-    # a fresh private file next to the target (O_EXCL: never an existing file or a symlink planted there)
-    import os
-    import tempfile
-
     try:
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+        write_atomically(out, new_text)
     except OSError as exc:
-        raise SignalError(f"{out}: cannot write the model file ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(new_text)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, out)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            os.remove(tmp)
         raise SignalError(f"{out}: cannot write the model file ({exc.strerror})") from None
     return out
-
-
-def _umask() -> int:
-    """The process umask, read from /proc (``os.umask`` would change it process-wide, racing threads)."""
-    try:
-        with open("/proc/self/status", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("Umask:"):
-                    return int(line.split()[1], 8)
-    except (OSError, ValueError):
-        pass
-    return 0o022
