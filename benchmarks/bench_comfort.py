@@ -13,12 +13,13 @@ import argparse
 import json
 import os
 import sys
-import time
 
 import numpy as np
 import scipy.signal
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from _timing import best_time  # noqa: E402  (benchmarks/_timing.py, beside this script)
 
 from toolkit.comfort import comfort_metrics  # noqa: E402
 from toolkit.weighting import weighting_sos  # noqa: E402
@@ -26,15 +27,6 @@ from toolkit.weighting import weighting_sos  # noqa: E402
 FS = 1000.0
 HOURS = 1.0
 TARGET_S = 2.0
-
-
-def best_time(fn, repeat: int) -> tuple[float, object]:
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def record(seed: int = 0) -> dict[str, np.ndarray]:

@@ -17,7 +17,6 @@ import argparse
 import json
 import os
 import sys
-import time
 import warnings
 
 import numpy as np
@@ -27,21 +26,14 @@ import scipy.stats
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from _timing import best_time  # noqa: E402  (benchmarks/_timing.py, beside this script)
+
 from toolkit.signals import time_stats  # noqa: E402
 from toolkit.sines import fit_sines  # noqa: E402
 from toolkit.spectra import welch_psd  # noqa: E402
 
 FS = 1000.0
 TONES = [(3.0, 15.362, 0.3), (1.2, 47.1, -1.0), (0.5, 3.3, 2.0)]
-
-
-def best_time(fn, repeat: int) -> tuple[float, object]:
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def sine_record(seed: int = 0) -> np.ndarray:

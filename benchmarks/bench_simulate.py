@@ -22,21 +22,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from _timing import best_time  # noqa: E402  (benchmarks/_timing.py, beside this script)
+
 from toolkit import lti  # noqa: E402
 from toolkit.excitation import RoadExcitation  # noqa: E402
 from toolkit.model import PAPER_MODEL_PATH, load_model  # noqa: E402
 from toolkit.simulate import simulate, system_inputs  # noqa: E402
 from toolkit.stationary import expected_rms  # noqa: E402
-
-
-def best_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -113,24 +105,24 @@ def main(argv=None) -> int:
         return lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u, h)
 
     ours()  # the compiled engine loads once per process; that cost is measured below on its own
-    t_ours = best_time(ours, args.repeat)
-    t_lsim = best_time(baseline, max(2, args.repeat // 2))
-    t_scipy = best_time(lambda: lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h, "scipy"), args.repeat)
+    t_ours = best_time(ours, args.repeat)[0]
+    t_lsim = best_time(baseline, max(2, args.repeat // 2))[0]
+    t_scipy = best_time(lambda: lti.solve(mats.M, mats.C, mats.K, B0, B1, u, h, "scipy"), args.repeat)[0]
     x1, v1, a1 = ours()
     x2, v2, a2 = baseline()
     rel = {name: float(np.max(np.abs(p - q)) / np.max(np.abs(q)))
            for name, p, q in (("acceleration", a1, a2), ("velocity", v1, v2), ("displacement", x1, x2))}
     per_process = {e: {**first_calls(e), "cli_simulate_s": cli_simulate_s(e)} for e in lti.ENGINES
                    if e != "compiled" or lti.numba_installed()}
-    t_full = best_time(lambda: simulate(model, RoadExcitation(), duration_s=30.0, fs=fs), args.repeat)
+    t_full = best_time(lambda: simulate(model, RoadExcitation(), duration_s=30.0, fs=fs), args.repeat)[0]
 
     scaling = {}
     for factor in ([10] if args.quick else [10, 100]):
         u_long = np.tile(u, (factor, 1))
         scaling[f"{factor}x"] = {
             # best of 2: the first call on a 10x larger array also pays the process's first-touch of memory
-            "harvib_s": best_time(lambda u_long=u_long: lti.solve(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2),
-            "lsim_s": best_time(lambda u_long=u_long: lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2)
+            "harvib_s": best_time(lambda u_long=u_long: lti.solve(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2)[0],
+            "lsim_s": best_time(lambda u_long=u_long: lti.solve_lsim(mats.M, mats.C, mats.K, B0, B1, u_long, h), 2)[0]
             if factor <= 10 else None,
         }
     n_batch = 20 if args.quick else 100
@@ -143,9 +135,9 @@ def main(argv=None) -> int:
             mm, b0, b1 = system_inputs(model.with_params(p))
             solver(mm.M, mm.C, mm.K, b0, b1, u, h)
 
-    t_batch = best_time(lambda: batch(lti.solve), 1)
-    t_batch_lsim = best_time(lambda: batch(lti.solve_lsim), 1) if args.quick else None
-    t_erms = best_time(lambda: expected_rms(model, RoadExcitation(), fs=fs), 20)
+    t_batch = best_time(lambda: batch(lti.solve), 1)[0]
+    t_batch_lsim = best_time(lambda: batch(lti.solve_lsim), 1)[0] if args.quick else None
+    t_erms = best_time(lambda: expected_rms(model, RoadExcitation(), fs=fs), 20)[0]
 
     result = {
         "harvib_s": t_ours, "lsim_s": t_lsim, "speedup": t_lsim / t_ours, "max_rel_diff": rel["acceleration"],

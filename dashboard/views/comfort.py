@@ -44,13 +44,10 @@ def axis_table(result) -> pd.DataFrame:
 
 def render() -> None:
     st.title(TITLE)
-    store = state.open_store()
-    if store is None:
-        return
-    picked = state.select_recording(store)
+    picked = state.select_store_recording()
     if picked is None:
         return
-    name, rec = picked
+    store, name, rec = picked
     names = ["(none)", *rec.channel_names]
     c1, c2, c3, c4, c5 = st.columns(5)
     chosen = {}

@@ -26,13 +26,10 @@ def _frfs(store: str, mtime: float, name: str, input_ch: str, outputs: tuple[str
 
 def render() -> None:
     st.title(TITLE)
-    store = state.open_store()
-    if store is None:
-        return
-    picked = state.select_recording(store)
+    picked = state.select_store_recording()
     if picked is None:
         return
-    name, rec = picked
+    store, name, rec = picked
     names = list(rec.channel_names)
     c1, c2, c3, c4 = st.columns([1, 2, 1, 1])
     input_ch = c1.selectbox("Input channel", names, key="frf_input")
