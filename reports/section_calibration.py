@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from reportlab.lib.units import mm
 from reportlab.platypus import KeepTogether, PageBreak, Paragraph
 
 from reports.figures import BAND_FILL, MEASURED_STYLE, SIMULATED_STYLE, _figure, report_style
@@ -95,18 +96,24 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
     doc.add(KeepTogether([doc.table_heading("Calibrated parameters (SI units) with 95 % intervals", st),
                           table(["parameter", "before", "estimate", "95 % interval", "interval", "identifiable"],
                                 rows, st, numeric_from=1)]))
-    rows = []
+    rows, fails = [], []
     for name, b in cal["before"].items():
         a = cal["after"].get(name, {})
-        rows.append([name, _f(b["gq_n0_m3"] * 1e6), _f(b["rms_measured_m_s2"]),
-                     f"{_f(b['rms_error_pct'])} {b.get('verdict', '')}",
-                     f"{_f(a.get('rms_error_pct'))} {a.get('verdict', '')}", _f(b["deviance_per_bin"]),
-                     _f(a.get("deviance_per_bin"))])
-    doc.add(KeepTogether([doc.table_heading("Before and after: band RMS error of the model with its verdict (pass "
-                                            "when |error| <= 5 %) and Whittle deviance per bin (about 1 when the "
-                                            "model explains the spectrum)", st),
-                          table(["recording", "G_q(n0) (1e-6 m³)", "RMS measured (m/s²)", "RMS error before (%)",
-                                 "after (%)", "deviance/bin before", "after"], rows, st)]))
+        rows.append([name, _f(b["gq_n0_m3"] * 1e6), _f(b["rms_measured_m_s2"]), _f(b["rms_error_pct"]),
+                     _f(a.get("rms_error_pct")), _f(b["deviance_per_bin"]), _f(a.get("deviance_per_bin")),
+                     f"{b.get('verdict', '-')} / {a.get('verdict', '-')}"])
+        fails += [f"{name} {when}: fails {'; '.join(f['validation']['failed'])}" for when, f in (("before", b), ("after", a))
+                  if f.get("validation", {}).get("failed")]  # fmt: skip
+    doc.add(KeepTogether([doc.table_heading("Before and after: band RMS error of the model PSD, Whittle deviance per "
+                                            "bin (about 1 when the model explains the spectrum), and the verdict",
+                                            st),
+                          table(["recording", "G_q(n0) (1e-6 m³)", "meas. RMS (m/s²)", "band RMS error before (%)",
+                                 "after (%)", "deviance per bin before", "after", "verdict before / after"], rows, st,
+                                col_widths=[w * mm for w in (55, 16, 19, 17, 13, 18, 13, 23)])]))
+    doc.add(Paragraph(markup("The verdict is the validation rule of the report's comparison (toolkit.validation: RMS "
+                             "error, band RMS ratios, PSD inside the measured band), applied to the model simulated "
+                             "on the road fitted to each run's RMS, the same road before and after."
+                             + (" " + ". ".join(fails) + "." if fails else "")), st["small"]))
     names = cal["correlation"]["names"]
     matrix = cal["correlation"]["matrix"]
     rows = [[n] + [_f(v) for v in row] for n, row in zip(names, matrix, strict=True)]

@@ -40,6 +40,7 @@ from toolkit import response, whittle
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
 from toolkit.ranges import ParameterRange
+from toolkit.run_check import RunCheck
 from toolkit.whittle import MeasuredSpectrum
 
 CHI2_95 = float(scipy.stats.chi2.ppf(0.95, 1))
@@ -100,7 +101,8 @@ class Estimate:
 @dataclass(frozen=True, kw_only=True)
 class RunFit:
     """A recording against the model: band RMS (model with its fitted road roughness), per-band power
-    ratios, the Whittle deviance per bin and the verdict of the RMS rule."""
+    ratios and the Whittle deviance per bin; ``check`` is the verdict of ``toolkit.validation`` on a
+    simulated run (``toolkit.calibrate_check.with_verdicts``), None until it is attached."""
 
     name: str
     gq_n0_m3: float
@@ -110,17 +112,24 @@ class RunFit:
     band_ratios: dict[str, float]
     deviance_per_bin: float
     model_psd: np.ndarray
-    tolerance_percent: float = 5.0
+    check: RunCheck | None = None
 
     @property
     def verdict(self) -> str:
-        """``pass`` when |RMS error| <= tolerance (the report's validation rule, ``toolkit.compare``), else ``fail``."""
-        return "pass" if abs(self.rms_error_pct) <= self.tolerance_percent else "fail"
+        """``pass``/``fail`` of toolkit.validation (the rule of ``compare`` and the reports); ``not checked``
+        when no time series was compared."""
+        return self.check.verdict if self.check is not None else "not checked"
 
     def to_json(self) -> dict:
-        return {"verdict": self.verdict, "tolerance_percent": self.tolerance_percent, "gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
-                "rms_model_m_s2": self.rms_model_m_s2, "rms_error_pct": self.rms_error_pct,
-                "band_power_ratio_model_over_measured": self.band_ratios, "deviance_per_bin": self.deviance_per_bin}
+        out = {"verdict": self.verdict, "gq_n0_m3": self.gq_n0_m3, "rms_measured_m_s2": self.rms_measured_m_s2,
+               "rms_model_m_s2": self.rms_model_m_s2, "rms_error_pct": self.rms_error_pct,
+               "band_power_ratio_model_over_measured": self.band_ratios, "deviance_per_bin": self.deviance_per_bin}
+        if self.check is not None:
+            v = self.check.validation
+            out["validation"] = {"passed": v.passed, "failed": [c.name for c in v.criteria if not c.passed],
+                                 "rms_error_percent": self.check.rms_error_percent, "seed": self.check.seed,
+                                 "criteria": v.to_dict()["criteria"]}
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
 from harvib.base.errors import HarvibError, HarvibWarning
 from harvib.base.units import acceleration_in_si
 from toolkit.model import Model
@@ -57,13 +59,31 @@ def spectra_from_store(store_path, names, model: Model, *, channel: str = "Z", p
     lines = tuple(t.frequency_hz for s in model.sources for t in s.terms if t.frequency_hz > 0)
     out = []
     for name in names:
-        rec = store.read_recording(name)
-        where = f"{store_path}: recording {name!r}"
+        rec, data, where = _channel_m_s2(store, name, channel)
         if rec.fs < 2 * band[1]:
             raise HarvibError(f"{where}: fs {rec.fs:g} Hz is below twice the band's upper edge {band[1]:g} Hz")
         p, v = recording_context(store, name, point, speed_m_s)
-        ch = rec.channel(channel)
-        data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=where)
         out.append(measured_spectrum(data, rec.fs, band=band, resolution_hz=resolution_hz, name=name, point=p,
                                      speed_m_s=v, sha256=rec.sha256, exclude_hz=lines))
     return out
+
+
+def series_from_store(store_path, names, *, channel: str = "Z") -> dict[str, tuple[np.ndarray, float]]:
+    """``{name: (acceleration in m/s^2, fs in Hz)}`` of the channel the spectra were taken from."""
+    from ingest import Store
+
+    store = Store(store_path, create=False)
+    out = {}
+    for name in names:
+        rec, data, _ = _channel_m_s2(store, name, channel)
+        out[name] = (np.asarray(data, dtype=float), float(rec.fs))
+    return out
+
+
+def _channel_m_s2(store, name: str, channel: str):
+    """(Recording, channel data in m/s^2, where-text for errors)."""
+    rec = store.read_recording(name)
+    where = f"{store.path}: recording {name!r}"
+    ch = rec.channel(channel)
+    data, _ = acceleration_in_si(ch.data, ch.unit, channel=ch.name, where=where)
+    return rec, data, where

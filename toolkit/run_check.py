@@ -69,12 +69,16 @@ def check_run(
     *,
     point: tuple[str, float, float],
     speed_m_s: float,
-    tolerance_percent: float = 5.0,
+    tolerance_percent: float | None = None,
+    spec: ValidationSpec | None = None,
     seed: int = 0,
     label: str = "measured",
     resolution_hz: float = 0.5,
 ) -> RunCheck:
-    """Estimate the road from the run's RMS, simulate the model on it at ``point`` and compare (see module)."""
+    """Estimate the road from the run's RMS, simulate the model on it at ``point`` and compare (see module).
+
+    The verdict is ``toolkit.validation`` with ``spec`` (default: its defaults, the ones ``compare``
+    and the reports use); ``tolerance_percent`` replaces the spec's RMS-error limit."""
     x = np.asarray(measured_m_s2, dtype=float)
     body, lon, lat = point
     measured_rms = rms(x - x.mean())  # the offset drift of a sensor is no vibration
@@ -85,7 +89,9 @@ def check_run(
     source = f"point on {body} at {lon:g} m, {lat:g} m"
     cmp = compare_signals(x, fs, simulated, fs, label_measured=label, label_simulated=f"model, {source}",
                           simulated_source=source, detrend="constant")  # fmt: skip
-    spec = replace(ValidationSpec(), rms_error_max_percent=float(tolerance_percent))
+    spec = spec or ValidationSpec()
+    if tolerance_percent is not None:
+        spec = replace(spec, rms_error_max_percent=float(tolerance_percent))
     return RunCheck(road=road, comparison=cmp, bands=cmp.by_band(resolution_hz=resolution_hz), point=(body, lon, lat),
-                    speed_m_s=float(speed_m_s), seed=seed, tolerance_percent=float(tolerance_percent),
+                    speed_m_s=float(speed_m_s), seed=seed, tolerance_percent=float(spec.rms_error_max_percent),
                     validation=validate(cmp, spec))  # fmt: skip

@@ -34,7 +34,8 @@ def parse_ranges(text: str) -> list:
 
 def _run_form(store: str) -> None:
     from toolkit import calibrate
-    from toolkit.calibrate_inputs import spectra_from_store
+    from toolkit.calibrate_check import with_verdicts
+    from toolkit.calibrate_inputs import series_from_store, spectra_from_store
     from toolkit.model_update import updated_model_text
 
     model = model_picker("cal_model")
@@ -70,6 +71,7 @@ def _run_form(store: str) -> None:
                                      band=(lo, hi), resolution_hz=resolution)
         status = st.status("Calibrating…", expanded=False)
         result = calibrate.calibrate(model, spectra, ranges, road=road, progress=status.write)
+        result = with_verdicts(result, series_from_store(store, recs, channel=channel), progress=status.write)
         status.update(label=f"Done in {result.objective['elapsed_s']:.1f} s", state="complete")
         payload = result.to_json(curves=True)
         payload["updated_model_text"] = updated_model_text(result)
@@ -101,14 +103,18 @@ def _show(res: dict) -> None:
     st.caption("Correlation of the estimates")
     st.dataframe(pd.DataFrame(c["matrix"], index=c["names"], columns=c["names"]).round(3))
     fits = pd.DataFrame({n: {"G_q(n0) (1e-6 m³)": 1e6 * b["gq_n0_m3"], "RMS measured (m/s²)": b["rms_measured_m_s2"],
-                             "RMS error before (%)": b["rms_error_pct"], "verdict before": b.get("verdict", ""),
-                             "RMS error after (%)": res["after"][n]["rms_error_pct"],
-                             "verdict after": res["after"][n].get("verdict", ""),
+                             "band RMS error before (%)": b["rms_error_pct"],
+                             "band RMS error after (%)": res["after"][n]["rms_error_pct"],
                              "deviance/bin before": b["deviance_per_bin"],
-                             "deviance/bin after": res["after"][n]["deviance_per_bin"]}
+                             "deviance/bin after": res["after"][n]["deviance_per_bin"],
+                             "verdict before": b.get("verdict", ""), "fails before": _failed(b),
+                             "verdict after": res["after"][n].get("verdict", ""),
+                             "fails after": _failed(res["after"][n])}
                          for n, b in res["before"].items()}).T
     st.subheader("Before and after")
     st.dataframe(fits, width="stretch")
+    st.caption("Verdict: toolkit.validation, as Model & validation and the reports use it, on the model simulated "
+               "on the road fitted to the run's RMS (the same road before and after).")
     obj = res["objective"]
     st.caption(plain(f"{obj.get('estimator', '')}; {obj.get('evaluations', '?')} evaluations; road G_q(n0) "
                      f"{res['road_gq'].get('mode', '')}; bin redundancy {obj.get('bin_redundancy', float('nan')):.3g}."))
@@ -117,6 +123,11 @@ def _show(res: dict) -> None:
     if res.get("updated_model_text"):
         st.download_button("Download the updated model (TOML)", res["updated_model_text"], file_name="calibrated.toml",
                            key="cal_download")
+
+
+def _failed(fit: dict) -> str:
+    """The criteria a before/after fit fails, ``;``-separated (empty when it passes or was not checked)."""
+    return "; ".join(fit.get("validation", {}).get("failed", []))
 
 
 def render() -> None:

@@ -28,7 +28,10 @@ def register(sub) -> None:
     p.add_argument("--psd-model", choices=["sampled", "continuous"], default="sampled",
                    help="model PSD of the simulation sampled at the recording's fs (default) or continuous")
     p.add_argument("--tracks", choices=["same", "independent"], default="same", help="wheel tracks (paper: same)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the global search")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the global search; recording k's verdict simulates its road with seed + k")
+    p.add_argument("--validation", default=None, metavar="SPEC.toml",
+                   help="validation spec of the before/after verdicts, as for compare (docs/validation.md)")
     p.add_argument("--out", default=None, metavar="UPDATED.toml", help="write the calibrated model copy here")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out (never the input model)")
     p.add_argument("--save", default=None, metavar="CAL.json",
@@ -52,11 +55,14 @@ def cmd_calibrate(args) -> int:
     from pathlib import Path
 
     from toolkit import calibrate
-    from toolkit.calibrate_inputs import MissingContextError, spectra_from_store
+    from toolkit.calibrate_check import with_verdicts
+    from toolkit.calibrate_inputs import MissingContextError, series_from_store, spectra_from_store
     from toolkit.model import load_model, parse_point
     from toolkit.model_update import save_result, write_updated_model
+    from toolkit.validation import load_validation_spec
 
     model = load_model(args.model)
+    spec = load_validation_spec(args.validation) if args.validation else None
     if args.out and Path(args.out).resolve() == Path(args.model).resolve():
         raise HarvibError(f"--out {args.out}: is the input model file; write the calibrated copy elsewhere")
     if args.out and Path(args.out).exists() and not args.overwrite:
@@ -78,6 +84,8 @@ def cmd_calibrate(args) -> int:
     progress = None if args.json else (lambda m: print(f"calibrate: {m}", file=sys.stderr, flush=True))
     result = calibrate.calibrate(model, spectra, ranges, road=args.road.replace("-", "_"),
                                  psd_model=args.psd_model, tracks=args.tracks, seed=args.seed, progress=progress)
+    result = with_verdicts(result, series_from_store(args.store, args.recording, channel=args.channel), spec=spec,
+                           progress=progress)
     payload = result.to_json()
     if args.out:
         payload["updated_model"] = str(write_updated_model(result, args.out, overwrite=args.overwrite))
@@ -86,13 +94,19 @@ def cmd_calibrate(args) -> int:
         payload["saved"] = save_result(result, save, updated_model=payload.get("updated_model"))
     rows = [[e.name, e.initial, e.value, e.ci95[0], e.ci95[1], "yes" if e.identifiable else f"no ({e.reason})"]
             for e in result.estimates]
-    fits = [[b.name, b.gq_n0_m3 * 1e6, f"{b.rms_error_pct:.3g} {b.verdict}", a.gq_n0_m3 * 1e6,
-             f"{a.rms_error_pct:.3g} {a.verdict}", b.deviance_per_bin, a.deviance_per_bin]
+    fits = [[b.name, b.gq_n0_m3 * 1e6, f"{b.rms_error_pct:.3g}", a.gq_n0_m3 * 1e6, f"{a.rms_error_pct:.3g}",
+             b.deviance_per_bin, a.deviance_per_bin, b.verdict, a.verdict]
             for b, a in zip(result.before, result.after, strict=True)]
+    failed = [f"  {r.name} {when}: fails {'; '.join(c.name for c in r.check.validation.criteria if not c.passed)}"
+              for when, fits_ in (("before", result.before), ("after", result.after)) for r in fits_
+              if r.check is not None and not r.check.validation.passed]
     human = "\n".join([
         format_table(rows, ["parameter", "before", "after", "ci95 low", "ci95 high", "identifiable"]), "",
-        format_table(fits, ["recording", "Gq before (1e-6 m^3)", "RMS err before % (verdict)",
-                            "Gq after (1e-6 m^3)", "RMS err after % (verdict)", "deviance/bin before", "after"]),
+        format_table(fits, ["recording", "Gq before (1e-6 m^3)", "band RMS err before %", "Gq after (1e-6 m^3)",
+                            "band RMS err after %", "deviance/bin before", "after", "verdict before",
+                            "verdict after"]),
+        "verdict: toolkit.validation on a simulated run (road fitted to the run's RMS), as compare and the reports",
+        *failed,
         f"\nobjective: -log L {result.objective['neg_log_likelihood']:.6g} over {result.objective['n_bins']} bins, "
         f"{result.objective['evaluations']} evaluations, {result.objective['elapsed_s']:.1f} s",
     ] + ([f"updated model written to {payload['updated_model']}"] if args.out else [])

@@ -70,6 +70,11 @@ def test_json_and_updated_copy(setup, capsys):
     ka1 = js["parameters"]["ka1"]
     assert ka1["ci95"][0] <= 650000.0 <= ka1["ci95"][1] and ka1["identifiable"] is True
     assert model_path.read_text() == before  # input untouched
+    # the before/after verdicts are toolkit.validation's, with its criteria, as compare gives them
+    for when in ("before", "after"):
+        v = js[when]["r0"]["validation"]
+        assert js[when]["r0"]["verdict"] == ("pass" if v["passed"] else "fail")
+        assert [c["name"] for c in v["criteria"]][0] == "RMS error" and v["criteria"][0]["threshold"] == 15.0
     assert "sha256 " + f"{0:064x}" in (d / "updated.toml").read_text()
     code, _, err = run(capsys, ["calibrate", str(model_path), "--store", str(d / "s.h5"), "--recording", "r0",
                                 "--point", "frame:3.5:0", "--speed", "0.58", "--param", "ka1=300000:2000000:log",

@@ -11,7 +11,8 @@ from ingest import Store, read_file
 from reports import build_report
 from reports.pdf import ReportError
 from toolkit import calibrate
-from toolkit.calibrate_inputs import spectra_from_store
+from toolkit.calibrate_check import with_verdicts
+from toolkit.calibrate_inputs import series_from_store, spectra_from_store
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.model_update import save_result
 
@@ -24,6 +25,7 @@ def cal(tmp_path_factory):
     model = load_model(PAPER_MODEL_PATH)
     spectra = spectra_from_store(store, ["run01"], model, point="frame:3.5:0", speed_m_s=0.58, band=(0.5, 20.0))
     result = calibrate.calibrate(model, spectra, [calibrate.parse_range("ka1=300000:2000000:log")], maxiter=10)
+    result = with_verdicts(result, series_from_store(store, ["run01"]))
     path = save_result(result, d / "cal.json")
     return {"store": store, "json": path, "result": result, "folder": d}
 
@@ -35,8 +37,10 @@ def test_section_prints_the_estimate_and_its_interval(cal):
     text = "\n".join(p.extract_text() for p in PdfReader(out).pages)
     est = cal["result"].estimates[0]
     assert f"{est.value:.4g}" in text and f"{est.ci95[0]:.4g} to {est.ci95[1]:.4g}" in text
-    verdict = cal["result"].after[0].verdict
-    assert f"{cal['result'].after[0].rms_error_pct:.4g} {verdict}" in text
+    before, after = cal["result"].before[0], cal["result"].after[0]
+    assert {before.verdict, after.verdict} <= {"pass", "fail"}  # checked, by toolkit.validation
+    assert f"{after.rms_error_pct:.4g}" in text and f"{before.verdict} / {after.verdict}" in text
+    assert "validation rule of the report's comparison" in text
     assert any("expected Welch" in c for c in summary.figures)
 
 

@@ -7,6 +7,7 @@ from scipy import optimize
 
 from harvib.base.errors import HarvibError
 from toolkit import calibrate, whittle
+from toolkit.calibrate_check import with_verdicts
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.model_update import updated_model_text, write_updated_model
 
@@ -17,10 +18,12 @@ FS, BAND, RES = 500.0, (0.5, 25.0), 0.1
 def synthetic_result():
     nominal = load_model_text(shared_wheel_paper_model(), source="shared_wheels.toml")
     lines = [t.frequency_hz for s in nominal.sources for t in s.terms]
+    recordings = synthetic_recordings(seed=0, fs=FS)
     specs = [whittle.measured_spectrum(z, FS, band=BAND, resolution_hz=RES, name=f"run{i}", point="frame:3.5:0",
                                        speed_m_s=0.58, sha256=f"{i:064d}", exclude_hz=lines)
-             for i, z in enumerate(synthetic_recordings(seed=0, fs=FS))]
-    return calibrate.calibrate(nominal, specs, [calibrate.parse_range(s) for s in SYNTHETIC_RANGES])
+             for i, z in enumerate(recordings)]
+    result = calibrate.calibrate(nominal, specs, [calibrate.parse_range(s) for s in SYNTHETIC_RANGES])
+    return with_verdicts(result, {f"run{i}": (z, FS) for i, z in enumerate(recordings)})
 
 
 def test_synthetic_truth_wheel_pair_recovered_and_disc_not_identifiable(synthetic_result):
@@ -42,9 +45,14 @@ def test_synthetic_truth_wheel_pair_recovered_and_disc_not_identifiable(syntheti
     assert obj["deviance_per_bin_after"] < 1.2 < 1.5 < obj["deviance_per_bin_before"]
     assert all(abs(a.rms_error_pct) < abs(b.rms_error_pct) for a, b in
                zip(synthetic_result.after, synthetic_result.before, strict=True))
-    # the paper's wheel pair misses the true model's band RMS by > 5 % (fail); the calibrated one passes
-    assert [b.verdict for b in synthetic_result.before] == ["fail"] * 3
+    # The verdict is toolkit.validation's, as compare's: with the paper's wheel pair the 4-8 Hz band (the wheel
+    # modes) is off by more than 1.5x in two of the three runs; every calibrated run passes every criterion.
+    before = [b.to_json()["validation"] for b in synthetic_result.before]
+    assert sum(not v["passed"] for v in before) >= 2
+    assert all(name.startswith("band RMS ratio 4-8 Hz") for v in before for name in v["failed"])
     assert [a.verdict for a in synthetic_result.after] == ["pass"] * 3
+    # before and after are simulated on the same road realisation: the seeds agree run by run
+    assert [b.check.seed for b in synthetic_result.before] == [a.check.seed for a in synthetic_result.after] == [0, 1, 2]
     c = synthetic_result.correlation
     np.testing.assert_allclose(np.diag(c), 1.0)
     np.testing.assert_allclose(c, c.T)
