@@ -23,6 +23,7 @@ import numpy as np
 from pypdf import PdfReader
 from reportlab.lib.styles import ParagraphStyle
 from reportlab.lib.units import mm
+from reportlab.pdfbase.pdfmetrics import stringWidth
 from reportlab.platypus import KeepTogether, PageBreak, Paragraph
 
 import harvib
@@ -177,6 +178,11 @@ def common_metadata(rows: list[RunRow], keys=("field", "condition")) -> dict:
     return out
 
 
+def recording_days(infos) -> list[str]:
+    """The distinct dates (YYYY-MM-DD) on which the runs started, for the title; none when no file had a start time."""
+    return sorted({str(i.start)[:10] for i in infos if i.start})
+
+
 def _summary_table(doc, rows: list[RunRow], st, channel: str):
     header = ["run", "point", "speed (m/s)", "field, condition", f"RMS {channel} ({SI_ACCELERATION})", "crest (-)",
               "kurt. (-)", "G_q(n0) (10⁻⁶ m³)", "class", "RMS error (%)", "worst band (dB)", "verdict"]  # fmt: skip
@@ -191,13 +197,19 @@ def _summary_table(doc, rows: list[RunRow], st, channel: str):
             c.road.iso_class if c else "-", fmt(c.rms_error_percent) if c else "-", fmt(c.worst_band_db) if c else "-",
             c.verdict.upper() if c else "not compared",
         ])  # fmt: skip
-    widths = [12, 19, 12, 18, 14, 11, 12, 16, 11, 13, 13, 0]
-    widths[-1] = TEXT_WIDTH / mm - sum(widths)
     small = {**st, "cell": ParagraphStyle("cell_small", parent=st["cell"], fontSize=6.5, leading=8)}
+    # the run label on one line: its typeset width plus reportlab's 6 pt cell padding each side
+    label_pt = max(stringWidth(r.label, small["cell"].fontName, small["cell"].fontSize) for r in rows) + 12
+    widths = [min(40.0, max(12.0, label_pt / mm + 1)), 19, 12, 18, 13, 11, 11, 16, 11, 13, 13, 0]
+    if all(row[3] == "-" for row in body):  # no field or condition tells the runs apart: no column for it
+        for part in (header, widths, *body):
+            del part[3]
+    widths[-1] = TEXT_WIDTH / mm - sum(widths)
     for row in body:
         row[-1] = Paragraph(row[-1], small["cell"])
     return KeepTogether([doc.table_heading("Every run of the day", st),
-                         table(header, body, small, col_widths=[w * mm for w in widths], numeric_from=4)])
+                         table(header, body, small, col_widths=[w * mm for w in widths],
+                               numeric_from=header.index(f"RMS {channel} ({SI_ACCELERATION})"))])
 
 
 def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -> None:
@@ -318,7 +330,8 @@ def build_campaign_report(
     when = (generated_at or datetime.now(timezone.utc)).astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     counts = Counter(r.verdict or "not compared" for r in runs)
     doc.add(Paragraph("Field-day report", st["title"]),
-            Paragraph(markup(f"campaign {campaign}: {len(runs)} runs, channel {channel}"), st["subtitle"]))
+            Paragraph(markup(" · ".join([Path(store_path).name, *recording_days(infos),
+                                         f"{len(runs)} runs, channel {channel}"])), st["subtitle"]))
     command = shlex.join(["harvib", "report", store_path, "--campaign", "--model", os.fspath(model_path),
                           "--channel", channel, "--tolerance", f"{tolerance_percent:g}", "--out", os.fspath(out)])
     kv = [("store", store_path), ("model", f"{model.name} ({model.source_path}, SHA-256 {text_sha256(model.text)[:12]})"),

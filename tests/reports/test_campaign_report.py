@@ -28,6 +28,8 @@ def test_pages_summary_and_verdicts(day):
     assert summary.pages == 1 + len(RUNS) + 1  # summary, one page per run, RMS against speed
     pages = [p.extract_text() for p in PdfReader(out).pages]
     assert "Every run of the day" in pages[0]
+    # the title names the store file and the day its runs started (not "campaign <stem>")
+    assert f"day.h5 · 2025-09-14 · {len(RUNS)} runs, channel Z" in pages[0]
     for (name, *_), page in zip(RUNS, pages[1:-1], strict=True):
         assert name in page
     assert "RMS against forward speed" in pages[-1]
