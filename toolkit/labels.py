@@ -48,6 +48,16 @@ HEADERS = {
     "frequency_se_hz": "frequency standard error (Hz)",
     "phase_se_rad": "phase standard error (rad)",
     "resolvable": "resolvable",
+    # FRF peaks against the model's modes (toolkit.transfer.mode_table)
+    "measured_frequency_hz": "measured frequency (Hz)",
+    "measured_damping_ratio": "measured damping ratio (-)",
+    "peak_magnitude": "peak |H1| ({u})",
+    "model_mode": "model mode",
+    "model_frequency_hz": "model frequency, damped (Hz)",
+    "model_damping_ratio": "model damping ratio (-)",
+    "model_dominant_dof": "model dominant DOF",
+    "frequency_error_percent": "frequency error (%)",
+    "mac": "MAC (-)",
 }
 
 

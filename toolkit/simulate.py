@@ -17,7 +17,7 @@ import pandas as pd
 from harvib import __version__
 from harvib.base.errors import HarvibError
 from toolkit import lti
-from toolkit.defaults import INTERNAL_SOURCES
+from toolkit.defaults import FS_HZ, INTERNAL_SOURCES
 from toolkit.excitation import (
     Excitation,
     NoExcitation,
@@ -134,7 +134,7 @@ def _check_rate(fs: float, duration_s: float) -> int:
 
 
 def simulate(model: Model, excitation: Excitation | None = None, *, duration_s: float = 30.0,
-             fs: float = 1000.0, internal_sources: bool = INTERNAL_SOURCES, seed: int | None = 0,
+             fs: float = FS_HZ, internal_sources: bool = INTERNAL_SOURCES, seed: int | None = 0,
              solver: str = "modal") -> SimulationResult:
     """Simulate ``model``; deterministic given ``seed``. ``solver="lsim"`` uses scipy as a reference."""
     excitation = excitation if excitation is not None else RoadExcitation()

@@ -69,6 +69,7 @@ def render() -> None:
                          key="frf_points")  # fmt: skip
     with state.shown_errors("mode table"):
         from harvib.base.errors import HarvibError
+        from toolkit.labels import labelled
         from toolkit.model import parse_point
         from toolkit.transfer import mode_table
 
@@ -78,6 +79,6 @@ def render() -> None:
         for b, _, _ in points:
             model.body(b)
         table = mode_table(resps, model, points, fmax_hz=fmax)
-        st.dataframe(table, width="stretch")
+        st.dataframe(labelled(table, r0.unit), width="stretch")
         st.caption(f"Model modes visible at the points: {table.attrs['visible_modes']}; model frequency is the damped "
                    "one (an acceleration FRF peaks a little above it). MAC with two or more points.")

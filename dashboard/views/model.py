@@ -12,6 +12,7 @@ import streamlit as st
 from dashboard import cache, choices, figures, safety, state
 from harvib.base.errors import HarvibError
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 from toolkit.labels import labelled
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.validation import ValidationSpec, validate, verdict_rows
@@ -55,8 +56,9 @@ def excitation_picker(key: str, *, allow_none: bool = True):
     kind = st.radio("Excitation", kinds, horizontal=True, key=f"{key}_excitation")
     if kind == "road":
         c1, c2 = st.columns(2)
-        road_class = c1.selectbox("ISO 8608 road class", ROAD_CLASSES, index=3, key=f"{key}_road_class")
-        speed = c2.number_input("Speed (m/s)", min_value=0.01, value=0.58, step=0.05, key=f"{key}_speed")
+        road_class = c1.selectbox("ISO 8608 road class", ROAD_CLASSES, index=ROAD_CLASSES.index(ROAD_CLASS),
+                                  key=f"{key}_road_class")
+        speed = c2.number_input("Speed (m/s)", min_value=0.01, value=SPEED_M_S, step=0.05, key=f"{key}_speed")
         return RoadExcitation(road_class=road_class, speed_m_s=float(speed))
     if kind == "pulse":
         return PulseExcitation()

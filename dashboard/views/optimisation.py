@@ -13,6 +13,7 @@ from dashboard import figures_optimize as fig_mod
 from dashboard import safety, state
 from dashboard.views.model import ROAD_CLASSES, model_picker
 from toolkit import optimize as opt
+from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 
 TITLE = "Optimisation"
 RESULT_KEY = "opt_result"
@@ -45,8 +46,9 @@ def _settings_form(model):
     road = None
     if kind == "road":
         r1, r2, r3 = c2.columns(3)
-        road = {"kind": "road", "road_class": r1.selectbox("Road class", ROAD_CLASSES, index=3, key="opt_road_class"),
-                "speed_m_s": float(r2.number_input("Speed (m/s)", min_value=0.01, value=0.58, key="opt_speed"))}
+        road = {"kind": "road", "road_class": r1.selectbox("Road class", ROAD_CLASSES, index=ROAD_CLASSES.index(ROAD_CLASS),
+                                                           key="opt_road_class"),
+                "speed_m_s": float(r2.number_input("Speed (m/s)", min_value=0.01, value=SPEED_M_S, key="opt_speed"))}
         road_method = r3.selectbox("Road RMS", ["expected", "simulated"], key="opt_road_method",
                                    help="expected: exact stationary RMS (fast, noise-free); simulated: road records")
     else:

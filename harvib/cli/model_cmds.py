@@ -42,10 +42,12 @@ def _model_argument(p) -> None:
 
 
 def _road_options(p) -> None:
-    p.add_argument("--road-class", default="D", help="ISO 8608 class A..H (geometric mean G_q(n0))")
+    from toolkit.defaults import FS_HZ, ROAD_CLASS, SPEED_M_S
+
+    p.add_argument("--road-class", default=ROAD_CLASS, help="ISO 8608 class A..H (geometric mean G_q(n0))")
     p.add_argument("--gq-n0", type=float, default=None, help="roughness coefficient G_q(n0) in m^3 (overrides class)")
-    p.add_argument("--speed", type=float, default=0.58, help="forward speed, m/s (paper: 0.58)")
-    p.add_argument("--fs", type=float, default=1000.0, help="sample rate, Hz (the RMS depends on it)")
+    p.add_argument("--speed", type=float, default=SPEED_M_S, help="forward speed, m/s (paper: 0.58)")
+    p.add_argument("--fs", type=float, default=FS_HZ, help="sample rate, Hz (the RMS depends on it)")
     p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same",
                    help="left/right wheel tracks: one track for both (the paper), independent, or correlated")
     p.add_argument("--track-correlation", type=float, default=0.0, help="correlation of the tracks (correlated)")

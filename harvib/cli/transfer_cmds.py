@@ -30,6 +30,7 @@ def register(sub) -> None:
 
 def cmd_frf(args) -> int:
     from harvib.cli.common import open_store, pick_recording
+    from toolkit.labels import labelled
     from toolkit.model import load_model, parse_point
     from toolkit.transfer import frf, frf_peaks, mode_table
 
@@ -77,24 +78,27 @@ def cmd_frf(args) -> int:
             model.body(b)
         table = mode_table(resps, model, points, fmax_hz=args.fmax)
         payload["mode_table"] = table.reset_index().to_dict(orient="records")
+        shown = labelled(table, resps[0].unit)
         text.append(f"\nmeasured peaks vs the modes of {model.name} seen at {', '.join(table.attrs['points'])}:")
-        text.append(format_table([[i, *row.to_list()] for i, row in table.iterrows()], ["peak", *table.columns]))
+        text.append(format_table([[i, *row.to_list()] for i, row in shown.iterrows()], ["peak", *shown.columns]))
     text += [f"note: {w}" for w in notes]
     emit(args, payload, "\n".join(text))
     return 0
 
 
 def register_contributions(sub) -> None:
+    from toolkit.defaults import FS_HZ, ROAD_CLASS, SPEED_M_S
+
     p = sub.add_parser("contributions", help="mean square at a model point from the road and each internal source, "
                                              "per 1/3-octave band (exact, frequency domain)")  # fmt: skip
     p.add_argument("model", metavar="MODEL.toml")
     p.add_argument("--point", required=True, metavar="BODY:LONG_M:LAT_M", help="e.g. frame:3.5:0")
-    p.add_argument("--road-class", default="D", help="ISO 8608 class A..H (default D)")
+    p.add_argument("--road-class", default=ROAD_CLASS, help=f"ISO 8608 class A..H (default {ROAD_CLASS})")
     p.add_argument("--gq-n0", type=float, default=None, metavar="M3", help="G_q(n0) in m^3 (overrides the class)")
-    p.add_argument("--speed", type=float, default=0.58, metavar="M_S", help="forward speed, m/s (default 0.58)")
+    p.add_argument("--speed", type=float, default=SPEED_M_S, metavar="M_S", help=f"forward speed, m/s (default {SPEED_M_S:g})")
     p.add_argument("--tracks", choices=["same", "independent", "correlated"], default="same")
     p.add_argument("--track-correlation", type=float, default=0.0)
-    p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="sample rate of the records (default 1000)")
+    p.add_argument("--fs", type=float, default=FS_HZ, metavar="HZ", help=f"sample rate of the records (default {FS_HZ:g})")
     p.add_argument("--no-internal", action="store_true", help="switch the internal sources off")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (the 'before' design)")
     p.add_argument("--after-set", action="append", metavar="NAME=VALUE",

@@ -8,6 +8,7 @@ from model_files import sdof
 from harvib.base.errors import HarvibError
 from toolkit import transfer
 from toolkit.excitation import RoadExcitation
+from toolkit.labels import labelled
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.simulate import simulate
 
@@ -79,6 +80,11 @@ def test_mode_table_on_a_simulated_recording():
     assert row["model_damping_ratio"] == pytest.approx(row["measured_damping_ratio"], rel=0.25)
     one = transfer.mode_table(resp[:1], model, points[:1], fmax_hz=20.0)
     assert "mac" not in one.columns
+    # what the dashboard and the CLI print: every column in words, the peak magnitude with the FRF's unit
+    shown = labelled(table, resp[0].unit)
+    assert all("_" not in c for c in shown.columns), list(shown.columns)
+    assert "peak |H1| (-)" in shown.columns and "MAC (-)" in shown.columns  # these FRFs carry no unit
+    assert "peak |H1| ((m/s²)/m)" in labelled(table, "(m/s²)/m").columns
 
 
 def test_bad_input_names_the_parameter():
