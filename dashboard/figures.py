@@ -92,7 +92,7 @@ def psd_figure(psd: pd.DataFrame, *, unit: str = "", fmax_hz: float | None = Non
     title = "Welch PSD" + (f" ({res:.3g} Hz resolution, {psd.attrs.get('n_segments', '?')} segments)" if res else "")
     fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title=f"PSD ({psd_unit})", **_LAYOUT)
     if log_y:
-        fig.update_yaxes(type="log")
+        fig.update_yaxes(**decade_log_axis(d["psd_lower"], d["psd_upper"]))
     return fig
 
 
@@ -206,8 +206,23 @@ def spectra_overlay_figure(psds: pd.DataFrame, *, unit: str = "", fmax_hz: float
                                  line=dict(width=1.5, color=OVERLAY_COLOURS[k % len(OVERLAY_COLOURS)])))
     fig.update_layout(title=title, xaxis_title="frequency (Hz)",
                       yaxis_title=f"PSD (({unit or '-'})²/Hz)", **_LAYOUT)
-    fig.update_yaxes(type="log")
+    fig.update_yaxes(**decade_log_axis(d.to_numpy()))
     return fig
+
+
+def decade_log_axis(*series) -> dict:
+    """Axis settings: log, labelled at decades (0.001, 0.01, 0.1, 1, 10) with unlabelled minor ticks, every
+    k-th decade when the values span more than 8 (powers of ten then). Plotly's default labels the 2 and 5
+    of each decade too, which read as values ("5" under "0.1")."""
+    v = np.concatenate([np.asarray(s, dtype=float).ravel() for s in series]) if series else np.ones(1)
+    v = v[np.isfinite(v) & (v > 0)]
+    decades = float(np.log10(v.max() / v.min())) if v.size else 1.0
+    step = max(1, int(np.ceil(decades / 8)))
+    return dict(type="log", dtick=step, exponentformat="power" if step > 1 else "none",
+                minor=dict(ticks="outside", ticklen=3, showgrid=False))
+# A log frequency axis labelled 1-2-5 (0.5, 1, 2, 5, 10, 20 Hz): the numbers an engineer reads a spectrum by.
+FREQUENCY_LOG_AXIS = dict(type="log", tickmode="array", tickvals=[m * 10.0**k for k in range(-3, 6) for m in (1, 2, 5)],
+                          ticktext=[f"{m * 10.0**k:g}" for k in range(-3, 6) for m in (1, 2, 5)])
 
 
 RATIO_TICKS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)

@@ -7,6 +7,8 @@ import html
 import numpy as np
 import plotly.graph_objects as go
 
+from dashboard.figures import FREQUENCY_LOG_AXIS, decade_log_axis
+
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 
 
@@ -26,6 +28,6 @@ def calibration_psd_figure(curve: dict, *, title: str) -> go.Figure:
                              line=dict(color="#d62728", width=1.8, dash="dash")))
     # plotly renders a subset of HTML in titles: a recording name is shown as text
     fig.update_layout(title=html.escape(title), xaxis_title="frequency (Hz)", yaxis_title="PSD ((m/s²)²/Hz)", **_LAYOUT)
-    fig.update_xaxes(type="log")
-    fig.update_yaxes(type="log")
+    fig.update_xaxes(**FREQUENCY_LOG_AXIS)
+    fig.update_yaxes(**decade_log_axis(curve["lower"], curve["upper"], curve["before"], curve["after"]))
     return fig

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import pandas as pd
 import plotly.graph_objects as go
 
-from dashboard.figures import MAX_PLOT_POINTS, _thin
+from dashboard.figures import FREQUENCY_LOG_AXIS, MAX_PLOT_POINTS, _thin, decade_log_axis
 
 _LAYOUT = dict(margin=dict(l=70, r=20, t=60, b=50), hovermode="closest")
 
@@ -22,8 +22,8 @@ def psd_runs_figure(psds: Mapping[str, pd.DataFrame], *, unit: str, fmax_hz: flo
         fig.add_trace(go.Scatter(x=d.index.to_numpy(), y=d["psd"].to_numpy(), mode="lines", name=name,
                                  line=dict(width=1.3), hovertemplate=f"{name}<br>%{{x:.3g}} Hz: %{{y:.3g}}<extra></extra>"))
     fig.update_layout(title=title, xaxis_title="frequency (Hz)", yaxis_title=f"PSD (({unit})²/Hz)", **_LAYOUT)
-    fig.update_xaxes(type="log")
-    fig.update_yaxes(type="log", exponentformat="power")
+    fig.update_xaxes(**FREQUENCY_LOG_AXIS)
+    fig.update_yaxes(**decade_log_axis(*(t.y for t in fig.data)))
     return fig
 
 

@@ -9,7 +9,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from dashboard.figures import TRACE_COLOURS, envelope
+from dashboard.figures import FREQUENCY_LOG_AXIS, TRACE_COLOURS, decade_log_axis, envelope
 
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 AXIS_COLOURS = {"X": TRACE_COLOURS[0], "Y": TRACE_COLOURS[1], "Z": TRACE_COLOURS[2]}
@@ -57,7 +57,8 @@ def weightings_figure(curves: pd.DataFrame) -> go.Figure:
     for name in curves.columns:
         fig.add_trace(go.Scatter(x=curves.index, y=20 * np.log10(curves[name]), mode="lines", name=name))
     fig.update_layout(title="ISO 2631-1 frequency weightings (digital filters at the record's fs)",
-                      xaxis_title="frequency (Hz)", yaxis_title="weighting (dB)", xaxis_type="log", **_LAYOUT)
+                      xaxis_title="frequency (Hz)", yaxis_title="weighting (dB)", **_LAYOUT)
+    fig.update_xaxes(**FREQUENCY_LOG_AXIS)
     return fig
 
 
@@ -85,7 +86,7 @@ def frf_figure(frames: Mapping[str, pd.DataFrame], *, unit: str = "", fmax_hz: f
             fig.add_trace(go.Scatter(x=[p.frequency_hz], y=[p.magnitude], mode="markers+text", text=[f"{p.frequency_hz:.3g} Hz"],
                                      textposition="top center", marker=dict(symbol="x", size=9, color=c),
                                      showlegend=False), row=1, col=1)  # fmt: skip
-    fig.update_yaxes(type="log", title_text=f"|H| ({unit})" if unit else "|H|", row=1, col=1)
+    fig.update_yaxes(**decade_log_axis(*(t.y for t in fig.data if t.yaxis in (None, "y") and t.y is not None)), title_text=f"|H| ({unit})" if unit else "|H|", row=1, col=1)
     fig.update_yaxes(title_text="phase (°)", row=2, col=1)
     fig.update_yaxes(title_text="coherence", range=[0, 1.05], row=3, col=1)
     fig.update_xaxes(title_text="frequency (Hz)", row=3, col=1)

@@ -48,6 +48,7 @@ HEADERS = {
     "frequency_se_hz": "frequency standard error (Hz)",
     "phase_se_rad": "phase standard error (rad)",
     "resolvable": "resolvable",
+    "speed_m_s": "speed (m/s)",
     # FRF peaks against the model's modes (toolkit.transfer.mode_table)
     "measured_frequency_hz": "measured frequency (Hz)",
     "measured_damping_ratio": "measured damping ratio (-)",
@@ -75,8 +76,9 @@ def header(column: str, unit: str | None = "") -> str:
     return text.format(u=u, pu=f"({u})²/Hz" if unit else "unit²/Hz")
 
 
-def labelled(frame: pd.DataFrame, unit: str = "", *, index: bool = True) -> pd.DataFrame:
-    """A copy of ``frame`` with its columns (and index name) as headers in words with units."""
+def labelled(frame: pd.DataFrame, unit: str | None = "", *, index: bool = True) -> pd.DataFrame:
+    """A copy of ``frame`` with its columns (and index name) as headers in words with units
+    (``unit=None``: without the signal unit, for a table whose unit column gives it per row)."""
     out = frame.rename(columns={c: header(c, unit) for c in frame.columns})
     if index and out.index.name:
         out.index.name = header(out.index.name, unit)

@@ -93,8 +93,9 @@ def _open_saved() -> None:
 
 def _show(res: dict) -> None:
     st.subheader("Parameters")
-    rows = pd.DataFrame({n: {"before": p.get("initial"), "estimate": p["value"], "ci95 low": p["ci95"][0],
-                             "ci95 high": p["ci95"][1], "identifiable": "yes" if p["identifiable"] else "no",
+    rows = pd.DataFrame({n: {"before": _sig(p.get("initial")), "estimate": _sig(p["value"]),
+                             "95 % interval low": _sig(p["ci95"][0]), "95 % interval high": _sig(p["ci95"][1]),
+                             "identifiable": "yes" if p["identifiable"] else "no",
                              "interval": p.get("interval_method", ""), "why not": p.get("reason", "")}
                          for n, p in res["parameters"].items()}).T
     rows.index.name = "parameter"
@@ -102,15 +103,16 @@ def _show(res: dict) -> None:
     c = res["correlation"]
     st.caption("Correlation of the estimates")
     st.dataframe(pd.DataFrame(c["matrix"], index=c["names"], columns=c["names"]).round(3))
-    fits = pd.DataFrame({n: {"G_q(n0) (1e-6 m³)": 1e6 * b["gq_n0_m3"], "RMS measured (m/s²)": b["rms_measured_m_s2"],
-                             "band RMS error before (%)": b["rms_error_pct"],
-                             "band RMS error after (%)": res["after"][n]["rms_error_pct"],
-                             "deviance/bin before": b["deviance_per_bin"],
-                             "deviance/bin after": res["after"][n]["deviance_per_bin"],
-                             "verdict before": b.get("verdict", ""), "fails before": _failed(b),
-                             "verdict after": res["after"][n].get("verdict", ""),
-                             "fails after": _failed(res["after"][n])}
+    fits = pd.DataFrame({n: {"verdict before": b.get("verdict", ""), "verdict after": res["after"][n].get("verdict", ""),
+                             "fails before": _failed(b), "fails after": _failed(res["after"][n]),
+                             "G_q(n0) (1e-6 m³)": _sig(1e6 * b["gq_n0_m3"]),
+                             "measured RMS (m/s²)": _sig(b["rms_measured_m_s2"]),
+                             "band RMS error before (%)": _sig(b["rms_error_pct"], 3),
+                             "band RMS error after (%)": _sig(res["after"][n]["rms_error_pct"], 3),
+                             "deviance per bin before": _sig(b["deviance_per_bin"], 3),
+                             "deviance per bin after": _sig(res["after"][n]["deviance_per_bin"], 3)}
                          for n, b in res["before"].items()}).T
+    fits.index.name = "recording"
     st.subheader("Before and after")
     st.dataframe(fits, width="stretch")
     st.caption("Verdict: toolkit.validation, as Model & validation and the reports use it, on the model simulated "
@@ -123,6 +125,11 @@ def _show(res: dict) -> None:
     if res.get("updated_model_text"):
         st.download_button("Download the updated model (TOML)", res["updated_model_text"], file_name="calibrated.toml",
                            key="cal_download")
+
+
+def _sig(value, digits: int = 4):
+    """``value`` rounded to ``digits`` significant digits for a table (None stays None)."""
+    return None if value is None else float(f"{float(value):.{digits}g}")
 
 
 def _failed(fit: dict) -> str:

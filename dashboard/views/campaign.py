@@ -9,12 +9,12 @@ import streamlit as st
 
 from dashboard import figures_campaign, state
 from harvib.base.units import SI_ACCELERATION, acceleration_in_si
+from toolkit.labels import header, labelled
 
 TITLE = "Campaign"
 ALL_CHANNELS = "all channels"
 FILTER_COLUMNS = ("point", "field", "condition")
 STAT_CHOICES = ("rms", "max", "min", "mean", "median", "peak_to_peak", "std", "crest_factor", "kurtosis", "skewness")
-UNITLESS = {"crest_factor", "kurtosis", "skewness"}
 X_LABELS = {"speed_m_s": "forward speed (m/s)", "duration_s": "duration (s)", "fs_hz": "sample rate (Hz)",
             "sensitivity": "sensitivity"}  # fmt: skip
 
@@ -98,13 +98,14 @@ def render() -> None:
         table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
         shown = _filters(table)
         sort_by = c2.selectbox("Sort by", list(table.columns), index=list(table.columns).index("recording"),
-                               key="campaign_sort")  # fmt: skip
+                               format_func=lambda c: header(c, None), key="campaign_sort")  # fmt: skip
         descending = c3.checkbox("Descending", value=False, key="campaign_descending")
         shown = shown.sort_values(sort_by, ascending=not descending, kind="stable", na_position="last")
         st.caption(f"{shown['recording'].nunique()} of {table['recording'].nunique()} runs, {len(shown)} rows. "
                    "Statistics over each whole record (toolkit.signals.time_stats, Pearson kurtosis); accelerations "
                    f"in {SI_ACCELERATION}. Click a column header to sort the table too.")  # fmt: skip
-        st.dataframe(display_order(shown), width="stretch", hide_index=True, key="campaign_table")
+        # headers in words; the unit column gives each row's unit (the CSV keeps harvib stats --all --csv's names)
+        st.dataframe(labelled(display_order(shown), None), width="stretch", hide_index=True, key="campaign_table")
         st.download_button("Download the table (CSV)", shown.to_csv(index=False).encode(), file_name="campaign_stats.csv",
                            mime="text/csv", key="campaign_csv")  # fmt: skip
         runs = list(dict.fromkeys(shown["recording"]))
@@ -137,13 +138,13 @@ def render() -> None:
                     "harvib meta STORE REC --set speed_m_s=0.58.")  # fmt: skip
             return
         s1, s2 = st.columns(2)
-        stat = s1.selectbox("Statistic", STAT_CHOICES, key="campaign_stat")
+        stat = s1.selectbox("Statistic", STAT_CHOICES, format_func=lambda c: header(c, None), key="campaign_stat")
         x = s2.selectbox("Against", xs, format_func=lambda c: X_LABELS.get(c, c), key="campaign_x")
         units = set(shown["unit"])
-        y_label = stat if stat in UNITLESS else f"{stat} ({units.pop() if len(units) == 1 else 'channel units'})"
+        y_label = header(stat, units.pop() if len(units) == 1 else "channel units")  # "RMS (m/s²)", "crest factor (-)"
         plotted = shown.assign(**{x: pd.to_numeric(shown[x], errors="coerce")}).dropna(subset=[x])
         st.plotly_chart(figures_campaign.stat_against_metadata_figure(plotted, x=x, y=stat,
                                                                       x_label=X_LABELS.get(x, x), y_label=y_label),
                         width="stretch", key="campaign_scatter")  # fmt: skip
-        st.caption(f"One point per run{' and channel' if channel == ALL_CHANNELS else ''} with {x} set "
+        st.caption(f"One point per run{' and channel' if channel == ALL_CHANNELS else ''} with {X_LABELS.get(x, x).split(' (')[0]} set "
                    f"({plotted['recording'].nunique()} runs); hover a point for its run.")

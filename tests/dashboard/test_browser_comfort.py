@@ -4,17 +4,23 @@ fixture and checks as ``test_browser.py``; screenshots to ``$HARVIB_SCREENSHOTS`
 from __future__ import annotations
 
 import pytest
-from test_browser import CHROMIUM, CHROMIUM_ARGS, STEP_TIMEOUT_MS, VIEWPORT, _check, _open, _settle, server  # noqa: F401
+from test_browser import (  # noqa: F401 - chromium and server are fixtures
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    STEP_TIMEOUT_MS,
+    VIEWPORT,
+    _check,
+    _open,
+    _settle,
+    chromium,
+    server,
+)
 
-pytestmark = [pytest.mark.browser]
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]  # skip off CI, fail in CI
 
 
 @pytest.mark.timeout(240)
 def test_comfort_frf_and_contributions_pages_in_a_real_browser(server):  # noqa: F811
-    import os
-
-    if not os.path.exists(CHROMIUM):
-        pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)")
     from playwright.sync_api import sync_playwright
 
     url, _ = server

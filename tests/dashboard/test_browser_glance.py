@@ -20,6 +20,7 @@ import time
 import pytest
 import test_browser as tb
 from dashboard_helpers import SAMPLE_CAMPAIGN
+from test_browser import chromium  # noqa: F401 - the fixture
 
 TXT = "2025-09-14_field3_run01_frontframe.txt"
 MAT = "2025-09-14_field3_run06_frontframe.mat"
@@ -28,10 +29,7 @@ MAT_NAME = MAT.rsplit(".", 1)[0]
 POLL_S = 0.03
 REPEATS = int(os.environ.get("HARVIB_TIMING_REPEATS", "5"))
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(tb.CHROMIUM), reason=f"{tb.CHROMIUM} is missing (apt-get install chromium)"),
-]
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]  # skip off CI, fail in CI
 
 
 @pytest.fixture(scope="module")

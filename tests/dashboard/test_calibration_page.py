@@ -32,9 +32,12 @@ def test_calibration_runs_and_shows_intervals(sample_store):
     assert not at.exception, [e.value for e in at.exception]
     assert not at.error, [e.value for e in at.error]
     table = at.dataframe[0].value
-    lo, hi = table.loc["ka1", "ci95 low"], table.loc["ka1", "ci95 high"]
+    lo, hi = table.loc["ka1", "95 % interval low"], table.loc["ka1", "95 % interval high"]
     assert lo <= 823000.0 <= hi  # the sample day is the paper model itself
     assert len(at.get("plotly_chart")) == 1
+    fits = at.dataframe[2].value  # before and after, one row per recording: the verdict comes first
+    assert list(fits.columns[:2]) == ["verdict before", "verdict after"]
+    assert set(fits["verdict before"]) | set(fits["verdict after"]) <= {"pass", "fail"}
 
 
 def test_bad_range_is_an_error_message(sample_store):

@@ -36,8 +36,10 @@ def test_table_filters_psd_and_scatter(day):
     at = page(day)
     assert not at.exception, [e.value for e in at.exception]
     table = at.dataframe[0].value
-    assert list(table["recording"]) == [r[0] for r in RUNS] and "speed_m_s" in table and "condition" in table
-    assert table["rms"].to_numpy() == pytest.approx([expected_z_rms_si(r[5], r[6]) for r in RUNS], rel=1e-9)
+    # headers in words (the unit column gives each row's unit)
+    assert list(table["recording"]) == [r[0] for r in RUNS] and "speed (m/s)" in table and "condition" in table
+    assert "crest factor (-)" in table and "kurtosis, Pearson (-)" in table and "crest_factor" not in table
+    assert table["RMS"].to_numpy() == pytest.approx([expected_z_rms_si(r[5], r[6]) for r in RUNS], rel=1e-9)
 
     psd = json.loads(at.get("plotly_chart")[0].proto.spec)
     assert psd["layout"]["xaxis"]["type"] == "log" and psd["layout"]["yaxis"]["type"] == "log"
@@ -56,7 +58,7 @@ def test_table_filters_psd_and_scatter(day):
     at.multiselect(key="campaign_filter_condition").set_value(["dry", "wet", "(not set)"]).run()
     at.selectbox(key="campaign_sort").set_value("rms").run()
     at.checkbox(key="campaign_descending").check().run()
-    rms = at.dataframe[0].value["rms"].to_numpy()
+    rms = at.dataframe[0].value["RMS"].to_numpy()  # headers in words: the unit column gives the unit
     assert list(rms) == sorted(rms, reverse=True)
     at.selectbox(key="campaign_stat").set_value("kurtosis").run()
     scatter = json.loads(at.get("plotly_chart")[1].proto.spec)

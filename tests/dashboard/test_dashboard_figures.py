@@ -131,3 +131,21 @@ def test_a_long_overlay_is_an_envelope_band_with_a_sample_by_sample_zoom():
     assert all(len(tr.x) <= 2 * figures.OVERLAY_BINS for tr in top)
     assert len(zoom) == 2 and len(zoom[0].x) == 2001  # every sample of 10..12 s
     assert tuple(fig.layout.xaxis2.range) == (10.0, 12.0)
+
+
+def test_log_axes_are_labelled_at_decades_never_at_2_and_5():
+    """A PSD over three decades: a label per decade (dtick 1 in log10 units), minor ticks unlabelled;
+    over 30 decades every 4th decade, as powers of ten, so the labels never overlap (at most 8)."""
+    few = figures.decade_log_axis([1e-3, 0.5, 4.0])
+    assert few["type"] == "log" and few["dtick"] == 1 and few["minor"]["ticks"] == "outside"
+    many = figures.decade_log_axis(np.logspace(-28, 2, 50))
+    assert many["dtick"] == 4 and many["exponentformat"] == "power" and 30 / many["dtick"] <= 8
+    # zeros and NaN (a log axis cannot show them) do not decide the spacing
+    assert figures.decade_log_axis([0.0, np.nan, 0.01, 1.0])["dtick"] == 1
+    # frequency axes read 1-2-5: 0.5, 1, 2, 5, 10, 20 Hz
+    freq = figures.FREQUENCY_LOG_AXIS
+    shown = [t for v, t in zip(freq["tickvals"], freq["ticktext"], strict=True) if 0.5 <= v <= 20]
+    assert shown == ["0.5", "1", "2", "5", "10", "20"]
+    fig = figures.psd_figure(pd.DataFrame({"psd": [1e-3, 1.0], "psd_lower": [5e-4, 0.5], "psd_upper": [2e-3, 2.0]},
+                                          index=pd.Index([1.0, 2.0], name="frequency_hz")), unit="m/s²")
+    assert fig.layout.yaxis.dtick == 1

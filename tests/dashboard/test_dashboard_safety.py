@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from dashboard_helpers import write_export
+from needs import require
 from streamlit.testing.v1 import AppTest
 
 import ingest
@@ -232,9 +233,9 @@ CHROMIUM = "/usr/bin/chromium"
 
 @pytest.mark.browser
 @pytest.mark.timeout(240)
-@pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is missing (apt-get install chromium)")
 def test_a_markdown_upload_name_renders_as_plain_text_in_chromium(tmp_path):
     """What the browser draws: the upload name as its literal characters, no link, no bold."""
+    require(os.path.exists(CHROMIUM), f"{CHROMIUM} is missing (apt-get install chromium)")  # fails in CI
     from playwright.sync_api import sync_playwright
 
     export = tmp_path / "src.txt"

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from model_files import quarter_car, sdof
+from needs import require
 
 from harvib.base.errors import HarvibError
 from toolkit import lti
@@ -10,6 +11,14 @@ from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.modes import modal_analysis
 from toolkit.simulate import simulate, system_inputs
+
+NO_NUMBA = "numba is not installed (a dependency of harvib: pip install -e .)"
+
+
+@pytest.fixture
+def compiled_engine():
+    """The numba engine: a dependency, so its tests skip off CI and fail in CI when it is missing."""
+    require(lti.numba_installed(), NO_NUMBA)
 
 
 def _steady_amplitude_phase(t, x, f):
@@ -117,7 +126,7 @@ def _paper_input(model, n, fs, seed=5):
     return np.hstack([q, np.column_stack([s.force(t) for s in model.sources])])
 
 
-@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+@pytest.mark.usefixtures("compiled_engine")
 def test_compiled_and_scipy_engines_agree_to_rounding():
     """Two implementations of the same recursions (numba loop, lfilter per mode) on the paper model
     with road, internal sources and its free pitch mode."""
@@ -136,8 +145,8 @@ def test_rigid_mode_with_a_derivative_input(engine):
     """x'' = u'/2 for a free mass: v = u/2 (u[0] != 0 acts as an impulse at t = 0, the convention of the
     flexible part and of lsim's change of variable) and x is the trapezoid integral of v, exact for a
     first-order hold; exercises the velocity-jump term of the rigid split in both engines."""
-    if engine == "compiled" and not lti.numba_installed():
-        pytest.skip("numba not installed")
+    if engine == "compiled":
+        require(lti.numba_installed(), NO_NUMBA)
     M, Z = np.array([[2.0]]), np.zeros((1, 1))
     h = 0.01
     t = np.arange(201) * h
@@ -174,8 +183,8 @@ def test_engine_choice_and_bad_input(monkeypatch):
 
 @pytest.mark.parametrize("engine", ["compiled", "scipy"])
 def test_one_and_zero_samples(engine):
-    if engine == "compiled" and not lti.numba_installed():
-        pytest.skip("numba not installed")
+    if engine == "compiled":
+        require(lti.numba_installed(), NO_NUMBA)
     model = load_model(PAPER_MODEL_PATH)
     mats, B0, B1 = system_inputs(model)
     solver = lti.ModalSolver(mats.M, mats.C, mats.K, B0, B1, 1e-3)
@@ -189,7 +198,7 @@ def test_one_and_zero_samples(engine):
     assert x.shape == v.shape == a.shape == (0, 12)
 
 
-@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+@pytest.mark.usefixtures("compiled_engine")
 def test_kernel_compiles_without_a_writable_cache(monkeypatch):
     """A read-only install with no writable cache folder: numba refuses cache=True; we compile uncached."""
     from toolkit import modal_kernel
@@ -215,7 +224,7 @@ def test_kernel_compiles_without_a_writable_cache(monkeypatch):
     np.testing.assert_allclose(W[:, 2:], [[1, 0], [1, 0], [1, 0]])
 
 
-@pytest.mark.skipif(not lti.numba_installed(), reason="numba not installed")
+@pytest.mark.usefixtures("compiled_engine")
 @pytest.mark.parametrize("block", [1, 7, 1000, 2999, 3000])
 def test_compiled_engine_carries_its_state_across_blocks(block):
     """The record is run in blocks of samples; any block length gives the one-block answer."""
