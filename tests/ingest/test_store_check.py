@@ -186,3 +186,26 @@ def test_an_external_link_in_place_of_recordings_is_refused(tmp_path, capsys, se
         f["recordings"] = h5py.ExternalLink(str(secret[1]), "/recordings")
     code, _, err = _run(capsys, "list", path)
     assert code == 2 and "'recordings' is an external link" in err
+
+
+@pytest.mark.parametrize("where", [0.0, 0.37, 0.5, 0.93, 1.0])
+def test_a_single_flipped_bit_in_the_samples_is_found(tmp_path, capsys, where):
+    """The samples are deflate-compressed chunks and zlib ends each with an Adler-32 of the decoded bytes
+    (RFC 1950 section 2.2): one flipped bit anywhere in a chunk is a read error, never silent wrong samples."""
+    path = str(tmp_path / "c.h5")
+    Store(path).write_recording(_rec("good", 1), "good")
+    with h5py.File(path, "r") as f:
+        info = f["recordings/good/Z"].id.get_chunk_info(0)
+        holder = f["recordings/good/Z"].file.filename
+    offset = info.byte_offset + min(int(where * info.size), info.size - 1)
+    with open(holder, "r+b") as fh:
+        fh.seek(offset)
+        byte = fh.read(1)[0]
+        fh.seek(offset)
+        fh.write(bytes([byte ^ 0x10]))
+    report = check_store(path)
+    assert not report.ok and "channel 'Z'" in report.results["recordings/good"]
+    with pytest.raises(HarvibError, match="recording 'good': channel 'Z'"):
+        Store(path, create=False).read_recording("good")
+    code, out, err = _run(capsys, "check", path)
+    assert code == 2 and "channel 'Z'" in out + err
