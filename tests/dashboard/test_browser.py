@@ -114,6 +114,26 @@ def _settle(page) -> None:
             page.wait_for_selector(RUNNING, state="detached", timeout=STEP_TIMEOUT_MS)
 
 
+@contextlib.contextmanager
+def browser_page(url: str, *, plot: bool = False):
+    """A headless Chromium page on the dashboard at ``url``, its Recordings page drawn (and its first
+    plot when ``plot``) and the script stopped; the browser is closed after."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport=VIEWPORT)
+            page.goto(url)
+            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
+            if plot:
+                page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
+            _settle(page)
+            yield page
+        finally:
+            browser.close()
+
+
 def _check(page, name: str, *, plots: bool = True) -> None:
     _settle(page)
     exceptions = page.locator('[data-testid="stException"]')
@@ -167,70 +187,59 @@ def _click(page, label: str) -> None:
 
 @pytest.mark.timeout(480)
 def test_every_page_in_a_real_browser(server):
-    from playwright.sync_api import sync_playwright
-
     url, duration = server
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport=VIEWPORT)
-            page.goto(url)
-            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
-            page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
-            _settle(page)
-            assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
-            assert page.locator('[data-testid="stDataFrame"]').count() >= 3
-            assert page.get_by_text(f"Statistics of 0.00–{duration:.2f} s").count() == 1  # the slider's 0.02 s grid
-            _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
-            heading = page.get_by_text("Statistics of ")
-            lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))
-            assert 0.2 * duration < lo < 0.4 * duration and 0.4 * duration < hi < 0.6 * duration
-            _check(page, "recordings")
+    with browser_page(url, plot=True) as page:
+        assert page.locator('[data-testid="stMetric"]').count() == 3  # RMS of X, Y, Z
+        assert page.locator('[data-testid="stDataFrame"]').count() >= 3
+        assert page.get_by_text(f"Statistics of 0.00–{duration:.2f} s").count() == 1  # the slider's 0.02 s grid
+        _drag_box(page, 0.3, 0.5)  # a box over the middle of the record becomes the analysis window
+        heading = page.get_by_text("Statistics of ")
+        lo, hi = (float(v) for v in heading.inner_text().split("of ")[1].rstrip(" s").split("–"))
+        assert 0.2 * duration < lo < 0.4 * duration and 0.4 * duration < hi < 0.6 * duration
+        _check(page, "recordings")
 
-            _open(page, "Spectra")
-            _check(page, "spectra")
-            page.get_by_text("Band RMS", exact=True).click()  # one view at a time: the bands, on a log axis
-            _settle(page)
-            _check(page, "spectra_bands")
+        _open(page, "Spectra")
+        _check(page, "spectra")
+        page.get_by_text("Band RMS", exact=True).click()  # one view at a time: the bands, on a log axis
+        _settle(page)
+        _check(page, "spectra_bands")
 
-            _open(page, "Model vs measurement")
-            _set_number(page, "Sensor longitudinal offset (m)", SAMPLE_SENSOR[0])
-            _click(page, "Simulate")
-            page.get_by_text("Measured: only the window chosen on the Recordings page").click()  # compare all of it
-            _settle(page)
-            assert page.get_by_text(f"over {duration:.2f} s;").count() == 1
-            _check(page, "model")
-            assert page.get_by_text("Table 6: measured vs simulated").count() == 1
+        _open(page, "Model vs measurement")
+        _set_number(page, "Sensor longitudinal offset (m)", SAMPLE_SENSOR[0])
+        _click(page, "Simulate")
+        page.get_by_text("Measured: only the window chosen on the Recordings page").click()  # compare all of it
+        _settle(page)
+        assert page.get_by_text(f"over {duration:.2f} s;").count() == 1
+        _check(page, "model")
+        assert page.get_by_text("Table 6: measured vs simulated").count() == 1
 
-            _open(page, "Excitation fitting")
-            _set_number(page, "Number of sines (0 = as many as stand out of the noise)", 3)
-            _click(page, "Fit sines")
-            _check(page, "excitation")
-            assert page.get_by_text("Residual RMS", exact=True).count() == 1
+        _open(page, "Excitation fitting")
+        _set_number(page, "Number of sines (0 = as many as stand out of the noise)", 3)
+        _click(page, "Fit sines")
+        _check(page, "excitation")
+        assert page.get_by_text("Residual RMS", exact=True).count() == 1
 
-            _open(page, "Optimisation")
-            _set_number(page, "Evaluations", 6)
-            _set_number(page, "Initial points", 3)
-            _set_number(page, "Sample rate (Hz)", 100)
-            _click(page, "Run optimisation")
-            page.get_by_text("Best of 6 evaluations").wait_for(timeout=STEP_TIMEOUT_MS)
-            _check(page, "optimisation")
-            # Stop early: a long run, stopped from the page after a few evaluations, keeps them.
-            _set_number(page, "Evaluations", 300)
-            page.get_by_role("button", name="Run optimisation", exact=True).click()
-            # any progress line at or past the third evaluation (the text changes with every evaluation)
-            page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
-            # the page's own Stop button (Streamlit's header shows another "Stop" while the script runs)
-            page.get_by_test_id("stMainBlockContainer").get_by_role("button", name="Stop", exact=True).click()
-            _settle(page)
-            stopped = page.get_by_text("Stopped early after")
-            assert stopped.count() == 1
-            n_done = int(stopped.inner_text().split("after ")[1].split()[0])
-            assert 3 <= n_done < 300
+        _open(page, "Optimisation")
+        _set_number(page, "Evaluations", 6)
+        _set_number(page, "Initial points", 3)
+        _set_number(page, "Sample rate (Hz)", 100)
+        _click(page, "Run optimisation")
+        page.get_by_text("Best of 6 evaluations").wait_for(timeout=STEP_TIMEOUT_MS)
+        _check(page, "optimisation")
+        # Stop early: a long run, stopped from the page after a few evaluations, keeps them.
+        _set_number(page, "Evaluations", 300)
+        page.get_by_role("button", name="Run optimisation", exact=True).click()
+        # any progress line at or past the third evaluation (the text changes with every evaluation)
+        page.get_by_text(re.compile(r"Evaluation ([3-9]|\d\d+) of 300")).first.wait_for(timeout=STEP_TIMEOUT_MS)
+        # the page's own Stop button (Streamlit's header shows another "Stop" while the script runs)
+        page.get_by_test_id("stMainBlockContainer").get_by_role("button", name="Stop", exact=True).click()
+        _settle(page)
+        stopped = page.get_by_text("Stopped early after")
+        assert stopped.count() == 1
+        n_done = int(stopped.inner_text().split("after ")[1].split()[0])
+        assert 3 <= n_done < 300
 
-            _open(page, "Report")
-            _click(page, "Build PDF report")
-            page.get_by_role("button", name="Download the PDF report").wait_for(timeout=STEP_TIMEOUT_MS)
-            _check(page, "report", plots=False)
-        finally:
-            browser.close()
+        _open(page, "Report")
+        _click(page, "Build PDF report")
+        page.get_by_role("button", name="Download the PDF report").wait_for(timeout=STEP_TIMEOUT_MS)
+        _check(page, "report", plots=False)

@@ -5,16 +5,13 @@ the estimate, the before/after table with toolkit.validation's verdict and the P
 from __future__ import annotations
 
 import pytest
-from test_browser import (  # noqa: F401 - chromium and server are fixtures
-    CHROMIUM,
-    CHROMIUM_ARGS,
-    STEP_TIMEOUT_MS,
-    VIEWPORT,
+from test_browser import (
     _check,
     _open,
     _settle,
-    chromium,
-    server,
+    browser_page,
+    chromium,  # noqa: F401 - the fixture that requires Chromium (skip off CI, fail in CI)
+    server,  # noqa: F401 - the fixture serving the sample day
 )
 
 pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]  # skip off CI, fail in CI
@@ -30,26 +27,16 @@ def _fill(page, label: str, value: str) -> None:
 
 @pytest.mark.timeout(300)
 def test_calibration_page_runs_and_shows_the_verdict(server):  # noqa: F811
-    from playwright.sync_api import sync_playwright
-
     url, _ = server
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport=VIEWPORT)
-            page.goto(url)
-            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
-            _settle(page)
-            _open(page, "Calibration")
-            _fill(page, "Parameters and ranges (NAME=LOW:HIGH[:log], one per line)", "ka1=300000:2000000:log")
-            _fill(page, "Band FMIN:FMAX (Hz)", "0.5:20")
-            page.get_by_role("button", name="Run calibration").click()
-            page.wait_for_selector('h3:has-text("Before and after")', timeout=240_000)
-            _check(page, "calibration")
-            body = page.inner_text("body")
-            assert "Verdict: toolkit.validation" in body
-            assert page.locator('[data-testid="stDataFrame"]').count() >= 3  # parameters, correlation, before/after
-            assert page.locator('[data-testid="stPlotlyChart"]').count() == 1  # one recording's PSD
-            assert page.get_by_role("button", name="Download the updated model (TOML)").count() == 1
-        finally:
-            browser.close()
+    with browser_page(url) as page:
+        _open(page, "Calibration")
+        _fill(page, "Parameters and ranges (NAME=LOW:HIGH[:log], one per line)", "ka1=300000:2000000:log")
+        _fill(page, "Band FMIN:FMAX (Hz)", "0.5:20")
+        page.get_by_role("button", name="Run calibration").click()
+        page.wait_for_selector('h3:has-text("Before and after")', timeout=240_000)
+        _check(page, "calibration")
+        body = page.inner_text("body")
+        assert "Verdict: toolkit.validation" in body
+        assert page.locator('[data-testid="stDataFrame"]').count() >= 3  # parameters, correlation, before/after
+        assert page.locator('[data-testid="stPlotlyChart"]').count() == 1  # one recording's PSD
+        assert page.get_by_role("button", name="Download the updated model (TOML)").count() == 1

@@ -10,13 +10,10 @@ from pathlib import Path
 import pytest
 from campaign_fixtures import build_campaign_store
 from test_browser import (
-    CHROMIUM,
-    CHROMIUM_ARGS,
     STEP_TIMEOUT_MS,
-    VIEWPORT,
     _check,
     _open,
-    _settle,
+    browser_page,
     chromium,  # noqa: F401 - the fixture that requires Chromium (skip off CI, fail in CI)
     serve_dashboard,
 )
@@ -36,36 +33,26 @@ def campaign_server(tmp_path_factory):
 
 @pytest.mark.timeout(180)
 def test_campaign_page_in_a_real_browser(campaign_server):
-    from playwright.sync_api import sync_playwright
-
     url, store = campaign_server
     from ingest import Store
 
     names = [i.name for i in Store(store, create=False).list_recordings() if i.metadata.speed_m_s is not None]
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport=VIEWPORT)
-            page.goto(url)
-            page.wait_for_selector('h1:has-text("Recordings")', timeout=STEP_TIMEOUT_MS)
-            _settle(page)
-            _open(page, "Campaign")
-            page.wait_for_selector('[data-testid="stDataFrame"]', timeout=STEP_TIMEOUT_MS)
-            charts = page.locator('[data-testid="stPlotlyChart"]')
-            charts.nth(1).locator(".main-svg").first.wait_for(timeout=STEP_TIMEOUT_MS)
-            assert charts.count() == 2
-            assert page.get_by_text("Spectra of chosen runs").count() == 1
-            # hover each point of RMS against speed: plotly's hover label names the run
-            points = charts.nth(1).locator(".scatterlayer .trace .points path")
-            assert points.count() == len(names)
-            seen = set()
-            for k in range(points.count()):
-                points.nth(k).hover(force=True)
-                time.sleep(0.4)
-                label = charts.nth(1).locator(".hoverlayer .hovertext")
-                if label.count():
-                    seen |= {n for n in names if n in (label.first.text_content() or "")}
-            assert seen == set(names), seen
-            _check(page, "campaign")
-        finally:
-            browser.close()
+    with browser_page(url) as page:
+        _open(page, "Campaign")
+        page.wait_for_selector('[data-testid="stDataFrame"]', timeout=STEP_TIMEOUT_MS)
+        charts = page.locator('[data-testid="stPlotlyChart"]')
+        charts.nth(1).locator(".main-svg").first.wait_for(timeout=STEP_TIMEOUT_MS)
+        assert charts.count() == 2
+        assert page.get_by_text("Spectra of chosen runs").count() == 1
+        # hover each point of RMS against speed: plotly's hover label names the run
+        points = charts.nth(1).locator(".scatterlayer .trace .points path")
+        assert points.count() == len(names)
+        seen = set()
+        for k in range(points.count()):
+            points.nth(k).hover(force=True)
+            time.sleep(0.4)
+            label = charts.nth(1).locator(".hoverlayer .hovertext")
+            if label.count():
+                seen |= {n for n in names if n in (label.first.text_content() or "")}
+        assert seen == set(names), seen
+        _check(page, "campaign")

@@ -46,19 +46,8 @@ def server(tmp_path_factory):
 
 @pytest.fixture
 def page(server):
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=tb.CHROMIUM, headless=True, args=tb.CHROMIUM_ARGS)
-        try:
-            pg = browser.new_page(viewport=tb.VIEWPORT)
-            pg.goto(server)
-            pg.wait_for_selector('h1:has-text("Recordings")', timeout=tb.STEP_TIMEOUT_MS)
-            pg.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=tb.STEP_TIMEOUT_MS)
-            tb._settle(pg)
-            yield pg
-        finally:
-            browser.close()
+    with tb.browser_page(server, plot=True) as pg:
+        yield pg
 
 
 def _wait_done(page, ready, t0: float, *, timeout_s: float = tb.STEP_TIMEOUT_MS / 1000) -> float:
