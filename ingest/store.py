@@ -718,3 +718,4 @@ def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, positi
         ds.attrs["name"] = ch.name
         ds.attrs["sensitivity"] = np.nan if ch.sensitivity is None else ch.sensitivity
     g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)
+    g.attrs[store_check.DIGEST] = store_check.attributes_digest(g, keys)  # the last attribute written

@@ -6,11 +6,15 @@ A store may come from someone else, so nothing read from it is trusted:
   JSON list of ``warnings``; a damaged one gives ``StoreDamaged`` naming the store, the recording and the field;
 - data stored outside the file -- an external link, a dataset with HDF5 external storage, a virtual dataset
   whose sources are in another file -- is refused unless ``allow_external``: a crafted store could
-  otherwise make harvib read any local file (``/etc/passwd``) as samples.
+  otherwise make harvib read any local file (``/etc/passwd``) as samples;
+- a recording written since layout 2 carries ``attributes_sha256``, the SHA-256 of its attributes and its
+  channels' (fs, units, names, shapes; :func:`attributes_digest`): a flipped bit in an attribute is found
+  as surely as one in the samples, which zlib's Adler-32 closes every chunk of (RFC 1950).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -137,7 +141,31 @@ def recording(f: h5py.File, path: str, name: str, *, allow_external: bool) -> tu
         raise StoreDamaged(f"{where}: attribute 'warnings' is not JSON") from None
     if not isinstance(warnings, list):
         raise StoreDamaged(f"{where}: attribute 'warnings': expected a JSON list")
+    stored = g.attrs.get(DIGEST)  # last: a field that is wrong on its face is named above
+    if stored is not None and _text(stored) != attributes_digest(g, keys):
+        raise StoreDamaged(f"{where}: its attributes (sample rate, units, channel names) do not match the checksum "
+                           f"written with them ({DIGEST}): the file is damaged")
     return g, RecordingLayout(fs, tuple(keys), int(n or 0), start, tuple(str(w) for w in warnings))
+
+
+DIGEST = "attributes_sha256"
+
+
+def attributes_digest(g: h5py.Group, keys) -> str:
+    """SHA-256 of a recording group's attributes (all but the digest) and, per channel in ``keys`` order, its
+    dataset's attributes, shape and dtype, as canonical JSON (sorted keys; floats by repr, exact)."""
+
+    def plain(value):
+        if isinstance(value, bytes):
+            return value.decode("utf-8", "surrogateescape")
+        return np.asarray(value).tolist() if isinstance(value, (np.ndarray, np.generic)) else value
+
+    def attrs(obj) -> dict:
+        return {k: plain(v) for k, v in sorted(obj.attrs.items()) if k != DIGEST}
+
+    content = {"group": attrs(g), "channels": [{"key": k, "attrs": attrs(g[k]), "shape": list(g[k].shape),
+                                                "dtype": g[k].dtype.str} for k in keys]}  # fmt: skip
+    return hashlib.sha256(json.dumps(content, sort_keys=True, ensure_ascii=True).encode()).hexdigest()
 
 
 def _fs(g: h5py.Group, where: str) -> float:

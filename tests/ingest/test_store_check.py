@@ -14,7 +14,8 @@ import pytest
 from harvib.base.errors import HarvibError
 from harvib.cli.main import main
 from ingest import Channel, Recording, Store
-from ingest.store_check import check_store
+from ingest.store_check import DIGEST, attributes_digest, check_store
+from ingest.store_files import LINK_TARGET
 
 N = 512
 SECRET = np.arange(N, dtype="<f8") * 1e6 + 7.25  # the known content of the "local file" a store points at
@@ -116,7 +117,20 @@ def _make(tmp_path, case, secret) -> str:
     else:
         with h5py.File(path, "r+") as f:
             damage(f, secret[1] if "link" in case or "virtual" in case else secret[0])
+            _reseal(f, "bad")
     return path
+
+
+def _reseal(f, name: str) -> None:
+    """Rewrite the attributes' checksum after crafting, as a crafted store would: each case then meets the check
+    it is about, not the checksum (test_a_changed_attribute_is_found_by_its_checksum covers that)."""
+    g = f["recordings"].get(name)
+    if isinstance(g, h5py.Group) and DIGEST in g.attrs:
+        try:
+            keys = json.loads(g.attrs["channel_order"])
+            g.attrs[DIGEST] = attributes_digest(g, keys)
+        except (ValueError, KeyError, TypeError, OSError):
+            pass  # the case broke channel_order or a channel itself: the reader refuses it before the checksum
 
 
 def _run(capsys, *argv):
@@ -209,3 +223,48 @@ def test_a_single_flipped_bit_in_the_samples_is_found(tmp_path, capsys, where):
         Store(path, create=False).read_recording("good")
     code, out, err = _run(capsys, "check", path)
     assert code == 2 and "channel 'Z'" in out + err
+
+
+@pytest.mark.parametrize("change", ["group fs", "channel unit", "raw bit of fs"])
+def test_a_changed_attribute_is_found_by_its_checksum(tmp_path, capsys, change):
+    """The attributes carry a SHA-256 written with them (store_check.attributes_digest): a sample rate or a unit
+    changed behind harvib's back, even by one bit in the file, is a damaged recording, never a silent one."""
+    import struct
+
+    path = str(tmp_path / "c.h5")
+    Store(path).write_recording(_rec("good", 1), "good")
+    with h5py.File(path, "r") as f:
+        holder = f["recordings/good/Z"].file.filename
+    if change == "raw bit of fs":
+        data = bytearray(open(holder, "rb").read())
+        at = data.find(struct.pack("<d", 1000.0))
+        assert at > 0
+        data[at + 6] ^= 0x01  # 1000.0 -> 1000.0000000000001-ish: a value that still looks plausible
+        open(holder, "wb").write(bytes(data))
+    else:
+        with h5py.File(holder, "r+") as f:
+            g = f[LINK_TARGET]  # the recording's group in its sample file (docs/store.md)
+            if change == "group fs":
+                g.attrs["fs"] = 1024.0
+            else:
+                g["Z"].attrs["unit"] = "g"
+    with pytest.raises(HarvibError, match="recording 'good'.*(checksum|damaged)"):
+        Store(path, create=False).read_recording("good")
+    report = check_store(path)
+    assert not report.ok
+    code, out, err = _run(capsys, "check", path)
+    assert code == 2 and "recording 'good'" in out + err
+
+
+def test_the_digest_is_over_every_attribute_and_stays_through_compact(tmp_path):
+    path = str(tmp_path / "c.h5")
+    store = Store(path)
+    store.write_recording(_rec("good", 1), "good")
+    store.write_recording(_rec("other", 2), "other")
+    store.delete_recording("other")
+    store.compact()  # the sample file is kept, its attributes unchanged: the digest still holds
+    assert check_store(path).ok and store.read_recording("good").fs == 1000.0
+    with h5py.File(path, "r") as f:
+        g = f["recordings/good"]
+        assert len(g.attrs[DIGEST]) == 64 and attributes_digest(g, ["Z"]) == g.attrs[DIGEST]
+        assert attributes_digest(g, ["Z"]) != attributes_digest(f["recordings/good"], [])  # channels count
