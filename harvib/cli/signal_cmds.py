@@ -80,8 +80,10 @@ def register(sub) -> None:
     side.add_argument("--point", default=None, metavar="BODY:LONG_M:LAT_M",
                       help="vertical acceleration of a point of a body, e.g. frame:3.5:0 (default: the "
                            "recording's measurement point, harvib meta STORE REC --set point=...)")  # fmt: skip
-    p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD bin spacing for the bands")
-    p.add_argument("--bands", choices=["octave", "third-octave"], default="octave", help="band set of the per-band view")
+    p.add_argument("--resolution", type=float, default=None, metavar="HZ",
+                   help="PSD bin spacing of the bands and the verdict (default: the validation spec's, 0.25)")
+    p.add_argument("--bands", choices=["octave", "third-octave"], default=None,
+                   help="band set of the per-band table and the verdict (default: the validation spec's, octave)")
     p.add_argument("--validation", default=None, metavar="SPEC.toml",
                    help="validation spec overriding the verdict's default thresholds (docs/validation.md)")
     _window_options(p)
@@ -286,6 +288,9 @@ def cmd_compare(args) -> int:
     from toolkit.validation import ValidationSpec, load_validation_spec, validate, verdict_rows
 
     spec = load_validation_spec(args.validation) if args.validation else ValidationSpec()
+    # one band set and resolution for the table and the verdict: the flags override the spec
+    spec = spec.with_overrides(**{k: v for k, v in (("bands", args.bands), ("resolution_hz", args.resolution))
+                                  if v is not None})
     store = open_store(args.store)
     name, rec = pick_recording(store, args.recording)
     ch = rec.channel(args.channel)
@@ -309,7 +314,7 @@ def cmd_compare(args) -> int:
         cmp = compare_signals(measured, rec.fs, simulated, sim.fs, label_measured=f"{name}/{ch.name}",
                               label_simulated=f"{args.sim_name or 'simulation'} {source}",
                               simulated_source=source, **_conditioning(args))  # fmt: skip
-        bands = cmp.by_band(args.bands, resolution_hz=args.resolution)
+        bands = cmp.by_band(spec.bands, resolution_hz=spec.resolution_hz)
         verdict = validate(cmp, spec)
     payload = cmp.to_dict()
     payload["bands"] = bands.reset_index().to_dict(orient="records")

@@ -133,6 +133,20 @@ def test_compare_prints_table6(capsys, campaign):
     assert "verdict: " in text and "criterion" in text and "threshold" in text
 
 
+def test_compare_table_and_verdict_use_one_band_set(capsys, campaign):
+    """--bands and --resolution set the per-band table and the verdict alike (default: the spec's)."""
+    store, sim = campaign
+    argv = ["compare", str(store), "field", "--channel", "Z", "--sim", str(sim), "--dof", "x1"]
+    default = run_json(capsys, *argv)
+    assert default["verdict"]["spec"]["bands"] == "octave" and default["verdict"]["spec"]["resolution_hz"] == 0.25
+    third = run_json(capsys, *argv, "--bands", "third-octave", "--resolution", "0.1")
+    assert third["verdict"]["spec"]["bands"] == "third-octave" and third["verdict"]["spec"]["resolution_hz"] == 0.1
+    table = {b["band"] for b in third["bands"]}
+    judged = [c["name"].removeprefix("band RMS ratio ").split(" (")[0] for c in third["verdict"]["criteria"]
+              if c["name"].startswith("band RMS ratio")]
+    assert judged and set(judged) <= table and len(third["bands"]) > len(default["bands"])
+
+
 def test_compare_verdict_json_and_validation_spec(capsys, campaign, tmp_path):
     from toolkit.validation import ValidationSpec
 
