@@ -58,8 +58,9 @@ class ReportSummary:
         }  # fmt: skip
 
 
-def _comparison(inp, psd_resolution_hz: float) -> dict:
-    """Table 6 numbers and band RMS ratios from toolkit.compare (measured vs simulated on the same samples)."""
+def _comparison(inp, spec) -> dict:
+    """Table 6 numbers and band RMS ratios from toolkit.compare (measured vs simulated on the same samples), the
+    bands those of the verdict's spec (its band set and resolution), so the table shows what was judged."""
     from toolkit.compare import compare_signals
 
     cmp = compare_signals(
@@ -69,7 +70,7 @@ def _comparison(inp, psd_resolution_hz: float) -> dict:
     )  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HarvibWarning)  # a short record clamps the resolution; the table says so
-        bands = cmp.by_band(resolution_hz=psd_resolution_hz)
+        bands = cmp.by_band(spec.bands, resolution_hz=spec.resolution_hz)
     out = cmp.to_dict()
     out["bands"] = bands.reset_index().to_dict(orient="records")
     return {"table": cmp.table(), "rms_error_percent": float(cmp.rms_error_percent),
@@ -117,8 +118,10 @@ def build_report(
                       bo_path=bo_path, bo_name=bo_name, model_path=model_path)  # fmt: skip
 
     # Numbers first: any error here happens before layout, and nothing is written.
+    from toolkit.validation import ValidationSpec
+
     stats = sections.measured_stats(inp)
-    comparison = _comparison(inp, psd_resolution_hz) if inp.simulated is not None else None
+    comparison = _comparison(inp, validation_spec or ValidationSpec()) if inp.simulated is not None else None
     opt_numbers = sections.optimisation_numbers(inp.optimization) if inp.optimization is not None else None
     verdict = None
     if comparison is not None:
