@@ -7,7 +7,7 @@ A store may come from someone else, so nothing read from it is trusted:
 - data stored outside the file -- an external link, a dataset with HDF5 external storage, a virtual dataset
   whose sources are in another file -- is refused unless ``allow_external``: a crafted store could
   otherwise make harvib read any local file (``/etc/passwd``) as samples;
-- a recording written since layout 2 carries ``attributes_sha256``, the SHA-256 of its attributes and its
+- a recording written since the checksum was added carries ``attributes_sha256``, the SHA-256 of its attributes and its
   channels' (fs, units, names, shapes; :func:`attributes_digest`): a flipped bit in an attribute is found
   as surely as one in the samples, which zlib's Adler-32 closes every chunk of (RFC 1950).
 """

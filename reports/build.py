@@ -22,7 +22,7 @@ from reports import (
     sections,
 )
 from reports.inputs import load_inputs
-from reports.pdf import ReportDocument, ReportError, styles, write_atomically
+from reports.pdf import ReportDocument, ReportError, styles, write_pdf
 
 __all__ = ["ReportSummary", "build_report"]
 
@@ -186,7 +186,7 @@ def build_report(
 
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)
-    write_atomically(pdf, out)
+    write_pdf(out, pdf)
     return ReportSummary(
         path=os.fspath(out), pages=pages, recording=inp.recording_name, channel=inp.channel.name,
         sections=tuple(titles), figures=tuple(doc.captions), tables=tuple(doc.tables), measured=stats,

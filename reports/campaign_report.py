@@ -39,7 +39,7 @@ from reports.pdf import (
     spacer,
     styles,
     table,
-    write_atomically,
+    write_pdf,
 )
 from reports.sections import fmt, stats_table_rows
 
@@ -372,7 +372,7 @@ def build_campaign_report(
                           st["body"]))
     pdf = doc.render()
     pages = len(PdfReader(io.BytesIO(pdf)).pages)
-    write_atomically(pdf, out)
+    write_pdf(out, pdf)
     return CampaignReportSummary(path=os.fspath(out), pages=pages, channel=channel,
                                  tolerance_percent=float(tolerance_percent), runs=tuple(runs),
                                  figures=tuple(doc.captions), tables=tuple(doc.tables))  # fmt: skip

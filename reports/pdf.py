@@ -246,8 +246,9 @@ def _stamp(writer, page, fig_page, where: Placement, name: str) -> None:
     page[NameObject("/Contents")] = ArrayObject([*old_list, writer._add_object(op)])
 
 
-def write_atomically(data: bytes, out_path: str | os.PathLike) -> Path:
-    """Write the report bytes to ``out_path`` so that a failure leaves no half-written file (harvib.base.files)."""
+def write_pdf(out_path: str | os.PathLike, data: bytes) -> Path:
+    """Write the report bytes to ``out_path`` so that a failure leaves no half-written file (harvib.base.files);
+    a missing folder is a ReportError naming ``--out``."""
     out = Path(out_path)
     if out.parent and not out.parent.exists():
         raise ReportError(f"--out {out}: folder {out.parent} does not exist")

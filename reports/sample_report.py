@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ingest import Store, read_file
 from reports.build import ReportSummary, build_report
-from reports.pdf import write_atomically
+from reports.pdf import write_pdf
 from toolkit.excitation import RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.optimize import optimize, save_optimization
@@ -68,7 +68,7 @@ def build_sample_report(out_path, *, campaign_dir=CAMPAIGN, n_calls: int = 30) -
                                bo_path="optimisation.h5", model_path=PAPER_MODEL_PATH,
                                out_path="report.pdf")  # fmt: skip
         out_path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomically(Path("report.pdf").read_bytes(), out_path)  # never a half-copied sample report
+        write_pdf(out_path, Path("report.pdf").read_bytes())  # never a half-copied sample report
     return dataclasses.replace(summary, path=str(out_path))
 
 

@@ -30,7 +30,7 @@ from harvib.cli.main import main
 from ingest import Recording, Store
 from ingest.recording import Channel
 from reports import ReportError, build_report
-from reports.pdf import FONT_CJK, write_atomically
+from reports.pdf import FONT_CJK, write_pdf
 from reports.sections import STAT_ROWS, fmt
 from toolkit.compare import compare_signals
 from toolkit.model import PAPER_MODEL_PATH
@@ -361,11 +361,11 @@ def test_failure_while_writing_keeps_the_old_report(tmp_path, monkeypatch):
 
     monkeypatch.setattr("reports.pdf.os.fsync", broken_fsync)
     with pytest.raises(OSError, match="disk full"):
-        write_atomically(b"%PDF-1.7 new report", out)
+        write_pdf(out, b"%PDF-1.7 new report")
     assert out.read_bytes() == b"%PDF-1.4 previous report"
     assert _leftovers(tmp_path) == []
     monkeypatch.undo()
-    write_atomically(b"%PDF-1.7 new report", out)
+    write_pdf(out, b"%PDF-1.7 new report")
     assert out.read_bytes() == b"%PDF-1.7 new report" and _leftovers(tmp_path) == []
     umask = os.umask(0o022)
     os.umask(umask)
