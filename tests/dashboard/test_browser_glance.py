@@ -38,8 +38,10 @@ def server(tmp_path_factory):
 
     d = tmp_path_factory.mktemp("glance_store")
     store = ingest.Store(d / "campaign.h5")
-    for name in (TXT, MAT):
-        store.write_recording(ingest.read_file(SAMPLE_CAMPAIGN / name))
+    store.write_recording(ingest.read_file(SAMPLE_CAMPAIGN / TXT))
+    with pytest.warns(ingest.IngestWarning) as caught:  # no names, no units: the MAT's ch1..ch3 are the point
+        store.write_recording(ingest.read_file(SAMPLE_CAMPAIGN / MAT))
+    assert any("no channel names" in str(w.message) for w in caught)
     with tb.serve_dashboard(store.path, d / "streamlit.log") as url:
         yield url
 

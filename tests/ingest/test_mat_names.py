@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 import scipy.io
 
+from harvib.base.errors import HarvibError
 from ingest import read_file
+from ingest.errors import IngestWarning
 
 
 def write_mat(path, **extra):
@@ -31,9 +33,11 @@ def test_names_the_file_holds_are_used(tmp_path, names, expected):
 
 def test_without_names_the_columns_are_ch1_and_the_warning_says_how_to_name_them(tmp_path):
     write_mat(tmp_path / "a.mat", ChannelNames=np.array(["A", "B"]))  # wrong count: not used
-    rec = read_file(tmp_path / "a.mat")
+    with pytest.warns(IngestWarning) as caught:  # said to the user as it reads, and kept on the recording
+        rec = read_file(tmp_path / "a.mat")
+    assert any("name.ch1=X" in str(w.message) for w in caught)
     assert [c.name for c in rec.channels] == ["ch1", "ch2", "ch3"]
     assert any("name.ch1=X" in w for w in rec.warnings) and any("no units" in w for w in rec.warnings)
     write_mat(tmp_path / "b.mat", SampleFrequency=np.array(["100"]))
-    with pytest.raises(Exception, match="SampleFrequency.*expected a number"):
+    with pytest.raises(HarvibError, match="SampleFrequency.*expected a number"):
         read_file(tmp_path / "b.mat")
