@@ -8,6 +8,7 @@ import re
 
 import pytest
 
+from harvib.base.errors import HarvibError
 from harvib.cli.main import main
 from toolkit.model import PAPER_MODEL_PATH, ModelFileError, load_model, load_model_text
 from toolkit.simulate import check_run_size, simulate
@@ -98,10 +99,10 @@ def test_simulate_refuses_runs_above_the_memory_cap(capsys, argv, size):
 def test_the_cap_is_configurable_and_counts_the_warm_up(monkeypatch):
     model = load_model(M)
     monkeypatch.setenv("HARVIB_MAX_RUN_BYTES", "1e6")
-    with pytest.raises(Exception, match="more than the 0.000931 GiB cap"):
+    with pytest.raises(HarvibError, match="more than the 0.000931 GiB cap"):
         simulate(model, duration_s=0.01, fs=1000.0)  # 10 samples, but the 5 s road warm-up has 5000
     # the estimate is the same arithmetic as the message: 8 bytes x (4 x 12 DOF + 3 x inputs + 2) per sample
-    with pytest.raises(Exception, match="1e\\+03 samples would need about 0.000507 GiB"):
+    with pytest.raises(HarvibError, match="1e\\+03 samples would need about 0.000507 GiB"):
         check_run_size(1000, 12, 6, fs=1.0, duration_s=1.0, warmup_s=0.0, max_bytes=1)
 
 
@@ -117,7 +118,7 @@ def test_a_nan_output_is_an_error_not_a_number(monkeypatch):
     model = load_model(M)
     real = stationary.road_acceleration_covariance
     monkeypatch.setattr(stationary, "road_acceleration_covariance", lambda *a: real(*a) * float("nan"))
-    with pytest.raises(Exception, match="holds NaN or inf"):
+    with pytest.raises(HarvibError, match="holds NaN or inf"):
         expected_rms(model, fs=200.0)
 
 
