@@ -115,7 +115,7 @@ def _show(res: dict) -> None:
     fits.index.name = "recording"
     st.subheader("Before and after")
     st.dataframe(fits, width="stretch")
-    st.caption("Verdict: toolkit.validation, as Model & validation and the reports use it, on the model simulated "
+    st.caption("Verdict: toolkit.validation, as the Model vs measurement page and the reports use it, on the model simulated "
                "on the road fitted to the run's RMS (the same road before and after).")
     obj = res["objective"]
     st.caption(plain(f"{obj.get('estimator', '')}; {obj.get('evaluations', '?')} evaluations; road G_q(n0) "
