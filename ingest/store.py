@@ -33,6 +33,7 @@ import numpy as np
 
 import harvib
 from harvib.base.errors import HarvibError
+from harvib.base.files import fsync_dir, fsync_file
 from ingest import lock as lock_module
 from ingest import store_check
 from ingest import store_files as files
@@ -238,18 +239,12 @@ class Store:
                         raise self._write_error(exc, step) from None
                     raise
             step = "syncing the temporary copy"
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
+            fsync_file(tmp)
             with contextlib.suppress(FileNotFoundError):
                 os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
             step = "replacing the store"
             os.replace(tmp, self.path)
-            with contextlib.suppress(OSError):
-                dir_fd = os.open(d or ".", os.O_RDONLY)
-                try:
-                    os.fsync(dir_fd)
-                finally:
-                    os.close(dir_fd)
+            fsync_dir(d)
         except BaseException as exc:
             with contextlib.suppress(OSError):
                 os.remove(tmp)

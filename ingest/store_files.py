@@ -16,6 +16,8 @@ import secrets
 
 import h5py
 
+from harvib.base.files import fsync_dir, fsync_file
+
 DATA_SUFFIX = ".d"
 DATA_EXT = ".h5"
 LINK_TARGET = "/recording"  # the group inside a sample file that /recordings/<name> links to
@@ -44,20 +46,6 @@ def create_private(tmp: str, like: str) -> None:
     IN_FLIGHT.add(os.path.normpath(tmp))
     with contextlib.suppress(FileNotFoundError):
         os.chmod(tmp, os.stat(like).st_mode & 0o7777)
-
-
-def fsync_file(path: str) -> None:
-    with open(path, "rb+") as fh:
-        os.fsync(fh.fileno())
-
-
-def fsync_dir(path: str) -> None:
-    with contextlib.suppress(OSError):
-        dir_fd = os.open(path or ".", os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
 
 
 def new_data_name(store_path: str) -> str:

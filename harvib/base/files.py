@@ -28,8 +28,7 @@ def replaced_atomically(path: str | os.PathLike) -> Iterator[Path]:
     os.close(os.open(tmp, _CREATE, 0o666))
     try:
         yield tmp
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
+        fsync_file(tmp)
         os.replace(tmp, out)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -42,3 +41,19 @@ def write_atomically(path: str | os.PathLike, data: bytes | str) -> Path:
     with replaced_atomically(path) as tmp:
         tmp.write_bytes(raw)
     return Path(path)
+
+
+def fsync_file(path: str | os.PathLike) -> None:
+    """Flush a written file's bytes to the disk."""
+    with open(path, "rb+") as fh:
+        os.fsync(fh.fileno())
+
+
+def fsync_dir(path: str | os.PathLike) -> None:
+    """Flush a folder's entries (a rename into it) to the disk; a folder that cannot be opened is skipped."""
+    with contextlib.suppress(OSError):
+        dir_fd = os.open(path or ".", os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)

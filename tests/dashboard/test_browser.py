@@ -65,15 +65,18 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
 
 
 @contextlib.contextmanager
-def serve_dashboard(store: str, log: Path, root: str | None = None):
-    """A Streamlit server of the dashboard on ``store`` at a free localhost port; yields its URL, stops it after."""
+def serve_dashboard(store: str | None, log: Path, root: str | None = None, *, cwd: Path = ROOT,
+                    env: dict | None = None):
+    """A Streamlit server of the dashboard on ``store`` (None: no store open) at a free localhost port, run in
+    ``cwd`` with ``env`` added to the environment; yields its URL, stops it after."""
     port = _free_port()
-    env = dict(os.environ, PYTHONPATH=str(ROOT), **({"HARVIB_ROOT": str(root)} if root else {}))
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **({"HARVIB_ROOT": str(root)} if root else {}), **(env or {}))
     cmd = [sys.executable, "-m", "streamlit", "run", str(APP), "--server.headless", "true",
            "--server.address", "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none", "--", "--store", str(store)]
+           "--client.toolbarMode", "viewer", "--server.fileWatcherType", "none",
+           *(["--", "--store", str(store)] if store is not None else [])]
     with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=fh, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=fh, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:
         _wait_healthy(url, proc)

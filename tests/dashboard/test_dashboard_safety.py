@@ -19,6 +19,7 @@ import pytest
 from dashboard_helpers import write_export
 from needs import require
 from streamlit.testing.v1 import AppTest
+from test_browser import CHROMIUM, browser_page, serve_dashboard
 
 import ingest
 from dashboard import safety, state
@@ -228,7 +229,6 @@ def test_sigterm_stops_the_streamlit_server(tmp_path):
 
 
 # ---------------------------------------------------------------------------------- in a real browser
-CHROMIUM = "/usr/bin/chromium"
 
 
 @pytest.mark.browser
@@ -236,46 +236,17 @@ CHROMIUM = "/usr/bin/chromium"
 def test_a_markdown_upload_name_renders_as_plain_text_in_chromium(tmp_path):
     """What the browser draws: the upload name as its literal characters, no link, no bold."""
     require(os.path.exists(CHROMIUM), f"{CHROMIUM} is missing (apt-get install chromium)")  # fails in CI
-    from playwright.sync_api import sync_playwright
-
     export = tmp_path / "src.txt"
     write_export(export, duration_s=2.0)
-    port = _free_port()
-    env = dict(os.environ, PYTHONPATH=str(REPO), HARVIB_ROOT=str(tmp_path), HOME=str(tmp_path))
-    cmd = [sys.executable, "-m", "streamlit", "run", APP, "--server.headless", "true", "--server.address",
-           "127.0.0.1", "--server.port", str(port), "--browser.gatherUsageStats", "false",
-           "--server.fileWatcherType", "none"]
-    server = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            assert server.poll() is None and time.monotonic() < deadline, "streamlit did not come up"
-            try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{port}/_stcore/health", timeout=2):
-                    break
-            except OSError:
-                time.sleep(0.3)
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                        args=["--no-sandbox", "--disable-gpu", "--no-first-run"])
-            try:
-                page = browser.new_page()
-                page.goto(f"http://127.0.0.1:{port}")
-                sidebar = page.locator('[data-testid="stSidebar"]')
-                sidebar.locator('input[type="file"]').set_input_files(
-                    files=[{"name": MARKDOWN_NAME, "mimeType": "text/plain", "buffer": export.read_bytes()}])
-                page.get_by_role("button", name="Ingest uploads").click(timeout=60_000)
-                page.wait_for_selector('[data-testid="stSidebar"] [data-testid="stAlert"]', timeout=60_000)
-                alert = sidebar.locator('[data-testid="stAlert"]').first
-                text = alert.inner_text()
-                assert MARKDOWN_NAME in text, text  # the characters as typed, brackets, stars and all
-                assert alert.locator("a").count() == 0 and alert.locator("strong").count() == 0
-            finally:
-                browser.close()
-    finally:
-        server.terminate()
-        try:
-            server.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
+    # no store open (uploads go to a fresh one), HOME here so no user Streamlit config applies
+    with serve_dashboard(None, tmp_path / "streamlit.log", root=tmp_path, cwd=tmp_path, env={"HOME": str(tmp_path)}) as url:
+        with browser_page(url) as page:
+            sidebar = page.locator('[data-testid="stSidebar"]')
+            sidebar.locator('input[type="file"]').set_input_files(
+                files=[{"name": MARKDOWN_NAME, "mimeType": "text/plain", "buffer": export.read_bytes()}])
+            page.get_by_role("button", name="Ingest uploads").click(timeout=60_000)
+            page.wait_for_selector('[data-testid="stSidebar"] [data-testid="stAlert"]', timeout=60_000)
+            alert = sidebar.locator('[data-testid="stAlert"]').first
+            text = alert.inner_text()
+            assert MARKDOWN_NAME in text, text  # the characters as typed, brackets, stars and all
+            assert alert.locator("a").count() == 0 and alert.locator("strong").count() == 0
