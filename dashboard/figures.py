@@ -45,6 +45,33 @@ def decimate(
     return (i0 + idx) / fs, seg[idx]
 
 
+def _axis(k: int, letter: str) -> str:
+    """Plotly's name of row ``k``'s axis (1-based): 'x', 'x2', ... as a reference, 'xaxis', 'xaxis2' as a key."""
+    return letter if k == 1 else f"{letter}{k}"
+
+
+def stacked_rows_layout(n: int, vertical_spacing: float) -> dict:
+    """The axes of ``n`` rows sharing one time axis, as ``plotly.subplots.make_subplots(rows=n, cols=1,
+    shared_xaxes=True)`` lays them out (tests/dashboard/test_dashboard_figures.py compares them), built as a
+    dict: make_subplots and plotly's property validation cost tens of ms a row on every rerun."""
+    h = (1.0 - vertical_spacing * (n - 1)) / n
+    layout: dict = {}
+    for k in range(1, n + 1):
+        top = 1.0 - (k - 1) * (h + vertical_spacing)
+        x = {"anchor": _axis(k, "y"), "domain": [0.0, 1.0]}
+        if k < n:
+            x |= {"matches": _axis(n, "x"), "showticklabels": False}
+        layout[f"xaxis{'' if k == 1 else k}"] = x
+        layout[f"yaxis{'' if k == 1 else k}"] = {"anchor": _axis(k, "x"), "domain": [max(0.0, top - h), top]}
+    return layout
+
+
+def _span_shape(k: int, x0: float, x1: float, **style) -> dict:
+    """A vertical band over row ``k`` (what ``Figure.add_vrect(row=k)`` adds)."""
+    return {"type": "rect", "xref": _axis(k, "x"), "yref": f"{_axis(k, 'y')} domain", "x0": x0, "x1": x1,
+            "y0": 0, "y1": 1, **style}  # fmt: skip
+
+
 def time_figure(
     t,
     traces: Mapping[str, np.ndarray],
@@ -64,9 +91,11 @@ def time_figure(
     ``marks``: (channel or '' for every row, start_s, end_s, label) spans shaded red (quality findings).
     With ``fs`` (``t`` then unused, may be None) the traces are sampled at ``fs`` from 0 s and only
     ``span_s`` of them is drawn, re-decimated from the raw samples (:func:`decimate`); a trace given as a
-    (t, x) pair is drawn as it is (a decimation computed before, e.g. cached)."""
-    from plotly.subplots import make_subplots
+    (t, x) pair is drawn as it is (a decimation computed before, e.g. cached).
 
+    The figure is built as plotly's JSON spec and wrapped unvalidated (:func:`fast_figure`): this plot is
+    redrawn on every change of the window, and make_subplots, add_vrect and validation took 80 ms of CPU
+    for three rows (4 ms this way)."""
     names = list(traces)
     n = max(1, len(names))
     if fs is not None:
@@ -75,8 +104,9 @@ def time_figure(
         extent = span_s or (0.0, (n_samples - 1) / fs if n_samples else 0.0)
     else:
         extent = (float(t[0]), float(t[-1])) if len(t) > 1 else (0.0, 1.0)
-    fig = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=min(0.04, 0.3 / n))
-    for k, name in enumerate(names):
+    layout = stacked_rows_layout(n, min(0.04, 0.3 / n))
+    data, shapes, notes = [], [], []
+    for k, name in enumerate(names, start=1):
         tr = traces[name]
         if isinstance(tr, tuple):
             te, xe = tr
@@ -84,51 +114,37 @@ def time_figure(
             te, xe = decimate(tr, fs, span_s, max_points)
         else:
             te, xe = envelope(t, tr, max_points)
-        fig.add_trace(
-            go.Scatter(
-                x=te,
-                y=xe,
-                mode="lines",
-                name=name,
-                line=dict(width=1, color=TRACE_COLOURS[k % len(TRACE_COLOURS)]),
-            ),
-            k + 1,
-            1,
-        )
+        data.append({"type": "scatter", "x": np.asarray(te), "y": np.asarray(xe), "mode": "lines", "name": name,
+                     "line": {"width": 1, "color": TRACE_COLOURS[(k - 1) % len(TRACE_COLOURS)]},
+                     "xaxis": _axis(k, "x"), "yaxis": _axis(k, "y")})  # fmt: skip
         u = (units or {}).get(name, unit) or "-"
-        fig.update_yaxes(title_text=f"{name} ({u})", row=k + 1, col=1)
+        layout[f"yaxis{'' if k == 1 else k}"]["title"] = {"text": f"{name} ({u})"}
         if window is not None:
-            fig.add_vrect(
-                x0=window[0], x1=window[1], fillcolor="orange", opacity=0.12, line_width=0, row=k + 1, col=1
+            shapes.append(
+                _span_shape(k, window[0], window[1], fillcolor="orange", opacity=0.12, line={"width": 0})
             )
         for channel, start, end, label in marks:
             if channel in ("", name) and end >= extent[0] and start <= extent[1]:
                 width = max(end - start, 0.004 * (extent[1] - extent[0] or 1.0))
-                fig.add_vrect(
-                    x0=start,
-                    x1=start + width,
-                    fillcolor="red",
-                    opacity=0.25,
-                    line_width=1,
-                    line_color="red",
-                    annotation_text=label,
-                    annotation_position="top left",
-                    annotation_font=dict(color="red", size=10),
-                    row=k + 1,
-                    col=1,
-                )
-    fig.update_xaxes(title_text="time (s)", row=n, col=1)
+                shapes.append(_span_shape(k, start, start + width, fillcolor="red", opacity=0.25,
+                                          line={"color": "red", "width": 1}))  # fmt: skip
+                notes.append({"text": label, "x": start, "xanchor": "left", "xref": _axis(k, "x"), "y": 1,
+                              "yanchor": "top", "yref": f"{_axis(k, 'y')} domain", "showarrow": False,
+                              "font": {"color": "red", "size": 10}})  # fmt: skip
+    bottom = layout[f"xaxis{'' if n == 1 else n}"]
+    bottom["title"] = {"text": "time (s)"}
     if span_s is not None:
-        fig.update_xaxes(range=list(span_s))
-    fig.update_layout(
-        title=title,
-        dragmode="select",
-        selectdirection="h",
-        showlegend=False,
-        height=max(260, 90 + row_height_px * n),
-        **_LAYOUT,
-    )
-    return fig
+        for k in range(1, n + 1):
+            layout[f"xaxis{'' if k == 1 else k}"]["range"] = list(span_s)
+    layout |= {"title": {"text": title}, "dragmode": "select", "selectdirection": "h", "showlegend": False,
+               "height": max(260, 90 + row_height_px * n), "shapes": shapes, "annotations": notes, **_LAYOUT}  # fmt: skip
+    return fast_figure(data, layout)
+
+
+def fast_figure(data: list[dict], layout: dict) -> go.Figure:
+    """A ``go.Figure`` of a spec built as plain dicts, not validated property by property (plotly's
+    ``_validate=False``: what a figure redrawn on every rerun saves); the tests validate such specs."""
+    return go.Figure({"data": data, "layout": layout}, _validate=False)
 
 
 def _thin(series: pd.Series | pd.DataFrame, max_points: int):

@@ -173,3 +173,37 @@ def test_log_axes_are_labelled_at_decades_never_at_2_and_5():
         unit="m/s²",
     )
     assert fig.layout.yaxis.dtick == 1
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5])
+def test_the_stacked_rows_are_laid_out_as_make_subplots_lays_them(n):
+    from plotly.subplots import make_subplots
+
+    spacing = min(0.04, 0.3 / n)
+    ref = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=spacing).to_dict()["layout"]
+    ref.pop("template", None)
+    ours = figures.stacked_rows_layout(n, spacing)
+    assert ours.keys() == ref.keys()
+    for key, axis in ref.items():
+        assert {k: v for k, v in ours[key].items() if k != "domain"} == {
+            k: v for k, v in axis.items() if k != "domain"
+        }
+        np.testing.assert_allclose(ours[key]["domain"], axis["domain"], atol=1e-12)
+
+
+def test_the_time_figure_spec_is_valid_plotly_with_a_shaded_window_and_marks_on_their_row():
+    import plotly.graph_objects as go
+
+    x = np.random.default_rng(2).standard_normal(50_000)
+    marks = [("Z", 10.0, 10.5, "clipping"), ("", 30.0, 31.0, "dropout")]
+    fig = figures.time_figure(None, {"X": x, "Z": x}, fs=1000.0, units={"X": "g"}, unit="m/s²", window=(5.0, 20.0),
+                              marks=marks, title="run")  # fmt: skip
+    spec = fig.to_dict()
+    go.Figure(spec)  # plotly's validation accepts every property (it raises on a misspelt or misplaced one)
+    lay = spec["layout"]
+    assert [s["xref"] for s in lay["shapes"]] == ["x", "x", "x2", "x2", "x2"]  # window, dropout; window, both
+    assert [a["text"] for a in lay["annotations"]] == ["dropout", "clipping", "dropout"]
+    assert lay["yaxis"]["title"]["text"] == "X (g)" and lay["yaxis2"]["title"]["text"] == "Z (m/s²)"
+    assert lay["xaxis2"]["title"]["text"] == "time (s)" and lay["title"]["text"] == "run"
+    assert [(d["xaxis"], d["yaxis"]) for d in spec["data"]] == [("x", "y"), ("x2", "y2")]
+    assert all(len(tr.x) <= figures.MAX_PLOT_POINTS for tr in fig.data) and max(fig.data[1].y) == x.max()
