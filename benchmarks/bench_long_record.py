@@ -98,11 +98,16 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fs", type=float, nargs="+", default=[1000.0, 10000.0])
     ap.add_argument("--shots", default=str(Path(tempfile.gettempdir()) / "harvib-long-record"))
+    ap.add_argument("--keep", default=None, metavar="DIR", help="build the store here once and reuse it")
     args = ap.parse_args()
     tb.SHOTS = Path(args.shots)
     tb.STEP_TIMEOUT_MS = 240_000
-    d = Path(tempfile.mkdtemp(prefix="harvib-bench-"))
-    store, names = build_store(d, args.fs)
+    d = Path(args.keep or tempfile.mkdtemp(prefix="harvib-bench-"))
+    d.mkdir(parents=True, exist_ok=True)
+    if args.keep and (d / "campaign.h5").exists():  # built before (build_field_store's name)
+        store, names = str(d / "campaign.h5"), [f"hour_{fs / 1000:g}khz" for fs in args.fs]
+    else:
+        store, names = build_store(d, args.fs)
     render: dict[str, list[float]] = {n: [] for n in names}
     zoom: dict[str, list[float]] = {n: [] for n in names}
     spectra: dict[str, float] = {}

@@ -28,6 +28,11 @@ STAT_CHOICES = (
     "kurtosis",
     "skewness",
 )
+# Samples (every channel of every run) the page reads for its statistics and verdict without being asked:
+# campaign_stats read 18 M samples (200 runs of 30 s x 3 at 1 kHz) in 2.3-2.8 s near idle (ingest/store_read.py).
+# A larger campaign first shows its runs from the store's listing and reads every sample when asked.
+AUTO_SAMPLES = 20_000_000
+READ_ALL_KEY = "campaign_read_all"  # the store whose every run the user asked to read
 X_LABELS = {"speed_m_s": "forward speed (m/s)", "duration_s": "duration (s)", "fs_hz": "sample rate (Hz)",
             "sensitivity": "sensitivity"}  # fmt: skip
 
@@ -86,6 +91,45 @@ def _campaign_verdict(
         return None, notes
     verdict = pooled_verdict(evidence)
     return verdict.to_dict() | {"summary": verdict.summary()}, notes
+
+
+def campaign_samples(rows: list[dict]) -> int:
+    """Samples of every channel of every listed run (``harvib list --json`` rows): what reading them costs."""
+    return sum(int(r.get("n") or 0) * len(r.get("channels") or ()) for r in rows)
+
+
+def runs_table(rows: list[dict]) -> pd.DataFrame:
+    """One row per run from the store's listing, no sample read: the run, its metadata (the columns
+    ``toolkit.campaign.campaign_stats`` gives it), sample rate, duration, start and channels."""
+    from types import SimpleNamespace
+
+    from toolkit.campaign import metadata_row
+
+    out = []
+    for r in rows:
+        md = r.get("metadata") or {}
+        meta = SimpleNamespace(**{k: md.get(k) for k in ("point", "speed_m_s", "field", "condition", "notes")},
+                               extra=md.get("extra") or {})  # fmt: skip
+        fs = float(r["fs"])
+        out.append({"recording": r["name"], **metadata_row(meta), "fs_hz": fs, "duration_s": r["n"] / fs,
+                    "start_time": r.get("start", ""), "channels": ", ".join(r.get("channels") or ())})  # fmt: skip
+    return pd.DataFrame(out)
+
+
+def reads_every_run(store: str, rows: list[dict]) -> bool:
+    """Whether the page computes statistics and verdict of every run now: a small campaign always, a large
+    one (over ``AUTO_SAMPLES``) once the user asked for this store."""
+    return campaign_samples(rows) <= AUTO_SAMPLES or st.session_state.get(READ_ALL_KEY) == store
+
+
+def _ask_to_read(store: str, rows: list[dict]) -> None:
+    """The note and button of a large campaign whose samples are not read yet."""
+    st.info(f"{len(rows)} runs, {campaign_samples(rows) / 1e6:.0f} million samples: the table lists the runs "
+            "and their metadata. Their statistics and the campaign verdict read every sample (about a second "
+            "per 10 million).")  # fmt: skip
+    if st.button("Read every run: statistics and campaign verdict", key="campaign_read_button"):
+        st.session_state[READ_ALL_KEY] = store
+        st.rerun()
 
 
 def _verdict_section(store: str, channel: str) -> None:
@@ -177,29 +221,38 @@ def render() -> None:
     store = state.open_store()
     if store is None:
         return
-    if not state.list_recordings(store):
+    rows = state.list_recordings(store)  # the page's one store call for its run table
+    if not rows:
         st.warning(plain(f"{store}: the store holds no recordings yet; upload exports in the sidebar."))
         return
+    read_all = reads_every_run(store, rows)
     c1, c2, c3 = st.columns([1, 1, 2])
     channel = c1.selectbox("Channel", ["Z", "X", "Y", ALL_CHANNELS], key="campaign_channel",
                            help="a channel name or axis; every recording must have it")  # fmt: skip
     with state.shown_errors("campaign statistics"):
-        table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
+        if read_all:
+            table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
+        else:
+            _ask_to_read(store, rows)
+            table = runs_table(rows)
         shown = _filters(table)
         sort_by = c2.selectbox("Sort by", list(table.columns), index=list(table.columns).index("recording"),
                                format_func=lambda c: header(c, None), key="campaign_sort")  # fmt: skip
         descending = c3.checkbox("Descending", value=False, key="campaign_descending")
         shown = shown.sort_values(sort_by, ascending=not descending, kind="stable", na_position="last")
         st.caption(f"{shown['recording'].nunique()} of {table['recording'].nunique()} runs, {len(shown)} rows. "
+                   + ("" if read_all else "Statistics once every run is read (above). ") +
                    "Statistics over each whole record (toolkit.signals.time_stats, Pearson kurtosis); accelerations "
                    f"in {SI_ACCELERATION}. Click a column header to sort the table too.")  # fmt: skip
         # headers in words; the unit column gives each row's unit (the CSV keeps harvib stats --all --csv's names)
         st.dataframe(
             labelled(display_order(shown), None), width="stretch", hide_index=True, key="campaign_table"
         )
-        st.download_button("Download the table (CSV)", shown.to_csv(index=False).encode(), file_name="campaign_stats.csv",
+        st.download_button("Download the table (CSV)", shown.to_csv(index=False).encode(),
+                           file_name="campaign_stats.csv" if read_all else "campaign_runs.csv",
                            mime="text/csv", key="campaign_csv")  # fmt: skip
-        _verdict_section(store, "Z" if channel == ALL_CHANNELS else channel)
+        if read_all:
+            _verdict_section(store, "Z" if channel == ALL_CHANNELS else channel)
         runs = list(dict.fromkeys(shown["recording"]))
         if not runs:
             st.info("No run matches the filters.")
@@ -226,6 +279,9 @@ def render() -> None:
                                 width="stretch", key="campaign_psd")  # fmt: skip
 
         st.subheader("A statistic against run metadata")
+        if not read_all:
+            st.info("Read every run (the button above) to plot a statistic against run metadata.")
+            return
         xs = numeric_columns(shown)
         if not xs:
             st.info("No numeric metadata (such as speed_m_s) is set on two or more runs: set it with "

@@ -86,3 +86,40 @@ def test_all_channels_and_an_empty_store(day, tmp_path):
     Store(empty)
     at = page(str(empty))
     assert not at.exception and any("no recordings" in w.value for w in at.warning)
+
+
+def test_a_large_campaign_lists_its_runs_first_and_reads_every_sample_when_asked(day, monkeypatch):
+    """Over AUTO_SAMPLES the first render reads no samples: the runs come from the store's listing (their
+    metadata as the statistics table has it); the button reads every run and gives the statistics."""
+    from dashboard.views import campaign
+
+    n_samples = sum(r["n"] * len(r["channels"]) for r in _listing(day))
+    assert campaign.campaign_samples(_listing(day)) == n_samples
+    monkeypatch.setattr(campaign, "AUTO_SAMPLES", n_samples - 1)
+    reads = []
+    monkeypatch.setattr(campaign, "_table", lambda *a: reads.append(a) or pytest.fail("samples read"))
+    at = page(day)
+    assert not at.exception, [e.value for e in at.exception]
+    table = at.dataframe[0].value
+    assert list(table["recording"]) == [r[0] for r in RUNS] and "RMS" not in table
+    speeds = [r[1] for r in _listing_speeds(day)]
+    assert table["speed (m/s)"].tolist() == pytest.approx(speeds, nan_ok=True)
+    assert "million samples" in at.info[0].value and not any("verdict" in s.value for s in at.subheader)
+    monkeypatch.undo()
+    monkeypatch.setattr(campaign, "AUTO_SAMPLES", n_samples - 1)
+    at.button(key="campaign_read_button").click().run()
+    assert not at.exception, [e.value for e in at.exception]
+    table = at.dataframe[0].value
+    assert table["RMS"].to_numpy() == pytest.approx([expected_z_rms_si(r[5], r[6]) for r in RUNS], rel=1e-9)
+    assert any("verdict" in s.value for s in at.subheader)
+
+
+def _listing(store: str) -> list[dict]:
+    import ingest
+
+    return [i.to_json() for i in ingest.Store(store, create=False).list_recordings()]
+
+
+def _listing_speeds(store: str) -> list[tuple[str, float]]:
+    return [(r["name"], r["metadata"]["speed_m_s"] if r["metadata"]["speed_m_s"] is not None else float("nan"))
+            for r in _listing(store)]  # fmt: skip
