@@ -2,16 +2,18 @@
 
 A store of two field-day runs (one with channels X/Y/Z; one whose channels are 1-01/1-02/1-03 on X/Y/Z,
 0.4 m/s on class C in its metadata) is served; two busy-loop processes load the 2-core machine; each page
-is opened from the sidebar ``--repeats`` times (from the page before it in the list) and the time from the
-click to the drawn, settled page is taken. Prints the median and range per page and writes a screenshot
-of each page to ``--shots`` (default /tmp/harvib-page-switch).
+is visited once (its first visit: caches empty, timed too), then opened from the sidebar ``--repeats`` times
+(from the page before it in the list); the time from the click to the drawn, settled page is taken, with the
+CPU time the Streamlit server spent on it (``/proc``) and the load average. Prints every visit, the median
+and the maximum per page and writes a screenshot of each page to ``--shots`` (default /tmp/harvib-page-switch).
 
-    python benchmarks/bench_page_switch.py [--repeats 5] [--burners 2]
+    python benchmarks/bench_page_switch.py [--repeats 5] [--burners 2] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -23,6 +25,23 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "tests" / "dashboard")]
 sys.path.append(str(REPO / "tests"))  # after the packages: tests/ingest must not shadow ingest
 PAGES = ("Recordings", "Spectra", "Model vs measurement", "Comfort (ISO 2631-1)", "Campaign", "Report")
+
+
+def server_cpu_s() -> float:
+    """CPU seconds (user + system) used so far by the Streamlit servers this process started (``/proc``): on a
+    shared machine the wall time of a page grows with the load, the server's CPU time much less."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for task in Path("/proc/self/task").iterdir():
+        for pid in (task / "children").read_text().split():
+            try:
+                if b"streamlit" not in Path(f"/proc/{pid}/cmdline").read_bytes():
+                    continue
+                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+                total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime (proc(5) fields 14, 15)
+            except OSError:
+                continue
+    return total
 
 
 def build_store(d: Path) -> str:
@@ -62,6 +81,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--burners", type=int, default=2)
     ap.add_argument("--shots", default=str(Path(tempfile.gettempdir()) / "harvib-page-switch"))
+    ap.add_argument("--json", action="store_true", help="also print the numbers as one JSON line")
     args = ap.parse_args()
     tb.SHOTS = Path(args.shots)
     tb.STEP_TIMEOUT_MS = browser_session.STEP_TIMEOUT_MS = (
@@ -70,33 +90,57 @@ def main() -> int:
     d = Path(tempfile.mkdtemp(prefix="harvib-bench-"))
     store = build_store(d)
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.burners)]
-    times: dict[str, list[float]] = {p: [] for p in PAGES}
+    first: dict[str, tuple[float, float]] = {}  # page: (wall s, server CPU s) of its first visit
+    times: dict[str, list[tuple[float, float]]] = {p: [] for p in PAGES}
+    load0 = os.getloadavg()
+
+    def switch(page, title: str) -> tuple[float, float]:
+        c0, t0 = server_cpu_s(), time.monotonic()
+        page.locator('[data-testid="stSidebarNav"]').get_by_text(title, exact=True).click()
+        wall = _wait_done(page, lambda p, t=title: _drawn(p, t), t0)
+        return wall, server_cpu_s() - c0
+
     try:
-        with (
-            tb.serve_dashboard(store, d / "streamlit.log", root=d) as url,
-            tb.browser_page(url, plot=True) as page,
-        ):
-            for title in PAGES:  # a first visit fills the caches; then shoot each page
-                tb._open(page, title)
-                tb._check(
-                    page, title.split(" ")[0].lower(), plots=title not in ("Report", "Model vs measurement")
-                )
-            for _ in range(args.repeats):
-                for title in PAGES:
-                    t0 = time.monotonic()
-                    page.locator('[data-testid="stSidebarNav"]').get_by_text(title, exact=True).click()
-                    times[title].append(_wait_done(page, lambda p, t=title: _drawn(p, t), t0))
+        with tb.serve_dashboard(store, d / "streamlit.log", root=d) as url:
+            c0, t0 = server_cpu_s(), time.monotonic()
+            with tb.browser_page(url, plot=True) as page:  # the app's first load: Recordings' first visit
+                first[PAGES[0]] = (time.monotonic() - t0, server_cpu_s() - c0)
+                tb._check(page, "recordings")
+                for title in PAGES[
+                    1:
+                ]:  # every other page's first visit (its caches empty), then a screenshot
+                    first[title] = switch(page, title)
                     tb._settle(page)
+                    tb._check(page, title.split(" ")[0].lower(), plots=title not in CHARTLESS)
+                for _ in range(args.repeats):
+                    for title in PAGES:
+                        times[title].append(switch(page, title))
+                        tb._settle(page)
     finally:
         for b in burners:
             b.kill()
+    load1 = os.getloadavg()
     print(
-        f"page switch (click to drawn, script stopped), {args.burners} CPU burners, median (min-max) of "
-        f"{args.repeats}; target <= 1 s:"
+        f"page switch (click to drawn, script stopped), {args.burners} CPU burners; load average "
+        f"{load0[0]:.1f} at the start, {load1[0]:.1f} at the end (1 min); wall s [server CPU s]; target <= 1 s:"
     )
-    for title, values in times.items():
-        print(f"  {title:24s} {statistics.median(values):.2f} s ({min(values):.2f}-{max(values):.2f})")
-    print(f"screenshots in {args.shots}")
+    worst = 0.0
+    for title in PAGES:
+        walls = [w for w, _ in times[title]]
+        worst = max(worst, *walls)
+        each = " ".join(f"{w:.2f}[{c:.2f}]" for w, c in times[title])
+        print(
+            f"  {title:24s} first visit {first[title][0]:5.2f} [{first[title][1]:.2f}]; revisits median "
+            f"{statistics.median(walls):.2f} max {max(walls):.2f}: {each}"
+        )
+    print(
+        f"worst revisit {worst:.2f} s ({'met' if worst <= 1.0 else 'NOT met'}); screenshots in {args.shots}"
+    )
+    if args.json:
+        import json
+
+        print(json.dumps({"burners": args.burners, "load_start": load0[0], "load_end": load1[0],
+                          "first_visit": first, "revisits": times, "worst_revisit_s": worst}))  # fmt: skip
     return 0
 
 

@@ -9,24 +9,23 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from dashboard.figures import FREQUENCY_LOG_AXIS, TRACE_COLOURS, decade_log_axis, envelope
+from dashboard.figures import FREQUENCY_LOG_AXIS, MAX_PLOT_POINTS, TRACE_COLOURS, decade_log_axis, envelope
 
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 AXIS_COLOURS = {"X": TRACE_COLOURS[0], "Y": TRACE_COLOURS[1], "Z": TRACE_COLOURS[2]}
 
 
 def running_rms_figure(
-    t: np.ndarray, running: Mapping[str, np.ndarray], result, *, max_points: int = 4000
+    t: np.ndarray, running: Mapping[str, np.ndarray], result, *, max_points: int = MAX_PLOT_POINTS
 ) -> go.Figure:
-    """Running RMS (tau) of each weighted axis against time, with a_w and MTVV marked."""
+    """Running RMS (tau) of each weighted axis against time, with a_w and MTVV marked. SVG traces (``go.Scatter``)
+    of min/max-decimated points: WebGL drew slower in a browser without a GPU (dashboard/figures.py)."""
     fig = go.Figure()
     for axis, r in running.items():
         te, re = envelope(t, r, max_points)
         colour = AXIS_COLOURS.get(axis)
         fig.add_trace(
-            go.Scattergl(
-                x=te, y=re, mode="lines", name=f"{axis} running RMS", line=dict(width=1, color=colour)
-            )
+            go.Scatter(x=te, y=re, mode="lines", name=f"{axis} running RMS", line=dict(width=1, color=colour))
         )
         a = result.axes[axis]
         fig.add_hline(

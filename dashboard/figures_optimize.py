@@ -196,7 +196,7 @@ def before_after_figure(
         for sim, label, colour in ((before, "before", "#7f7f7f"), (after, "after", "#d62728")):
             t, a = envelope(sim.t, sim.acceleration[dof].to_numpy())
             fig.add_trace(
-                go.Scattergl(
+                go.Scatter(  # SVG: WebGL draws slower without a GPU (dashboard/figures.py)
                     x=t,
                     y=a,
                     mode="lines",

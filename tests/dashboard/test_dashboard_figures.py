@@ -207,3 +207,18 @@ def test_the_time_figure_spec_is_valid_plotly_with_a_shaded_window_and_marks_on_
     assert lay["xaxis2"]["title"]["text"] == "time (s)" and lay["title"]["text"] == "run"
     assert [(d["xaxis"], d["yaxis"]) for d in spec["data"]] == [("x", "y"), ("x2", "y2")]
     assert all(len(tr.x) <= figures.MAX_PLOT_POINTS for tr in fig.data) and max(fig.data[1].y) == x.max()
+
+
+def test_the_running_rms_is_drawn_as_svg_within_the_point_limit_keeping_its_peak():
+    from types import SimpleNamespace
+
+    from dashboard import figures_comfort
+
+    t = np.arange(3_600_000) / 1000.0  # an hour at 1 kHz
+    r = np.abs(np.sin(t / 100.0))
+    r[2_345_678] = 9.0  # the MTVV, one sample
+    axes = {"Z": SimpleNamespace(aw_m_s2=0.6, mtvv_m_s2=9.0)}
+    fig = figures_comfort.running_rms_figure(t, {"Z": r}, SimpleNamespace(axes=axes, tau_s=1.0))
+    lines = [tr for tr in fig.data if tr.mode == "lines"]
+    assert [tr.type for tr in fig.data] == ["scatter", "scatter"]  # no WebGL (slow without a GPU)
+    assert len(lines[0].x) <= figures.MAX_PLOT_POINTS and max(lines[0].y) == 9.0
