@@ -1,6 +1,6 @@
 """Benchmark: ``harvib stats STORE --all`` on a generated campaign of 200 recordings (30 s x 3 channels at 1 kHz).
 
-Run: ``python benchmarks/bench_campaign.py [--recordings 200] [--keep DIR] [--json]``. The store is
+Run: ``python benchmarks/bench_campaign.py [--recordings 200] [--keep DIR] [--json] [--page [--page-only]]``. The store is
 generated once (written through ``Store.batch`` with run metadata, as an ingest writes it), then:
 
 1. the command ``harvib stats STORE --all --json`` as a user runs it (a new process: interpreter and
@@ -8,6 +8,11 @@ generated once (written through ``Store.batch`` with run metadata, as an ingest 
 2. ``toolkit.campaign.campaign_stats`` in this process;
 3. the baseline: reading every recording from the store (``Store.read_recording``, the HDF5 reads and
    gzip decompression the statistics cannot avoid), measured in the same run.
+
+4. with ``--page``: the dashboard's Campaign page in headless Chromium (issue 28: first render <= 3 s at 2000
+   recordings): a fresh server, the page opened by its URL, the time until its title and run table are drawn
+   and the script has stopped, with the server's CPU time; then once more in a new browser session (the
+   server's caches warm). ``--page-only`` skips 1-3.
 
 The ratio stats / baseline says what the statistics add on top of reading the data. Each is given as
 wall time and CPU time (the CPU time of the command's process for 1): on a shared machine the wall
@@ -78,20 +83,64 @@ def read_all(path: Path) -> int:
     return sum(store.read_recording(info.name).n_samples for info in store.list_recordings())
 
 
+def campaign_page(store: Path) -> dict:
+    """Wall and server CPU s of the Campaign page's first render, in a fresh server and in a second session."""
+    sys.path[:0] = [str(ROOT / "benchmarks"), str(ROOT / "tests" / "dashboard")]
+    import browser_session as bs
+    from bench_page_switch import cpu_s
+    from test_browser_glance import _wait_done
+
+    def drawn(page) -> bool:
+        return (
+            page.locator('h1:has-text("Campaign")').count() == 1
+            and page.locator('[data-testid="stDataFrame"]').count() >= 1
+        )
+
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="harvib-bench-page-") as tmp, bs.serve_dashboard(
+        str(store), Path(tmp) / "streamlit.log", root=str(store.parent)
+    ) as url, bs._chromium() as browser:  # fmt: skip
+        for label in ("first_render", "second_session"):
+            context = browser.new_context(viewport=bs.VIEWPORT)
+            page = context.new_page()
+            c0, t0 = cpu_s()["server"], time.monotonic()
+            page.goto(f"{url}/campaign")
+            out[f"page_{label}_s"] = _wait_done(page, drawn, t0, timeout_s=600)
+            out[f"page_{label}_server_cpu_s"] = cpu_s()["server"] - c0
+            shot = Path(tempfile.gettempdir()) / f"harvib-campaign-page-{label}.png"
+            page.screenshot(path=str(shot), full_page=True)
+            context.close()
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--recordings", type=int, default=200)
     ap.add_argument("--keep", default=None, metavar="DIR", help="build the store here and keep it")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--store", default=None, help="an existing generated store (bench_season's or --keep's)")
+    ap.add_argument("--page", action="store_true", help="also time the Campaign page in headless Chromium")
+    ap.add_argument("--page-only", action="store_true", help="only the Campaign page (implies --page)")
     args = ap.parse_args()
     tmp = None if args.keep else tempfile.TemporaryDirectory(prefix="harvib-bench-campaign-")
     folder = Path(args.keep or tmp.name)
     folder.mkdir(parents=True, exist_ok=True)
-    store = folder / "campaign.h5"
+    store = Path(args.store) if args.store else folder / "campaign.h5"
     gen_s = generate(store, args.recordings) if not store.exists() else float("nan")
     # the index file plus the recordings' sample files beside it (docs/store.md)
     size_mb = sum(p.stat().st_size for p in {store, *Path(f"{store}.d").rglob("*")} if p.is_file()) / 1e6
 
+    if args.page_only:
+        page = campaign_page(store)
+        load = os.getloadavg()[0]
+        print(json.dumps({"recordings": args.recordings, "load_average_1min": load, **page, "target_page_s": 3.0})
+              if args.json else f"{args.recordings} recordings, load average {load:.1f}: Campaign page first render "
+              f"{page['page_first_render_s']:.2f} s wall / {page['page_first_render_server_cpu_s']:.2f} s server CPU, "
+              f"second session {page['page_second_session_s']:.2f} / {page['page_second_session_server_cpu_s']:.2f} "
+              "(target <= 3 s)")  # fmt: skip
+        if tmp is not None:
+            tmp.cleanup()
+        return 0
     read_all(store)  # warm the page cache for every measurement alike
     baseline_s, baseline_cpu, _ = timed(lambda: read_all(store))
     api_s, api_cpu, table = timed(lambda: campaign_stats(store))
@@ -115,7 +164,7 @@ def main() -> int:
               "campaign_stats_s": api_s, "campaign_stats_cpu_s": api_cpu, "cli_stats_all_s": cli_s,
               "cli_stats_all_cpu_s": cli_cpu, "campaign_stats_over_read": api_s / baseline_s,
               "campaign_stats_over_read_cpu": api_cpu / baseline_cpu, "target_cli_s": 10.0,
-              "met": cli_s < 10.0}  # fmt: skip
+              "met": cli_s < 10.0, **(campaign_page(store) if args.page else {})}  # fmt: skip
     if args.json:
         print(json.dumps(result))
     else:
@@ -133,6 +182,11 @@ def main() -> int:
             f"  harvib stats STORE --all --json   {cli_s:6.2f} / {cli_cpu:5.2f}  (target < 10 s wall: "
             f"{'met' if cli_s < 10 else 'NOT met'})"
         )
+        if args.page:
+            r = result
+            print(f"  Campaign page, first render       {r['page_first_render_s']:6.2f} / "
+                  f"{r['page_first_render_server_cpu_s']:5.2f} server CPU (target <= 3 s at 2000); second "
+                  f"session {r['page_second_session_s']:.2f} / {r['page_second_session_server_cpu_s']:.2f}")  # fmt: skip
     if tmp is not None:
         tmp.cleanup()
     return 0

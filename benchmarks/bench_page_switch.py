@@ -27,21 +27,40 @@ sys.path.append(str(REPO / "tests"))  # after the packages: tests/ingest must no
 PAGES = ("Recordings", "Spectra", "Model vs measurement", "Comfort (ISO 2631-1)", "Campaign", "Report")
 
 
-def server_cpu_s() -> float:
-    """CPU seconds (user + system) used so far by the Streamlit servers this process started (``/proc``): on a
-    shared machine the wall time of a page grows with the load, the server's CPU time much less."""
+def cpu_s() -> dict[str, float]:
+    """CPU seconds (user + system) used so far by this process's descendants (``/proc``), as ``server`` (the
+    Streamlit servers) and ``browser`` (Chromium's processes): on a shared machine the wall time of a page
+    grows with the load, the CPU time much less, and the two say where a page switch spends it."""
     tick = os.sysconf("SC_CLK_TCK")
-    total = 0.0
-    for task in Path("/proc/self/task").iterdir():
-        for pid in (task / "children").read_text().split():
-            try:
-                if b"streamlit" not in Path(f"/proc/{pid}/cmdline").read_bytes():
-                    continue
-                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-                total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime (proc(5) fields 14, 15)
-            except OSError:
-                continue
-    return total
+    procs = {}  # pid: (ppid, CPU s, command line)
+    for d in Path("/proc").glob("[0-9]*"):
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            procs[int(d.name)] = (
+                int(fields[1]),
+                (int(fields[11]) + int(fields[12])) / tick,
+                (d / "cmdline").read_bytes(),
+            )  # fmt: skip  (proc(5): ppid, utime, stime)
+        except (OSError, ValueError, IndexError):
+            continue
+    mine, todo = set(), [os.getpid()]
+    while todo:
+        parent = todo.pop()
+        kids = [pid for pid, (ppid, _, _) in procs.items() if ppid == parent and pid not in mine]
+        mine.update(kids)
+        todo += kids
+    out = {"server": 0.0, "browser": 0.0}
+    for pid in mine:
+        _, cpu, cmd = procs[pid]
+        kind = "server" if b"streamlit" in cmd else "browser" if b"chrom" in cmd else None
+        if kind:
+            out[kind] += cpu
+    return out
+
+
+def server_cpu_s() -> float:
+    """CPU seconds used so far by the Streamlit servers this process started (:func:`cpu_s`)."""
+    return cpu_s()["server"]
 
 
 def build_store(d: Path) -> str:
@@ -90,21 +109,30 @@ def main() -> int:
     d = Path(tempfile.mkdtemp(prefix="harvib-bench-"))
     store = build_store(d)
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.burners)]
-    first: dict[str, tuple[float, float]] = {}  # page: (wall s, server CPU s) of its first visit
-    times: dict[str, list[tuple[float, float]]] = {p: [] for p in PAGES}
+    first: dict[
+        str, tuple[float, float, float]
+    ] = {}  # page: (wall s, server, browser CPU s) of its first visit
+    times: dict[str, list[tuple[float, float, float]]] = {p: [] for p in PAGES}
     load0 = os.getloadavg()
 
-    def switch(page, title: str) -> tuple[float, float]:
-        c0, t0 = server_cpu_s(), time.monotonic()
+    def switch(page, title: str) -> tuple[float, float, float]:
+        """(wall s, server CPU s, browser CPU s) of a click on ``title`` in the sidebar until it is drawn."""
+        c0, t0 = cpu_s(), time.monotonic()
         page.locator('[data-testid="stSidebarNav"]').get_by_text(title, exact=True).click()
         wall = _wait_done(page, lambda p, t=title: _drawn(p, t), t0)
-        return wall, server_cpu_s() - c0
+        c1 = cpu_s()
+        return wall, c1["server"] - c0["server"], c1["browser"] - c0["browser"]
 
     try:
         with tb.serve_dashboard(store, d / "streamlit.log", root=d) as url:
-            c0, t0 = server_cpu_s(), time.monotonic()
+            c0, t0 = cpu_s(), time.monotonic()
             with tb.browser_page(url, plot=True) as page:  # the app's first load: Recordings' first visit
-                first[PAGES[0]] = (time.monotonic() - t0, server_cpu_s() - c0)
+                c1 = cpu_s()
+                first[PAGES[0]] = (
+                    time.monotonic() - t0,
+                    c1["server"] - c0["server"],
+                    c1["browser"] - c0["browser"],
+                )
                 tb._check(page, "recordings")
                 for title in PAGES[
                     1:
@@ -122,15 +150,16 @@ def main() -> int:
     load1 = os.getloadavg()
     print(
         f"page switch (click to drawn, script stopped), {args.burners} CPU burners; load average "
-        f"{load0[0]:.1f} at the start, {load1[0]:.1f} at the end (1 min); wall s [server CPU s]; target <= 1 s:"
+        f"{load0[0]:.1f} at the start, {load1[0]:.1f} at the end (1 min); wall s [server CPU s, browser CPU s]; target <= 1 s:"
     )
     worst = 0.0
     for title in PAGES:
-        walls = [w for w, _ in times[title]]
+        walls = [w for w, _, _ in times[title]]
         worst = max(worst, *walls)
-        each = " ".join(f"{w:.2f}[{c:.2f}]" for w, c in times[title])
+        each = " ".join(f"{w:.2f}[{c:.2f},{b:.2f}]" for w, c, b in times[title])
+        w1, c1, b1 = first[title]
         print(
-            f"  {title:24s} first visit {first[title][0]:5.2f} [{first[title][1]:.2f}]; revisits median "
+            f"  {title:24s} first visit {w1:5.2f} [{c1:.2f},{b1:.2f}]; revisits median "
             f"{statistics.median(walls):.2f} max {max(walls):.2f}: {each}"
         )
     print(
