@@ -54,13 +54,17 @@ def overview(store: str, mtime_ns: int, name: str, channel: str) -> tuple[np.nda
     return decimate(rec.channel(channel).data, rec.fs)
 
 
-@st.cache_data(show_spinner=False, max_entries=32)
+@st.cache_resource(show_spinner=False, max_entries=32)
 def segment(store: str, mtime_ns: int, name: str, channel: str, start_s: float, end_s: float) -> np.ndarray:
-    """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``)."""
+    """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``): a read-only view of the
+    cached recording, shared. Not ``st.cache_data``: that pickles the result and copies it back on every hit,
+    0.4 s for the whole of a 10 kHz hour (36 M samples) on each rerun of the Spectra page."""
     from toolkit.signals import condition
 
     rec = state.read_recording(store, name)
     seg, _ = condition(rec.channel(channel).data, rec.fs, start_s=start_s, end_s=end_s)
+    seg = seg.view()
+    seg.flags.writeable = False
     return seg
 
 

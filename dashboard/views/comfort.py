@@ -12,7 +12,9 @@ from toolkit.timeseries import Signal
 TITLE = "Comfort (ISO 2631-1)"
 
 
-@st.cache_data(show_spinner=False, max_entries=16)
+# A resource (shared, never copied): the running RMS and time axis are full-rate arrays, which st.cache_data
+# would pickle and copy back on every rerun (115 MB for an hour at 1 kHz). The page only reads them.
+@st.cache_resource(show_spinner=False, max_entries=16)
 def _evaluate(
     store: str,
     mtime: float,

@@ -137,3 +137,16 @@ def test_spectra_of_a_window_of_an_hour_are_those_of_its_raw_samples(hour_store)
     f, p = values(psd["x"]), values(psd["y"])
     np.testing.assert_allclose(p, np.interp(f, f_ref, ref["psd"].to_numpy()), rtol=1e-9)
     assert any("600000 samples" in c.value for c in at.caption)
+
+
+def test_a_window_of_an_hour_is_shared_not_copied_on_each_rerun(hour_store):
+    """cache.segment is a resource: every rerun gets the same read-only view of the cached recording (a
+    st.cache_data result is unpickled, i.e. copied, on every hit: 29 MB here, 288 MB at 10 kHz)."""
+    from dashboard import cache, state
+
+    store, z = hour_store
+    key = (store, cache.mtime(store), "hour", "Z", 100.0, 3600.0)
+    first, again = cache.segment(*key), cache.segment(*key)
+    assert again is first and not first.flags.writeable
+    assert np.shares_memory(first, state.read_recording(store, "hour").channel("Z").data)
+    np.testing.assert_array_equal(first, z[100_000:])
