@@ -92,6 +92,7 @@ def _points(page) -> list[int]:
 
 def main() -> int:
     import test_browser as tb
+    from bench_page_switch import cpu_s
     from test_browser_glance import _pick, _wait_done
 
     ap = argparse.ArgumentParser()
@@ -110,6 +111,8 @@ def main() -> int:
         store, names = build_store(d, args.fs)
     render: dict[str, list[float]] = {n: [] for n in names}
     zoom: dict[str, list[float]] = {n: [] for n in names}
+    cpu: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # server CPU s of (render, zoom)
+    load0 = os.getloadavg()
     spectra: dict[str, float] = {}
     with (
         tb.serve_dashboard(store, d / "streamlit.log", root=d) as url,
@@ -117,8 +120,10 @@ def main() -> int:
     ):
         for rep in range(args.repeats):
             for name in names:
+                c0 = cpu_s()["server"]
                 t0 = _pick(page, "Recording", name)
                 render[name].append(_wait_done(page, lambda p, n=name: _titles(p)[:1] == [n], t0))
+                c_render = cpu_s()["server"] - c0
                 whole = _points(page)
                 if rep == 0:
                     tb._check(page, f"{name}_whole")
@@ -133,11 +138,12 @@ def main() -> int:
                 page.mouse.down()
                 for k in range(1, 6):
                     page.mouse.move(area["x"] + (at + 0.01 * k / 5) * area["width"], y)
-                t0 = time.monotonic()
+                c0, t0 = cpu_s()["server"], time.monotonic()
                 page.mouse.up()
                 zoom[name].append(
                     _wait_done(page, lambda p, b=before: len(_titles(p)) == 2 and _titles(p) != b, t0)
                 )
+                cpu[name].append((c_render, cpu_s()["server"] - c0))
                 if rep == 0:
                     print(f"{name}: points per trace, whole record {whole}, with the window {_points(page)}")
                     tb._check(page, f"{name}_zoom")
@@ -158,7 +164,7 @@ def main() -> int:
     load = os.getloadavg()
     print(
         f"Recordings page, one-hour record x 3 channels, median (min-max) of {args.repeats}; "
-        f"load average {load[0]:.2f} {load[1]:.2f}; first = store read included"
+        f"load average (1 min) {load0[0]:.2f} at the start, {load[0]:.2f} at the end; first = store read included"
     )
     for name in names:
         r, z = render[name], zoom[name]
@@ -166,6 +172,9 @@ def main() -> int:
             f"  {name}: render first {r[0]:.2f} s, later {statistics.median(r[1:] or r):.2f} s "
             f"({min(r):.2f}-{max(r):.2f}; target <= 2 s); zoom refine {statistics.median(z):.2f} s "
             f"({min(z):.2f}-{max(z):.2f}; target <= 1 s); Spectra page on the window {spectra[name]:.2f} s"
+        )
+        print(
+            f"    server CPU s (render, zoom) per repeat: {', '.join(f'({a:.2f}, {b:.2f})' for a, b in cpu[name])}"
         )
     print(f"screenshots in {args.shots}")
     return 0

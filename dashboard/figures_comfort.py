@@ -9,7 +9,14 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from dashboard.figures import FREQUENCY_LOG_AXIS, MAX_PLOT_POINTS, TRACE_COLOURS, decade_log_axis, envelope
+from dashboard.figures import (
+    FREQUENCY_LOG_AXIS,
+    MAX_PLOT_POINTS,
+    TRACE_COLOURS,
+    decade_log_axis,
+    envelope,
+    fast_figure,
+)
 
 _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 AXIS_COLOURS = {"X": TRACE_COLOURS[0], "Y": TRACE_COLOURS[1], "Z": TRACE_COLOURS[2]}
@@ -54,31 +61,37 @@ def running_rms_figure(
 
 
 def exposure_figure(result) -> go.Figure:
-    """A(8) and the daily VDV against the 2002/44/EC action and limit values."""
+    """A(8) and the daily VDV against the 2002/44/EC action and limit values: a bar each, in two panels side
+    by side, the values as dashed (action) and solid (limit) lines. Built as plotly's spec (the layout of
+    make_subplots(1, 2)); its add_hline calls took most of the page's first visit (1.2 s at load 10)."""
     from toolkit.comfort import EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175
 
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("A(8) (m/s²)", "daily VDV (m/s^1.75)"))
-    for col, (value, action, limit, label) in enumerate(((result.a8_m_s2, EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, "A(8)"),
-                                                          (result.vdv_daily_m_s175, EU_VDV_ACTION_M_S175,
-                                                           EU_VDV_LIMIT_M_S175, "VDV")), start=1):  # fmt: skip
-        fig.add_trace(
-            go.Bar(x=[label], y=[value], name=label, marker_color="#404040", showlegend=False), row=1, col=col
-        )
+    panels = ((result.a8_m_s2, EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, "A(8)", "A(8) (m/s²)", "m/s²", (0.0, 0.45)),
+              (result.vdv_daily_m_s175, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175, "VDV", "daily VDV (m/s^1.75)",
+               "m/s^1.75", (0.55, 1.0)))  # fmt: skip
+    data, shapes, titles, notes = [], [], [], []
+    layout: dict = {}
+    for col, (value, action, limit, label, title, unit, domain) in enumerate(panels, start=1):
+        x, y = ("x", "y") if col == 1 else (f"x{col}", f"y{col}")
+        data.append({"type": "bar", "x": [label], "y": [value], "name": label, "marker": {"color": "#404040"},
+                     "showlegend": False, "xaxis": x, "yaxis": y})  # fmt: skip
+        layout[f"xaxis{'' if col == 1 else col}"] = {"anchor": y, "domain": list(domain)}
+        layout[f"yaxis{'' if col == 1 else col}"] = {
+            "anchor": x,
+            "domain": [0.0, 1.0],
+            "title": {"text": unit},
+        }
+        titles.append({"text": title, "x": sum(domain) / 2, "xanchor": "center", "xref": "paper", "y": 1.0,
+                      "yanchor": "bottom", "yref": "paper", "showarrow": False, "font": {"size": 16}})  # fmt: skip
         for level, name, dash in ((action, "action value", "dash"), (limit, "limit value", "solid")):
-            fig.add_hline(
-                y=level,
-                line=dict(dash=dash, color="#d62728"),
-                annotation_text=f"{name} {level:g}",
-                row=1,
-                col=col,
-            )
-    fig.update_yaxes(title_text="m/s²", row=1, col=1)
-    fig.update_yaxes(title_text="m/s^1.75", row=1, col=2)
+            shapes.append({"type": "line", "x0": 0, "x1": 1, "xref": f"{x} domain", "y0": level, "y1": level,
+                           "yref": y, "line": {"color": "#d62728", "dash": dash}})  # fmt: skip
+            notes.append({"text": f"{name} {level:g}", "x": 1, "xanchor": "right", "xref": f"{x} domain",
+                          "y": level, "yanchor": "bottom", "yref": y, "showarrow": False})  # fmt: skip
     where = "" if getattr(result, "seat", True) else f", {result.location}: if a person sat here"
-    fig.update_layout(
-        title=f"Daily exposure for {result.exposure_h:g} h (Directive 2002/44/EC{where})", **_LAYOUT
-    )
-    return fig
+    layout |= {"annotations": titles + notes, "shapes": shapes, **_LAYOUT,
+               "title": {"text": f"Daily exposure for {result.exposure_h:g} h (Directive 2002/44/EC{where})"}}  # fmt: skip
+    return fast_figure(data, layout)
 
 
 def weightings_figure(curves: pd.DataFrame) -> go.Figure:

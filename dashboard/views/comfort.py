@@ -60,12 +60,15 @@ def _figures(
     posture: str,
     exposure_h: float,
     tau_s: float,
+    seat: bool = False,
 ):
     """The page's three figures, built once per evaluation: building them (plotly's add_hline and
-    validation) took 1 s of each switch to this page; cached, a switch costs what the other pages do."""
+    validation) took 1 s of each switch to this page; cached, a switch costs what the other pages do.
+    ``seat`` as the page's evaluation has it: the figures draw that evaluation (without it, a seat's
+    first visit evaluated everything twice)."""
     from toolkit.weighting import WEIGHTINGS, digital_response
 
-    res, running, t, _ = _evaluate(store, mtime, name, channels, t0, t1, posture, exposure_h, tau_s)
+    res, running, t, _ = _evaluate(store, mtime, name, channels, t0, t1, posture, exposure_h, tau_s, seat)
     f = np.geomspace(0.05, min(400.0, res.fs / 2 * 0.99), 300)
     curves = pd.DataFrame({n: np.abs(digital_response(n, res.fs, f)) for n in WEIGHTINGS}, index=f)
     return (
@@ -158,6 +161,7 @@ def render() -> None:
             posture,
             float(exposure_h),
             1.0,
+            bool(seat),
         )
         exposure, running_fig, weightings = _figures(*args)
         st.plotly_chart(exposure, width="stretch", key="comfort_exposure_fig")

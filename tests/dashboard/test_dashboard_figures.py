@@ -222,3 +222,32 @@ def test_the_running_rms_is_drawn_as_svg_within_the_point_limit_keeping_its_peak
     lines = [tr for tr in fig.data if tr.mode == "lines"]
     assert [tr.type for tr in fig.data] == ["scatter", "scatter"]  # no WebGL (slow without a GPU)
     assert len(lines[0].x) <= figures.MAX_PLOT_POINTS and max(lines[0].y) == 9.0
+
+
+def test_the_exposure_figure_draws_each_value_against_its_directive_levels():
+    """Two panels as make_subplots(1, 2) lays them out, a bar each, the 2002/44/EC action (dashed) and
+    limit (solid) values as lines on their own panel; plotly's validation accepts the spec."""
+    from types import SimpleNamespace
+
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    from dashboard import figures_comfort
+
+    res = SimpleNamespace(a8_m_s2=0.62, vdv_daily_m_s175=12.5, exposure_h=6.0, seat=False, location="frame")
+    spec = figures_comfort.exposure_figure(res).to_dict()
+    go.Figure(spec)
+    lay = spec["layout"]
+    ref = make_subplots(rows=1, cols=2).to_dict()["layout"]
+    assert [lay[k]["domain"] for k in ("xaxis", "xaxis2")] == [ref[k]["domain"] for k in ("xaxis", "xaxis2")]
+    assert [(d["x"], d["y"], d["xaxis"]) for d in spec["data"]] == [
+        (["A(8)"], [0.62], "x"),
+        (["VDV"], [12.5], "x2"),
+    ]
+    lines = [(s["yref"], s["y0"], s["line"]["dash"]) for s in lay["shapes"]]
+    assert lines == [("y", 0.5, "dash"), ("y", 1.15, "solid"), ("y2", 9.1, "dash"), ("y2", 21.0, "solid")]
+    assert [a["text"] for a in lay["annotations"]][2:] == ["action value 0.5", "limit value 1.15",
+                                                           "action value 9.1", "limit value 21"]  # fmt: skip
+    assert (
+        lay["title"]["text"] == "Daily exposure for 6 h (Directive 2002/44/EC, frame: if a person sat here)"
+    )
