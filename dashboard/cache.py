@@ -56,14 +56,16 @@ def overview(store: str, mtime_ns: int, name: str, channel: str) -> tuple[np.nda
 
 @st.cache_resource(show_spinner=False, max_entries=32)
 def segment(store: str, mtime_ns: int, name: str, channel: str, start_s: float, end_s: float) -> np.ndarray:
-    """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``): a read-only view of the
-    cached recording, shared. Not ``st.cache_data``: that pickles the result and copies it back on every hit,
+    """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``), read-only and shared:
+    a view of the cached recording when it is at least half of it, else a copy (a short window must not keep
+    a whole hour alive). Not ``st.cache_data``: that pickles the result and copies it back on every hit,
     0.4 s for the whole of a 10 kHz hour (36 M samples) on each rerun of the Spectra page."""
     from toolkit.signals import condition
 
     rec = state.read_recording(store, name)
-    seg, _ = condition(rec.channel(channel).data, rec.fs, start_s=start_s, end_s=end_s)
-    seg = seg.view()
+    data = rec.channel(channel).data
+    seg, _ = condition(data, rec.fs, start_s=start_s, end_s=end_s)
+    seg = seg.view() if np.shares_memory(seg, data) and 2 * seg.size >= data.size else seg.copy()
     seg.flags.writeable = False
     return seg
 

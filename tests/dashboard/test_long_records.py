@@ -150,3 +150,8 @@ def test_a_window_of_an_hour_is_shared_not_copied_on_each_rerun(hour_store):
     assert again is first and not first.flags.writeable
     assert np.shares_memory(first, state.read_recording(store, "hour").channel("Z").data)
     np.testing.assert_array_equal(first, z[100_000:])
+    short = cache.segment(
+        store, cache.mtime(store), "hour", "Z", 100.0, 136.0
+    )  # 1 %: a copy, the hour can go
+    assert not np.shares_memory(short, z) and not short.flags.writeable and cache.segment(*key) is first
+    np.testing.assert_array_equal(short, z[100_000:136_000])
