@@ -173,3 +173,81 @@ def test_log_axes_are_labelled_at_decades_never_at_2_and_5():
         unit="m/s²",
     )
     assert fig.layout.yaxis.dtick == 1
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5])
+def test_the_stacked_rows_are_laid_out_as_make_subplots_lays_them(n):
+    from plotly.subplots import make_subplots
+
+    spacing = min(0.04, 0.3 / n)
+    ref = make_subplots(rows=n, cols=1, shared_xaxes=True, vertical_spacing=spacing).to_dict()["layout"]
+    ref.pop("template", None)
+    ours = figures.stacked_rows_layout(n, spacing)
+    assert ours.keys() == ref.keys()
+    for key, axis in ref.items():
+        assert {k: v for k, v in ours[key].items() if k != "domain"} == {
+            k: v for k, v in axis.items() if k != "domain"
+        }
+        np.testing.assert_allclose(ours[key]["domain"], axis["domain"], atol=1e-12)
+
+
+def test_the_time_figure_spec_is_valid_plotly_with_a_shaded_window_and_marks_on_their_row():
+    import plotly.graph_objects as go
+
+    x = np.random.default_rng(2).standard_normal(50_000)
+    marks = [("Z", 10.0, 10.5, "clipping"), ("", 30.0, 31.0, "dropout")]
+    fig = figures.time_figure(None, {"X": x, "Z": x}, fs=1000.0, units={"X": "g"}, unit="m/s²", window=(5.0, 20.0),
+                              marks=marks, title="run")  # fmt: skip
+    spec = fig.to_dict()
+    go.Figure(spec)  # plotly's validation accepts every property (it raises on a misspelt or misplaced one)
+    lay = spec["layout"]
+    assert [s["xref"] for s in lay["shapes"]] == ["x", "x", "x2", "x2", "x2"]  # window, dropout; window, both
+    assert [a["text"] for a in lay["annotations"]] == ["dropout", "clipping", "dropout"]
+    assert lay["yaxis"]["title"]["text"] == "X (g)" and lay["yaxis2"]["title"]["text"] == "Z (m/s²)"
+    assert lay["xaxis2"]["title"]["text"] == "time (s)" and lay["title"]["text"] == "run"
+    assert [(d["xaxis"], d["yaxis"]) for d in spec["data"]] == [("x", "y"), ("x2", "y2")]
+    assert all(len(tr.x) <= figures.MAX_PLOT_POINTS for tr in fig.data) and max(fig.data[1].y) == x.max()
+
+
+def test_the_running_rms_is_drawn_as_svg_within_the_point_limit_keeping_its_peak():
+    from types import SimpleNamespace
+
+    from dashboard import figures_comfort
+
+    t = np.arange(3_600_000) / 1000.0  # an hour at 1 kHz
+    r = np.abs(np.sin(t / 100.0))
+    r[2_345_678] = 9.0  # the MTVV, one sample
+    axes = {"Z": SimpleNamespace(aw_m_s2=0.6, mtvv_m_s2=9.0)}
+    fig = figures_comfort.running_rms_figure(t, {"Z": r}, SimpleNamespace(axes=axes, tau_s=1.0))
+    lines = [tr for tr in fig.data if tr.mode == "lines"]
+    assert [tr.type for tr in fig.data] == ["scatter", "scatter"]  # no WebGL (slow without a GPU)
+    assert len(lines[0].x) <= figures.MAX_PLOT_POINTS and max(lines[0].y) == 9.0
+
+
+def test_the_exposure_figure_draws_each_value_against_its_directive_levels():
+    """Two panels as make_subplots(1, 2) lays them out, a bar each, the 2002/44/EC action (dashed) and
+    limit (solid) values as lines on their own panel; plotly's validation accepts the spec."""
+    from types import SimpleNamespace
+
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    from dashboard import figures_comfort
+
+    res = SimpleNamespace(a8_m_s2=0.62, vdv_daily_m_s175=12.5, exposure_h=6.0, seat=False, location="frame")
+    spec = figures_comfort.exposure_figure(res).to_dict()
+    go.Figure(spec)
+    lay = spec["layout"]
+    ref = make_subplots(rows=1, cols=2).to_dict()["layout"]
+    assert [lay[k]["domain"] for k in ("xaxis", "xaxis2")] == [ref[k]["domain"] for k in ("xaxis", "xaxis2")]
+    assert [(d["x"], d["y"], d["xaxis"]) for d in spec["data"]] == [
+        (["A(8)"], [0.62], "x"),
+        (["VDV"], [12.5], "x2"),
+    ]
+    lines = [(s["yref"], s["y0"], s["line"]["dash"]) for s in lay["shapes"]]
+    assert lines == [("y", 0.5, "dash"), ("y", 1.15, "solid"), ("y2", 9.1, "dash"), ("y2", 21.0, "solid")]
+    assert [a["text"] for a in lay["annotations"]][2:] == ["action value 0.5", "limit value 1.15",
+                                                           "action value 9.1", "limit value 21"]  # fmt: skip
+    assert (
+        lay["title"]["text"] == "Daily exposure for 6 h (Directive 2002/44/EC, frame: if a person sat here)"
+    )
