@@ -242,9 +242,12 @@ def main(argv=None) -> int:
 
 
 def batch_only(repeat: int) -> int:
-    """100 parameter sets of the paper model, 30 s at 1 kHz each, RMS of x, v, a of every DOF: ``lti.rms_batch``
-    (stacked eig, Gram matrix of the states, no outputs formed, threads) against the loop of single
-    simulations (``lti.solve`` + RMS of its outputs), the systems built beforehand for both, in one run."""
+    """100 parameter sets of the paper model, 30 s at 1 kHz each, RMS of x, v, a of every DOF, in one run:
+    ``lti.rms_batch`` (stacked eig, the Gram matrices from the Stein identity, ``toolkit.lti_gram``), the
+    earlier batch (``lti._rms_batch_per_set``: each set's states formed, d x d Gram per set) and the loop of
+    single simulations (``lti.solve`` + RMS of its outputs); the systems built beforehand for all three.
+    Wall and CPU time (``time.process_time``, all threads of the process) and the load average, since the
+    machine may be shared."""
     model = load_model(PAPER_MODEL_PATH)
     u, h = inputs(model, 30.0, 1000.0), 1e-3
     rng = np.random.default_rng(1)
@@ -265,21 +268,37 @@ def batch_only(repeat: int) -> int:
         return np.array([[np.sqrt(np.mean(o * o, axis=0)) for o in lti.solve(*s, u, h)] for s in systems])
 
     lti.rms_batch(systems[:2], u, h)  # the compiled engine loads once per process
-    t_batch, got = best_time(lambda: lti.rms_batch(systems, u, h), repeat)
-    t_batch1 = best_time(lambda: lti.rms_batch(systems, u, h, threads=1), repeat)[0]
-    t_loop, want = best_time(loop, max(1, repeat // 2))
-    rel = float(np.max(np.abs(got - want) / np.abs(want)))
-    load = os.getloadavg()
+    lti._rms_batch_per_set(systems[:2], u, h)
+    paths = {
+        "rms_batch (Stein)": lambda: lti.rms_batch(systems, u, h),
+        "rms_batch (Stein), 1 thread": lambda: lti.rms_batch(systems, u, h, threads=1),
+        "old rms_batch (states per set)": lambda: lti._rms_batch_per_set(systems, u, h),
+        "old rms_batch, 1 thread": lambda: lti._rms_batch_per_set(systems, u, h, threads=1),
+    }
+    rows, results = {}, {}
+    for _ in range(max(1, repeat)):  # alternating, so that both paths see the same load
+        for name, fn in paths.items():
+            c0, t0 = time.process_time(), time.perf_counter()
+            results[name] = fn()
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            best = rows.get(name)
+            if best is None or wall < best[0]:
+                rows[name] = (wall, cpu, os.getloadavg()[0])
+    c0, t0 = time.process_time(), time.perf_counter()
+    want = loop()
+    rows["loop of lti.solve"] = (time.perf_counter() - t0, time.process_time() - c0, os.getloadavg()[0])
     print(
-        f"100 sets x 30 s at 1 kHz, RMS of x, v, a of 12 DOFs (best of {repeat}; load {load[0]:.1f} {load[1]:.1f}):"
+        f"100 sets x 30 s at 1 kHz, RMS of x, v, a of 12 DOFs (best wall of {repeat}; {_batch_threads_text()}):"
     )
+    print(f"  {'path':<32} {'wall s':>8} {'CPU s':>8} {'load':>6}   max rel diff vs the loop")
+    for name, (wall, cpu, load) in rows.items():
+        got = results.get(name, want)
+        rel = float(np.max(np.abs(got - want) / np.abs(want)))
+        print(f"  {name:<32} {wall:8.3f} {cpu:8.3f} {load:6.1f}   {rel:.1e}")
+    new, old = rows["rms_batch (Stein)"], rows["old rms_batch (states per set)"]
     print(
-        f"  lti.rms_batch {t_batch:.3f} s ({_batch_threads_text()}), one thread {t_batch1:.3f} s; loop of lti.solve "
-        f"{t_loop:.3f} s: {t_loop / t_batch:.1f}x (one thread {t_loop / t_batch1:.1f}x); target <= 0.25 s idle"
-    )
-    print(
-        f"  max relative difference of the RMS {rel:.1e}; building the 100 systems (model.with_params, "
-        f"system_inputs) {t_build:.3f} s, not in either time"
+        f"  new / old: wall {old[0] / new[0]:.1f}x, CPU {old[1] / new[1]:.1f}x; target <= 0.25 s on an idle 2-core "
+        f"machine; building the 100 systems (model.with_params, system_inputs) {t_build:.3f} s, in no time above"
     )
     return 0
 

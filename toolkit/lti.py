@@ -18,7 +18,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from scipy import signal
 
 from harvib.base.errors import HarvibError
@@ -63,22 +62,24 @@ def split_system(M, C, K, B0, B1) -> SplitSystem:
     """Split off rigid-body modes and form the flexible first-order system."""
     M, C, K, B0, B1 = (np.asarray(a, dtype=float) for a in (M, C, K, B0, B1))
     N = rigid_body_modes(K, C)
+    m = B0.shape[1]
     if N.shape[1]:
-        P = sla.null_space((M @ N).T)
-        Mr = N.T @ M @ N
-        Mr_inv_B0 = np.linalg.solve(Mr, N.T @ B0)
-        Mr_inv_B1 = np.linalg.solve(Mr, N.T @ B1)
+        MN = M @ N
+        P = np.linalg.svd(MN.T)[2][N.shape[1] :].T  # orthonormal basis of the null space of (M N)^T
+        rigid = np.linalg.solve(N.T @ MN, N.T @ np.hstack([B0, B1]))
+        Mr_inv_B0, Mr_inv_B1 = rigid[:, :m], rigid[:, m:]
     else:
         P = np.eye(M.shape[0])
-        Mr_inv_B0 = np.zeros((0, B0.shape[1]))
-        Mr_inv_B1 = np.zeros((0, B0.shape[1]))
-    Mf, Cf, Kf = P.T @ M @ P, P.T @ C @ P, P.T @ K @ P
-    Mf_inv_K = np.linalg.solve(Mf, Kf)
-    Mf_inv_C = np.linalg.solve(Mf, Cf)
-    Mf_inv_B0 = np.linalg.solve(Mf, P.T @ B0)
-    D1 = np.linalg.solve(Mf, P.T @ B1)
+        Mr_inv_B0 = np.zeros((0, m))
+        Mr_inv_B1 = np.zeros((0, m))
     f = P.shape[1]
-    A = np.block([[np.zeros((f, f)), np.eye(f)], [-Mf_inv_K, -Mf_inv_C]])
+    Mf = P.T @ M @ P
+    flex = np.linalg.solve(Mf, np.hstack([P.T @ K @ P, P.T @ C @ P, P.T @ B0, P.T @ B1]))  # one factorisation
+    Mf_inv_K, Mf_inv_C = flex[:, :f], flex[:, f : 2 * f]
+    Mf_inv_B0, D1 = flex[:, 2 * f : 2 * f + m], flex[:, 2 * f + m :]
+    A = np.zeros((2 * f, 2 * f))
+    A[:f, f:] = np.eye(f)
+    A[f:, :f], A[f:, f:] = -Mf_inv_K, -Mf_inv_C
     B = np.vstack([D1, Mf_inv_B0 - Mf_inv_C @ D1])
     return SplitSystem(
         N=N,
@@ -143,14 +144,17 @@ class ModalSolver:
         Oa = sp.P @ (-sp.Mf_inv_K @ Vy - sp.Mf_inv_C @ Vw)
         Dv = sp.P @ sp.D1
         Da = sp.P @ (sp.Mf_inv_B0 - sp.Mf_inv_C @ sp.D1)
-        Zm, Zr = np.zeros((n, m)), np.zeros((n, r))
-        self.O = np.block(
-            [
-                [Ox.real, -Ox.imag, Zm, Zm, sp.N, Zr, Zr],
-                [Ov.real, -Ov.imag, Dv, Zm, Zr, sp.N, Zr],
-                [Oa.real, -Oa.imag, Da, Dv, Zr, Zr, sp.N],
-            ]
-        )
+        kk = self.lam.size
+        c_u, c_r = 2 * kk, 2 * kk + 2 * m
+        self.O = np.zeros((3 * n, c_r + 3 * r))
+        for row, (Oz, D_u, D_du) in enumerate(((Ox, None, None), (Ov, Dv, None), (Oa, Da, Dv))):
+            rows = slice(row * n, (row + 1) * n)
+            self.O[rows, :kk], self.O[rows, kk:c_u] = Oz.real, -Oz.imag
+            if D_u is not None:
+                self.O[rows, c_u : c_u + m] = D_u
+            if D_du is not None:
+                self.O[rows, c_u + m : c_r] = D_du
+            self.O[rows, c_r + row * r : c_r + (row + 1) * r] = sp.N
         self.modal_input_map = np.hstack([self.Bm.real.T, self.Bm.imag.T])  # (m, 2k)
         # C-ordered copies for the compiled loop (one compiled signature for every system)
         self._rigid_b0 = np.ascontiguousarray(sp.Mr_inv_B0)
@@ -387,12 +391,57 @@ def rms_batch(
 ) -> np.ndarray:
     """RMS of displacement, velocity and acceleration of each DOF for each system, (n_sets, 3, n_dof): what
     ``np.sqrt(np.mean(out**2, axis=0))`` of :func:`solve`'s outputs gives, from each set's Gram matrix of
-    states (:meth:`ModalSolver.rms`), eigen-decompositions stacked, sets in threads."""
+    states, eigen-decompositions stacked (:func:`solvers_batch`).
+
+    With the compiled engine the Gram matrices come from a few sums per set (``toolkit.lti_gram``: the Stein
+    identity of the modal recursion, all sets' modes in one pass over the samples, sets of one shape together,
+    ``threads`` groups side by side); with the scipy engine, and for a set with a mode too close to |e| = 1 for
+    that identity, each set's states are formed (:meth:`ModalSolver.rms`, :func:`_rms_batch_per_set`)."""
+    from toolkit import lti_gram
+
     u = np.ascontiguousarray(np.asarray(u, dtype=float))
+    if u.ndim == 1:
+        u = u[:, None]
     solvers = solvers_batch(list(systems), h)
     engine = _resolve_engine(engine)
+    if not solvers:
+        return np.zeros((0, 3, 0))
+    for s in solvers:
+        s._check_input(u)
+    out = np.empty((len(solvers), 3, solvers[0].n))
+    direct = [engine != "compiled" or u.shape[0] < 2 or not lti_gram.stein_ready(s) for s in solvers]
+    if any(direct):
+        idx = [i for i, d in enumerate(direct) if d]
+        out[idx] = _rms_of_solvers([solvers[i] for i in idx], u, engine, threads)
+    groups: dict[tuple, list[int]] = {}
+    for i, s in enumerate(solvers):
+        if not direct[i]:
+            groups.setdefault((s.lam.size, s.m, s.r), []).append(i)
+    n_threads = _batch_threads(threads)
+    parts = []  # the sets of one shape, in at most one chunk per thread (at least 8 sets a chunk)
+    for idx in groups.values():
+        n_chunks = max(1, min(n_threads, len(idx) // 8))
+        parts += [c.tolist() for c in np.array_split(np.array(idx), n_chunks)]
+    grams = _map_sets(lambda ix: lti_gram.gram_batch([solvers[i] for i in ix], u), parts, threads)
+    for ix, G in zip(parts, grams, strict=True):
+        out_map = np.stack([solvers[i].O for i in ix])
+        ms = np.einsum("sij,sjk,sik->si", out_map, G, out_map) / u.shape[0]
+        out[ix] = np.sqrt(np.maximum(ms, 0.0)).reshape(len(ix), 3, -1)
+    return out
+
+
+def _rms_of_solvers(solvers, u, engine, threads) -> np.ndarray:
     out = _map_sets(lambda s: s.rms(u, engine), solvers, threads)
     return np.array(out) if out else np.zeros((0, 3, 0))
+
+
+def _rms_batch_per_set(
+    systems, u: np.ndarray, h: float, engine: str | None = None, *, threads: int | None = None
+) -> np.ndarray:
+    """The earlier :func:`rms_batch`: each set's states formed and multiplied by themselves (d x d Gram per
+    set), sets in threads. Kept for the benchmark (old path beside the new) and as the cross-check in tests."""
+    u = np.ascontiguousarray(np.asarray(u, dtype=float))
+    return _rms_of_solvers(solvers_batch(list(systems), h), u, _resolve_engine(engine), threads)
 
 
 def solve_lsim(M, C, K, B0, B1, u: np.ndarray, h: float):

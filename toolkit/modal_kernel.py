@@ -88,3 +88,37 @@ def _fill_states(R, u, e, b0, b1, rigid_b0, rigid_b1, h, first, z, p_prev, u_pre
 
 
 fill_states = _compile(_fill_states)
+
+
+def _modal_block(u, u_prev, first, er, ei, dr, di, wr, wi, Z):
+    """Shifted modal states of many systems side by side for one block of samples (``toolkit.lti_gram``).
+
+    w[t] = e w[t-1] + D u[t-1] for K modes at once (the modes of all parameter sets of a batch), with
+    D = diag(e b0 + b1) B_m as real and imaginary parts (m, K) each; w = z - diag(b0) B_m u turns the
+    recursion z[t] = e z[t-1] + b0 p[t] + b1 p[t-1] into one with a single input term. The caller sets
+    the carry wr, wi to w[0] before the first block (``first``: row 0 is the carry itself). Writes
+    Z[t] = [Re w, Im w] (n_samples, 2K); the carry and ``u_prev`` (the previous block's last input) are
+    updated in place.
+    """
+    n_t, m = u.shape
+    K = er.size
+    for t in range(n_t):
+        if not (first and t == 0):
+            for i in range(K):
+                a = er[i] * wr[i] - ei[i] * wi[i]
+                wi[i] = er[i] * wi[i] + ei[i] * wr[i]
+                wr[i] = a
+            for c in range(m):
+                up = u[t - 1, c] if t > 0 else u_prev[c]
+                for i in range(K):
+                    wr[i] += dr[c, i] * up
+                    wi[i] += di[c, i] * up
+        for i in range(K):
+            Z[t, i] = wr[i]
+            Z[t, K + i] = wi[i]
+    if n_t:
+        for c in range(m):
+            u_prev[c] = u[n_t - 1, c]
+
+
+modal_block = _compile(_modal_block)
