@@ -1,9 +1,12 @@
-"""The BO proposal's budget (toolkit/optimize/proposals.py, issue 28): cheaper than scikit-optimize's defaults
-and still finding a known optimum. The 20-seed comparison with the old budget is benchmarks/bench_bo_overhead.py."""
+"""The BO proposal's budget (toolkit/optimize/proposals.py, settings.BO_BUDGET, issue 28): cheaper than
+scikit-optimize's Optimizer and still finding a known optimum; every proposal a function of its history (the
+hyperparameter cache changes nothing). The 20-seed comparison with the earlier proposals is
+benchmarks/bench_bo_overhead.py."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from toolkit.optimize import proposals
 from toolkit.ranges import ParameterRange
@@ -23,7 +26,7 @@ def _bo(seed: int, calls: int) -> np.ndarray:
     y = np.array([branin(x) for x in X])
     while len(y) < calls:
         p = proposals.propose_bo(
-            SPACE, X, y, 1, seed=proposals.row_seed(seed, len(y)), acq_func="EI", noise=1e-10
+            SPACE, X, y, 1, seed=proposals.row_seed(seed, len(y)), acq_func="EI", noise=1e-10, n_design=8
         )
         X, y = np.vstack([X, p]), np.append(y, branin(p[0]))
     return y
@@ -53,3 +56,38 @@ def test_the_budget_reaches_scikit_optimize_and_proposals_are_reproducible():
     a = proposals.propose_bo(SPACE, X, y, 2, seed=5, acq_func="EI", noise=1e-10)
     b = proposals.propose_bo(SPACE, X, y, 2, seed=5, acq_func="EI", noise=1e-10)
     assert np.array_equal(a, b)
+
+
+def test_hyperparameters_are_refitted_every_k_rows_after_the_design():
+    every = 4
+    assert [proposals.hyper_rows(n, 8, every) for n in (8, 9, 11, 12, 15, 16)] == [8, 8, 8, 12, 12, 16]
+    assert proposals.hyper_rows(3, 8, every) == 3  # before the design is complete: all rows
+
+
+def test_a_proposal_is_a_function_of_its_history_not_of_the_cache():
+    """A resumed run recomputes its proposals in a fresh process: clearing the kernel cache must not change them."""
+    X = proposals.to_values(SPACE, proposals.unit_design(8, 2, 4, "lhs"))
+    y = np.array([branin(x) for x in X])
+    for _ in range(5):  # rows 8..12: two hyperparameter windows (refit_every rows each) with the default
+        p = proposals.propose_bo(SPACE, X, y, 1, seed=7, acq_func="EI", noise=1e-10, n_design=8)
+        X, y = np.vstack([X, p]), np.append(y, branin(p[0]))
+    a = proposals.propose_bo(SPACE, X, y, 3, seed=11, acq_func="EI", noise=1e-10, n_design=8)
+    proposals._KERNELS.clear()
+    b = proposals.propose_bo(SPACE, X, y, 3, seed=11, acq_func="EI", noise=1e-10, n_design=8)
+    assert np.array_equal(a, b)
+    assert len({tuple(r) for r in a}) == 3  # constant liar: three different points
+    lo, hi = np.array([r.low for r in SPACE]), np.array([r.high for r in SPACE])
+    assert np.all((a >= lo) & (a <= hi))
+
+
+def test_a_corner_optimum_is_reached_exactly():
+    """The paper's optimum lies at a corner of its box; the local candidates are clipped into the box, so a
+    shifted quadratic whose minimum is outside the box is minimised at the corner itself."""
+    f = lambda x: float((x[0] - 20.0) ** 2 + (x[1] - 18.0) ** 2)  # noqa: E731  minimum over the box at (15, 15)
+    X = proposals.to_values(SPACE, proposals.unit_design(8, 2, 0, "lhs"))
+    y = np.array([f(x) for x in X])
+    while len(y) < 16:
+        p = proposals.propose_bo(SPACE, X, y, 1, seed=len(y), acq_func="EI", noise=1e-10, n_design=8)
+        X, y = np.vstack([X, p]), np.append(y, f(p[0]))
+    assert y[:8].min() > f([15.0, 15.0]) + 1.0
+    assert y.min() == pytest.approx(f([15.0, 15.0]), abs=1e-9)

@@ -1,24 +1,33 @@
 """Where the next points come from: designs (Latin hypercube, uniform random) and the GP proposals.
 
 Every proposal is a pure function of (seed, row, history), so a run is reproducible and a resumed
-run repeats exactly the history an uninterrupted one would have had. scikit-optimize's ask/tell
-``Optimizer`` is used only here.
+run repeats exactly the history an uninterrupted one would have had. The proposal (:func:`propose_bo`) is
+scikit-optimize's GP and acquisition functions (``skopt.learning.GaussianProcessRegressor``, the kernel of
+``cook_estimator``, ``gaussian_ei``/``pi``/``lcb``, L-BFGS on ``gaussian_acquisition_1D``) called directly
+on the unit cube, with the hyperparameters refitted every ``BO_BUDGET.refit_every`` rows: scikit-optimize's
+ask/tell ``Optimizer`` spends more on its own bookkeeping (space normalisation, a hyperparameter fit on
+every ``tell``) than the model costs. The ``Optimizer`` (:func:`fitted_optimizer`) stays for ``gp_hedge``,
+the surrogate maps and :func:`propose_bo_skopt`, the earlier proposal, kept for the benchmark.
 """
 
 from __future__ import annotations
 
 import warnings
+import zlib
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
 from scipy.stats import qmc
 
+from toolkit.optimize.settings import BO_BUDGET, ProposalBudget
 from toolkit.ranges import ParameterRange
 
-# The proposal's own budget (issue 28: the optimiser's time per call at most a third of the model's).
+# The budget of the earlier proposal through scikit-optimize's Optimizer (propose_bo_skopt, fitted_optimizer).
 # scikit-optimize's defaults -- 10 000 random points and 5 L-BFGS restarts of the acquisition, 2 restarts of
 # the GP's hyperparameter fit -- cost 0.3-1.5 s a call on the 4-parameter paper problem, for proposals no
 # better at 30 calls (benchmarks/bench_bo_overhead.py: best J over 20 seeds, paper problem and Branin).
+# The proposal's own budget is settings.BO_BUDGET.
 ACQ_OPTIMIZER_KWARGS = {"n_points": 1000, "n_restarts_optimizer": 2}
 GP_RESTARTS = 0
 SKOPT_DEFAULTS = (
@@ -75,14 +84,11 @@ def fitted_optimizer(space, X: np.ndarray, y: np.ndarray, *, seed: int, acq_func
     return opt
 
 
-def propose_bo(
+def propose_bo_skopt(
     space, X: np.ndarray, y: np.ndarray, size: int, *, seed: int, acq_func: str, noise
 ) -> np.ndarray:
-    """The next ``size`` points by GP + acquisition, deterministic given ``seed``.
-
-    A batch is built by the constant liar CL-min (Ginsbourger et al. 2010): each proposal is told
-    to the surrogate with the lowest objective seen so far before the next one is asked.
-    """
+    """The next ``size`` points by scikit-optimize's ``Optimizer`` (a hyperparameter fit per ``tell``): the
+    proposal before issue 28, kept for ``gp_hedge`` and the benchmark. Batches by the constant liar CL-min."""
     opt = fitted_optimizer(space, X, y, seed=seed, acq_func=acq_func, noise=noise)
     pts = []
     with warnings.catch_warnings():
@@ -92,6 +98,148 @@ def propose_bo(
             if k < size - 1:
                 opt.tell(pts[-1], float(np.min(opt.yi)))
     return np.asarray(pts, dtype=float)
+
+
+_KERNELS: OrderedDict = OrderedDict()  # fitted kernels by history prefix (a cache: refitting gives the same)
+_KERNELS_KEPT = 64
+
+
+def hyper_rows(n_rows: int, n_design: int, every: int) -> int:
+    """How many history rows the hyperparameters of a proposal at ``n_rows`` are fitted on: the design, then
+    every ``every``-th adaptive row (n_design + every * floor((n_rows - n_design) / every))."""
+    if n_rows <= n_design:
+        return max(n_rows, 1)
+    return n_design + every * ((n_rows - n_design) // max(every, 1))
+
+
+def _gp(d: int, noise, kernel=None, restarts: int = 0, seed: int = 0, fit: bool = False):
+    """scikit-optimize's GP with ``cook_estimator``'s kernel (amplitude x Matern 5/2 on the unit cube,
+    normalised y): its hyperparameters fitted from ``kernel`` (default ``cook_estimator``'s start) when
+    ``fit``, else held at ``kernel``."""
+    from skopt.learning import GaussianProcessRegressor
+    from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern
+
+    if kernel is None:
+        kernel = ConstantKernel(1.0, (0.01, 1000.0)) * Matern(
+            length_scale=np.ones(d), length_scale_bounds=[(0.01, 100)] * d, nu=2.5
+        )
+    return GaussianProcessRegressor(
+        kernel=kernel,
+        normalize_y=True,
+        noise=noise,
+        optimizer="fmin_l_bfgs_b" if fit else None,
+        n_restarts_optimizer=restarts,
+        random_state=seed,
+    )
+
+
+def fitted_kernel(U: np.ndarray, y: np.ndarray, noise, restarts: int):
+    """The kernel with hyperparameters fitted on (U, y) (unit cube) from ``cook_estimator``'s start, a fitted
+    white-noise level included and fixed; cached by the rows and seeded by them, so it is a function of the
+    history alone."""
+    from skopt.learning.gaussian_process.kernels import WhiteKernel
+
+    U, y = np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(y, dtype=float)
+    key = (U.shape, U.tobytes(), y.tobytes(), repr(noise), int(restarts))
+    if key in _KERNELS:
+        _KERNELS.move_to_end(key)
+        return _KERNELS[key]
+    seed = zlib.crc32(U.tobytes() + y.tobytes()) & 0x7FFFFFFF
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gp = _gp(U.shape[1], noise, restarts=restarts, seed=seed, fit=True).fit(U, y)
+    kernel = gp.kernel_.k1  # amplitude x Matern; the white term is set to zero for prediction by skopt
+    if noise == "gaussian":
+        kernel = kernel + WhiteKernel(noise_level=gp.noise_, noise_level_bounds="fixed")
+    _KERNELS[key] = kernel
+    while len(_KERNELS) > _KERNELS_KEPT:
+        _KERNELS.popitem(last=False)
+    return kernel
+
+
+def window_kernel(U: np.ndarray, y: np.ndarray, n_design: int, noise, budget: ProposalBudget):
+    """The hyperparameters of a proposal after the rows (U, y): fitted on the first :func:`hyper_rows` rows
+    from ``cook_estimator``'s start, as scikit-optimize does on every call (a warm start from the previous
+    window's carried a poor local optimum on: benchmarks/bench_bo_overhead.py, Branin's worst seeds)."""
+    rows = hyper_rows(len(y), n_design, budget.refit_every)
+    return fitted_kernel(U[:rows], y[:rows], noise, budget.gp_restarts)
+
+
+def _acquisition(U: np.ndarray, gp, y_opt: float, acq_func: str) -> np.ndarray:
+    """The acquisition to minimise at the rows of U, with scikit-optimize's defaults (xi = 0.01, kappa = 1.96)."""
+    from skopt.acquisition import gaussian_ei, gaussian_lcb, gaussian_pi
+
+    if acq_func == "EI":
+        return -gaussian_ei(U, gp, y_opt, xi=0.01)
+    if acq_func == "PI":
+        return -gaussian_pi(U, gp, y_opt, xi=0.01)
+    return gaussian_lcb(U, gp, kappa=1.96)
+
+
+def propose_bo(
+    space,
+    X: np.ndarray,
+    y: np.ndarray,
+    size: int,
+    *,
+    seed: int,
+    acq_func: str,
+    noise,
+    n_design: int | None = None,
+    budget: ProposalBudget | None = None,
+) -> np.ndarray:
+    """The next ``size`` points by GP + acquisition, deterministic given ``seed`` and the history.
+
+    The GP is scikit-optimize's (``_gp``) on the unit cube of ``space``, its hyperparameters those fitted on
+    the first :func:`hyper_rows` rows (:func:`window_kernel`; ``n_design``: the design's size, default all
+    of ``X``); the
+    acquisition is minimised over ``budget.n_points`` uniform candidates and ``n_local`` about the incumbent
+    and the best candidates (:class:`~toolkit.optimize.settings.ProposalBudget`), the best ``acq_restarts``
+    polished by L-BFGS (``maxiter`` 20, as scikit-optimize). A batch is built by the constant liar CL-min
+    (Ginsbourger et al. 2010): each proposal is told to the surrogate with the lowest objective seen so far
+    before the next one is asked. ``gp_hedge`` goes through :func:`propose_bo_skopt`.
+    """
+    if acq_func == "gp_hedge":
+        return propose_bo_skopt(space, X, y, size, seed=seed, acq_func=acq_func, noise=noise)
+    from scipy.optimize import fmin_l_bfgs_b
+    from skopt.acquisition import gaussian_acquisition_1D
+
+    b = budget or BO_BUDGET
+    X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
+    U = np.column_stack([r.to_unit(X[:, j]) for j, r in enumerate(space)])
+    d = U.shape[1]
+    kernel = window_kernel(U, y, len(y) if n_design is None else n_design, noise, b)
+    rng = np.random.default_rng(seed)
+    pts = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(size):
+            gp = _gp(d, noise, kernel=kernel).fit(U, y)
+            y_opt = float(np.min(y))
+            cand = rng.random((b.n_points, d))
+            values = _acquisition(cand, gp, y_opt, acq_func)
+            order = np.argsort(values)
+            if b.n_local:
+                centres = np.vstack([U[np.argmin(y)], cand[order[:3]]])
+                local = centres[rng.integers(len(centres), size=b.n_local)]
+                local = np.clip(local + rng.normal(0.0, b.local_sigma, local.shape), 0.0, 1.0)
+                cand, values = (
+                    np.vstack([cand, local]),
+                    np.concatenate([values, _acquisition(local, gp, y_opt, acq_func)]),
+                )
+                order = np.argsort(values)
+            best_x, best_v = cand[order[0]], float(values[order[0]])
+            for x0 in cand[order[: b.acq_restarts]]:
+                x, v, _ = fmin_l_bfgs_b(
+                    gaussian_acquisition_1D, x0, args=(gp, y_opt, acq_func, None), bounds=[(0.0, 1.0)] * d,
+                    approx_grad=False, maxiter=20,
+                )  # fmt: skip
+                if float(np.ravel(v)[0]) < best_v:
+                    best_x, best_v = x, float(np.ravel(v)[0])
+            best_x = np.clip(best_x, 0.0, 1.0)
+            pts.append(best_x)
+            U, y = np.vstack([U, best_x]), np.append(y, y_opt)
+    return to_values(space, np.array(pts))
 
 
 def batches(n_calls: int, n_first: int, size: int):

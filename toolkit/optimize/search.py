@@ -219,7 +219,10 @@ def optimize(
     noise = DETERMINISTIC_NOISE if is_deterministic(s) else "gaussian"
 
     def adaptive(X, y, start, size):
-        return propose_bo(space, X, y, size, seed=row_seed(s.seed, start), acq_func=s.acq_func, noise=noise)
+        return propose_bo(
+            space, X, y, size, seed=row_seed(s.seed, start), acq_func=s.acq_func, noise=noise,
+            n_design=s.n_initial_points,
+        )  # fmt: skip
 
     strategy = Strategy(
         method="bo",

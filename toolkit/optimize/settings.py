@@ -21,6 +21,30 @@ ROAD_METHODS = ("expected", "simulated")
 MAX_N_CALLS = 2000  # a bound on the work of one run; SearchSettings(max_n_calls=...) raises it
 
 
+@dataclass(frozen=True)
+class ProposalBudget:
+    """The BO proposal's own work (``toolkit.optimize.proposals.propose_bo``), the one default of
+    ``harvib optimize``, the Optimisation page and the library (issue 28: at most a third of the model's time).
+
+    The acquisition is minimised over ``n_points`` uniform candidates and then ``n_local`` more, normal
+    about the incumbent and the 3 best candidates (standard deviation ``local_sigma`` of the unit cube,
+    clipped into it, so a bound or a corner of the box is reached exactly); ``acq_restarts`` L-BFGS polishes
+    of the best (scikit-optimize's way, 5-7 ms each for its gradient) are off by default. The GP's
+    hyperparameters are fitted (``gp_restarts`` restarts) on the history at every ``refit_every``-th adaptive
+    row and held fixed in between (a cached fit: every proposal stays a function of its history).
+    """
+
+    n_points: int = 500
+    n_local: int = 250
+    local_sigma: float = 0.05
+    acq_restarts: int = 0
+    gp_restarts: int = 0
+    refit_every: int = 4
+
+
+BO_BUDGET = ProposalBudget()
+
+
 @dataclass(frozen=True, kw_only=True)
 class SearchSettings:
     """How one search evaluates and proposes: the objective, its excitation and the budget.
