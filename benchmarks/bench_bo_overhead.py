@@ -85,14 +85,20 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--calls", type=int, default=30)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument(
+        "--with-skopt-defaults",
+        action="store_true",
+        help="also scikit-optimize's defaults (about 3x the run time)",
+    )
     args = ap.parse_args()
     model = load_model(PAPER_MODEL_PATH)
     keys = ("paper_best", "paper_opt_s", "paper_obj_s", "paper_opt_cpu_s", "branin_best", "branin_opt_s")
-    rows = {b: {k: [] for k in keys} for b in BUDGETS}
+    budgets = BUDGETS if args.with_skopt_defaults else BUDGETS[:2]
+    rows = {b: {k: [] for k in keys} for b in budgets}
     loads = []
     optimize(model, n_calls=10, seed=0)  # imports and the compiled engine, once
     for seed in range(args.seeds):
-        for budget in BUDGETS:
+        for budget in budgets:
             use(budget)
             c0 = time.process_time()
             r = optimize(model, n_calls=args.calls, seed=seed)
@@ -145,7 +151,7 @@ def main() -> int:
     )
     print(f"  {'proposal':<16} {'paper J: median':>15} {'best':>9} {'opt s':>6} {'opt CPU s':>9} {'model s':>7} "
           f"{'opt/model':>9}   {'Branin: median gap':>18} {'best':>7} {'opt s':>6}")  # fmt: skip
-    for budget in BUDGETS:
+    for budget in budgets:
         o = out[budget]
         print(
             f"  {budget:<16} {o['paper_best_median']:15.5f} {o['paper_best_min']:9.5f} {o['paper_optimizer_s']:6.2f} "

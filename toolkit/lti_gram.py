@@ -90,7 +90,7 @@ def gram_batch(solvers, u: np.ndarray) -> np.ndarray:
     UU = np.zeros((n, 2 * m))
     UU[:, :m] = u
     UU[:-1, m:] = u[1:]
-    acc = np.zeros((2 * K, 2 * m))
+    acc = np.zeros((2 * m, 2 * K))  # [u, u_next]^T Z, the transpose of the cross sums (the faster product)
     w0 = -(D0 @ u[0]).ravel()
     wr, wi, u_prev = np.ascontiguousarray(w0.real), np.ascontiguousarray(w0.imag), np.zeros(m)
     Z = np.empty((min(BLOCK_ROWS, n), 2 * K))
@@ -98,8 +98,8 @@ def gram_batch(solvers, u: np.ndarray) -> np.ndarray:
         ub = u[start : start + BLOCK_ROWS]
         Zb = Z[: ub.shape[0]]
         modal_block(ub, u_prev, start == 0, er, ei, dr, di, wr, wi, Zb)
-        acc += Zb.T @ UU[start : start + ub.shape[0]]
-    Cw = (acc[:K] + 1j * acc[K:]).reshape(n_sets, k, 2 * m)
+        acc += UU[start : start + ub.shape[0]].T @ Zb
+    Cw = (acc[:, :K] + 1j * acc[:, K:]).T.reshape(n_sets, k, 2 * m)
     z_N = (wr + 1j * wi).reshape(n_sets, k) + D0 @ u[-1]
     C_full = Cw[:, :, :m] + D0 @ (u.T @ u)
     C1 = Cw[:, :, m:] + D0 @ (u[:-1].T @ u[1:])
