@@ -1,7 +1,7 @@
 """The dashboard's expensive work, cached by its inputs and bounded in memory.
 
 Keys are what the result depends on, never a big array: a store read is keyed by the store's path
-and modification time (``state.read_recording``), a statistic or spectrum by that plus recording,
+and modification time (``read_recording``), a statistic or spectrum by that plus recording,
 channel, window (s) and settings, a simulation by the model's hash (file text + overrides) and its
 settings, a comparison (views.model) by the simulation's key and the measured side's key. Arguments whose name
 starts with ``_`` are not hashed by Streamlit (a ``Model``, a ``SimulationResult``): their key
@@ -10,15 +10,145 @@ stands next to them. ``max_entries`` bounds every cache (least recently used ent
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import streamlit as st
 
-from dashboard import state
-
 
 def mtime(store: str) -> int:
-    """The store file's modification time (ns): part of every key of data read from it."""
-    return state._mtime(store)
+    """The store file's (or model file's) modification time (ns): part of every key of data read from it;
+    -1 when it cannot be read."""
+    try:
+        return os.stat(store).st_mtime_ns
+    except OSError:
+        return -1
+
+
+# ------------------------------------------------------------------------------------- store and model reads
+@st.cache_data(show_spinner=False, max_entries=16)
+def _list_recordings(path: str, mtime_ns: int) -> list[dict]:
+    import ingest
+
+    return [info.to_json() for info in ingest.Store(path, create=False).list_recordings()]
+
+
+def list_recordings(path: str) -> list[dict]:
+    """Recordings of a store as the ``harvib list --json`` rows (cached until the file changes)."""
+    return _list_recordings(path, mtime(path))
+
+
+list_recordings.clear = _list_recordings.clear  # type: ignore[attr-defined]
+
+
+@st.cache_resource(show_spinner=False, max_entries=8)
+def _read_recording(path: str, name: str, mtime_ns: int):
+    import ingest
+
+    return ingest.Store(path, create=False).read_recording(name)
+
+
+def read_recording(path: str, name: str):
+    """A stored ``Recording`` (shared, read-only arrays; cached until the store file changes)."""
+    return _read_recording(path, name, mtime(path))
+
+
+@st.cache_data(show_spinner=False, max_entries=16)
+def _list_runs(path: str, kind: str, mtime_ns: int) -> list[str]:
+    import ingest
+
+    return ingest.Store(path, create=False).list_runs(kind)
+
+
+def list_runs(path: str, kind: str) -> list[str]:
+    """Names of stored simulation/optimisation runs."""
+    return _list_runs(path, kind, mtime(path))
+
+
+@st.cache_resource(show_spinner=False, max_entries=8)
+def _model_file(path: str, mtime_ns: int):
+    from toolkit.model import load_model
+
+    return load_model(path)
+
+
+def model_file(path: str):
+    """``toolkit.model.load_model`` of a model file (cached until the file changes)."""
+    return _model_file(path, mtime(path))
+
+
+# ------------------------------------------------------------------------------------- FRF and test plan pages
+@st.cache_data(show_spinner=False, max_entries=16)
+def frfs(
+    store: str,
+    mtime: float,
+    name: str,
+    input_ch: str,
+    outputs: tuple[str, ...],
+    resolution_hz: float,
+    confidence: float,
+    t0: float,
+    t1: float,
+):
+    """``toolkit.transfer.frf`` (measured H1/H2) from ``input_ch`` to each of ``outputs`` over a window."""
+    from toolkit.signals import window_slice
+    from toolkit.transfer import frf
+
+    rec = read_recording(store, name)
+    sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
+    x = rec.channel(input_ch)
+    return [frf(x.data[sl], rec.channel(o).data[sl], rec.fs, resolution_hz=resolution_hz, confidence=confidence,
+                input_name=x.name, output_name=o, input_unit=x.unit, output_unit=rec.channel(o).unit)
+            for o in outputs]  # fmt: skip
+
+
+@st.cache_data(show_spinner="Fisher information of every sensor set…", max_entries=8)
+def test_plan(
+    model_text: str,
+    source: str,
+    params: tuple[str, ...],
+    candidates: tuple[str, ...],
+    sensors: int,
+    settings: tuple,
+    target: float,
+):
+    """``toolkit.plan.plan`` of the model file's text (the Test plan page)."""
+    from toolkit.model import load_model_text
+    from toolkit.plan import PlanSettings, plan
+
+    model = load_model_text(model_text, source=source)
+    duration, runs, speed, road_class, noise, fs = settings
+    ps = PlanSettings(
+        duration_s=duration, runs=runs, speed_m_s=speed, road_class=road_class, noise_rms_m_s2=noise, fs=fs
+    )
+    return plan(
+        model,
+        [model.parameters[p].range for p in params],
+        candidates=list(candidates),
+        sensors=sensors,
+        settings=ps,
+        target=target,
+    )
+
+
+@st.cache_data(show_spinner="Power of the validation verdict at the chosen sensors…", max_entries=8)
+def plan_power(
+    model_text: str, source: str, points: tuple[str, ...], params: tuple[str, ...], settings: tuple
+) -> str:
+    """``toolkit.plan_power.set_power(...).words()``: the verdict's power at the chosen sensors."""
+    from toolkit.model import load_model_text
+    from toolkit.plan_power import set_power
+
+    duration, _, speed, road_class, _, fs = settings
+    return set_power(
+        load_model_text(model_text, source=source),
+        points,
+        params,
+        duration_s=duration,
+        fs=fs,
+        speed_m_s=speed,
+        road_class=road_class,
+    ).words()
 
 
 # ------------------------------------------------------------------------------------- measured side
@@ -36,7 +166,7 @@ def window_stats(
     """``toolkit.signals.time_stats`` of one channel over a window, as a dict with the unit."""
     from toolkit.signals import time_stats
 
-    rec = state.read_recording(store, name)
+    rec = read_recording(store, name)
     ch = rec.channel(channel)
     s = time_stats(
         ch.data, rec.fs, start_s=start_s, end_s=end_s, detrend=detrend, highpass_hz=highpass_hz, unit=ch.unit
@@ -50,7 +180,7 @@ def overview(store: str, mtime_ns: int, name: str, channel: str) -> tuple[np.nda
     for a new window redraws it without another pass over an hour of samples."""
     from dashboard.figures import decimate
 
-    rec = state.read_recording(store, name)
+    rec = read_recording(store, name)
     return decimate(rec.channel(channel).data, rec.fs)
 
 
@@ -59,14 +189,14 @@ def segment(store: str, mtime_ns: int, name: str, channel: str, start_s: float, 
     """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``)."""
     from toolkit.signals import condition
 
-    rec = state.read_recording(store, name)
+    rec = read_recording(store, name)
     seg, _ = condition(rec.channel(channel).data, rec.fs, start_s=start_s, end_s=end_s)
     return seg
 
 
 def _seg(key: tuple) -> tuple[np.ndarray, float]:
     store, mtime_ns, name, channel, start_s, end_s = key
-    return segment(store, mtime_ns, name, channel, start_s, end_s), state.read_recording(store, name).fs
+    return segment(store, mtime_ns, name, channel, start_s, end_s), read_recording(store, name).fs
 
 
 @st.cache_data(show_spinner=False, max_entries=32)

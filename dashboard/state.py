@@ -20,12 +20,10 @@ from pathlib import Path
 
 import streamlit as st
 
-from dashboard import safety
+from dashboard import cache, safety
+from dashboard.session import Session, session
 from harvib.base.errors import HarvibError
 
-STORE_KEY = "store_path"
-RECORDING_KEY = "recording"
-CHANNEL_KEY = "channel"
 ENV_STORE = "HARVIB_STORE"
 
 
@@ -46,12 +44,12 @@ def current_store() -> str | None:
     """The store path the user chose, made absolute under the root folder (may not exist yet: pages check it).
 
     ``HarvibError`` if it lies outside the root folder (``dashboard.safety.resolve_store``)."""
-    if STORE_KEY not in st.session_state:
-        st.session_state[STORE_KEY] = initial_store_path()
-    path = (st.session_state.get(STORE_KEY) or "").strip()
+    if not Session.store_path.is_set():
+        session.store_path = initial_store_path()
+    path = (session.store_path or "").strip()
     if not path:
         return None
-    return safety.resolve_store(path, also_allowed=(st.session_state.get("_upload_store", ""),))
+    return safety.resolve_store(path, also_allowed=(session.upload_store or "",))
 
 
 def allowed_store() -> str | None:
@@ -108,7 +106,7 @@ def ingest_bytes(
             store = ingest.Store(store_path)
             with store.batch() as batch:
                 _ingest_saved(saved, batch, store, fs, tmp, out)
-    list_recordings.clear()
+    cache.list_recordings.clear()
     return out
 
 
@@ -141,57 +139,9 @@ def _ingest_saved(saved, batch, store, fs, tmp: str, out: list[IngestOutcome]) -
 
 def upload_store_path() -> str:
     """A store in a temporary folder for uploads made while no store is open (one per session)."""
-    key = "_upload_store"
-    if key not in st.session_state:
-        st.session_state[key] = str(Path(tempfile.mkdtemp(prefix="harvib-dashboard-")) / "uploads.h5")
-    return st.session_state[key]
-
-
-# -------------------------------------------------------------------------------- cached reads
-def _mtime(path: str) -> float:
-    try:
-        return os.stat(path).st_mtime_ns
-    except OSError:
-        return -1
-
-
-@st.cache_data(show_spinner=False, max_entries=16)
-def _list_recordings(path: str, mtime: float) -> list[dict]:
-    import ingest
-
-    return [info.to_json() for info in ingest.Store(path, create=False).list_recordings()]
-
-
-def list_recordings(path: str) -> list[dict]:
-    """Recordings of a store as the ``harvib list --json`` rows (cached until the file changes)."""
-    return _list_recordings(path, _mtime(path))
-
-
-list_recordings.clear = _list_recordings.clear  # type: ignore[attr-defined]
-
-
-@st.cache_resource(show_spinner=False, max_entries=8)
-def _read_recording(path: str, name: str, mtime: float):
-    import ingest
-
-    return ingest.Store(path, create=False).read_recording(name)
-
-
-def read_recording(path: str, name: str):
-    """A stored ``Recording`` (shared, read-only arrays; cached until the store file changes)."""
-    return _read_recording(path, name, _mtime(path))
-
-
-@st.cache_data(show_spinner=False, max_entries=16)
-def _list_runs(path: str, kind: str, mtime: float) -> list[str]:
-    import ingest
-
-    return ingest.Store(path, create=False).list_runs(kind)
-
-
-def list_runs(path: str, kind: str) -> list[str]:
-    """Names of stored simulation/optimisation runs."""
-    return _list_runs(path, kind, _mtime(path))
+    if session.upload_store is None:
+        session.upload_store = str(Path(tempfile.mkdtemp(prefix="harvib-dashboard-")) / "uploads.h5")
+    return session.upload_store
 
 
 # -------------------------------------------------------------------------------- selections shared by pages
@@ -213,7 +163,7 @@ def open_store() -> str | None:
         )
         return None
     try:
-        list_recordings(path)
+        cache.list_recordings(path)
     except HarvibError as exc:
         st.error(safety.plain(exc))
         return None
@@ -224,7 +174,7 @@ def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] 
     """Recording picker shared by all pages (the choice is remembered across pages and store changes)."""
     from dashboard import choices
 
-    rows = list_recordings(store)
+    rows = cache.list_recordings(store)
     if not rows:
         st.warning(
             safety.plain(f"{store}: the store holds no recordings yet; upload exports in the sidebar.")
@@ -232,13 +182,13 @@ def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] 
         return None
     names = [r["name"] for r in rows]
     key = f"recording_select{key_suffix}"
-    if key not in st.session_state and st.session_state.get(RECORDING_KEY) in names:
-        st.session_state[key] = st.session_state[RECORDING_KEY]
+    if key not in st.session_state and session.recording in names:
+        st.session_state[key] = session.recording
     choices.restore(key, names, names[0])
     name = st.selectbox("Recording", names, key=key)
     choices.remember(key, names)
-    st.session_state[RECORDING_KEY] = name
-    return name, read_recording(store, name)
+    session.recording = name
+    return name, cache.read_recording(store, name)
 
 
 def default_channel(rec) -> str:
@@ -247,16 +197,11 @@ def default_channel(rec) -> str:
     return z[0] if z else rec.channel_names[0]
 
 
-AXES_KEY = (
-    "_channel_axes"  # {channel name: axis} of the channels seen, to carry a choice to another recording
-)
-
-
 def same_axis(rec, wanted) -> list[str]:
     """The channels of ``rec`` for the channel names ``wanted`` (chosen on another recording): a name ``rec``
     has stays; another goes to ``rec``'s only channel on the axis it had (``Y`` -> ``1-02`` when that is
     rec's Y), and is dropped when there is none. Names are kept in order, without repeats."""
-    axes = st.session_state.get(AXES_KEY, {})
+    axes = session.channel_axes
     names = list(rec.channel_names)
     out: list[str] = []
     for w in wanted or []:
@@ -269,7 +214,7 @@ def same_axis(rec, wanted) -> list[str]:
 
 def learn_axes(rec) -> None:
     """Remember the axis of each channel of ``rec`` (for ``same_axis`` on the next recording)."""
-    st.session_state.setdefault(AXES_KEY, {}).update({c.name: c.axis for c in rec.channels if c.axis})
+    session.channel_axes = {**session.channel_axes, **{c.name: c.axis for c in rec.channels if c.axis}}
 
 
 def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") -> str:
@@ -278,16 +223,16 @@ def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") 
     from dashboard import choices
 
     names = list(rec.channel_names)
-    if st.session_state.get(key) not in names and st.session_state.get(CHANNEL_KEY) in names:
-        st.session_state[key] = st.session_state[CHANNEL_KEY]
-    wanted = choices.last(key) or st.session_state.get(CHANNEL_KEY)
+    if st.session_state.get(key) not in names and session.channel in names:
+        st.session_state[key] = session.channel
+    wanted = choices.last(key) or session.channel
     if wanted is not None and wanted not in names and same_axis(rec, [wanted]):
         st.session_state[key] = same_axis(rec, [wanted])[0]  # another recording: the channel on the same axis
     learn_axes(rec)
     choices.restore(key, names, default_channel(rec))
     choice = st.selectbox(label, names, key=key)
     choices.remember(key, names)
-    st.session_state[CHANNEL_KEY] = choice
+    session.channel = choice
     return choice
 
 
@@ -311,13 +256,6 @@ def select_store_recording_channel(*, label: str = "Channel"):
     return store, name, rec, select_channel(rec, label=label)
 
 
-def window_key(store: str, name: str) -> str:
-    return f"window::{store}::{name}"
-
-
 def selected_window(store: str, name: str, duration_s: float) -> tuple[float, float]:
     """The analysis window chosen on the Recordings page (the whole record by default)."""
-    w = st.session_state.get(window_key(store, name))
-    if not w:
-        return 0.0, float(duration_s)
-    return float(w[0]), float(w[1])
+    return session.window(store, name) or (0.0, float(duration_s))

@@ -13,10 +13,9 @@ import json
 import pandas as pd
 import streamlit as st
 
-from dashboard import choices, state
+from dashboard import cache, choices, sidebar, state
 from dashboard.figures_calibration import calibration_psd_figure
 from dashboard.safety import plain
-from dashboard.views.model import model_picker
 
 TITLE = "Calibration"
 RESULT_KEY = "cal_result"
@@ -39,10 +38,10 @@ def _run_form(store: str) -> None:
     from toolkit.calibrate_inputs import series_from_store, spectra_from_store
     from toolkit.model_update import updated_model_text
 
-    model = model_picker("cal_model")
+    model = sidebar.model()
     if model is None:
         return
-    rows = {r["name"]: r for r in state.list_recordings(store)}
+    rows = {r["name"]: r for r in cache.list_recordings(store)}
     names = list(rows)
     if not names:
         st.warning(plain(f"{store}: the store holds no recordings yet."))

@@ -7,8 +7,9 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures_campaign, state
+from dashboard import cache, figures_campaign, state
 from dashboard.safety import plain
+from dashboard.session import session
 from harvib.base.units import SI_ACCELERATION
 from toolkit.labels import header, labelled
 from toolkit.timeseries import Signal
@@ -44,7 +45,7 @@ def _psd(store: str, mtime: float, name: str, channel: str, resolution_hz: float
     from harvib.base.errors import HarvibError
     from toolkit.spectra import welch_psd
 
-    rec = state.read_recording(store, name)
+    rec = cache.read_recording(store, name)
     ch = rec.channel(channel)
     try:
         data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store}: recording {name!r}").in_si().data
@@ -65,13 +66,13 @@ def _campaign_verdict(
 
     model = load_model(model_path)
     evidence, notes = [], []
-    for row in state.list_recordings(store):
+    for row in cache.list_recordings(store):
         name = row["name"]
         md = row.get("metadata") or {}
         if not md.get("point") or not md.get("speed_m_s"):
             notes.append(f"{name}: no point or speed in its metadata")
             continue
-        rec = state.read_recording(store, name)
+        rec = cache.read_recording(store, name)
         try:
             ch = rec.channel(channel)
             data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store}: recording {name!r}").in_si().data
@@ -93,14 +94,15 @@ def _verdict_section(store: str, channel: str) -> None:
     from toolkit.model import PAPER_MODEL_PATH
 
     st.subheader("Campaign verdict")
-    model_path = st.text_input(
-        "Model file",
-        value=str(PAPER_MODEL_PATH),
-        key="campaign_verdict_model",
-        help="each run is compared at its own point and speed, with its own road level fitted",
+    model_path = session.model_path or str(
+        PAPER_MODEL_PATH
+    )  # the sidebar's model file (a path: cached by it)
+    st.caption(
+        f"Model file {model_path} (the sidebar's; an uploaded model is not used here): each run is compared "
+        "at its own point and speed, with its own road level fitted."
     )
     with state.shown_errors("campaign verdict"):
-        verdict, notes = _campaign_verdict(store, state._mtime(store), model_path, channel)
+        verdict, notes = _campaign_verdict(store, cache.mtime(store), model_path, channel)
         if verdict is None:
             st.info("No run has a point and a speed in its metadata: nothing to compare with the model.")
         else:
@@ -177,14 +179,14 @@ def render() -> None:
     store = state.open_store()
     if store is None:
         return
-    if not state.list_recordings(store):
+    if not cache.list_recordings(store):
         st.warning(plain(f"{store}: the store holds no recordings yet; upload exports in the sidebar."))
         return
     c1, c2, c3 = st.columns([1, 1, 2])
     channel = c1.selectbox("Channel", ["Z", "X", "Y", ALL_CHANNELS], key="campaign_channel",
                            help="a channel name or axis; every recording must have it")  # fmt: skip
     with state.shown_errors("campaign statistics"):
-        table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
+        table = _table(store, cache.mtime(store), None if channel == ALL_CHANNELS else channel)
         shown = _filters(table)
         sort_by = c2.selectbox("Sort by", list(table.columns), index=list(table.columns).index("recording"),
                                format_func=lambda c: header(c, None), key="campaign_sort")  # fmt: skip
@@ -215,7 +217,7 @@ def render() -> None:
         fmax = p3.number_input("Show up to (Hz)", min_value=0.1, value=100.0, key="campaign_fmax")
         if chosen:
             with state.shown_errors("PSD"):
-                mtime = state._mtime(store)
+                mtime = cache.mtime(store)
                 psds, units = {}, set()
                 for name in chosen:
                     psds[name], unit = _psd(store, mtime, name, psd_channel, float(resolution))

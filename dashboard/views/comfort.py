@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures_comfort, state
+from dashboard import cache, figures_comfort, state
 from toolkit.timeseries import Signal
 
 TITLE = "Comfort (ISO 2631-1)"
@@ -29,7 +29,7 @@ def _evaluate(
     from toolkit.signals import window_slice
     from toolkit.weighting import apply_weighting
 
-    rec = state.read_recording(store, name)
+    rec = cache.read_recording(store, name)
     sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
     axes, notes = {}, []
     for axis, ch_name in channels:
@@ -119,7 +119,7 @@ def render() -> None:
         "assessed; ticked when every channel names a seat",
     )
     with state.shown_errors("comfort"):
-        res, running, t, notes = _evaluate(store, state._mtime(store), name, tuple(chosen.items()), t0, t1, posture,
+        res, running, t, notes = _evaluate(store, cache.mtime(store), name, tuple(chosen.items()), t0, t1, posture,
                                            float(exposure_h), 1.0, bool(seat))  # fmt: skip
         st.caption(
             f"{res.duration_s:g} s at {res.fs:g} Hz from {t0:.3f} s (the window of the Recordings page); "
@@ -148,7 +148,7 @@ def render() -> None:
             st.warning(w)
         args = (
             store,
-            state._mtime(store),
+            cache.mtime(store),
             name,
             tuple(chosen.items()),
             t0,

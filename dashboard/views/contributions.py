@@ -6,9 +6,9 @@ from __future__ import annotations
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures_comfort, state
+from dashboard import figures_comfort, sidebar, state
 from dashboard.safety import plain
-from dashboard.views.model import excitation_picker, model_picker
+from dashboard.views.model import excitation_picker
 
 TITLE = "Source contributions"
 
@@ -29,7 +29,7 @@ def overrides(text: str) -> dict[str, float]:
 
 def render() -> None:
     st.title(TITLE)
-    model = model_picker("contrib_model")
+    model = sidebar.model()
     if model is None:
         return
     c1, c2, c3 = st.columns(3)

@@ -9,8 +9,7 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures, safety, state
-from dashboard.views.model import model_picker
+from dashboard import figures, safety, sidebar, state
 from harvib.base.errors import HarvibError
 from toolkit.labels import labelled
 from toolkit.quality import mains_terms, without_mains
@@ -116,7 +115,7 @@ def _save_controls(fit, unit: str, has_mains: bool = False) -> None:
         if not fit.components:
             st.warning("Every fitted term sits at a mains frequency: nothing to save.")
             return
-    model = model_picker("excitation_model")
+    model = sidebar.model()
     if model is None:
         return
     c1, c2, c3, c4 = st.columns(4)

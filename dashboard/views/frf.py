@@ -5,32 +5,9 @@ from __future__ import annotations
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures_comfort, state
+from dashboard import cache, figures_comfort, sidebar, state
 
 TITLE = "FRF between channels"
-
-
-@st.cache_data(show_spinner=False, max_entries=16)
-def _frfs(
-    store: str,
-    mtime: float,
-    name: str,
-    input_ch: str,
-    outputs: tuple[str, ...],
-    resolution_hz: float,
-    confidence: float,
-    t0: float,
-    t1: float,
-):
-    from toolkit.signals import window_slice
-    from toolkit.transfer import frf
-
-    rec = state.read_recording(store, name)
-    sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
-    x = rec.channel(input_ch)
-    return [frf(x.data[sl], rec.channel(o).data[sl], rec.fs, resolution_hz=resolution_hz, confidence=confidence,
-                input_name=x.name, output_name=o, input_unit=x.unit, output_unit=rec.channel(o).unit)
-            for o in outputs]  # fmt: skip
 
 
 def render() -> None:
@@ -55,8 +32,8 @@ def render() -> None:
     with state.shown_errors("FRF"):
         from toolkit.transfer import frf_peaks
 
-        resps = _frfs(
-            store, state._mtime(store), name, input_ch, tuple(outputs), float(resolution), 0.95, t0, t1
+        resps = cache.frfs(
+            store, cache.mtime(store), name, input_ch, tuple(outputs), float(resolution), 0.95, t0, t1
         )
         r0 = resps[0]
         st.caption(
@@ -97,9 +74,8 @@ def render() -> None:
         )
 
     st.subheader("Identified modes against the model's modes")
-    from dashboard.views.model import model_picker
 
-    model = model_picker("frf_model")
+    model = sidebar.model()
     if model is None:
         return
     default = ";".join("frame:3.5:0" for _ in outputs)

@@ -10,43 +10,15 @@ from pathlib import Path
 import pandas as pd
 import streamlit as st
 
-from dashboard import cache, choices, figures, safety, state
-from harvib.base.errors import HarvibError
+from dashboard import cache, choices, figures, safety, sidebar, state
+from dashboard.session import session
 from harvib.base.units import SI_ACCELERATION
 from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 from toolkit.labels import labelled
-from toolkit.model import PAPER_MODEL_PATH, load_model, load_model_text
 from toolkit.validation import ValidationSpec, verdict_rows
 
 TITLE = "Model vs measurement"
 ROAD_CLASSES = list("ABCDEFGH")
-SIM_KEY = "model_simulation"
-DOF_KEY = "_model_dof"  # the simulated quantity, as reports.build_report's dof ("x1" or "frame:3.5:0")
-TOLERANCE_KEY = "_model_tolerance"
-
-
-@st.cache_resource(show_spinner=False, max_entries=8)
-def _load_model_file(path: str, mtime: float):
-    return load_model(path)
-
-
-def model_picker(key: str = "model") -> object | None:
-    """Model file from a path (default: the paper's model) or an uploaded TOML; errors shown on the page."""
-    c1, c2 = st.columns([3, 2])
-    path = c1.text_input("Model file (TOML)", value=str(PAPER_MODEL_PATH), key=f"{key}_path")
-    upload = c2.file_uploader("…or upload a model file", type=["toml"], key=f"{key}_upload")
-    try:
-        if upload is not None:
-            return load_model_text(upload.getvalue().decode("utf-8"), source=upload.name)
-        if not os.path.exists(path):
-            st.error(safety.plain(f"{path}: no such model file"))
-            return None
-        return _load_model_file(path, os.stat(path).st_mtime_ns)
-    except HarvibError as exc:
-        st.error(safety.plain(exc))
-    except UnicodeDecodeError as exc:
-        st.error(safety.plain(f"{upload.name}: not a UTF-8 text file ({exc})"))
-    return None
 
 
 def excitation_picker(key: str, *, allow_none: bool = True, context=None):
@@ -131,7 +103,7 @@ def _run_context(store: str | None, name: str | None, rec):
     from toolkit.run_context import run_context
 
     row = (
-        next((r for r in state.list_recordings(store) if r["name"] == name), None) if store and name else None
+        next((r for r in cache.list_recordings(store) if r["name"] == name), None) if store and name else None
     )
     return run_context((row or {}).get("metadata"), recording=name, fs_hz=rec.fs if rec is not None else None)
 
@@ -187,7 +159,7 @@ def _point_inputs(store, name, target: str, col_long, col_lat) -> tuple[str, flo
 
 def render() -> None:
     st.title(TITLE)
-    model = model_picker("model")
+    model = sidebar.model()
     if model is None:
         return
     st.caption(
@@ -244,10 +216,10 @@ def render() -> None:
         key="model_tolerance",
     )
     # Remembered for the Report page (widget values are dropped when the page changes).
-    st.session_state[DOF_KEY] = (
+    session.simulated_dof = (
         target if target != POINT_TARGET else (f"{point[0]}:{point[1]:g}:{point[2]:g}" if point else "")
     )
-    st.session_state[TOLERANCE_KEY] = float(tolerance)
+    session.tolerance_pct = float(tolerance)
 
     if exc is not None and st.button("Simulate", type="primary", key="model_run"):
         bar = st.progress(0.0, text="Simulating…")
@@ -256,10 +228,10 @@ def render() -> None:
                 model, exc, duration_s=float(duration), fs=float(fs), seed=int(seed), internal=bool(internal)
             )
             result = cache.simulation(key, model, exc)
-            st.session_state[SIM_KEY] = result
+            session.simulation = result
         bar.progress(1.0, text="Simulation done")
 
-    result = st.session_state.get(SIM_KEY)
+    result = session.simulation
     if result is None:
         st.info("Set the model and excitation, then press Simulate.")
         return
@@ -332,7 +304,7 @@ def _zoom_window(sig, key: str) -> tuple[float, float]:
 
 def _run_metadata(store: str | None, name: str | None):
     row = (
-        next((r for r in state.list_recordings(store) if r["name"] == name), None) if store and name else None
+        next((r for r in cache.list_recordings(store) if r["name"] == name), None) if store and name else None
     )
     return (row or {}).get("metadata")
 

@@ -10,13 +10,13 @@ import pandas as pd
 import streamlit as st
 
 from dashboard import figures_optimize as fig_mod
-from dashboard import safety, state
-from dashboard.views.model import ROAD_CLASSES, model_picker
+from dashboard import safety, sidebar, state
+from dashboard.session import session
+from dashboard.views.model import ROAD_CLASSES
 from toolkit import optimize as opt
 from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 
 TITLE = "Optimisation"
-RESULT_KEY = "opt_result"
 PARTIAL_KEY = "opt_partial"
 DEFAULT_WEIGHTS = ", ".join(f"{dof}={w:g}" for dof, w in opt.DEFAULT_WEIGHTS.items())
 
@@ -97,7 +97,7 @@ def _settings_form(model):
 
 def render() -> None:
     st.title(TITLE)
-    model = model_picker("opt_model")
+    model = sidebar.model()
     if model is None:
         return
     s = _settings_form(model)
@@ -111,9 +111,9 @@ def render() -> None:
     elif st.session_state.get(PARTIAL_KEY) is not None:
         # A rerun interrupted the run (Stop, or another widget): keep what was evaluated.
         partial = st.session_state.pop(PARTIAL_KEY)
-        st.session_state[RESULT_KEY] = partial
+        session.optimisation = partial
         info_col.warning(f"Stopped early after {partial.n_calls} evaluation(s); showing those.")
-    result = st.session_state.get(RESULT_KEY)
+    result = session.optimisation
     if result is None:
         st.info("Set the parameters, weights and excitation, then press Run optimisation.")
         return
@@ -127,7 +127,7 @@ def _run(model, s) -> None:
         bar = st.progress(0.0, text="Evaluating the model's own parameter values…")
         chart = st.empty()
         n_calls, target = s["n_calls"], s["target"]
-        st.session_state.pop(RESULT_KEY, None)
+        del session.optimisation
 
         def callback(row, so_far):
             st.session_state[PARTIAL_KEY] = so_far
@@ -154,7 +154,7 @@ def _run(model, s) -> None:
             callback=callback,
         )
         st.session_state.pop(PARTIAL_KEY, None)
-        st.session_state[RESULT_KEY] = result
+        session.optimisation = result
         chart.empty()
         bar.progress(
             1.0,

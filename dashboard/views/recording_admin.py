@@ -9,7 +9,8 @@ from __future__ import annotations
 import pandas as pd
 import streamlit as st
 
-from dashboard import safety, state
+from dashboard import cache, safety, state
+from dashboard.session import session
 
 AXES = ["X", "Y", "Z", "none"]
 
@@ -25,7 +26,7 @@ def _forget_view(name: str) -> None:
 
 def _changed(name: str, what: str) -> None:
     """Forget the cached listing (the store file changed) and show what was done on the next run."""
-    state.list_recordings.clear()
+    cache.list_recordings.clear()
     _forget_view(name)
     st.session_state["_admin_done"] = f"{name}: {what}"
     st.rerun()
@@ -41,7 +42,7 @@ def render(store: str, name: str, rec) -> None:
     stale = st.session_state.pop("_admin_stale", None)
     if stale:
         st.error(safety.plain(f"metadata: {stale}"))
-    row = next((r for r in state.list_recordings(store) if r["name"] == name), None)
+    row = next((r for r in cache.list_recordings(store) if r["name"] == name), None)
     if row is None:
         return
     meta = row.get("metadata", {})
@@ -82,7 +83,7 @@ def render(store: str, name: str, rec) -> None:
                             notes=notes,
                         )
                     except StaleMetadata as exc:
-                        state.list_recordings.clear()
+                        cache.list_recordings.clear()
                         _forget_view(name)  # the rerun shows what the other session saved
                         st.session_state["_admin_stale"] = f"{exc} (the form now shows the saved values)"
                         st.rerun()
@@ -116,14 +117,14 @@ def render(store: str, name: str, rec) -> None:
             if st.form_submit_button("Rename") and new != name:
                 with state.shown_errors("rename"):
                     final = db.rename_recording(name, new)
-                    st.session_state[state.RECORDING_KEY] = final
+                    session.recording = final
                     _changed(final, f"renamed from {name!r}")
         with c2.form(f"admin_delete::{name}"):
             sure = st.checkbox(f"Yes, delete {name!r} from the store", key=f"admin_sure::{name}")
             if st.form_submit_button("Delete recording") and sure:
                 with state.shown_errors("delete"):
                     db.delete_recording(name)
-                    st.session_state.pop(state.RECORDING_KEY, None)
+                    del session.recording
                     # a link to a file outside the store: only the link went (the store's note says so)
                     _changed(
                         name,

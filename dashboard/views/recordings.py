@@ -9,6 +9,7 @@ import streamlit as st
 
 from dashboard import cache, choices, figures, state
 from dashboard.safety import plain
+from dashboard.session import session
 from dashboard.views import recording_admin
 from toolkit.labels import header
 
@@ -152,7 +153,7 @@ def render() -> None:
     store = state.open_store()
     if store is None:
         return
-    rows = state.list_recordings(store)
+    rows = cache.list_recordings(store)
     st.caption(plain(f"Store: {store} — {len(rows)} recording(s)"))
     if rows:
         st.dataframe(recordings_table(rows), width="stretch")
@@ -223,7 +224,7 @@ def render() -> None:
             step=0.1,
         )
     window = (round(window[0], decimals), round(window[1], decimals))
-    st.session_state[state.window_key(store, name)] = window
+    session.set_window(store, name, window)
     if not shown:
         st.info("Pick at least one channel to plot.")
         recording_admin.render(store, name, rec)

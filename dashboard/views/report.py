@@ -8,9 +8,8 @@ from pathlib import Path
 import streamlit as st
 
 import reports
-from dashboard import state
-from dashboard.views.model import DOF_KEY, SIM_KEY, TOLERANCE_KEY
-from dashboard.views.optimisation import RESULT_KEY as OPT_KEY
+from dashboard import cache, state
+from dashboard.session import session
 
 TITLE = "Report"
 REPORT_KEY = "report_pdf"
@@ -23,7 +22,7 @@ def _run_choice(label: str, store: str, kind: str, current_label: str, current, 
     options = [NONE]
     if current is not None:
         options.append(current_label)
-    options += [f"stored: {n}" for n in state.list_runs(store, kind)]
+    options += [f"stored: {n}" for n in cache.list_runs(store, kind)]
     default = 1 if len(options) > 1 else 0
     return st.selectbox(label, options, index=default, key=key)
 
@@ -44,8 +43,8 @@ def render() -> None:
     if picked is None:
         return
     store, name, rec, channel = picked
-    sim_current = st.session_state.get(SIM_KEY)
-    opt_current = st.session_state.get(OPT_KEY)
+    sim_current = session.simulation
+    opt_current = session.optimisation
     c1, c2 = st.columns(2)
     with c1:
         sim_choice = _run_choice("Simulation", store, "simulations", CURRENT_SIM, sim_current, "report_sim")
@@ -57,13 +56,13 @@ def render() -> None:
     dof = d1.text_input(
         "Simulated quantity (DOF like x1, or BODY:LONGITUDINAL_M:LATERAL_M; empty: the "
         "recording's measurement point)",
-        value=st.session_state.get(DOF_KEY, ""),
+        value=session.simulated_dof,
         key="report_dof",
     )
     tolerance = d2.number_input(
         "RMS-error limit (%) of the verdict",
         min_value=0.1,
-        value=float(st.session_state.get(TOLERANCE_KEY, 15.0)),
+        value=float(session.tolerance_pct),
         key="report_tolerance",
     )
     if st.button("Build PDF report", type="primary", key="report_build"):

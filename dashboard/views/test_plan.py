@@ -5,56 +5,9 @@ from __future__ import annotations
 import pandas as pd
 import streamlit as st
 
-from dashboard import state
+from dashboard import cache, sidebar, state
 
 TITLE = "Test plan"
-
-
-@st.cache_data(show_spinner="Fisher information of every sensor set…", max_entries=8)
-def _plan(
-    model_text: str,
-    source: str,
-    params: tuple[str, ...],
-    candidates: tuple[str, ...],
-    sensors: int,
-    settings: tuple,
-    target: float,
-):
-    from toolkit.model import load_model_text
-    from toolkit.plan import PlanSettings, plan
-
-    model = load_model_text(model_text, source=source)
-    duration, runs, speed, road_class, noise, fs = settings
-    ps = PlanSettings(
-        duration_s=duration, runs=runs, speed_m_s=speed, road_class=road_class, noise_rms_m_s2=noise, fs=fs
-    )
-    return plan(
-        model,
-        [model.parameters[p].range for p in params],
-        candidates=list(candidates),
-        sensors=sensors,
-        settings=ps,
-        target=target,
-    )
-
-
-@st.cache_data(show_spinner="Power of the validation verdict at the chosen sensors…", max_entries=8)
-def _power(
-    model_text: str, source: str, points: tuple[str, ...], params: tuple[str, ...], settings: tuple
-) -> str:
-    from toolkit.model import load_model_text
-    from toolkit.plan_power import set_power
-
-    duration, _, speed, road_class, _, fs = settings
-    return set_power(
-        load_model_text(model_text, source=source),
-        points,
-        params,
-        duration_s=duration,
-        fs=fs,
-        speed_m_s=speed,
-        road_class=road_class,
-    ).words()
 
 
 def _fmt(h) -> str:
@@ -68,10 +21,9 @@ def render() -> None:
         "information of the multi-channel Whittle likelihood (road level per run and sensor noise as "
         "nuisances). Assumptions and what breaks them: docs/test_plan.md. Same as `harvib plan`."
     )
-    from dashboard.views.model import model_picker
     from toolkit.defaults import FS_HZ, PLAN_NOISE_RMS_M_S2, ROAD_CLASS, SPEED_M_S
 
-    model = model_picker("plan_model")
+    model = sidebar.model()
     if model is None:
         return
     tunable = [n for n, p in model.parameters.items() if p.range is not None]
@@ -111,7 +63,7 @@ def render() -> None:
         from toolkit.plan import body_layout, body_points, point_position
 
         settings = (float(duration), int(runs), float(speed), road_class, float(noise), float(fs))
-        res = _plan(
+        res = cache.test_plan(
             model.text,
             model.source_path,
             tuple(params),
@@ -135,7 +87,7 @@ def render() -> None:
         if best is not None:
             st.markdown(
                 f"**Validation verdict with {' + '.join(best.points)}:** "
-                + _power(
+                + cache.plan_power(
                     model.text, model.source_path, tuple(best.points), tuple(res.params), settings
                 ).removeprefix("validation verdict of ")
             )
