@@ -604,25 +604,23 @@ def source_toml(
         f"fitted by harvib fit-sines from a {fit.duration_s:g} s record at {fit.fs:g} Hz "
         f"(residual RMS {fit.residual_rms:.4g}, x {force_per_unit:g} N per signal unit)"
     )
+    from toolkit.model import SineTerm, Source
+    from toolkit.model_file import sources_toml
+
+    source = Source(
+        name=name,
+        body=body,
+        phase_reference_s=float(fit.t0_s),
+        terms=tuple(
+            SineTerm(
+                amplitude=c.amplitude * force_per_unit, frequency_hz=c.frequency_hz, phase_rad=c.phase_rad
+            )
+            for c in terms
+        ),
+    )
+    notes = tuple("" if c.resolvable else "not resolvable from the record" for c in terms)
     lines = ["", f"# {desc}"] + [f"# warning: {w}" for w in fit.warnings]
-    lines += ["[[sources]]", f"name = {_toml_string(name)}", f"body = {_toml_string(body)}", 'unit = "N"',
-              f"description = {_toml_string(desc)}", f"phase_reference_s = {float(fit.t0_s)!r}",
-              "terms = ["]  # fmt: skip
-    for c in terms:
-        note = "" if c.resolvable else "  # not resolvable from the record"
-        lines.append(
-            f"  {{ amplitude = {c.amplitude * force_per_unit!r}, frequency_hz = {c.frequency_hz!r}, "
-            f"phase_rad = {c.phase_rad!r} }},{note}"
-        )
-    lines.append("]")
-    return "\n".join(lines) + "\n"
-
-
-def _toml_string(value: str) -> str:
-    """A TOML basic string (JSON string escapes are valid TOML escapes)."""
-    import json
-
-    return json.dumps(str(value), ensure_ascii=False)
+    return "\n".join(lines + sources_toml(source, description=desc, term_notes=notes)) + "\n"
 
 
 def save_fit_as_source(
