@@ -6,9 +6,11 @@ import io
 import math
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from pypdf import PdfReader
 
@@ -59,6 +61,22 @@ class ReportSummary:
             "measured": self.measured, "comparison": self.comparison, "optimisation": self.optimisation,
             "sine_fit": self.sine_fit, "channels": list(self.channels), "joint": self.joint,
         }  # fmt: skip
+
+
+MEASUREMENT = "Measurement: statistics, time histories, spectra, spectrogram"
+VALIDATION = "Model validation: Table 6, overlays, PSD, verdict (toolkit.validation criteria)"
+EXCITATION = "Excitation fits: sine components, internal sources of the model"
+OPTIMISATION = "Optimisation: parameters, RMS changes, convergence"
+
+
+@dataclass(frozen=True)
+class Section:
+    """One numbered section of the report: its title, the input it is drawn from (None: the report has no such
+    section), and ``draw(doc, styles, data, number)`` that lays it out."""
+
+    title: str
+    data: Any
+    draw: Callable[[ReportDocument, dict, Any, int], None]
 
 
 def _comparison(inp, spec) -> dict:
@@ -166,30 +184,26 @@ def build_report(
     comfort = section_comfort.comfort_numbers(inp)
     contributions = section_contributions.contributions_numbers(inp, dof or inp.stored_point or None)
 
-    numbers = iter(range(1, 10))
-    plan = [("measurement", next(numbers), "Measurement: statistics, time histories, spectra, spectrogram")]
-    if comparison is not None:
-        plan.append(
-            (
-                "validation",
-                next(numbers),
-                "Model validation: Table 6, overlays, PSD, verdict (toolkit.validation criteria)",
-            )
-        )
-    plan.append(
-        ("excitation", next(numbers), "Excitation fits: sine components, internal sources of the model")
-    )
-    if opt_numbers is not None:
-        plan.append(("optimisation", next(numbers), "Optimisation: parameters, RMS changes, convergence"))
-    if calibration is not None:
-        plan.append(("calibration", next(numbers), section_calibration.TITLE))
-    if comfort is not None:
-        plan.append(("comfort", next(numbers), section_comfort.TITLE))
-    if contributions is not None:
-        plan.append(("contributions", next(numbers), section_contributions.TITLE))
-    titles = [f"{n}. {text}" for _, n, text in plan]
+    # The numbered sections, in order; one without its input (None) is left out and the others move up.
+    plan = [section for section in (
+        Section(MEASUREMENT, stats, lambda doc, st, data, n: sections.measurement_section(
+            doc, inp, st, data, number=n, psd_resolution_hz=psd_resolution_hz,
+            spectrogram_resolution_hz=spectrogram_resolution_hz)),
+        Section(VALIDATION, comparison, lambda doc, st, data, n: sections.validation_section(
+            doc, inp, st, data, number=n, verdict=verdict, tolerance_percent=tolerance_percent,
+            psd_resolution_hz=psd_resolution_hz)),
+        Section(EXCITATION, fit, lambda doc, st, data, n: sections.excitation_section(doc, inp, st, data, number=n)),
+        Section(OPTIMISATION, opt_numbers,
+                lambda doc, st, data, n: sections.optimisation_section(doc, inp, st, data, number=n)),
+        Section(section_calibration.TITLE, calibration,
+                lambda doc, st, data, n: section_calibration.calibration_section(doc, data, st, number=n)),
+        Section(section_comfort.TITLE, comfort,
+                lambda doc, st, data, n: section_comfort.comfort_section(doc, inp, st, data, number=n)),
+        Section(section_contributions.TITLE, contributions, lambda doc, st, data, n:
+                section_contributions.contributions_section(doc, inp, st, data, number=n)),
+    ) if section.data is not None]  # fmt: skip
+    titles = [f"{n}. {section.title}" for n, section in enumerate(plan, start=1)]
     titles += [section_appendix.TITLE] if inp.recording.warnings else []
-    number = {key: n for key, n, _ in plan}
 
     st = styles()
     doc = ReportDocument(
@@ -205,23 +219,8 @@ def build_report(
                                     sim_name=sim_name, bo_name=bo_name, model_path=model_path)  # fmt: skip
     sections.title_section(doc, inp, st, summary=summary_head, command=command,
                            generated_at=generated_at or sections.now_utc())  # fmt: skip
-    sections.measurement_section(doc, inp, st, stats, number=number["measurement"],
-                                 psd_resolution_hz=psd_resolution_hz,
-                                 spectrogram_resolution_hz=spectrogram_resolution_hz)  # fmt: skip
-    if comparison is not None:
-        sections.validation_section(doc, inp, st, comparison, number=number["validation"], verdict=verdict,
-                                    tolerance_percent=tolerance_percent, psd_resolution_hz=psd_resolution_hz)  # fmt: skip
-    sections.excitation_section(doc, inp, st, fit, number=number["excitation"])
-    if opt_numbers is not None:
-        sections.optimisation_section(doc, inp, st, opt_numbers, number=number["optimisation"])
-    if calibration is not None:
-        section_calibration.calibration_section(doc, calibration, st, number=number["calibration"])
-    if comfort is not None:
-        section_comfort.comfort_section(doc, inp, st, comfort, number=number["comfort"])
-    if contributions is not None:
-        section_contributions.contributions_section(
-            doc, inp, st, contributions, number=number["contributions"]
-        )
+    for n, section in enumerate(plan, start=1):
+        section.draw(doc, st, section.data, n)
     section_appendix.appendix_section(doc, inp, st)
 
     pdf = doc.render()
