@@ -24,6 +24,7 @@ from pathlib import Path
 from ingest import Store, read_file
 from reports.build import ReportSummary, build_report
 from reports.pdf import write_pdf
+from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 from toolkit.excitation import RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model
 from toolkit.optimize import optimize, save_optimization
@@ -60,7 +61,7 @@ def build_sample_report(out_path, *, campaign_dir=CAMPAIGN, n_calls: int = 30) -
     with tempfile.TemporaryDirectory(prefix="harvib-sample-") as tmp, contextlib.chdir(tmp):
         ingest_campaign("field-day-2025-09-14.h5", campaign_dir)
         rec = Store("field-day-2025-09-14.h5", create=False).read_recording(RECORDING)
-        sim = simulate(model, RoadExcitation(road_class="D", speed_m_s=0.58), duration_s=rec.duration_s, fs=rec.fs,
+        sim = simulate(model, RoadExcitation(road_class=ROAD_CLASS, speed_m_s=SPEED_M_S), duration_s=rec.duration_s, fs=rec.fs,
                        seed=SIM_SEED)  # fmt: skip
         save_simulation(sim, "simulation.h5", f"road_D_seed{SIM_SEED}")
         save_optimization(optimize(model, n_calls=n_calls, seed=0), "optimisation.h5", "bo_pulse_seed0")

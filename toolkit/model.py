@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
 
@@ -20,159 +21,36 @@ import numpy as np
 
 import sample_data
 from harvib.base.errors import HarvibError
-from toolkit.ranges import ParameterRange, range_problem
+from toolkit.model_file import (  # the model file's tables (imported from here by callers too)
+    _UNIT_KIND,
+    GROUND_TRACKS,
+    MAX_MODEL_BYTES,
+    PHYSICAL_RANGE,
+    Attachment,
+    Body,
+    Connection,
+    ModelContents,
+    ModelFileError,
+    Parameter,
+    SineTerm,
+    Source,
+    parse_model_text,
+    physical_problem,
+    read_model_file,
+)
+from toolkit.ranges import range_problem
+
+__all__ = ["GROUND_TRACKS", "MAX_MODEL_BYTES", "PAPER_DOF_ORDER", "PAPER_MODEL_PATH", "PHYSICAL_RANGE",
+           "Attachment", "Body", "Connection", "Matrices", "Model", "ModelFileError", "Parameter", "SineTerm",
+           "Source", "check_conditioning", "load_model", "load_model_text", "parse_point", "physical_problem"]  # fmt: skip
 
 PAPER_MODEL_PATH = sample_data.PAPER_MODEL  # the paper's model, shipped as package data
 
 # The paper's DOF order (docs/cli.md, JSON keys).
 PAPER_DOF_ORDER = ("x1", "alpha", "beta", "x2", "gamma", "delta", "x3", "x4", "x5", "x6", "x7", "x8")
 
-GROUND_TRACKS = ("left_track", "right_track", "fixed")
-
-_STIFFNESS_UNITS = {"N/m"}
-_DAMPING_UNITS = {"N*s/m", "N·s/m", "Ns/m", "N s/m"}
-_UNIT_KIND = {u: "stiffness" for u in _STIFFNESS_UNITS} | {u: "damping" for u in _DAMPING_UNITS}
-_UNIT_KIND |= {"kg": "mass", "kg*m^2": "inertia", "kg·m²": "inertia", "m": "length", "N": "force"}
-
-
-# Physically meaningful ranges per unit kind (values outside are typos or crafted files): below 1 g no body of a
-# harvester, above 1e12 N/m no spring (a steel bar's axial stiffness is ~1e9 N/m), and so on.
-PHYSICAL_RANGE = {
-    "mass": (1e-3, 1e7),
-    "inertia": (1e-6, 1e8),
-    "stiffness": (0.0, 1e12),
-    "damping": (0.0, 1e10),
-    "length": (0.0, 1e3),
-    "force": (0.0, 1e9),
-}
-_UNIT_SYMBOL = {
-    "mass": "kg",
-    "inertia": "kg·m²",
-    "stiffness": "N/m",
-    "damping": "N·s/m",
-    "length": "m",
-    "force": "N",
-}
 MAX_FREQUENCY_HZ = 1e5  # a mode above this is a numerically stiff, ill-conditioned system, not a machine
 MAX_MASS_CONDITION = 1e12
-
-
-def physical_problem(kind: str, value: float) -> str | None:
-    """Why ``value`` is not a plausible ``kind`` (mass, stiffness, ...) of a machine, or None."""
-    low, high = PHYSICAL_RANGE.get(kind, (-math.inf, math.inf))
-    unit = _UNIT_SYMBOL.get(kind, "")
-    if kind == "length":
-        value = abs(value)
-    if value < low:
-        return f"{value:g} {unit} is below {low:g} {unit}, not a physical {kind} of a machine"
-    if value > high:
-        return f"{value:g} {unit} is above {high:g} {unit}, not a physical {kind} of a machine"
-    return None
-
-
-class ModelFileError(HarvibError):
-    """A model file is malformed; the message names the file and the key."""
-
-    def __init__(self, source: str, key: str, problem: str):
-        self.source, self.key, self.problem = source, key, problem
-        super().__init__(f"{source}: {key}: {problem}")
-
-
-@dataclass(frozen=True, kw_only=True)
-class Parameter:
-    """A named number of the model (e.g. ``k4``, N/m); a ``range`` marks it tunable."""
-
-    name: str
-    value: float
-    unit: str
-    description: str = ""
-    range: ParameterRange | None = None
-
-    @property
-    def tunable(self) -> bool:
-        return self.range is not None
-
-    @property
-    def low(self) -> float | None:
-        return None if self.range is None else self.range.low
-
-    @property
-    def high(self) -> float | None:
-        return None if self.range is None else self.range.high
-
-    @property
-    def scale(self) -> str:
-        return "linear" if self.range is None else self.range.scale
-
-
-@dataclass(frozen=True, kw_only=True)
-class Body:
-    """A rigid body with a heave DOF and optionally pitch and roll DOFs (paper symbols)."""
-
-    name: str
-    mass_kg: float
-    heave: str
-    pitch: str | None = None
-    roll: str | None = None
-    pitch_inertia_kg_m2: float | None = None
-    roll_inertia_kg_m2: float | None = None
-    description: str = ""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Attachment:
-    """One end of a connection: a point on a body, or the ground (a road track or fixed)."""
-
-    body: str | None = None
-    ground: str | None = None
-    longitudinal_m: float = 0.0
-    lateral_m: float = 0.0
-    rotations_relative_to: str | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class Connection:
-    """A spring-damper between two attachments; deflection = z(b) - z(a)."""
-
-    name: str
-    a: Attachment
-    b: Attachment
-    stiffness: str | float
-    damping: str | float
-
-
-@dataclass(frozen=True, kw_only=True)
-class SineTerm:
-    amplitude: float
-    frequency_hz: float
-    phase_rad: float = 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class Source:
-    """An internal excitation F(t) = sum A sin(2 pi f (t - t_ref) + phase) on a body's heave (paper 2.1.1)."""
-
-    name: str
-    body: str
-    terms: tuple[SineTerm, ...]
-    unit: str = "N"
-    longitudinal_m: float = 0.0
-    lateral_m: float = 0.0
-    phase_reference_s: float = 0.0  # the phases hold at t = phase_reference_s (a fit's window start)
-
-    def phase_at_zero(self, term: SineTerm) -> float:
-        """The term's phase at t = 0: φ − 2π f t_ref."""
-        return term.phase_rad - 2 * np.pi * term.frequency_hz * self.phase_reference_s
-
-    def force(self, t: np.ndarray) -> np.ndarray:
-        """F(t) = Σ A sin(2π f (t − t_ref) + φ), t in s on the simulation's (= the recording's) clock."""
-        t = np.asarray(t, dtype=float)
-        out = np.zeros_like(t)
-        for term in self.terms:
-            out += term.amplitude * np.sin(
-                2 * np.pi * term.frequency_hz * (t - self.phase_reference_s) + term.phase_rad
-            )
-        return out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -406,11 +284,18 @@ def check_conditioning(model: Model) -> None:
         )
 
 
-def __getattr__(name: str):
-    """``load_model`` and ``load_model_text`` live in ``toolkit.model_file`` (the reader beside the writer);
-    callers import them from here too. Resolved on first use: model_file imports this module's classes."""
-    if name in ("load_model", "load_model_text", "MAX_MODEL_BYTES"):
-        from toolkit import model_file
+def load_model(path: str | Path) -> Model:
+    """Read and validate a model file (``toolkit.model_file.read_model_file``, then ``check_conditioning``);
+    errors (``ModelFileError``) name the file and the key."""
+    return _checked(read_model_file(path))
 
-        return getattr(model_file, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+def load_model_text(text: str, source: str = "<model text>") -> Model:
+    """``load_model`` of a model file's text; ``source`` names it in errors."""
+    return _checked(parse_model_text(text, source))
+
+
+def _checked(contents: ModelContents) -> Model:
+    model = Model(**{f.name: getattr(contents, f.name) for f in fields(contents)})
+    check_conditioning(model)
+    return model

@@ -1,9 +1,11 @@
 """The model file (TOML): its reader and its writer, one module, so that what is written reads back the same.
 
-``load_model`` / ``load_model_text`` parse and validate a file (docs/model_and_simulation.md, "Model file");
-errors (``ModelFileError``) name the file and the key. ``model_toml`` writes a ``Model`` as a file that
-``load_model_text`` reads back to an equal model (its parameter values with any overrides applied), and
-``sources_toml`` the ``[[sources]]`` table that ``toolkit.sines.source_toml`` appends for a sine fit.
+``read_model_file`` / ``parse_model_text`` parse a file key by key (docs/model_and_simulation.md, "Model file")
+into ``ModelContents`` (its tables: ``Parameter``, ``Body``, ``Connection``, ``Source``, ...); errors
+(``ModelFileError``) name the file and the key. ``toolkit.model.load_model`` builds the ``Model`` from them and
+checks its conditioning. ``model_toml`` writes a model as a file that reads back to an equal model (its
+parameter values with any overrides applied), and ``sources_toml`` the ``[[sources]]`` table that
+``toolkit.sines.source_toml`` appends for a sine fit.
 """
 
 from __future__ import annotations
@@ -14,31 +16,180 @@ import os
 import re
 import stat
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Mapping
 
-from toolkit.model import (
-    _UNIT_KIND,
-    GROUND_TRACKS,
-    Attachment,
-    Body,
-    Connection,
-    Model,
-    ModelFileError,
-    Parameter,
-    SineTerm,
-    Source,
-    check_conditioning,
-    physical_problem,
-)
+import numpy as np
+
+from harvib.base.errors import HarvibError
 from toolkit.ranges import ParameterRange, RangeError, range_problem
 
 MAX_MODEL_BYTES = 1 << 20  # a model file is a few kB; anything above 1 MiB is not one
 
+GROUND_TRACKS = ("left_track", "right_track", "fixed")
+
+_STIFFNESS_UNITS = {"N/m"}
+_DAMPING_UNITS = {"N*s/m", "N·s/m", "Ns/m", "N s/m"}
+_UNIT_KIND = {u: "stiffness" for u in _STIFFNESS_UNITS} | {u: "damping" for u in _DAMPING_UNITS}
+_UNIT_KIND |= {"kg": "mass", "kg*m^2": "inertia", "kg·m²": "inertia", "m": "length", "N": "force"}
+
+
+# Physically meaningful ranges per unit kind (values outside are typos or crafted files): below 1 g no body of a
+# harvester, above 1e12 N/m no spring (a steel bar's axial stiffness is ~1e9 N/m), and so on.
+PHYSICAL_RANGE = {
+    "mass": (1e-3, 1e7),
+    "inertia": (1e-6, 1e8),
+    "stiffness": (0.0, 1e12),
+    "damping": (0.0, 1e10),
+    "length": (0.0, 1e3),
+    "force": (0.0, 1e9),
+}
+_UNIT_SYMBOL = {
+    "mass": "kg",
+    "inertia": "kg·m²",
+    "stiffness": "N/m",
+    "damping": "N·s/m",
+    "length": "m",
+    "force": "N",
+}
+
+
+def physical_problem(kind: str, value: float) -> str | None:
+    """Why ``value`` is not a plausible ``kind`` (mass, stiffness, ...) of a machine, or None."""
+    low, high = PHYSICAL_RANGE.get(kind, (-math.inf, math.inf))
+    unit = _UNIT_SYMBOL.get(kind, "")
+    if kind == "length":
+        value = abs(value)
+    if value < low:
+        return f"{value:g} {unit} is below {low:g} {unit}, not a physical {kind} of a machine"
+    if value > high:
+        return f"{value:g} {unit} is above {high:g} {unit}, not a physical {kind} of a machine"
+    return None
+
+
+class ModelFileError(HarvibError):
+    """A model file is malformed; the message names the file and the key."""
+
+    def __init__(self, source: str, key: str, problem: str):
+        self.source, self.key, self.problem = source, key, problem
+        super().__init__(f"{source}: {key}: {problem}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Parameter:
+    """A named number of the model (e.g. ``k4``, N/m); a ``range`` marks it tunable."""
+
+    name: str
+    value: float
+    unit: str
+    description: str = ""
+    range: ParameterRange | None = None
+
+    @property
+    def tunable(self) -> bool:
+        return self.range is not None
+
+    @property
+    def low(self) -> float | None:
+        return None if self.range is None else self.range.low
+
+    @property
+    def high(self) -> float | None:
+        return None if self.range is None else self.range.high
+
+    @property
+    def scale(self) -> str:
+        return "linear" if self.range is None else self.range.scale
+
+
+@dataclass(frozen=True, kw_only=True)
+class Body:
+    """A rigid body with a heave DOF and optionally pitch and roll DOFs (paper symbols)."""
+
+    name: str
+    mass_kg: float
+    heave: str
+    pitch: str | None = None
+    roll: str | None = None
+    pitch_inertia_kg_m2: float | None = None
+    roll_inertia_kg_m2: float | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Attachment:
+    """One end of a connection: a point on a body, or the ground (a road track or fixed)."""
+
+    body: str | None = None
+    ground: str | None = None
+    longitudinal_m: float = 0.0
+    lateral_m: float = 0.0
+    rotations_relative_to: str | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Connection:
+    """A spring-damper between two attachments; deflection = z(b) - z(a)."""
+
+    name: str
+    a: Attachment
+    b: Attachment
+    stiffness: str | float
+    damping: str | float
+
+
+@dataclass(frozen=True, kw_only=True)
+class SineTerm:
+    amplitude: float
+    frequency_hz: float
+    phase_rad: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Source:
+    """An internal excitation F(t) = sum A sin(2 pi f (t - t_ref) + phase) on a body's heave (paper 2.1.1)."""
+
+    name: str
+    body: str
+    terms: tuple[SineTerm, ...]
+    unit: str = "N"
+    longitudinal_m: float = 0.0
+    lateral_m: float = 0.0
+    phase_reference_s: float = 0.0  # the phases hold at t = phase_reference_s (a fit's window start)
+
+    def phase_at_zero(self, term: SineTerm) -> float:
+        """The term's phase at t = 0: φ − 2π f t_ref."""
+        return term.phase_rad - 2 * np.pi * term.frequency_hz * self.phase_reference_s
+
+    def force(self, t: np.ndarray) -> np.ndarray:
+        """F(t) = Σ A sin(2π f (t − t_ref) + φ), t in s on the simulation's (= the recording's) clock."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros_like(t)
+        for term in self.terms:
+            out += term.amplitude * np.sin(
+                2 * np.pi * term.frequency_hz * (t - self.phase_reference_s) + term.phase_rad
+            )
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelContents:
+    """What a model file says, parsed and checked key by key (``toolkit.model.Model`` is built from it)."""
+
+    name: str
+    description: str
+    bodies: tuple[Body, ...]
+    connections: tuple[Connection, ...]
+    sources: tuple[Source, ...]
+    parameters: Mapping[str, Parameter]
+    text: str
+    source_path: str
+
 
 # ------------------------------------------------------------------------ reading
-def load_model(path: str | Path) -> Model:
+def read_model_file(path: str | Path) -> ModelContents:
     """Read and validate a model file; errors name the file and the key.
 
     Only a regular file is opened (a FIFO or ``/dev/zero`` is refused before any read), and at most
@@ -67,10 +218,10 @@ def load_model(path: str | Path) -> Model:
         raise ModelFileError(
             str(path), "(file)", f"not UTF-8 text (byte {exc.start}: {raw[exc.start : exc.start + 1]!r})"
         ) from None
-    return load_model_text(text, source=str(path))
+    return parse_model_text(text, source=str(path))
 
 
-def load_model_text(text: str, source: str = "<model text>") -> Model:
+def parse_model_text(text: str, source: str = "<model text>") -> ModelContents:
     if len(text) > MAX_MODEL_BYTES:
         raise ModelFileError(source, "(file)", f"larger than {MAX_MODEL_BYTES // 1024} KiB; not a model file")
     try:
@@ -79,9 +230,7 @@ def load_model_text(text: str, source: str = "<model text>") -> Model:
         raise ModelFileError(source, "(syntax)", f"not valid TOML: {exc}") from None
     except RecursionError:
         raise ModelFileError(source, "(syntax)", "tables or arrays nested too deeply") from None
-    model = _Parser(source).model(data, text)
-    check_conditioning(model)
-    return model
+    return _Parser(source).model(data, text)
 
 
 class _Parser:
@@ -136,7 +285,7 @@ class _Parser:
             self.fail(f"{path}.{key}", f"expected a string, got {v!r}")
         return v
 
-    def model(self, data: dict, text: str) -> Model:
+    def model(self, data: dict, text: str) -> ModelContents:
         self.table(
             data,
             "(top level)",
@@ -149,7 +298,7 @@ class _Parser:
         body_names = {b.name for b in bodies}
         connections = self.connections(data["connections"], body_names, params)
         sources = self.sources(data.get("sources", []), body_names)
-        model = Model(
+        model = ModelContents(
             name=self.string(meta, "name", "model"),
             description=str(meta.get("description", "")),
             bodies=bodies,
@@ -381,7 +530,7 @@ class _Parser:
             )
         return tuple(out)
 
-    def check_parameters_used(self, model: Model) -> None:
+    def check_parameters_used(self, model: ModelContents) -> None:
         used = {v for c in model.connections for v in (c.stiffness, c.damping) if isinstance(v, str)}
         for name, p in model.parameters.items():
             if p.tunable and name not in used:
@@ -469,7 +618,7 @@ def sources_toml(source: Source, *, description: str = "", term_notes: tuple[str
     return lines
 
 
-def model_toml(model: Model) -> str:
+def model_toml(model) -> str:
     """The model file of ``model`` (parameter values as ``model.value`` gives them, overrides applied).
 
     ``load_model_text(model_toml(m))`` equals ``m`` in name, description, parameters, bodies, connections and

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from toolkit.defaults import OBJECTIVE_WEIGHTS
+from toolkit.defaults import OBJECTIVE_WEIGHTS, ROAD_CLASS, SPEED_M_S
 from toolkit.excitation import PulseExcitation, RoadExcitation
 from toolkit.model import Model
 from toolkit.simulate import simulate
@@ -28,12 +28,10 @@ PAPER_RMS = {
 # Section 3.2: the objective's value at the pulse optimum, and the disc's printed change.
 PAPER_PULSE_OPTIMUM_OBJECTIVE = 44.39
 PAPER_DISC_CHANGE_PERCENT = 239.98
-# Eq. 19's weights as harvib uses them (toolkit/defaults.py; the sign of x6: OBJECTIVE_SIGN_NOTE).
-PAPER_OBJECTIVE_WEIGHTS = OBJECTIVE_WEIGHTS
 
 # The paper gives no sensor position; 3.5 m ahead of the frame's centre of mass is our assumption.
 ASSUMED_SENSOR = ("frame", 3.5, 0.0)
-ROAD = {"road_class": "D", "speed_m_s": 0.58}
+ROAD = {"road_class": ROAD_CLASS, "speed_m_s": SPEED_M_S}  # the paper's field (toolkit/defaults.py)
 MISS_THRESHOLD_PERCENT = 5.0
 
 OBJECTIVE_SIGN_NOTE = (
@@ -65,8 +63,8 @@ FORCE_UNITS_NOTE = (
 
 
 def objective(rms) -> float:
-    """J = sum of PAPER_OBJECTIVE_WEIGHTS[d] * rms[d] (eq. 19 with harvib's sign choice), m/s^2."""
-    return float(sum(w * float(rms[d]) for d, w in PAPER_OBJECTIVE_WEIGHTS.items()))
+    """J = sum of OBJECTIVE_WEIGHTS[d] * rms[d] (eq. 19 with harvib's sign choice), m/s^2."""
+    return float(sum(w * float(rms[d]) for d, w in OBJECTIVE_WEIGHTS.items()))
 
 
 def implied_by_objective() -> dict[str, float]:
@@ -76,8 +74,8 @@ def implied_by_objective() -> dict[str, float]:
     after = PAPER_RMS[("pulse", "after")]
     J = PAPER_PULSE_OPTIMUM_OBJECTIVE
     out = {"objective_printed": J, "objective_at_printed_rms": objective(after)}
-    for dof, w in PAPER_OBJECTIVE_WEIGHTS.items():
-        rest = sum(wd * after[d] for d, wd in PAPER_OBJECTIVE_WEIGHTS.items() if d != dof)
+    for dof, w in OBJECTIVE_WEIGHTS.items():
+        rest = sum(wd * after[d] for d, wd in OBJECTIVE_WEIGHTS.items() if d != dof)
         out[f"{dof}_from_objective"] = (J - rest) / w
     before = PAPER_RMS[("pulse", "before")]["x4"]
     out["x4_change_percent_from_printed"] = 100.0 * (after["x4"] - before) / before
@@ -240,7 +238,7 @@ def reproduction_report(model: Model, *, fs: float = 1000.0) -> dict:
     return {
         "fs": fs, "road": ROAD, "optimum": PAPER_OPTIMUM, "table": records,
         "implied": {**implied, "harvib_objective_after": ours_J, "harvib_x4_after": float(after["x4"])},
-        "objective_weights": PAPER_OBJECTIVE_WEIGHTS, "misses_above_5_percent": miss,
+        "objective_weights": OBJECTIVE_WEIGHTS, "misses_above_5_percent": miss,
         "sensor_point": sensor, "pulse_frame_rms_by_fs": {f"{f:g}": v for f, v in by_fs.items()},
         "pulse_rms_central_difference": central, "internal_sources_rms": sources, "modes": modes,
         "notes": notes,

@@ -36,9 +36,6 @@ from toolkit.spectra import _segment_plan, _window, welch_dof
 from toolkit.whittle_vector import RunBlock, profiled_information  # noqa: F401 (the plan's information)
 
 Z95 = 1.959963984540054
-DEFAULT_NOISE_RMS_M_S2 = (
-    PLAN_NOISE_RMS_M_S2  # a field ICP accelerometer chain's broadband floor (toolkit.defaults)
-)
 FD_STEP = 1e-3  # central-difference step in unit coordinates
 MAX_SETS = 20_000
 
@@ -54,7 +51,7 @@ class PlanSettings:
     fs: float = FS_HZ
     band_hz: tuple[float, float] = (0.5, 25.0)
     resolution_hz: float = 0.1
-    noise_rms_m_s2: float = DEFAULT_NOISE_RMS_M_S2
+    noise_rms_m_s2: float = PLAN_NOISE_RMS_M_S2
     tracks: str = "same"
     window: str = "hann"
 

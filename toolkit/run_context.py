@@ -14,14 +14,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from harvib.base.errors import HarvibError
-from toolkit.defaults import ROAD_CLASS
+from toolkit.defaults import ROAD_CLASS, SPEED_M_S
 from toolkit.road import road_coefficient
 
 ROAD_CLASS_KEY = (
     "road_class"  # the metadata key of a run's ISO 8608 road class (stored with the free-text keys)
 )
 # how to set a run's point, speed, road class: the one home of these hints (how_to_set), CLI, reports and pages
-HOW_TO_SET = {"point": "point=frame:3.5:0", "speed_m_s": "speed_m_s=0.58", "road_class": "road_class=D"}
+HOW_TO_SET = {
+    "point": "point=frame:3.5:0",
+    "speed_m_s": f"speed_m_s={SPEED_M_S:g}",
+    "road_class": f"road_class={ROAD_CLASS}",
+}
 
 
 def how_to_set(key: str, store: str | None = None, recording: str | None = None) -> str:

@@ -16,6 +16,7 @@ import streamlit as st
 from dashboard import cache, choices, sidebar, state
 from dashboard.figures_calibration import calibration_psd_figure
 from dashboard.safety import plain
+from toolkit.defaults import SPEED_M_S
 
 TITLE = "Calibration"
 RESULT_KEY = "cal_result"
@@ -50,7 +51,9 @@ def _run_form(store: str) -> None:
     picked = _channel_picker([rows[n] for n in recs])
     c2, c3, c4 = st.columns(3)
     point = c2.text_input("Point BODY:LONG:LAT (if not in metadata)", value="frame:3.5:0", key="cal_point")
-    speed = c3.number_input("Speed (m/s, if not in metadata)", min_value=0.01, value=0.58, key="cal_speed")
+    speed = c3.number_input(
+        "Speed (m/s, if not in metadata)", min_value=0.01, value=SPEED_M_S, key="cal_speed"
+    )
     band = c4.text_input("Band FMIN:FMAX (Hz)", value="0.5:25", key="cal_band")
     ranges_text = st.text_area(
         "Parameters and ranges (NAME=LOW:HIGH[:log], one per line)",

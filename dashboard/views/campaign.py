@@ -12,6 +12,7 @@ from dashboard.safety import plain
 from dashboard.session import session
 from harvib.base.units import SI_ACCELERATION
 from toolkit.labels import header, labelled
+from toolkit.run_context import how_to_set
 from toolkit.timeseries import Signal
 
 TITLE = "Campaign"
@@ -231,7 +232,7 @@ def render() -> None:
         xs = numeric_columns(shown)
         if not xs:
             st.info("No numeric metadata (such as speed_m_s) is set on two or more runs: set it with "
-                    "harvib meta STORE REC --set speed_m_s=0.58.")  # fmt: skip
+                    f"{how_to_set('speed_m_s')}.")  # fmt: skip
             return
         s1, s2 = st.columns(2)
         stat = s1.selectbox(

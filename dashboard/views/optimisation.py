@@ -14,11 +14,11 @@ from dashboard import safety, sidebar, state
 from dashboard.session import session
 from dashboard.views.model import ROAD_CLASSES
 from toolkit import optimize as opt
-from toolkit.defaults import ROAD_CLASS, SPEED_M_S
+from toolkit.defaults import OBJECTIVE_WEIGHTS, ROAD_CLASS, SPEED_M_S
 
 TITLE = "Optimisation"
 PARTIAL_KEY = "opt_partial"
-DEFAULT_WEIGHTS = ", ".join(f"{dof}={w:g}" for dof, w in opt.DEFAULT_WEIGHTS.items())
+DEFAULT_WEIGHTS = ", ".join(f"{dof}={w:g}" for dof, w in OBJECTIVE_WEIGHTS.items())
 
 
 def parse_space(text: str) -> list:

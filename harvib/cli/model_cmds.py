@@ -74,7 +74,9 @@ def _road_options(p) -> None:
     p.add_argument(
         "--gq-n0", type=float, default=None, help="roughness coefficient G_q(n0) in m^3 (overrides class)"
     )
-    p.add_argument("--speed", type=float, default=SPEED_M_S, help="forward speed, m/s (paper: 0.58)")
+    p.add_argument(
+        "--speed", type=float, default=SPEED_M_S, help=f"forward speed, m/s (paper: {SPEED_M_S:g})"
+    )
     p.add_argument("--fs", type=float, default=FS_HZ, help="sample rate, Hz (the RMS depends on it)")
     p.add_argument(
         "--tracks",

@@ -50,7 +50,9 @@ def register(sub) -> None:
         help="road objective: exact stationary RMS (noise-free) or simulations with fixed --seeds",
     )
     p.add_argument("--road-class", default=ROAD_CLASS, help="ISO 8608 class A..H")
-    p.add_argument("--speed", type=float, default=SPEED_M_S, help="forward speed, m/s (paper: 0.58)")
+    p.add_argument(
+        "--speed", type=float, default=SPEED_M_S, help=f"forward speed, m/s (paper: {SPEED_M_S:g})"
+    )
     p.add_argument(
         "--seeds", default=",".join(map(str, D.seeds)), help="road seeds pooled by --road-method simulated"
     )
@@ -263,6 +265,7 @@ def _unseen_by_store(store_path: str, model, names: list[str], road_class: str) 
     from harvib.cli.common import open_store
     from toolkit.excitation import RoadExcitation
     from toolkit.power import PowerSetting, unseen_by
+    from toolkit.run_context import HOW_TO_SET
 
     settings = []
     for info in open_store(store_path).list_recordings():
@@ -280,7 +283,7 @@ def _unseen_by_store(store_path: str, model, names: list[str], road_class: str) 
     if not settings:
         raise HarvibError(
             f"--store {store_path}: no recording has a point and a speed in its metadata "
-            "(harvib meta STORE REC --set point=frame:3.5:0 speed_m_s=0.58)"
+            f"(harvib meta STORE REC --set {HOW_TO_SET['point']} {HOW_TO_SET['speed_m_s']})"
         )
     settings = list(dict.fromkeys(settings))
     return {

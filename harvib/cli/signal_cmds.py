@@ -23,6 +23,8 @@ from harvib.cli.common import (
 
 
 def register(sub) -> None:
+    from toolkit.defaults import SPEED_M_S
+
     p = sub.add_parser(
         "stats", help="time-domain statistics of a recording's channels (Table 6 set and more)"
     )
@@ -156,7 +158,7 @@ def register(sub) -> None:
         type=float,
         default=None,
         metavar="M_S",
-        help="speed, m/s (default: the recording's speed_m_s; the paper's is 0.58 = 2.1 km/h)",
+        help=f"speed, m/s (default: the recording's speed_m_s; the paper's is {SPEED_M_S:g} = {SPEED_M_S * 3.6:.1f} km/h)",
     )
     p.add_argument(
         "--fs",

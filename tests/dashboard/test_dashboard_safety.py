@@ -246,7 +246,8 @@ def test_a_markdown_upload_name_renders_as_plain_text_in_chromium(tmp_path):
     # the shared server with no store open (uploads go to a fresh one), its HOME its own: no user Streamlit config
     with browser_page(shared_server()) as page:
         sidebar = page.locator('[data-testid="stSidebar"]')
-        sidebar.locator('input[type="file"]').set_input_files(
+        uploader = sidebar.get_by_role("region", name="Upload DHDAS exports")  # not the model file's uploader
+        uploader.locator('input[type="file"]').set_input_files(
             files=[{"name": MARKDOWN_NAME, "mimeType": "text/plain", "buffer": export.read_bytes()}]
         )
         page.get_by_role("button", name="Ingest uploads").click(timeout=60_000)

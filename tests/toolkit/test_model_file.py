@@ -5,8 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from toolkit.model import PAPER_MODEL_PATH, SineTerm, Source, load_model
-from toolkit.model_file import load_model_text, model_toml
+from toolkit.model import PAPER_MODEL_PATH, SineTerm, Source, load_model, load_model_text
+from toolkit.model_file import model_toml
 
 FIELDS = ("name", "description", "bodies", "connections", "sources")
 

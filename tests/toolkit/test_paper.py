@@ -55,9 +55,9 @@ def test_what_the_papers_objective_implies(report):
 
 
 def test_objective_weights_are_eq_19s_with_harvibs_x6_sign():
-    from toolkit.optimize import DEFAULT_WEIGHTS
+    from toolkit.defaults import OBJECTIVE_WEIGHTS
 
-    assert dict(DEFAULT_WEIGHTS) == {"x1": 0.46, "x4": -0.16, "x6": -0.38}
+    assert dict(OBJECTIVE_WEIGHTS) == {"x1": 0.46, "x4": -0.16, "x6": -0.38}
 
 
 def test_every_miss_above_5_percent_is_listed(report):

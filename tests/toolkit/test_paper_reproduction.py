@@ -34,14 +34,14 @@ def test_pulse_after_optimum_chain_matches(model):
 def test_pulse_after_optimum_disc_against_the_papers_own_objective(model):
     """The paper prints x4 = 30.19 after optimisation but J = 44.39, which with its x1 = 143.86 and
     x6 = 38.16 needs x4 = 45.5 m/s² (eq. 19 weights); our disc and our J both match the latter."""
-    from toolkit.optimize import DEFAULT_WEIGHTS
+    from toolkit.defaults import OBJECTIVE_WEIGHTS
     from toolkit.paper import PAPER_PULSE_OPTIMUM_OBJECTIVE, paper_implied_disc_rms_after
 
     implied = paper_implied_disc_rms_after()
     assert implied == pytest.approx(45.53, abs=0.01)
     rms = simulate(model.with_params(PAPER_OPTIMUM), PulseExcitation(), duration_s=10.0).rms_acceleration
     assert rms["x4"] == pytest.approx(implied, rel=0.05)
-    J = sum(w * rms[d] for d, w in DEFAULT_WEIGHTS.items())
+    J = sum(w * rms[d] for d, w in OBJECTIVE_WEIGHTS.items())
     assert J == pytest.approx(PAPER_PULSE_OPTIMUM_OBJECTIVE, rel=0.05)  # 42.25: the frame is 3.5 % lower
 
 
