@@ -1,5 +1,8 @@
 """Model frequency-response functions and exact acceleration PSDs at body points.
 
+The FRF here is the *model's* (from M, C, K); the FRF *measured* between two channels (H1/H2 with coherence)
+is ``toolkit.transfer.frf``.
+
 Stable API (used by ``toolkit.calibrate`` and the comfort/source-contribution code):
 
 - :func:`frf` -- acceleration FRFs ``(nf, n_out, n_in)`` of DOFs or body points for every
@@ -127,7 +130,8 @@ def _freqs(freq_hz) -> np.ndarray:
 
 
 def frf(model: Model, freq_hz, points: Sequence[PointLike] | None = None) -> FRF:
-    """Acceleration FRFs at the DOFs (``points=None``) or at body points, for every input.
+    """The model's acceleration FRFs at the DOFs (``points=None``) or at body points, for every input (the
+    measured FRF between two channels is ``toolkit.transfer.frf``).
 
     a = -w^2 (K - w^2 M + j w C)^-1 [B_k + j w B_c, B_f] -- one batched complex solve.
     """

@@ -1,5 +1,8 @@
 """One run of a field day against the model at its own measurement point and speed.
 
+"Run" here is a field recording (one pass of the machine; its metadata gives point and speed). A stored
+computation (a simulation or optimisation result in the store) is a "stored run", ``toolkit.runs``.
+
 The road is not measured, so it is estimated from the run (``toolkit.roughness``: the G_q(n0) whose
 exact stationary RMS at the run's point, speed and fs equals the measured RMS, and its ISO 8608
 class). The model is then simulated on that road (a fresh realisation, ``seed``) for the run's

@@ -1,5 +1,8 @@
 """Stored runs (simulations, optimisations) carry the model they were computed with.
 
+"Run" here is a stored computation; a field recording checked against the model (also called a run, of a
+field day) is ``toolkit.run_check``.
+
 One place for how a model travels with a run in the store: its file text, source, name, hash
 and parameter overrides as attributes, rebuilt on reading so any result can be reproduced.
 """

@@ -1,6 +1,7 @@
 """Time-domain statistics of one channel (MATLAB Signal Analyzer set plus std, crest factor, moments).
 
-One RMS for the whole project lives here (:func:`rms`); import it rather than re-implementing it.
+The RMS is ``harvib.base.numeric.rms`` (one implementation, shared with ``ingest``); :func:`rms` here is
+that function raising ``SignalError``: import one of the two rather than re-implementing it.
 Conventions, stated once:
 
 - ``std`` is the population standard deviation (ddof = 0), so ``rms**2 == mean**2 + std**2``.

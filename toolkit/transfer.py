@@ -1,5 +1,8 @@
 """Frequency-response functions between two measured channels, and their peaks against a model's modes.
 
+The FRF here is *measured* (from two channels' spectra); the *model's* FRF (from M, C, K) is
+``toolkit.response.frf``.
+
 H1 = G_xy / G_xx (unbiased by noise on the output), H2 = G_yy / G_yx (unbiased by noise on the
 input) and the ordinary coherence gamma² = |G_xy|² / (G_xx G_yy) from Welch-averaged auto- and
 cross-spectra (Bendat & Piersol, *Random Data*, 4th ed., 9.1-9.2). The interval of |H1| and of its
@@ -123,7 +126,8 @@ def frf(
     input_unit: str = "",
     output_unit: str = "",
 ) -> FrequencyResponse:
-    """H1, H2, coherence and the H1 confidence band of output ``y`` per input ``x`` (Bendat & Piersol 9.1-9.2)."""
+    """Measured H1, H2, coherence and the H1 confidence band of output ``y`` per input ``x`` (Bendat & Piersol
+    9.1-9.2); the model's FRF is ``toolkit.response.frf``."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.ndim != 1 or y.ndim != 1 or x.size != y.size:
         raise HarvibError(
