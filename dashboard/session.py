@@ -64,8 +64,9 @@ class Session:
         "model_upload", None, "The model file uploaded in the sidebar (wins over the path)."
     )
     model = Key[Any](
-        "_model", None, "The toolkit Model the sidebar loaded (None: none, its error is shown there)."
+        "_model", None, "The toolkit Model the sidebar loaded (None: none, model_problem says why)."
     )
+    model_problem = Key[str]("_model_problem", None, "Why the sidebar's model file could not be loaded.")
     # the shared pickers (dashboard/state.py)
     recording = Key[str]("recording", None, "Name of the recording last picked on any page.")
     channel = Key[str]("channel", None, "Name of the channel last picked on any page.")

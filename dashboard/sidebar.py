@@ -22,10 +22,11 @@ def render() -> None:
     with st.sidebar:
         _store()
         _model()
+        _uploads()
 
 
 def _store() -> None:
-    """Store path input, export upload + ingest button, and the result of the last ingest."""
+    """The store path box."""
     st.header("Campaign store")
     if not Session.store_path.is_set():
         session.store_path = state.initial_store_path()
@@ -37,6 +38,11 @@ def _store() -> None:
         key=Session.store_path.key,
         help="Path of the campaign HDF5 store (harvib ingest ... --store PATH).",
     )
+
+
+def _uploads() -> None:
+    """Export upload + ingest button, and the result of the last ingest."""
+    st.header("Upload exports")
     uploads = st.file_uploader(
         "Upload DHDAS exports",
         type=UPLOAD_TYPES,
@@ -76,18 +82,20 @@ def _model() -> None:
     st.header("Model")
     path = st.text_input("Model file (TOML)", value=str(PAPER_MODEL_PATH), key=Session.model_path.key)
     upload = st.file_uploader("…or upload a model file", type=["toml"], key=Session.model_upload.key)
-    session.model = None
+    session.model, session.model_problem = None, None
     try:
         if upload is not None:
             session.model = load_model_text(upload.getvalue().decode("utf-8"), source=upload.name)
         elif not os.path.exists(path):
-            st.error(safety.plain(f"{path}: no such model file"))
+            session.model_problem = f"{path}: no such model file"
         else:
             session.model = cache.model_file(path)
     except HarvibError as exc:
-        st.error(safety.plain(exc))
+        session.model_problem = str(exc)
     except UnicodeDecodeError as exc:
-        st.error(safety.plain(f"{upload.name}: not a UTF-8 text file ({exc})"))
+        session.model_problem = f"{upload.name}: not a UTF-8 text file ({exc})"
+    if session.model_problem:
+        st.error(safety.plain(session.model_problem))
     if session.model is not None:
         st.caption(f"Model {session.model.name!r} ({upload.name if upload is not None else path})")
 
@@ -95,5 +103,7 @@ def _model() -> None:
 def model() -> object | None:
     """The sidebar's model, or None after asking on the page for one (the sidebar says what is wrong)."""
     if session.model is None:
-        st.info("No model loaded: choose a model file in the sidebar.")
+        st.info(
+            safety.plain(f"No model loaded ({session.model_problem}): choose a model file in the sidebar.")
+        )
     return session.model
