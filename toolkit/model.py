@@ -73,17 +73,11 @@ class Matrices:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Model:
-    """A validated machine model. Build with :func:`load_model` / :func:`load_model_text`."""
+class Model(ModelContents):
+    """A validated machine model: a model file's contents (``toolkit.model_file.ModelContents``: name,
+    description, bodies, connections, sources, parameters, text, source_path), checked to make a well-posed
+    system, with any parameter overrides. Build with :func:`load_model` / :func:`load_model_text`."""
 
-    name: str
-    description: str
-    bodies: tuple[Body, ...]
-    connections: tuple[Connection, ...]
-    sources: tuple[Source, ...]
-    parameters: Mapping[str, Parameter]
-    text: str
-    source_path: str
     overrides: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
