@@ -47,6 +47,7 @@ def _uploads() -> None:
         "Upload DHDAS exports",
         type=UPLOAD_TYPES,
         accept_multiple_files=True,
+        key="upload_exports",
         help="TXT, ASC, MAT, UFF 58 or CSV exports; they are ingested into the store.",
     )
     fs = st.number_input(

@@ -78,7 +78,7 @@ def test_uploads_are_ingested_and_a_bad_upload_is_an_error(tmp_path):
     at = AppTest.from_file(APP, default_timeout=TIMEOUT_S)
     at.run()
     assert any("No store open" in txt(i) for i in at.info)
-    at.sidebar.file_uploader[0].set_value(
+    at.sidebar.file_uploader(key="upload_exports").set_value(
         [
             ("run_a.txt", good.read_bytes(), "text/plain"),
             ("broken.txt", b"Fs: lots\nnot numbers at all\n", "text/plain"),
@@ -105,7 +105,7 @@ def test_upload_into_a_file_that_is_not_a_store_is_an_error_message(tmp_path):
     at = AppTest.from_file(APP, default_timeout=TIMEOUT_S)
     at.session_state["store_path"] = str(target)
     at.run()
-    at.sidebar.file_uploader[0].set_value([("run_a.txt", good.read_bytes(), "text/plain")])
+    at.sidebar.file_uploader(key="upload_exports").set_value([("run_a.txt", good.read_bytes(), "text/plain")])
     at.run()
     at.sidebar.button(key="ingest_uploads").click().run()
     no_exception(at)

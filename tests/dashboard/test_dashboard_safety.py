@@ -93,7 +93,7 @@ def test_stores_only_under_the_root(tmp_path, monkeypatch):
     at.session_state["store_path"] = str(tmp_path / "made.h5")
     at.run()
     assert any("outside the dashboard's root folder" in txt(e) for e in at.error)
-    at.sidebar.file_uploader[0].set_value([("run_a.txt", good.read_bytes(), "text/plain")])
+    at.sidebar.file_uploader(key="upload_exports").set_value([("run_a.txt", good.read_bytes(), "text/plain")])
     at.run()
     at.sidebar.button(key="ingest_uploads").click().run()
     assert not at.exception
@@ -107,7 +107,7 @@ def test_a_markdown_upload_name_is_shown_as_text(tmp_path):
     at = AppTest.from_file(APP, default_timeout=60)
     at.run()
     long_name = "r" * 300 + ".txt"  # too long for a file name: stored under a short one, the batch goes on
-    at.sidebar.file_uploader[0].set_value(
+    at.sidebar.file_uploader(key="upload_exports").set_value(
         [(MARKDOWN_NAME, good.read_bytes(), "text/plain"), (long_name, b"not an export\n", "text/plain")]
     )
     at.run()
