@@ -98,7 +98,9 @@ def _model() -> None:
     if session.model_problem:
         st.error(safety.plain(session.model_problem))
     if session.model is not None:
-        st.caption(safety.plain(f"Model {session.model.name!r} ({upload.name if upload is not None else path})"))
+        st.caption(
+            safety.plain(f"Model {session.model.name!r} ({upload.name if upload is not None else path})")
+        )
 
 
 def model() -> object | None:
