@@ -88,8 +88,12 @@ def main() -> None:
     print(f"{a.recordings} recordings, cluster of {a.workers} worker(s), best of {a.repeat}; "
           f"load {load_before:.1f} -> {result['load_avg_1min_after']:.1f}")  # fmt: skip
     print(f"  harvib cluster start             {start_s:7.2f} s")
-    print(f"  stats --all (serial)             {result['serial_best_s']:7.2f} s   all: {', '.join(f'{t:.2f}' for t in serial)}")
-    print(f"  stats --all --dask local         {result['dask_best_s']:7.2f} s   all: {', '.join(f'{t:.2f}' for t in dask)}")
+    print(
+        f"  stats --all (serial)             {result['serial_best_s']:7.2f} s   all: {', '.join(f'{t:.2f}' for t in serial)}"
+    )
+    print(
+        f"  stats --all --dask local         {result['dask_best_s']:7.2f} s   all: {', '.join(f'{t:.2f}' for t in dask)}"
+    )
     print(f"  added by Dask                    {result['dask_added_s']:+7.2f} s   (target <= +2.00 s)")
     print(f"  tables equal                     {same}")
 

@@ -7,10 +7,12 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
-from dashboard import figures_campaign, state
+from dashboard import cache, figures_campaign, state
 from dashboard.safety import plain
+from dashboard.session import session
 from harvib.base.units import SI_ACCELERATION
 from toolkit.labels import header, labelled
+from toolkit.run_context import how_to_set
 from toolkit.timeseries import Signal
 
 TITLE = "Campaign"
@@ -49,7 +51,7 @@ def _psd(store: str, mtime: float, name: str, channel: str, resolution_hz: float
     from harvib.base.errors import HarvibError
     from toolkit.spectra import welch_psd
 
-    rec = state.read_recording(store, name)
+    rec = cache.read_recording(store, name)
     ch = rec.channel(channel)
     try:
         data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store}: recording {name!r}").in_si().data
@@ -70,13 +72,13 @@ def _campaign_verdict(
 
     model = load_model(model_path)
     evidence, notes = [], []
-    for row in state.list_recordings(store):
+    for row in cache.list_recordings(store):
         name = row["name"]
         md = row.get("metadata") or {}
         if not md.get("point") or not md.get("speed_m_s"):
             notes.append(f"{name}: no point or speed in its metadata")
             continue
-        rec = state.read_recording(store, name)
+        rec = cache.read_recording(store, name)
         try:
             ch = rec.channel(channel)
             data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store}: recording {name!r}").in_si().data
@@ -137,14 +139,15 @@ def _verdict_section(store: str, channel: str) -> None:
     from toolkit.model import PAPER_MODEL_PATH
 
     st.subheader("Campaign verdict")
-    model_path = st.text_input(
-        "Model file",
-        value=str(PAPER_MODEL_PATH),
-        key="campaign_verdict_model",
-        help="each run is compared at its own point and speed, with its own road level fitted",
+    model_path = session.model_path or str(
+        PAPER_MODEL_PATH
+    )  # the sidebar's model file (a path: cached by it)
+    st.caption(
+        f"Model file {model_path} (the sidebar's; an uploaded model is not used here): each run is compared "
+        "at its own point and speed, with its own road level fitted."
     )
     with state.shown_errors("campaign verdict"):
-        verdict, notes = _campaign_verdict(store, state._mtime(store), model_path, channel)
+        verdict, notes = _campaign_verdict(store, cache.mtime(store), model_path, channel)
         if verdict is None:
             st.info("No run has a point and a speed in its metadata: nothing to compare with the model.")
         else:
@@ -221,7 +224,7 @@ def render() -> None:
     store = state.open_store()
     if store is None:
         return
-    rows = state.list_recordings(store)  # the page's one store call for its run table
+    rows = cache.list_recordings(store)  # the page's one store call for its run table
     if not rows:
         st.warning(plain(f"{store}: the store holds no recordings yet; upload exports in the sidebar."))
         return
@@ -231,7 +234,7 @@ def render() -> None:
                            help="a channel name or axis; every recording must have it")  # fmt: skip
     with state.shown_errors("campaign statistics"):
         if read_all:
-            table = _table(store, state._mtime(store), None if channel == ALL_CHANNELS else channel)
+            table = _table(store, cache.mtime(store), None if channel == ALL_CHANNELS else channel)
         else:
             _ask_to_read(store, rows)
             table = runs_table(rows)
@@ -268,7 +271,7 @@ def render() -> None:
         fmax = p3.number_input("Show up to (Hz)", min_value=0.1, value=100.0, key="campaign_fmax")
         if chosen:
             with state.shown_errors("PSD"):
-                mtime = state._mtime(store)
+                mtime = cache.mtime(store)
                 psds, units = {}, set()
                 for name in chosen:
                     psds[name], unit = _psd(store, mtime, name, psd_channel, float(resolution))
@@ -285,7 +288,7 @@ def render() -> None:
         xs = numeric_columns(shown)
         if not xs:
             st.info("No numeric metadata (such as speed_m_s) is set on two or more runs: set it with "
-                    "harvib meta STORE REC --set speed_m_s=0.58.")  # fmt: skip
+                    f"{how_to_set('speed_m_s')}.")  # fmt: skip
             return
         s1, s2 = st.columns(2)
         stat = s1.selectbox(

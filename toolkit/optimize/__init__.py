@@ -14,7 +14,7 @@ The names below load on first use (PEP 562), so the CLI can read the settings wi
 from importlib import import_module
 
 _EXPORTS = {
-    "SearchSettings": "settings", "DEFAULTS": "settings", "DEFAULT_WEIGHTS": "settings",
+    "SearchSettings": "settings", "DEFAULTS": "settings",
     "OptimizeError": "errors", "OptimizeWarning": "errors",
     "parse_param_spec": "space", "space_from_model": "space", "check_space": "space",
     "ObjectiveSpec": "objective", "Evaluation": "objective", "Problem": "objective", "evaluate": "objective",

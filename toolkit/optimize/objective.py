@@ -15,11 +15,11 @@ import numpy as np
 import pandas as pd
 
 from harvib.base.numeric import rms
+from toolkit.defaults import OBJECTIVE_WEIGHTS
 from toolkit.excitation import PulseExcitation, RoadExcitation, excitation_from_dict
 from toolkit.model import Model, load_model_text
 from toolkit.optimize.errors import OptimizeError
 from toolkit.optimize.settings import (
-    DEFAULT_WEIGHTS,
     PULSE_DURATION_S,
     ROAD_DURATION_S,
     SearchSettings,
@@ -33,7 +33,7 @@ from toolkit.stationary import expected_rms
 class ObjectiveSpec:
     """J = sum_d w_d rms(d), minimised: a positive weight lowers a DOF's RMS, a negative one raises it."""
 
-    weights: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
+    weights: Mapping[str, float] = field(default_factory=lambda: dict(OBJECTIVE_WEIGHTS))
 
     def __post_init__(self):
         object.__setattr__(self, "weights", SearchSettings(weights=self.weights).weights)  # validated once

@@ -12,7 +12,6 @@ from dataclasses import dataclass, field, fields, replace
 from toolkit.defaults import FS_HZ, INTERNAL_SOURCES, OBJECTIVE_WEIGHTS
 from toolkit.optimize.errors import OptimizeError
 
-DEFAULT_WEIGHTS = OBJECTIVE_WEIGHTS  # the paper's objective (section 3.2), toolkit/defaults.py
 PULSE_DURATION_S = 10.0  # paper 2.3: pulse at 2 s, 10 s simulated
 ROAD_DURATION_S = 30.0
 METHODS = ("bo", "random", "grid")
@@ -54,7 +53,7 @@ class SearchSettings:
     ``internal_sources`` and ``fs`` follow the toolkit defaults (``toolkit.defaults``).
     """
 
-    weights: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
+    weights: Mapping[str, float] = field(default_factory=lambda: dict(OBJECTIVE_WEIGHTS))
     excitation: object = "pulse"
     road_method: str = "expected"
     fs: float = FS_HZ
