@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _timing import campaign_and_old_code  # noqa: E402
 
-OLD_REV = "71edf47"  # the commit before the fast read path (ingest/store_read.py)
+OLD_REV = "71edf47"  # the commit before the fast read path (ingest/store/read.py)
 
 _READ_OLD = """
 import sys, time

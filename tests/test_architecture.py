@@ -47,7 +47,7 @@ def test_the_repository_keeps_its_layers():
 @pytest.mark.parametrize(
     "module,upward",
     [
-        ("ingest/store.py", "toolkit.signals"),
+        ("ingest/store/core.py", "toolkit.signals"),
         ("toolkit/spectra.py", "reports"),
         ("harvib/base/units.py", "harvib.cli.common"),
     ],

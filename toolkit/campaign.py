@@ -142,7 +142,7 @@ def campaign_stats(
     the work runs in this process. ``progress(i, n, name)``
     is called after each recording when the default mapper is used, which reads the recordings in
     ``threads`` threads over one open store (``Store.map_recordings``; default 1, see
-    ``ingest.store_read.default_threads``). With ``channel``, a recording that lacks it
+    ``ingest.store.read.default_threads``). With ``channel``, a recording that lacks it
     raises a HarvibError naming the recording.
     """
     from ingest import Store

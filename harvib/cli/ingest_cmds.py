@@ -570,7 +570,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from ingest.store_check import check_store
+    from ingest.store.check import check_store
 
     if not os.path.exists(args.store):
         raise HarvibError(f"{args.store}: no such store")

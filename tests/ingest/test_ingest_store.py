@@ -19,7 +19,7 @@ from ingest_helpers import START, xyz_channels
 import harvib
 from harvib.base.errors import HarvibError
 from ingest import Recording, Store, read_file
-from ingest import store as store_module
+from ingest.store import core as store_module
 from ingest.writers import write_dasylab_asc, write_dhdas_mat, write_dhdas_txt, write_dhdas_uff
 
 pytestmark = pytest.mark.filterwarnings("ignore::ingest.errors.IngestWarning")  # checked via .warnings
@@ -244,7 +244,7 @@ WRITER = """
     import hashlib, sys
     import numpy as np
     from ingest import Channel, Recording, Store
-    from ingest import store as store_module
+    from ingest.store import core as store_module
     real = store_module._write_recording_group
     def announced(*args):  # say when the data starts going into the temporary copy
         print("writing", flush=True)

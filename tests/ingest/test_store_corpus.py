@@ -23,8 +23,9 @@ from ingest_helpers import START, xyz_channels
 
 from harvib.base.errors import HarvibError
 from harvib.cli.main import main
-from ingest import Store, store_check
+from ingest import Store
 from ingest.store import StaleMetadata
+from ingest.store import check as store_check
 from ingest.writers import write_dhdas_txt
 
 READERS = [("list",), ("check",), ("meta", "run01"), ("meta", "run01", "--history")]
@@ -216,7 +217,7 @@ def test_a_history_declaring_2_31_rows_is_refused_not_allocated(store, capsys):
 
 
 def test_the_history_is_read_in_pages_and_follows_renames(store, capsys, monkeypatch):
-    from ingest import store_metadata
+    from ingest.store import metadata as store_metadata
 
     monkeypatch.setattr(store_metadata, "HISTORY_PAGE_ROWS", 3)  # many pages for a few rows
     for k in range(7):

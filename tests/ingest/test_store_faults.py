@@ -23,7 +23,7 @@ import pytest
 
 from harvib.base.errors import HarvibError
 from ingest import Store
-from ingest.lock import WriterLock, is_held
+from ingest.store.lock import WriterLock, is_held
 
 REPO = Path(__file__).resolve().parents[2]
 CAMPAIGN = REPO / "sample_data" / "campaign"
@@ -215,7 +215,7 @@ def test_read_only_store(shared_dir, user):
 
 HOLDER = """
 import sys, time
-from ingest.lock import WriterLock
+from ingest.store.lock import WriterLock
 lock = WriterLock(sys.argv[1], timeout_s=1, what="test")
 lock.acquire()
 print("locked", flush=True)

@@ -1,4 +1,4 @@
-"""The fast read path (ingest/store_read.py) returns exactly what HDF5 itself decodes, and says so when not.
+"""The fast read path (ingest/store/read.py) returns exactly what HDF5 itself decodes, and says so when not.
 
 Cross-checked against ``ds[()]`` (HDF5's own shuffle + deflate) on datasets written with several chunk
 sizes (one chunk, many, a partial last chunk), dtypes and pipelines; a flipped byte inside a compressed
@@ -13,9 +13,10 @@ import h5py
 import numpy as np
 import pytest
 
-from ingest import Store, store_read
+from ingest import Store
 from ingest.recording import Channel, Recording
-from ingest.store_check import StoreDamaged
+from ingest.store import read as store_read
+from ingest.store.check import StoreDamaged
 
 
 @pytest.mark.parametrize(

@@ -6,11 +6,11 @@ optimisation runs): it is copied to a hidden temporary file, changed and fsynced
 swaps it in. A recording's samples go to their own file, written once and renamed into ``<store>.d/``
 before the index that links them is committed. A crash, Ctrl-C or kill -9 at any moment leaves either the
 old or the new store, never a half-written one, and a metadata change costs the same whatever the size of
-the recordings. An OS lock on ``<store>.lock`` (``ingest.lock``) keeps a second writer out with a clear
+the recordings. An OS lock on ``<store>.lock`` (``ingest.store.lock``) keeps a second writer out with a clear
 message; it dies with its process and its file is removed when the writer ends. A temporary copy left by a
 killed writer is removed by the next writer, which says so (``Store.notes``). An OS error while writing
 (full disk, read-only folder or store) becomes a ``StoreWriteError`` naming the store; the old store is kept.
-Reads are validated by ``ingest.store_check``: a damaged recording gives a message naming the store,
+Reads are validated by ``ingest.store.check``: a damaged recording gives a message naming the store,
 the recording and the field, and data stored outside the file is refused unless ``allow_external`` (the
 store's own sample files excepted).
 """
@@ -35,10 +35,6 @@ import numpy as np
 import harvib
 from harvib.base.errors import HarvibError
 from harvib.base.files import fsync_dir, fsync_file
-from ingest import lock as lock_module
-from ingest import store_check, store_read
-from ingest import store_files as files
-from ingest import store_metadata as smeta
 from ingest.metadata import (
     CHANNEL_POINT_PREFIX,
     KNOWN_KEYS,
@@ -49,6 +45,11 @@ from ingest.metadata import (
     without_nul,
 )
 from ingest.recording import Recording
+from ingest.store import check as store_check
+from ingest.store import files
+from ingest.store import lock as lock_module
+from ingest.store import metadata as smeta
+from ingest.store import read as store_read
 
 LAYOUT_VERSION = 2  # 1: recordings inline in the one file (still read; `compact` moves them out)
 RUN_KINDS = {
@@ -432,7 +433,7 @@ class Store:
 
     def map_recordings(self, names, func, *, threads: int | None = None) -> Iterator:
         """``func(name, read_recording(name))`` for each of ``names``, in order, over one open index and ``threads``
-        reading threads (default: ``ingest.store_read.default_threads``, 1)."""
+        reading threads (default: ``ingest.store.read.default_threads``, 1)."""
         names = list(names)
         with self._read() as f:
             for name in names:

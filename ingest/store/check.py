@@ -27,7 +27,7 @@ import h5py
 import numpy as np
 
 from harvib.base.errors import HarvibError
-from ingest.store_files import DATA_SUFFIX, LINK_TARGET, SAMPLE_NAME
+from ingest.store.files import DATA_SUFFIX, LINK_TARGET, SAMPLE_NAME
 
 RUN_GROUPS = ("simulations", "optimizations")
 EXTERNAL_HINT = "refused: data outside the store file is read only with --allow-external"

@@ -10,7 +10,7 @@ Three things made reading a recording slow, and each is avoided here without cha
   each chunk's compressed bytes (``read_direct_chunk``, under the lock, fast) and inflates and unshuffles
   them outside it, with ISA-L's inflate when ``isal`` is installed (about 2x zlib's; the same
   RFC 1950 stream, Adler-32 checked) else :mod:`zlib`. A dataset with any other filter pipeline, a skipped
-  filter or a missing chunk is read by HDF5 as before (:func:`ingest.store_check.read_samples`).
+  filter or a missing chunk is read by HDF5 as before (:func:`ingest.store.check.read_samples`).
 - *One open per recording*: a campaign read opens the index once and shares it across the reading threads
   (:func:`map_recordings`; one thread unless ``HARVIB_READ_THREADS`` says more, see :func:`default_threads`);
   each recording's sample file is opened once through its external link.
@@ -28,9 +28,9 @@ from concurrent.futures import ThreadPoolExecutor
 import h5py
 import numpy as np
 
-from ingest import store_check
-from ingest import store_metadata as smeta
 from ingest.recording import Channel, Recording
+from ingest.store import check as store_check
+from ingest.store import metadata as smeta
 
 try:  # ISA-L's inflate: same zlib stream, about twice as fast (docs/dependencies.md); zlib otherwise
     from isal import isal_zlib as _inflate_module
@@ -73,7 +73,7 @@ def _fast_plan(ds: h5py.Dataset) -> tuple[bool, list[tuple[int, int]]] | None:
 
 def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
     """All samples of a validated 1-D dataset, equal bit for bit to ``ds[()]``; a damaged chunk is a
-    ``StoreDamaged`` naming ``where`` (as :func:`ingest.store_check.read_samples`)."""
+    ``StoreDamaged`` naming ``where`` (as :func:`ingest.store.check.read_samples`)."""
     plan = _fast_plan(ds)
     if plan is None:
         return store_check.read_samples(ds, where)

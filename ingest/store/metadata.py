@@ -27,8 +27,8 @@ import h5py
 import numpy as np
 
 from harvib.base.errors import HarvibError
-from ingest import store_check
 from ingest.metadata import KNOWN_KEYS, RunMetadata, check_point
+from ingest.store import check as store_check
 
 META = "metadata"
 HISTORY = "history"
