@@ -13,8 +13,8 @@ import functools
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
+from typing import TYPE_CHECKING
 
-import pandas as pd
 from threadpoolctl import ThreadpoolController
 
 from harvib.base.errors import HarvibError
@@ -24,6 +24,9 @@ from toolkit.quality import METADATA_KEY as QUALITY_KEY
 from toolkit.quality import QualityReport
 from toolkit.signals import STATS_JSON_KEYS, time_stats
 from toolkit.timeseries import Signal
+
+if TYPE_CHECKING:  # imported where a frame is built: `harvib stats --all --json` needs no pandas
+    import pandas as pd
 
 # Columns of every row, in order: identity, channel description, statistics, run metadata.
 ID_COLUMNS = ("recording", "channel", "axis", "unit", "sensitivity", "fs_hz", "duration_s", "start_time")
@@ -93,6 +96,8 @@ def _recording_stats(
 ) -> pd.DataFrame:
     """Body of :func:`recording_stats`. On a busy 2-core machine, OpenBLAS's threads made one ``np.dot`` of
     30 000 samples take 13 ms instead of 0.06 ms (measured), hence the one-thread limit around it."""
+    import pandas as pd
+
     store, rec = _read(store_path, name)
     if metadata is None:
         metadata = store.recording_metadata(name)
@@ -125,6 +130,38 @@ def _rows(path: str, name: str, rec, channel: str | None, conditioning: dict, me
     return rows
 
 
+def campaign_rows(
+    store_path,
+    *,
+    names: Sequence[str] | None = None,
+    channel: str | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+    threads: int | None = None,
+    **conditioning,
+) -> list[dict]:
+    """The rows of :func:`campaign_stats` read in this process, as dicts (no pandas: a command printing JSON
+    need not import it; :func:`records` gives them as the table's ``to_dict(orient="records")``).
+
+    ``progress(i, n, name)`` is called after each recording. The recordings are read in ``threads`` threads over
+    one open store (``Store.map_recordings``; default 1, see ``ingest.store.read.default_threads``). With
+    ``channel``, a recording that lacks it raises a HarvibError naming the recording.
+    """
+    store, names = _store_names(store_path, names)
+    metas = store.run_metadata(names)
+    rows: list[dict] = []
+    with _one_blas_thread():  # process-wide, so set once around the reading threads
+
+        def one_rows(name: str, rec) -> list[dict]:  # in a reading thread: numpy releases the GIL
+            return _rows(store.path, name, rec, channel, conditioning, metas[name])
+
+        for i, (name, got) in enumerate(zip(names, store.map_recordings(names, one_rows, threads=threads),
+                                            strict=True), 1):  # fmt: skip
+            rows += got
+            if progress is not None:
+                progress(i, len(names), name)
+    return rows
+
+
 def campaign_stats(
     store_path,
     *,
@@ -139,12 +176,22 @@ def campaign_stats(
 
     ``mapper(func, chunks)`` runs a function over up to ``MAPPER_TASKS`` chunks of consecutive names
     (each chunk read in one thread; a Dask client's ``map`` + ``gather`` fits the slot); without it
-    the work runs in this process. ``progress(i, n, name)``
-    is called after each recording when the default mapper is used, which reads the recordings in
-    ``threads`` threads over one open store (``Store.map_recordings``; default 1, see
-    ``ingest.store.read.default_threads``). With ``channel``, a recording that lacks it
-    raises a HarvibError naming the recording.
+    the work runs in this process (:func:`campaign_rows`: ``progress``, ``threads``).
     """
+    if mapper is None:
+        return table(campaign_rows(store_path, names=names, channel=channel, progress=progress, threads=threads,
+                                   **conditioning))  # fmt: skip
+    import pandas as pd
+
+    _, names = _store_names(store_path, names)
+    size = max(1, math.ceil(len(names) / MAPPER_TASKS))  # chunks, not one task each: a task costs ms on Dask
+    task = functools.partial(_chunk_stats, os.path.abspath(os.fspath(store_path)), channel, conditioning)
+    frames = [f for f in mapper(task, [names[i : i + size] for i in range(0, len(names), size)]) if len(f)]
+    return pd.concat(frames, ignore_index=True) if frames else _empty()
+
+
+def _store_names(store_path, names: Sequence[str] | None):
+    """(the store, the names asked for, checked: every recording by default)."""
     from ingest import Store
 
     store = Store(store_path, create=False)
@@ -155,32 +202,37 @@ def campaign_stats(
     if missing:
         raise HarvibError(f"{store.path}: no recording {', '.join(map(repr, missing))} (recordings: "
                           f"{', '.join(have) or 'none'})")  # fmt: skip
-    names = list(names)
-    if mapper is not None:  # chunks of recordings, not one task each: a task costs milliseconds on Dask
-        size = max(1, math.ceil(len(names) / MAPPER_TASKS))
-        task = functools.partial(_chunk_stats, os.path.abspath(os.fspath(store_path)), channel, conditioning)
-        frames = [
-            f for f in mapper(task, [names[i : i + size] for i in range(0, len(names), size)]) if len(f)
-        ]
-        return pd.concat(frames, ignore_index=True) if frames else _empty()
-    metas = store.run_metadata(names)
-    rows: list[dict] = []
-    with _one_blas_thread():  # process-wide, so set once around the reading threads
+    return store, list(names)
 
-        def one_rows(name: str, rec) -> list[dict]:  # in a reading thread: numpy releases the GIL
-            return _rows(store.path, name, rec, channel, conditioning, metas[name])
 
-        for i, (name, got) in enumerate(zip(names, store.map_recordings(names, one_rows, threads=threads),
-                                            strict=True), 1):  # fmt: skip
-            rows += got
-            if progress is not None:
-                progress(i, len(names), name)
+def records(rows: list[dict]) -> list[dict]:
+    """``_frame(rows).to_dict(orient="records")`` without pandas: every row with every column (NaN where a row
+    lacks it), and a column of integers and floats only given as floats, as pandas types it."""
+    import numpy as np
+
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    table = [[v.item() if isinstance(v, np.generic) else v for v in (r.get(k, math.nan) for k in columns)]
+             for r in rows]  # fmt: skip
+    for j in range(len(columns)):
+        values = [t[j] for t in table]
+        if any(v is None or isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
+            continue  # text, None, bools: kept as they are (object columns)
+        if any(isinstance(v, float) for v in values):
+            for t in table:
+                t[j] = float(t[j])
+    return [dict(zip(columns, t, strict=True)) for t in table]
+
+
+def table(rows: list[dict]) -> pd.DataFrame:
+    """The :func:`campaign_stats` table of :func:`campaign_rows`' rows."""
     return _frame(rows) if rows else _empty()
 
 
 def _frame(rows: list[dict]) -> pd.DataFrame:
     """One table of all rows, typed as the concatenation of per-recording tables was: a column holding an
     unset value (None) keeps it as None (object dtype); a key some rows lack is NaN there."""
+    import pandas as pd
+
     columns = list(dict.fromkeys(k for r in rows for k in r))
     data = {}
     for k in columns:
@@ -195,4 +247,6 @@ def _chunk_stats(store_path: str, channel: str | None, conditioning: dict, names
 
 
 def _empty() -> pd.DataFrame:
+    import pandas as pd
+
     return pd.DataFrame(columns=[*ID_COLUMNS, *STAT_COLUMNS, *METADATA_COLUMNS])

@@ -7,7 +7,10 @@ quantity and its unit: ``lower edge (Hz)``, ``measured RMS (m/s²)``. ``{u}`` is
 
 from __future__ import annotations
 
-import pandas as pd
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pandas is imported by whoever has a frame (a statistics command need not load it)
+    import pandas as pd
 
 UNKNOWN_UNIT = "unknown"  # the unit column of a channel stored without one (never taken for m/s²)
 

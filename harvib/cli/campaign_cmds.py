@@ -68,31 +68,31 @@ def cmd_stats_all(args, conditioning: dict) -> int:
     """``harvib stats STORE --all``: one row per recording × channel with the metadata columns."""
     import math
 
-    from toolkit.campaign import campaign_stats
+    from toolkit.campaign import campaign_rows, campaign_stats, records, table
 
     if args.recording is not None:
         raise HarvibError(f"--all takes every recording; leave out the recording name {args.recording!r}")
     names, lacking = _with_channel(args.store, args.channel)
     scheduler = dask_scheduler(args)
     check_output(args.csv, "--csv")
+    frame = None
     if scheduler is not None:
         from toolkit.parallel import mapper
 
-        table = campaign_stats(
+        frame = campaign_stats(
             args.store, names=names, channel=args.channel, mapper=mapper(scheduler), **conditioning
         )
-    else:
-        table = campaign_stats(
-            args.store,
-            names=names,
-            channel=args.channel,
-            progress=progress_bar(args, "stats"),
-            **conditioning,
-        )
-    payload = {"store": args.store, "n_recordings": int(table["recording"].nunique()) if len(table) else 0,
-               "rows": table.to_dict(orient="records"), "skipped": lacking}  # fmt: skip
+    else:  # rows without pandas (its import is a third of the command); a table only for --csv
+        got = campaign_rows(args.store, names=names, channel=args.channel, progress=progress_bar(args, "stats"),
+                            **conditioning)  # fmt: skip
+        frame = table(got) if args.csv else None
+        rows = records(got)
+    if frame is not None:
+        rows = frame.to_dict(orient="records")
+    payload = {"store": args.store, "n_recordings": len({r["recording"] for r in rows}), "rows": rows,
+               "skipped": lacking}  # fmt: skip
     if args.csv:
-        write_csv_output(table, args.csv, "--csv", index=False)
+        write_csv_output(frame, args.csv, "--csv", index=False)
         payload["csv"] = args.csv
 
     def cell(v):

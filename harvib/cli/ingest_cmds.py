@@ -507,11 +507,14 @@ def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
 
 
 def cmd_list(args) -> int:
+    from harvib.cli.campaign_cmds import progress_bar
     from ingest.merge import split_sources
     from toolkit.quality import stored_report
 
     store = open_store(args.store)
-    infos = store.list_recordings()
+    infos = store.list_recordings(
+        progress=progress_bar(args, "list")
+    )  # recordings the summary does not cover
     stale = store.stale_temporaries()
     sources = [split_sources(i.source, i.sha256) for i in infos]
     quality = [stored_report(i) for i in infos]
@@ -570,7 +573,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from ingest.store.check import check_store
+    from ingest.store.verify import check_store
 
     if not os.path.exists(args.store):
         raise HarvibError(f"{args.store}: no such store")

@@ -139,23 +139,75 @@ class RecordingLayout:
     channel_attrs: dict = field(
         default_factory=dict, compare=False, repr=False
     )  # dataset key -> its attributes
+    datasets: dict = field(default_factory=dict, compare=False, repr=False)  # dataset key -> its open dataset
 
 
 def recording(
-    f: h5py.File, path: str, name: str, *, allow_external: bool
+    f: h5py.File, path: str, name: str, *, allow_external: bool, known: tuple[dict, dict] | None = None
 ) -> tuple[h5py.Group, RecordingLayout]:
-    """The group of recording ``name`` and its validated layout, or ``StoreDamaged`` saying what is wrong."""
+    """The group of recording ``name`` and its validated layout, or ``StoreDamaged`` saying what is wrong
+    (``known``: see :func:`group_layout`)."""
     where = f"{path}: recording {name!r}"
     try:
         g = child(f["recordings"], name, f"{path}: /recordings", allow_external=allow_external, own=path)
     except StoreDamaged as exc:
         raise StoreDamaged(str(exc).replace(f"{path}: /recordings: {name!r}", f"{where}:", 1)) from None
+    return g, group_layout(g, where, allow_external=allow_external, known=known)
+
+
+def group_layout(
+    g, where: str, *, allow_external: bool, known: tuple[dict, dict] | None = None
+) -> RecordingLayout:
+    """The validated layout of a recording group ``g``. ``known``: (group attributes, {dataset key: its
+    attributes}) as the store's summary holds them (``ingest.store.summary``): then the file's attributes are
+    not read but for the checksum ``attributes_sha256``, and the known values are used when their checksum
+    is the file's (with the datasets' shapes and types as they are); without a checksum, or another one,
+    everything is read from the file as without ``known``."""
     if not isinstance(g, h5py.Group):
         raise StoreDamaged(f"{where}: a dataset directly under /recordings, not a recording group")
-    file_bytes = g.file.id.get_filesize()
+    file_bytes = h5py.h5i.get_file_id(g.id).get_filesize()
+    if known is not None:
+        layout = _known_layout(g, where, known, file_bytes, allow_external)
+        if layout is not None:
+            return layout
     check_attributes(g, where, file_bytes)
     ga = dict(g.attrs.items())
-    fs = _fs(ga, where)
+    fs, keys = sample_rate(ga, where), _channel_order(ga, where)
+    datasets, n = _datasets(g, keys, where, file_bytes, allow_external=allow_external, attributes=True)
+    start, warnings = start_time(ga, where), _warnings(ga, where)
+    channel_attrs = {key: dict(ds.attrs.items()) for key, ds in datasets.items()}
+    stored = ga.get(DIGEST)  # last: a field that is wrong on its face is named above
+    if stored is not None and _text(stored) != _digest(
+        ga, [(k, channel_attrs[k], datasets[k]) for k in keys]
+    ):
+        raise StoreDamaged(
+            f"{where}: its attributes (sample rate, units, channel names) do not match the checksum "
+            f"written with them ({DIGEST}): the file is damaged"
+        )
+    return RecordingLayout(fs, tuple(keys), n, start, warnings, ga, channel_attrs, datasets)
+
+
+def _known_layout(g, where: str, known, file_bytes: int, allow_external: bool) -> RecordingLayout | None:
+    """:func:`group_layout` from attributes known already, or None when their checksum is not the file's."""
+    ga, channel_attrs = known
+    if DIGEST not in g.attrs:
+        return None
+    aid = g.attrs.get_id(DIGEST)
+    if math.prod(aid.shape or (0,)) * max(aid.dtype.itemsize, 1) > file_bytes:
+        return None  # let the full checks name it
+    fs, keys = sample_rate(ga, where), _channel_order(ga, where)
+    if any(k not in channel_attrs for k in keys):
+        return None
+    datasets, n = _datasets(g, keys, where, file_bytes, allow_external=allow_external, attributes=False)
+    if _text(g.attrs[DIGEST]) != _digest(ga, [(k, channel_attrs[k], datasets[k]) for k in keys]):
+        return None
+    channel_attrs = {k: channel_attrs[k] for k in keys}
+    return RecordingLayout(
+        fs, tuple(keys), n, start_time(ga, where), _warnings(ga, where), ga, channel_attrs, datasets
+    )
+
+
+def _channel_order(ga: dict, where: str) -> list[str]:
     raw_order = ga.get("channel_order")
     if raw_order is None:
         raise StoreDamaged(f"{where}: attribute 'channel_order' is missing")
@@ -167,6 +219,12 @@ def recording(
         ) from None
     if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
         raise StoreDamaged(f"{where}: attribute 'channel_order': expected a JSON list of dataset names")
+    return keys
+
+
+def _datasets(g, keys, where: str, file_bytes: int, *, allow_external: bool, attributes: bool):
+    """({key: dataset}, sample count): each channel a 1-D numeric dataset stored in the file, all one length
+    (``attributes``: their attributes' sizes checked too)."""
     n = None
     datasets = {}
     for key in keys:
@@ -180,31 +238,24 @@ def recording(
             raise StoreDamaged(f"{cwhere}: expected 1-D numbers, got shape {ds.shape} of {ds.dtype}")
         check_storage(ds, cwhere, allow_external=allow_external)
         check_extent(ds, cwhere)
-        check_attributes(
-            ds, cwhere, file_bytes if ds.id.fileno == g.id.fileno else None
-        )  # else a sample file
+        if attributes:
+            check_attributes(
+                ds, cwhere, file_bytes if ds.id.fileno == g.id.fileno else None
+            )  # else a sample file
         if n is not None and ds.shape[0] != n:
             raise StoreDamaged(f"{cwhere}: {ds.shape[0]} samples, the other channels have {n}")
         n = ds.shape[0]
-    start = _start(ga, where)
+    return datasets, int(n or 0)
+
+
+def _warnings(ga: dict, where: str) -> tuple[str, ...]:
     try:
         warnings = json.loads(_text(ga.get("warnings", "[]")))
     except (json.JSONDecodeError, RecursionError):
         raise StoreDamaged(f"{where}: attribute 'warnings' is not JSON") from None
     if not isinstance(warnings, list):
         raise StoreDamaged(f"{where}: attribute 'warnings': expected a JSON list")
-    channel_attrs = {key: dict(ds.attrs.items()) for key, ds in datasets.items()}
-    stored = ga.get(DIGEST)  # last: a field that is wrong on its face is named above
-    if stored is not None and _text(stored) != _digest(
-        ga, [(k, channel_attrs[k], datasets[k]) for k in keys]
-    ):
-        raise StoreDamaged(
-            f"{where}: its attributes (sample rate, units, channel names) do not match the checksum "
-            f"written with them ({DIGEST}): the file is damaged"
-        )
-    return g, RecordingLayout(
-        fs, tuple(keys), int(n or 0), start, tuple(str(w) for w in warnings), ga, channel_attrs
-    )
+    return tuple(str(w) for w in warnings)
 
 
 DIGEST = "attributes_sha256"
@@ -216,23 +267,29 @@ def attributes_digest(g: h5py.Group, keys) -> str:
     return _digest(dict(g.attrs.items()), [(k, dict(g[k].attrs.items()), g[k]) for k in keys])
 
 
+def plain(value):
+    """An attribute's value as plain Python (text, numbers, lists), as the checksum and the summary hold it."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "surrogateescape")
+    return np.asarray(value).tolist() if isinstance(value, (np.ndarray, np.generic)) else value
+
+
+def plain_attributes(values: dict) -> dict:
+    """All attributes but the checksum, sorted by name, as :func:`plain` values."""
+    return {k: plain(v) for k, v in sorted(values.items()) if k != DIGEST}
+
+
 def _digest(group_attrs: dict, channels) -> str:
     """:func:`attributes_digest` of attributes read already: ``channels`` is (key, attributes, dataset) in order."""
-
-    def plain(value):
-        if isinstance(value, bytes):
-            return value.decode("utf-8", "surrogateescape")
-        return np.asarray(value).tolist() if isinstance(value, (np.ndarray, np.generic)) else value
-
-    def attrs(values: dict) -> dict:
-        return {k: plain(v) for k, v in sorted(values.items()) if k != DIGEST}
+    attrs = plain_attributes
 
     content = {"group": attrs(group_attrs), "channels": [{"key": k, "attrs": attrs(a), "shape": list(ds.shape),
                                                           "dtype": ds.dtype.str} for k, a, ds in channels]}  # fmt: skip
     return hashlib.sha256(json.dumps(content, sort_keys=True, ensure_ascii=True).encode()).hexdigest()
 
 
-def _fs(attrs: dict, where: str) -> float:
+def sample_rate(attrs: dict, where: str) -> float:
+    """The recording's ``fs`` attribute (Hz), checked."""
     raw = attrs.get("fs")
     if raw is None:
         raise StoreDamaged(f"{where}: attribute 'fs' (sample rate) is missing")
@@ -247,7 +304,8 @@ def _fs(attrs: dict, where: str) -> float:
     return fs
 
 
-def _start(attrs: dict, where: str) -> datetime | None:
+def start_time(attrs: dict, where: str) -> datetime | None:
+    """The recording's ``start_time`` attribute, checked (None when empty)."""
     text = _text(attrs.get("start_time", ""))
     if not text:
         return None
@@ -271,20 +329,21 @@ def check_extent(ds: h5py.Dataset, where: str) -> None:
     declare shape (2**40,) and make a reader allocate 8 TiB. harvib writes every chunk of every dataset, so a
     dataset must have all ``prod(ceil(shape / chunks))`` chunks stored (contiguous: all its bytes), and its
     bytes may not exceed the stored ones by more than deflate's maximum ratio (plus one chunk)."""
-    n_bytes = int(np.prod(ds.shape, dtype=object)) * ds.dtype.itemsize
+    shape, chunks = ds.shape, ds.chunks
+    n_bytes = math.prod(shape) * ds.dtype.itemsize  # Python ints: no overflow
     if n_bytes == 0 or ds.is_virtual or ds.external:  # stored elsewhere: read only with allow_external
         return
     stored = ds.id.get_storage_size()
-    if ds.chunks is None:
+    if chunks is None:
         if stored < n_bytes:
             raise StoreDamaged(
                 f"{where}: declares shape {ds.shape} ({n_bytes} bytes) but the file holds {stored} "
                 "bytes of it: damaged or crafted, not read"
             )
         return
-    expected = int(np.prod([-(-s // c) for s, c in zip(ds.shape, ds.chunks, strict=True)], dtype=object))
+    expected = math.prod(-(-s // c) for s, c in zip(shape, chunks, strict=True))
     have = ds.id.get_num_chunks()
-    chunk_bytes = int(np.prod(ds.chunks, dtype=object)) * ds.dtype.itemsize
+    chunk_bytes = math.prod(chunks) * ds.dtype.itemsize
     if have < expected or n_bytes > DEFLATE_MAX_RATIO * stored + chunk_bytes:
         raise StoreDamaged(
             f"{where}: declares shape {ds.shape} ({n_bytes} bytes) but only {have} of its {expected} "
@@ -329,58 +388,3 @@ def run_group(f: h5py.File, path: str, kind: str, name: str, *, allow_external: 
             check_storage(ds, f"{where}/{key}", allow_external=allow_external)
             check_extent(ds, f"{where}/{key}")
     return g
-
-
-@dataclass(frozen=True)
-class CheckReport:
-    """``harvib check``: per recording/run, "ok" or the problem found."""
-
-    path: str
-    results: dict[str, str]
-
-    @property
-    def ok(self) -> bool:
-        return all(v == "ok" for v in self.results.values())
-
-    def to_json(self) -> dict:
-        return {"store": self.path, "ok": self.ok, "results": self.results}
-
-
-def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
-    """Validate every recording (attributes, shapes, every chunk decoded) and every run's storage."""
-    results: dict[str, str] = {}
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise HarvibError(f"{path}: not a readable HDF5 store ({exc})") from None
-    with f, damage_as_message(path):
-        check_top(f, path, allow_external=allow_external)
-        for name in f["recordings"].keys():
-            try:
-                g, layout = recording(f, path, name, allow_external=allow_external)
-                for key in layout.keys:
-                    data = read_samples(g[key], f"{path}: recording {name!r}: channel {key!r}")
-                    if not np.all(np.isfinite(data)):
-                        raise StoreDamaged(
-                            f"{path}: recording {name!r}: channel {key!r}: holds NaN or inf samples"
-                        )
-                results[f"recordings/{name}"] = "ok"
-            except HarvibError as exc:
-                results[f"recordings/{name}"] = str(exc)
-            except INDEX_ERRORS as exc:
-                results[f"recordings/{name}"] = f"{path}: recording {name!r}: cannot be read ({exc}): damaged"
-        for kind in RUN_GROUPS:
-            if kind not in f.keys():
-                continue
-            for name in f[kind].keys():
-                try:
-                    g = run_group(f, path, kind, name, allow_external=allow_external)
-                    for key in g.keys():
-                        if isinstance(g[key], h5py.Dataset):
-                            read_samples(g[key], f"{path}: /{kind}/{name}/{key}")
-                    results[f"{kind}/{name}"] = "ok"
-                except HarvibError as exc:
-                    results[f"{kind}/{name}"] = str(exc)
-                except INDEX_ERRORS as exc:
-                    results[f"{kind}/{name}"] = f"{path}: /{kind}/{name}: cannot be read ({exc}): damaged"
-    return CheckReport(path, results)

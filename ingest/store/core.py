@@ -46,7 +46,7 @@ from ingest.metadata import (
 )
 from ingest.recording import Recording
 from ingest.store import check as store_check
-from ingest.store import files
+from ingest.store import files, summary
 from ingest.store import lock as lock_module
 from ingest.store import metadata as smeta
 from ingest.store import read as store_read
@@ -119,6 +119,27 @@ class RecordingInfo:
             "metadata": self.metadata.to_json(),
             "channel_labels": [dict(c) for c in self.channel_labels],
         }
+
+
+def _info(
+    path: str, name: str, ga: dict, n: int, labels: tuple[dict, ...], metadata: RunMetadata
+) -> RecordingInfo:
+    """The ``harvib list`` line of a recording from its group's attributes (validated or summarised)."""
+    where = f"{path}: recording {name!r}"
+    start = store_check.start_time(ga, where)
+    return RecordingInfo(
+        name=name,
+        fs=store_check.sample_rate(ga, where),
+        n=n,
+        start=start.isoformat() if start else "",
+        channels=[c["name"] for c in labels],
+        source=_attr(ga.get("source_file", "")),
+        sha256=_attr(ga.get("source_sha256", "")),
+        source_format=_attr(ga.get("source_format", "")),
+        position=_attr(ga.get("position", "")),
+        metadata=metadata,
+        channel_labels=labels,
+    )
 
 
 def _clean_name(name: str) -> str:
@@ -283,7 +304,9 @@ class Store:
             step = "writing the temporary copy"
             with h5py.File(tmp, "r+" if copy else "w", track_order=True, rdcc_nbytes=0) as f:
                 try:
+                    before, rows0 = self._summary_before(f) if copy else (None, 0)
                     yield f
+                    stamp = self._update_summary(f, before, rows0)
                     f.flush()
                 except OSError as exc:
                     if exc.errno in _WRITE_ERRNOS or "write failed" in str(exc):
@@ -291,6 +314,7 @@ class Store:
                     raise
             step = "syncing the temporary copy"
             fsync_file(tmp)
+            os.utime(tmp, ns=(stamp, stamp))  # the time the summary was stamped with (ingest.store.summary)
             with contextlib.suppress(FileNotFoundError):
                 os.chmod(tmp, os.stat(self.path).st_mode & 0o7777)
             step = "replacing the store"
@@ -319,6 +343,23 @@ class Store:
             raise
         finally:
             files.IN_FLIGHT.discard(os.path.normpath(tmp))
+
+    def _summary_before(self, f: h5py.File) -> tuple[dict[str, str] | None, int]:
+        """The summary of the index copied into ``f`` (None when not current) and its history's length."""
+        try:
+            return summary.load(f, self.path), smeta.history_length(f)
+        except (HarvibError, *store_check.INDEX_ERRORS):
+            return None, 0
+
+    def _update_summary(self, f: h5py.File, before: dict[str, str] | None, rows0: int) -> int:
+        """The summary of the write copy ``f`` brought up to date: the recordings named by the history rows this
+        commit appended read again (all of them when the summary was not current); returns the modification
+        time to give the new index (``ingest.store.summary.update``)."""
+        try:
+            changed = summary.touched(smeta.history_since(f, rows0))
+        except (HarvibError, *store_check.INDEX_ERRORS):
+            before, changed = None, set()
+        return summary.update(f, self.path, before, changed, allow_external=self.allow_external)
 
     @contextlib.contextmanager
     def _commit(self, copy: bool = True) -> Iterator[_Commit]:
@@ -371,18 +412,30 @@ class Store:
         """Bytes on disk: the index file plus the sample files."""
         return files.size_bytes(self.path)
 
-    def list_recordings(self) -> list[RecordingInfo]:
-        """Every recording; a damaged one is listed with ``problem`` set and does not hide the healthy ones."""
+    def list_recordings(self, progress=None) -> list[RecordingInfo]:
+        """Every recording; a damaged one is listed with ``problem`` set and does not hide the healthy ones. What
+        the store's summary holds (``ingest.store.summary``) is not read from the sample files again.
+        ``progress(i, n, name)`` is called after each recording read from its sample file (n: how many are)."""
         out = []
         with self._read() as f:
-            for name in f["recordings"].keys():
+            cached = summary.fresh(f, self.path)
+            names = list(f["recordings"].keys())
+            n_live, i_live = sum(name not in cached for name in names), 0
+            for name in names:
+                e = cached.get(name)
+                if e is None and progress is not None:
+                    i_live += 1
+                    progress(i_live, n_live, name)
                 try:
+                    if e is not None:
+                        out.append(_info(self.path, name, e.attrs, e.n, tuple(e.labels), e.metadata))
+                        continue
                     g, layout = store_check.recording(f, self.path, name, allow_external=self.allow_external)
                     labels = tuple(
                         smeta.channel_labels(f, name, k, layout.channel_attrs[k]) for k in layout.keys
                     )
                     metadata = smeta.read_run_metadata(f, name)
-                    ga = layout.attrs
+                    out.append(_info(self.path, name, layout.attrs, layout.n, labels, metadata))
                 except (HarvibError, *store_check.INDEX_ERRORS) as exc:
                     problem = (
                         str(exc)
@@ -402,22 +455,6 @@ class Store:
                             problem=problem,
                         )
                     )
-                    continue
-                out.append(
-                    RecordingInfo(
-                        name=name,
-                        fs=layout.fs,
-                        n=layout.n,
-                        start=layout.start.isoformat() if layout.start else "",
-                        channels=[c["name"] for c in labels],
-                        source=_attr(ga.get("source_file", "")),
-                        sha256=_attr(ga.get("source_sha256", "")),
-                        source_format=_attr(ga.get("source_format", "")),
-                        position=_attr(ga.get("position", "")),
-                        metadata=metadata,
-                        channel_labels=labels,
-                    )
-                )
         return out
 
     def read_recording(self, name: str) -> Recording:
@@ -438,8 +475,9 @@ class Store:
         with self._read() as f:
             for name in names:
                 self._require(f, name)
+            cached = summary.fresh(f, self.path)
             yield from store_read.map_recordings(f, self.path, names, func, allow_external=self.allow_external,
-                                                 threads=threads)  # fmt: skip
+                                                 threads=threads, summaries=cached)  # fmt: skip
 
     def _group(self, f: h5py.File, name: str) -> h5py.Group:
         """Recording ``name``'s group, validated by ``store_check`` (a missing sample file is named)."""

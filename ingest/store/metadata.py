@@ -225,6 +225,19 @@ def iter_history(f: h5py.File, *, path: str | None = None, reverse: bool = False
         yield from reversed(rows) if reverse else rows
 
 
+def history_length(f: h5py.File) -> int:
+    """The number of rows in ``/history`` (0 when there is none)."""
+    return 0 if f.get(HISTORY, getlink=True) is None else int(_history(f).shape[0])
+
+
+def history_since(f: h5py.File, start: int) -> list[dict]:
+    """The history rows from row ``start`` on, oldest first."""
+    if f.get(HISTORY, getlink=True) is None:
+        return []
+    page = _history(f)[start:]
+    return [{k: _text(row[k]) for k in HISTORY_DTYPE.names} for row in page]
+
+
 def read_history(f: h5py.File) -> list[dict]:
     return list(iter_history(f))
 

@@ -31,6 +31,7 @@ import numpy as np
 from ingest.recording import Channel, Recording
 from ingest.store import check as store_check
 from ingest.store import metadata as smeta
+from ingest.store.summary import Entry
 
 try:  # ISA-L's inflate: same zlib stream, about twice as fast (docs/dependencies.md); zlib otherwise
     from isal import isal_zlib as _inflate_module
@@ -110,17 +111,24 @@ def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
     return out
 
 
-def recording(f: h5py.File, path: str, name: str, *, allow_external: bool) -> Recording:
-    """Recording ``name`` of the open index ``f``, validated (``store_check.recording``), attributes read once."""
-    g, layout = store_check.recording(f, path, name, allow_external=allow_external)
+def recording(
+    f: h5py.File, path: str, name: str, *, allow_external: bool, summary: Entry | None = None
+) -> Recording:
+    """Recording ``name`` of the open index ``f``, validated (``store_check.recording``), attributes read once;
+    with its ``summary`` entry (``ingest.store.summary``), only the attributes' checksum is read."""
+    g, layout = store_check.recording(f, path, name, allow_external=allow_external,
+                                      known=None if summary is None else summary.known)  # fmt: skip
+    if summary is not None and layout.attrs is summary.attrs:  # the summary's attributes, checked: its labels
+        labels = summary.labels
+    else:
+        labels = [smeta.channel_labels(f, name, k, layout.channel_attrs[k]) for k in layout.keys]
     channels = []
-    for key in layout.keys:
-        attrs = layout.channel_attrs[key]
-        labels = smeta.channel_labels(f, name, key, attrs)
+    for key, label in zip(layout.keys, labels, strict=True):
+        attrs, ds = layout.channel_attrs[key], layout.datasets.get(key)
         channels.append(Channel(
-            name=labels["name"], unit=labels["unit"], axis=labels["axis"], sensitivity=labels["sensitivity"],
+            name=label["name"], unit=label["unit"], axis=label["axis"], sensitivity=label["sensitivity"],
             description=_text(attrs.get("description", "")),
-            data=samples(g[key], f"{path}: recording {name!r}: channel {key!r}"),
+            data=samples(g[key] if ds is None else ds, f"{path}: recording {name!r}: channel {key!r}"),
         ))  # fmt: skip
     ga = layout.attrs
     return Recording(fs=layout.fs, start_time=layout.start, channels=tuple(channels),
@@ -137,14 +145,19 @@ def map_recordings(
     *,
     allow_external: bool,
     threads: int | None = None,
+    summaries: dict[str, Entry] | None = None,
 ) -> Iterator[object]:
     """``func(name, recording)`` for each name, in order, read and run in ``threads`` threads sharing the open index
-    ``f`` (HDF5 calls take turns under h5py's lock; inflating and ``func``'s numpy work overlap)."""
+    ``f`` (HDF5 calls take turns under h5py's lock; inflating and ``func``'s numpy work overlap); ``summaries``:
+    the summary entries by name (``ingest.store.summary.fresh``)."""
     names = list(names)
     threads = default_threads() if threads is None else max(1, int(threads))
+    summaries = summaries or {}
 
     def one(name: str):
-        return func(name, recording(f, path, name, allow_external=allow_external))
+        return func(
+            name, recording(f, path, name, allow_external=allow_external, summary=summaries.get(name))
+        )
 
     if threads == 1 or len(names) < 2:
         yield from map(one, names)

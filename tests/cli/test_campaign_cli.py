@@ -52,3 +52,29 @@ def test_export_cli(store, tmp_path, capsys):
     ]
     assert main(["export", store, "nope", "--format", "csv", "--out", str(tmp_path / "x")]) == 2
     assert "no recording 'nope'" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def test_stats_all_rows_without_pandas_equal_the_tables_records():
+    """``stats --all --json`` builds its rows without pandas (toolkit.campaign.records); they must be what the
+    table's ``to_dict(orient="records")`` gave, value for value and type for type (ints in a column with NaN
+    become floats, None and text stay)."""
+    import math
+
+    import numpy as np
+
+    from toolkit.campaign import records, table
+
+    rows = [
+        {"recording": "a", "n": 3, "rms": np.float64(0.5), "point": None, "extra.k": "x", "flag": True},
+        {"recording": "b", "n": 4, "rms": 1.5, "point": "frame:1:0", "quality_findings": 2, "flag": False},
+        {"recording": "c", "n": np.int64(5), "rms": math.nan, "point": None, "flag": True},
+    ]
+    want = table(rows).to_dict(orient="records")
+    got = records(rows)
+
+    def typed(recs):
+        return [{k: (type(v).__name__, "nan" if isinstance(v, float) and math.isnan(v) else v)
+                 for k, v in r.items()} for r in recs]  # fmt: skip
+
+    assert typed(got) == typed(want)
+    assert json.dumps(got) == json.dumps(want)

@@ -14,8 +14,9 @@ import pytest
 from harvib.base.errors import HarvibError
 from harvib.cli.main import main
 from ingest import Channel, Recording, Store
-from ingest.store.check import DIGEST, attributes_digest, check_store
+from ingest.store.check import DIGEST, attributes_digest
 from ingest.store.files import LINK_TARGET
+from ingest.store.verify import check_store
 
 N = 512
 SECRET = np.arange(N, dtype="<f8") * 1e6 + 7.25  # the known content of the "local file" a store points at

@@ -106,3 +106,21 @@ def test_map_recordings_names_a_missing_recording(tmp_path):
     store.write_recording(_recording(0), "run0")
     with pytest.raises(Exception, match="no recording 'nope'"):
         list(store.map_recordings(["run0", "nope"], lambda name, rec: name))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(chunks=(256,), compression="gzip", shuffle=True, fletcher32=True),  # a checksum filter too
+        dict(chunks=(256,)),  # chunked, no filter at all
+        dict(chunks=(256,), compression="gzip", compression_opts=9, shuffle=True, scaleoffset=None),
+    ],
+)
+def test_other_pipelines_fall_back_to_hdf5_and_equal_it(tmp_path, kwargs):
+    data = np.random.default_rng(3).standard_normal(3_001)  # a partial last chunk
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        ds = f.create_dataset("x", data=data, **kwargs)
+        plain = kwargs.get("compression") == "gzip" and not kwargs.get("fletcher32")
+        assert (store_read._fast_plan(ds) is not None) == plain  # fletcher32 or no filter: HDF5 reads it
+        got = store_read.samples(ds, "where")
+    assert got.tobytes() == data.tobytes()

@@ -1,0 +1,80 @@
+"""``harvib check STORE``: every recording (attributes, shapes, every chunk decoded), every run's storage, and
+the store's summary table against the recordings (``ingest.store.summary.verify``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from harvib.base.errors import HarvibError
+from ingest.store import summary
+from ingest.store.check import (
+    INDEX_ERRORS,
+    RUN_GROUPS,
+    StoreDamaged,
+    check_top,
+    damage_as_message,
+    read_samples,
+    recording,
+    run_group,
+)
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """``harvib check``: per recording/run, "ok" or the problem found."""
+
+    path: str
+    results: dict[str, str]
+
+    @property
+    def ok(self) -> bool:
+        return all(v == "ok" for v in self.results.values())
+
+    def to_json(self) -> dict:
+        return {"store": self.path, "ok": self.ok, "results": self.results}
+
+
+def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
+    """Validate every recording (attributes, shapes, every chunk decoded) and every run's storage."""
+    results: dict[str, str] = {}
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise HarvibError(f"{path}: not a readable HDF5 store ({exc})") from None
+    with f, damage_as_message(path):
+        check_top(f, path, allow_external=allow_external)
+        for name in f["recordings"].keys():
+            try:
+                g, layout = recording(f, path, name, allow_external=allow_external)
+                for key in layout.keys:
+                    data = read_samples(g[key], f"{path}: recording {name!r}: channel {key!r}")
+                    if not np.all(np.isfinite(data)):
+                        raise StoreDamaged(
+                            f"{path}: recording {name!r}: channel {key!r}: holds NaN or inf samples"
+                        )
+                results[f"recordings/{name}"] = "ok"
+            except HarvibError as exc:
+                results[f"recordings/{name}"] = str(exc)
+            except INDEX_ERRORS as exc:
+                results[f"recordings/{name}"] = f"{path}: recording {name!r}: cannot be read ({exc}): damaged"
+        for kind in RUN_GROUPS:
+            if kind not in f.keys():
+                continue
+            for name in f[kind].keys():
+                try:
+                    g = run_group(f, path, kind, name, allow_external=allow_external)
+                    for key in g.keys():
+                        if isinstance(g[key], h5py.Dataset):
+                            read_samples(g[key], f"{path}: /{kind}/{name}/{key}")
+                    results[f"{kind}/{name}"] = "ok"
+                except HarvibError as exc:
+                    results[f"{kind}/{name}"] = str(exc)
+                except INDEX_ERRORS as exc:
+                    results[f"{kind}/{name}"] = f"{path}: /{kind}/{name}: cannot be read ({exc}): damaged"
+        problem = summary.verify(f, path, allow_external=allow_external)
+        if problem:
+            results[summary.SUMMARY] = problem
+    return CheckReport(path, results)
