@@ -54,7 +54,7 @@ def cases(store: Path, old_root: Path, with_old: bool) -> dict:
     return out
 
 
-def measure(store: Path, old_root: Path, repeat: int, with_old: bool) -> dict:
+def measure(store: Path, old_root: Path, repeat: int, with_old: bool, only: list[str] | None = None) -> dict:
     best: dict[str, float] = {}
     cpu: dict[str, float] = {}
     loads: dict[str, list[float]] = {}
@@ -62,6 +62,8 @@ def measure(store: Path, old_root: Path, repeat: int, with_old: bool) -> dict:
     sample_bytes = 0
     for _ in range(repeat):
         for key, (code_root, argv, env) in cases(store, old_root, with_old).items():
+            if only and key not in only:
+                continue
             load0 = os.getloadavg()[0]
             wall, cpu_s, out = run(code_root, argv, env)
             if key.startswith("read"):
@@ -74,7 +76,8 @@ def measure(store: Path, old_root: Path, repeat: int, with_old: bool) -> dict:
             loads.setdefault(key, []).extend([load0, os.getloadavg()[0]])
     r = {"samples_mb": sample_bytes / 1e6, "wall_s": best, "cpu_s": cpu,
          "load": {k: (min(v), max(v)) for k, v in loads.items()}}  # fmt: skip
-    if with_old:  # the rows of stats; of list, the fields both versions print
+    if with_old and {"stats_all_old", "list_old"} <= set(outputs):  # the rows of stats; of list, the fields
+        # both versions print
         r["stats_all_equal"] = _rows(outputs["stats_all_old"], "rows") == _rows(
             outputs["stats_all_new"], "rows"
         )
@@ -97,6 +100,10 @@ def main() -> int:
         "--old-at", type=int, nargs="*", default=[200], help="sizes at which the old code runs too"
     )
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument(
+        "--cases", nargs="*", default=None, help="only these (read_new, stats_all_new, list_new, ...)"
+    )
+    ap.add_argument("--no-warm", action="store_true", help="no warm-up read before the measurements")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     results = {}
@@ -105,28 +112,34 @@ def main() -> int:
             store,
             old_root,
         ):
-            run(ROOT, ["-c", _READ_NEW, str(store), "1"])  # the page cache warm for old and new alike
-            results[n] = measure(store, old_root, args.repeat, n in args.old_at)
+            if not args.no_warm:
+                run(ROOT, ["-c", _READ_NEW, str(store), "1"])  # the page cache warm for old and new alike
+            results[n] = measure(store, old_root, args.repeat, n in args.old_at, args.cases)
+        if not args.json:
+            report(n, results[n], args.repeat)
     if args.json:
         print(json.dumps(results))
-        return 0
-    for n, r in results.items():
-        w, c, ld = r["wall_s"], r["cpu_s"], r["load"]
-        print(f"\n{n} recordings x 3 channels x 30 s at 1 kHz ({r['samples_mb']:.0f} MB of float64), best of "
-              f"{args.repeat}; wall s / CPU s [load average]")  # fmt: skip
-        for key in w:
-            extra = f"  {r['samples_mb'] / w[key]:5.0f} MB/s" if key.startswith("read") else ""
-            target = TARGETS_S.get((n, key.removesuffix("_new")))
-            extra += f"  target <= {target:g} s idle" if target and key.endswith("_new") else ""
-            print(f"  {key:<22} {w[key]:7.2f} / {c[key]:6.2f}  [{ld[key][0]:4.1f}-{ld[key][1]:4.1f}]{extra}")
-        if "read_old" in w:
-            print(f"  read rate new/old: {w['read_old'] / w['read_new']:.1f}x wall, "
-                  f"{c['read_old'] / c['read_new']:.1f}x CPU (one thread); "
-                  f"{w['read_old'] / w['read_new_2_threads']:.1f}x wall with two (target >= 4x)")  # fmt: skip
-            print(f"  stats --all: {w['stats_all_old'] / w['stats_all_new']:.1f}x wall, output equal: "
-                  f"{r['stats_all_equal']}; list: {w['list_old'] / w['list_new']:.1f}x wall, "
-                  f"output equal: {r['list_equal']}")  # fmt: skip
     return 0
+
+
+def report(n: int, r: dict, repeat: int) -> None:
+    """Print the table of one store size."""
+    w, c, ld = r["wall_s"], r["cpu_s"], r["load"]
+    print(f"\n{n} recordings x 3 channels x 30 s at 1 kHz ({r['samples_mb']:.0f} MB of float64), best of "
+          f"{repeat}; wall s / CPU s [load average]", flush=True)  # fmt: skip
+    for key in w:
+        extra = f"  {r['samples_mb'] / w[key]:5.0f} MB/s" if key.startswith("read") else ""
+        target = TARGETS_S.get((n, key.removesuffix("_new")))
+        extra += f"  target <= {target:g} s idle" if target and key.endswith("_new") else ""
+        print(f"  {key:<22} {w[key]:7.2f} / {c[key]:6.2f}  [{ld[key][0]:4.1f}-{ld[key][1]:4.1f}]{extra}")
+    if {"read_old", "read_new", "read_new_2_threads"} <= set(w):
+        print(f"  read rate new/old: {w['read_old'] / w['read_new']:.1f}x wall, "
+              f"{c['read_old'] / c['read_new']:.1f}x CPU (one thread); "
+              f"{w['read_old'] / w['read_new_2_threads']:.1f}x wall with two (target >= 4x)")  # fmt: skip
+    if "stats_all_equal" in r:
+        print(f"  stats --all: {w['stats_all_old'] / w['stats_all_new']:.1f}x wall, output equal: "
+              f"{r['stats_all_equal']}; list: {w['list_old'] / w['list_new']:.1f}x wall, "
+              f"output equal: {r['list_equal']}", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

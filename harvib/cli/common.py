@@ -170,8 +170,8 @@ def emit(args, payload: dict, human: str) -> None:
     if getattr(args, "json", False):
         from harvib.base.jsonable import jsonable
 
-        json.dump(jsonable(payload), sys.stdout)  # ensure_ascii: control characters arrive escaped
-        sys.stdout.write("\n")
+        # ensure_ascii: control characters arrive escaped; dumps, not dump: json.dump encodes in Python, dumps in C
+        sys.stdout.write(json.dumps(jsonable(payload)) + "\n")  # (5x faster for `list` of 2000 recordings)
     else:
         print(printable(human))
 

@@ -518,6 +518,24 @@ def cmd_list(args) -> int:
     stale = store.stale_temporaries()
     sources = [split_sources(i.source, i.sha256) for i in infos]
     quality = [stored_report(i) for i in infos]
+    if getattr(args, "json", False):  # the text table is not built for JSON (a third of a 2000-line list)
+        human = ""
+    else:
+        human = _list_text(infos, sources, quality, stale)
+    listing = [
+        {
+            **i.to_json(),
+            "sources": [{"path": p, "sha256": h} for p, h in src],
+            "quality_findings": None if q is None else q.count,
+        }
+        for i, src, q in zip(infos, sources, quality, strict=True)
+    ]
+    emit(args, {"recordings": listing, "stale": stale}, human)
+    return 0
+
+
+def _list_text(infos, sources, quality, stale) -> str:
+    """The text table of ``harvib list``, with the damaged recordings and stale files below it."""
     rows = [
         [
             i.name,
@@ -560,16 +578,7 @@ def cmd_list(args) -> int:
         )
     if stale:
         human += "\n\nstale files:\n" + "\n".join(f"  {s}" for s in stale)
-    listing = [
-        {
-            **i.to_json(),
-            "sources": [{"path": p, "sha256": h} for p, h in src],
-            "quality_findings": None if q is None else q.count,
-        }
-        for i, src, q in zip(infos, sources, quality, strict=True)
-    ]
-    emit(args, {"recordings": listing, "stale": stale}, human)
-    return 0
+    return human
 
 
 def cmd_check(args) -> int:
