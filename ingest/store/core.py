@@ -503,9 +503,14 @@ class Store:
             return smeta.read_run_metadata(f, name)
 
     def run_metadata(self, names) -> dict[str, RunMetadata]:
-        """The run metadata of each of ``names`` in one open of the index (no sample file is opened)."""
+        """The run metadata of each of ``names`` in one open of the index (no sample file is opened; the store's
+        summary table holds it for the recordings it covers)."""
         with self._read() as f:
-            return {name: smeta.read_run_metadata(f, name) for name in names}
+            cached = summary.fresh(f, self.path)
+            return {
+                name: cached[name].metadata if name in cached else smeta.read_run_metadata(f, name)
+                for name in names
+            }
 
     def metadata_history(self, name: str) -> list[dict]:
         """The changes of recording ``name`` (following its renames), oldest first: time_utc, field, old, new."""

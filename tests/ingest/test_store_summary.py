@@ -49,6 +49,11 @@ def _cached(store: Store) -> set[str]:
 def _assert_consistent(store: Store, monkeypatch, *, summarised: set[str]) -> None:
     assert _cached(store) == summarised
     assert [i.to_json() for i in store.list_recordings()] == _live(store, monkeypatch)
+    names = store.recording_names()
+    with monkeypatch.context() as m:
+        m.setenv(summary.ENV_SUMMARY, "off")
+        live = store.run_metadata(names)
+    assert store.run_metadata(names) == live
     report = check_store(store.path)
     assert report.ok and summary.SUMMARY not in report.results, report.results
 
