@@ -69,6 +69,16 @@ def run(code_root: Path, args: list[str], env: dict | None = None) -> tuple[floa
     return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), proc.stdout
 
 
+def measured(key: str, code_root: Path, args: list[str], env: dict | None) -> tuple[float, float, str, int]:
+    """(wall s, CPU s, stdout, sample bytes) of one case; a ``read*`` case reports its own timing of the read
+    (without the interpreter's start) and the bytes it read."""
+    wall, cpu_s, out = run(code_root, args, env)
+    if key.startswith("read"):
+        inner, inner_cpu, nbytes = out.split()
+        return float(inner), float(inner_cpu), out, int(nbytes)
+    return wall, cpu_s, out, 0
+
+
 def measure(store: Path, old_root: Path, repeat: int) -> dict:
     cases = {
         "read_old": (old_root, ["-c", _READ_OLD, str(store)], None),
@@ -85,12 +95,9 @@ def measure(store: Path, old_root: Path, repeat: int) -> dict:
     outputs: dict[str, str] = {}
     for _ in range(repeat):
         for key, (code_root, args, env) in cases.items():
-            wall, cpu_s, out = run(code_root, args, env)
-            if key.startswith("read"):
-                inner, inner_cpu, nbytes = out.split()
-                wall, cpu_s, sample_bytes = float(inner), float(inner_cpu), int(nbytes)
-            else:
-                outputs[key] = out
+            wall, cpu_s, out, nbytes = measured(key, code_root, args, env)
+            sample_bytes = nbytes or sample_bytes
+            outputs[key] = out
             best[key] = min(best.get(key, float("inf")), wall)
             cpu[key] = min(cpu.get(key, float("inf")), cpu_s)
             loads.append(os.getloadavg()[0])

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _timing import campaign_and_old_code  # noqa: E402
-from bench_read import _READ_NEW, _READ_OLD, OLD_REV, run  # noqa: E402
+from bench_read import _READ_NEW, _READ_OLD, OLD_REV, measured, run  # noqa: E402
 
 TARGETS_S = {(200, "stats_all"): 1.5, (2000, "list"): 1.0, (2000, "stats_all"): 15.0}
 
@@ -65,12 +65,9 @@ def measure(store: Path, old_root: Path, repeat: int, with_old: bool, only: list
             if only and key not in only:
                 continue
             load0 = os.getloadavg()[0]
-            wall, cpu_s, out = run(code_root, argv, env)
-            if key.startswith("read"):
-                inner, inner_cpu, nbytes = out.split()
-                wall, cpu_s, sample_bytes = float(inner), float(inner_cpu), int(nbytes)
-            else:
-                outputs[key] = out
+            wall, cpu_s, out, nbytes = measured(key, code_root, argv, env)
+            sample_bytes = nbytes or sample_bytes
+            outputs[key] = out
             best[key] = min(best.get(key, float("inf")), wall)
             cpu[key] = min(cpu.get(key, float("inf")), cpu_s)
             loads.setdefault(key, []).extend([load0, os.getloadavg()[0]])
