@@ -507,14 +507,35 @@ def _ingest_text(run: IngestRun, not_exports: list[str]) -> str:
 
 
 def cmd_list(args) -> int:
+    from harvib.cli.campaign_cmds import progress_bar
     from ingest.merge import split_sources
     from toolkit.quality import stored_report
 
     store = open_store(args.store)
-    infos = store.list_recordings()
+    infos = store.list_recordings(
+        progress=progress_bar(args, "list")
+    )  # recordings the summary does not cover
     stale = store.stale_temporaries()
     sources = [split_sources(i.source, i.sha256) for i in infos]
     quality = [stored_report(i) for i in infos]
+    if getattr(args, "json", False):  # the text table is not built for JSON (a third of a 2000-line list)
+        human = ""
+    else:
+        human = _list_text(infos, sources, quality, stale)
+    listing = [
+        {
+            **i.to_json(),
+            "sources": [{"path": p, "sha256": h} for p, h in src],
+            "quality_findings": None if q is None else q.count,
+        }
+        for i, src, q in zip(infos, sources, quality, strict=True)
+    ]
+    emit(args, {"recordings": listing, "stale": stale}, human)
+    return 0
+
+
+def _list_text(infos, sources, quality, stale) -> str:
+    """The text table of ``harvib list``, with the damaged recordings and stale files below it."""
     rows = [
         [
             i.name,
@@ -557,20 +578,11 @@ def cmd_list(args) -> int:
         )
     if stale:
         human += "\n\nstale files:\n" + "\n".join(f"  {s}" for s in stale)
-    listing = [
-        {
-            **i.to_json(),
-            "sources": [{"path": p, "sha256": h} for p, h in src],
-            "quality_findings": None if q is None else q.count,
-        }
-        for i, src, q in zip(infos, sources, quality, strict=True)
-    ]
-    emit(args, {"recordings": listing, "stale": stale}, human)
-    return 0
+    return human
 
 
 def cmd_check(args) -> int:
-    from ingest.store_check import check_store
+    from ingest.store.verify import check_store
 
     if not os.path.exists(args.store):
         raise HarvibError(f"{args.store}: no such store")
