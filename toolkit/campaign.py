@@ -33,6 +33,9 @@ ID_COLUMNS = ("recording", "channel", "axis", "unit", "sensitivity", "fs_hz", "d
 STAT_COLUMNS = tuple(k for k in STATS_JSON_KEYS if k not in ("n", "fs")) + ("n",)
 METADATA_COLUMNS = ("point", "speed_m_s", "field", "condition", "notes")
 MAPPER_TASKS = 16  # a campaign given to a mapper (Dask) goes as this many tasks of consecutive recordings
+PROCESS_MIN_RECORDINGS = 400  # from this many recordings on, statistics are computed in worker processes
+PROCESS_TASKS = 32  # ... as this many tasks of consecutive recordings (the progress bar moves once a task)
+ENV_PROCESSES = "HARVIB_STATS_PROCESSES"  # worker processes for campaign statistics (1: this process only)
 
 
 def metadata_row(meta) -> dict:
@@ -137,16 +140,23 @@ def campaign_rows(
     channel: str | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     threads: int | None = None,
+    processes: int | None = None,
     **conditioning,
 ) -> list[dict]:
-    """The rows of :func:`campaign_stats` read in this process, as dicts (no pandas: a command printing JSON
-    need not import it; :func:`records` gives them as the table's ``to_dict(orient="records")``).
+    """The rows of :func:`campaign_stats` as dicts (no pandas: a command printing JSON need not import it;
+    :func:`records` gives them as the table's ``to_dict(orient="records")``).
 
-    ``progress(i, n, name)`` is called after each recording. The recordings are read in ``threads`` threads over
-    one open store (``Store.map_recordings``; default 1, see ``ingest.store.read.default_threads``). With
-    ``channel``, a recording that lacks it raises a HarvibError naming the recording.
+    ``progress(i, n, name)`` is called after each recording (after each task of recordings when ``processes``
+    > 1). The recordings are read in ``processes`` worker processes (default :func:`default_processes`: one
+    per usable core for a season-sized campaign, else 1, this process), each in ``threads`` threads over one
+    open store (``Store.map_recordings``; default 1, see ``ingest.store.read.default_threads``). The rows are
+    the same, in the same order, however they are read. With ``channel``, a recording that lacks it raises a
+    HarvibError naming the recording.
     """
     store, names = _store_names(store_path, names)
+    processes = default_processes(len(names)) if processes is None else max(1, int(processes))
+    if processes > 1 and len(names) > 1:
+        return _rows_in_processes(store.path, names, channel, conditioning, processes, progress)
     metas = store.run_metadata(names)
     rows: list[dict] = []
     with _one_blas_thread():  # process-wide, so set once around the reading threads
@@ -162,6 +172,51 @@ def campaign_rows(
     return rows
 
 
+def default_processes(n_recordings: int) -> int:
+    """Worker processes for the statistics of ``n_recordings``: ``$HARVIB_STATS_PROCESSES`` if set, else one per
+    usable core (at most 4) from ``PROCESS_MIN_RECORDINGS`` recordings on, else 1. Below that the workers'
+    start (a forkserver importing the science stack, about 0.5 s) costs more than the second core gives;
+    reading threads do not help (``ingest.store.read.default_threads``): the GIL, not the inflate, bounds them."""
+    from toolkit.cluster import max_local_workers
+
+    try:
+        env = int(os.environ.get(ENV_PROCESSES, "0"))
+    except ValueError:
+        env = 0
+    if env >= 1:
+        return env
+    return min(max_local_workers(), 4) if n_recordings >= PROCESS_MIN_RECORDINGS else 1
+
+
+def _rows_in_processes(path: str, names: list[str], channel, conditioning: dict, processes: int, progress):
+    """:func:`campaign_rows` over ``PROCESS_TASKS`` chunks of consecutive names in a pool of ``processes``
+    (forkserver, preloaded with this module: each worker forks with the imports done), rows in name order."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    ctx = multiprocessing.get_context(method)
+    if method == "forkserver":
+        ctx.set_forkserver_preload([__name__])
+    size = max(1, math.ceil(len(names) / PROCESS_TASKS))
+    chunks = [names[i : i + size] for i in range(0, len(names), size)]
+    task = functools.partial(_chunk_rows, path, channel, conditioning)
+    rows: list[dict] = []
+    done = 0
+    with ProcessPoolExecutor(max_workers=min(processes, len(chunks)), mp_context=ctx) as pool:
+        for chunk, got in zip(chunks, pool.map(task, chunks), strict=True):
+            rows += got
+            done += len(chunk)
+            if progress is not None:
+                progress(done, len(names), chunk[-1])
+    return rows
+
+
+def _chunk_rows(store_path: str, channel: str | None, conditioning: dict, names: list[str]) -> list[dict]:
+    """One worker task of :func:`_rows_in_processes`: the rows of some recordings, read in that process."""
+    return campaign_rows(store_path, names=names, channel=channel, processes=1, **conditioning)
+
+
 def campaign_stats(
     store_path,
     *,
@@ -170,17 +225,18 @@ def campaign_stats(
     mapper: Callable[[Callable, Iterable], Iterable[pd.DataFrame]] | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     threads: int | None = None,
+    processes: int | None = None,
     **conditioning,
 ) -> pd.DataFrame:
     """:func:`recording_stats` of every recording (or ``names``), concatenated: one row per recording × channel.
 
     ``mapper(func, chunks)`` runs a function over up to ``MAPPER_TASKS`` chunks of consecutive names
     (each chunk read in one thread; a Dask client's ``map`` + ``gather`` fits the slot); without it
-    the work runs in this process (:func:`campaign_rows`: ``progress``, ``threads``).
+    the work runs here (:func:`campaign_rows`: ``progress``, ``threads``, ``processes``).
     """
     if mapper is None:
         return table(campaign_rows(store_path, names=names, channel=channel, progress=progress, threads=threads,
-                                   **conditioning))  # fmt: skip
+                                   processes=processes, **conditioning))  # fmt: skip
     import pandas as pd
 
     _, names = _store_names(store_path, names)
@@ -243,7 +299,7 @@ def _frame(rows: list[dict]) -> pd.DataFrame:
 
 def _chunk_stats(store_path: str, channel: str | None, conditioning: dict, names: list[str]) -> pd.DataFrame:
     """One mapper task: :func:`campaign_stats` of some recordings, read in one thread (the worker is a process)."""
-    return campaign_stats(store_path, names=names, channel=channel, threads=1, **conditioning)
+    return campaign_stats(store_path, names=names, channel=channel, threads=1, processes=1, **conditioning)
 
 
 def _empty() -> pd.DataFrame:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -77,3 +78,22 @@ def test_a_channel_without_a_unit_is_labelled_unknown_never_m_s2(tmp_path):
     assert table.loc["ch1", "unit"] == "unknown" and table.loc["acc", "unit"] == "m/s²"
     assert table.loc["ch1", "rms"] == pytest.approx(np.sqrt(np.mean(data**2)), rel=1e-9)
     assert table.loc["acc", "rms"] == pytest.approx(9.80665 * np.sqrt(np.mean(data**2)), rel=1e-9)
+
+
+def test_worker_processes_give_the_same_rows_in_order_and_name_a_missing_channel(store, monkeypatch):
+    """campaign_rows in two worker processes (a season-sized campaign's default) equals the one-process rows
+    exactly, in order, with progress reaching every recording; an error in a worker reaches the caller."""
+    from toolkit import campaign
+
+    monkeypatch.setattr(campaign, "PROCESS_TASKS", 3)  # several tasks even for this small day
+    seen = []
+    here = campaign.campaign_rows(store, processes=1)
+    there = campaign.campaign_rows(store, processes=2, progress=lambda i, n, name: seen.append((i, n)))
+    exact = json.dumps(there, default=str) == json.dumps(here, default=str)  # NaN-aware, every float's repr
+    assert exact and len(here) == 3 * len(RUNS)
+    assert seen[-1] == (len(RUNS), len(RUNS)) and [i for i, _ in seen] == sorted(i for i, _ in seen)
+    with pytest.raises(HarvibError, match="no channel 'W'"):
+        campaign.campaign_rows(store, channel="W", processes=2)
+    assert campaign.default_processes(campaign.PROCESS_MIN_RECORDINGS - 1) == 1
+    monkeypatch.setenv(campaign.ENV_PROCESSES, "3")
+    assert campaign.default_processes(1) == 3
