@@ -4,18 +4,28 @@ It also orders the test files for the two xdist workers (pyproject: ``-n 2 --dis
 --no-loadscope-reorder``): the files in ``LONGEST_FIRST`` run first, longest first, and the rest after in
 collection order. Each worker takes the next file when it is free, so the long files no longer end the
 run on one worker while the other waits (longest-processing-time-first scheduling). The seconds are one
-idle 2-core run's per-file totals (``--junitxml``); a stale figure costs balance, never a result.
+2-core run's per-file totals (``--junitxml``, 2026-12-20); a stale figure costs balance, never a result.
 """
 
 from __future__ import annotations
 
 # per-file seconds of one run, longest first (tests/<path>: s)
 LONGEST_FIRST: dict[str, float] = {
-    "tests/test_readme_commands.py": 200.0,
-    "tests/reports/test_report_build.py": 100.0,
-    "tests/dashboard/test_dashboard_pages.py": 40.0,
-    "tests/ingest/test_hostile_corpus.py": 25.0,
-    "tests/ingest/test_merge.py": 20.0,
+    "tests/reports/test_report_build.py": 119.0,
+    "tests/dashboard/test_browser.py": 99.0,
+    "tests/test_readme_commands.py": 70.0,
+    "tests/cli/test_demo.py": 59.0,
+    "tests/dashboard/test_browser_glance.py": 44.0,
+    "tests/cli/test_plan_cli.py": 37.0,
+    "tests/dashboard/test_browser_store_delete.py": 34.0,
+    "tests/cli/test_three_points_e2e.py": 33.0,
+    "tests/dashboard/test_browser_comfort.py": 29.0,
+    "tests/cli/test_compare_channels_cli.py": 28.0,
+    "tests/dashboard/test_dashboard_pages.py": 28.0,
+    "tests/ingest/test_hostile_corpus.py": 28.0,
+    "tests/dashboard/test_browser_calibration_joint.py": 25.0,
+    "tests/dashboard/test_browser_campaign.py": 23.0,
+    "tests/dashboard/test_browser_model_channels.py": 23.0,
 }
 
 

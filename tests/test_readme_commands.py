@@ -23,12 +23,16 @@ An unknown placeholder fails the test by name: add it to ``PLACEHOLDERS``.
 
 from __future__ import annotations
 
+import json
 import os
 import re
+import resource
 import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -250,11 +254,45 @@ def filled(cmd: Shown, work: Path, fx: dict[str, str]) -> tuple[list[str], list[
     return argv, optional_flags
 
 
+# The modules a zygote imports before it forks a command (tests/forked_cli.py): what the README's commands
+# import between them. A forked command skips 1.5-2.5 s of imports; 60 distinct commands took 180 s of CPU.
+WARM_MODULES = ["numpy", "pandas", "h5py", "scipy.signal", "scipy.stats", "scipy.optimize", "scipy.linalg",
+                "ingest", "toolkit.simulate", "toolkit.compare_workflow", "toolkit.campaign", "toolkit.calibrate",
+                "toolkit.optimize.search", "reports.build", "reports.campaign_report"]  # fmt: skip
+_ZYGOTES: list = []  # idle zygotes (one per thread running a command), started on first use
+_ZYGOTE_LOCK = threading.Lock()
+
+
+def _zygote():
+    """An idle zygote, or a new one (``harvib`` in a process forked from a warm interpreter, the same as the
+    console script from the command's point of view: its argv, cwd, environment, stdin from /dev/null)."""
+    from forked_cli import Zygote
+
+    with _ZYGOTE_LOCK:
+        if _ZYGOTES:
+            return _ZYGOTES.pop()
+    folder = Path(tempfile.mkdtemp(prefix="harvib-readme-zygote-"))
+    (folder / "modules.json").write_text(json.dumps(WARM_MODULES))
+    return Zygote(str(folder / "modules.json"), dict(os.environ, HARVIB_NO_PROGRESS="1"), str(folder))
+
+
 def _run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, HARVIB_NO_PROGRESS="1")
-    return subprocess.run(
-        [*HARVIB, *argv], cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S
-    )
+    """``harvib ARGV`` in ``cwd``: its exit code, stdout and stderr (TimeoutExpired after ``TIMEOUT_S``)."""
+    zygote = _zygote()
+    try:
+        with tempfile.TemporaryDirectory(prefix="harvib-readme-out-") as out:
+            got = zygote.run(argv, cwd=str(cwd), stdout=f"{out}/stdout", stderr=f"{out}/stderr",
+                             timeout_s=TIMEOUT_S, address_space=resource.RLIM_INFINITY)  # fmt: skip
+            stdout = Path(f"{out}/stdout").read_text(errors="replace")
+            stderr = Path(f"{out}/stderr").read_text(errors="replace")
+    except BaseException:
+        zygote.close()
+        raise
+    with _ZYGOTE_LOCK:
+        _ZYGOTES.append(zygote)
+    if got["code"] is None:
+        raise subprocess.TimeoutExpired([*HARVIB, *argv], TIMEOUT_S, output=stdout, stderr=stderr)
+    return subprocess.CompletedProcess([*HARVIB, *argv], got["code"], stdout, stderr)
 
 
 # ------------------------------------------------------------------------------------------- fixtures
@@ -399,22 +437,18 @@ def results(campaign, tmp_path_factory) -> dict[str, tuple[list[str], object]]:
         key = run_key(argv, work)
         plan.setdefault(key, (argv, work))
         out[cmd.id] = (argv, key)
-    import resource
     import time
 
     def timed(aw):
         t0 = time.monotonic()
         return _run(*aw), time.monotonic() - t0
 
-    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     with ThreadPoolExecutor(WORKERS) as pool:
         ran = dict(zip(plan, pool.map(timed, plan.values()), strict=True))
-    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = {k: r for k, (r, _) in ran.items()}
     slowest = sorted(ran.items(), key=lambda kv: -kv[1][1])[:5]
     print(
-        f"\nREADME commands: {len(plan)} distinct runs, child CPU "
-        f"{cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime:.0f} s; slowest (wall): "
+        f"\nREADME commands: {len(plan)} distinct runs (forked from warm interpreters); slowest (wall): "
         + "; ".join(f"{k.split(' /')[0][:40]} {dt:.0f} s" for k, (_, dt) in slowest)
     )
     return {k: (argv, done[v] if isinstance(v, str) else v) for k, (argv, v) in out.items()}
