@@ -90,12 +90,13 @@ def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
                                            f"({exc})") from None  # fmt: skip
         if mask != 0:  # a filter was skipped for this chunk: let HDF5 decode it
             return store_check.read_samples(ds, where)
-        try:
-            plain = _inflate_module.decompress(raw)  # releases the GIL: threads overlap here
+        try:  # at most one byte more than the chunk holds: a crafted chunk cannot inflate to gigabytes here
+            inflater = _inflate_module.decompressobj()
+            plain = inflater.decompress(raw, c * size + 1)  # releases the GIL: threads overlap here
         except Exception as exc:  # zlib.error / isal_zlib.error: a flipped byte or a bad Adler-32
             raise store_check.StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here "
                                            f"(chunk at sample {first}: {exc})") from None  # fmt: skip
-        if len(plain) != c * size:
+        if len(plain) != c * size or not inflater.eof:  # too long, or the stream cut short
             raise store_check.StoreDamaged(
                 f"{where}: the samples cannot be read, the file is damaged here (chunk at "
                 f"sample {first} inflates to {len(plain)} bytes, expected {c * size})"

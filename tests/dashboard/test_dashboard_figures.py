@@ -251,3 +251,15 @@ def test_the_exposure_figure_draws_each_value_against_its_directive_levels():
     assert (
         lay["title"]["text"] == "Daily exposure for 6 h (Directive 2002/44/EC, frame: if a person sat here)"
     )
+
+
+def test_the_model_pages_psd_overlay_has_a_log_frequency_axis_that_gives_1_to_10_hz_a_decade():
+    """Issue 26: the Model page's PSD was on a linear 0-500 Hz axis (1-10 Hz squeezed into a few pixels).
+    On a log axis 1-10 Hz spans as much as 10-100 Hz; 0 Hz (the mean) is left out, as log cannot draw it."""
+    f = np.arange(0, 500.5, 0.5)
+    psds = pd.DataFrame({"measured": 1.0 / (1.0 + f), "simulated": 2.0 / (1.0 + f)}, index=f)
+    psds.index.name = "frequency (Hz)"
+    fig = figures.spectra_overlay_figure(psds, unit="m/s²")
+    assert fig.layout.xaxis.type == "log" and fig.layout.yaxis.type == "log"
+    xs = [np.asarray(t.x) for t in fig.data]
+    assert all(x.min() > 0 for x in xs) and xs[0].max() == pytest.approx(500.0)

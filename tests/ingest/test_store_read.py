@@ -66,6 +66,32 @@ def test_flipped_byte_in_a_chunk_is_store_damaged(tmp_path):
             f["x"][()]
 
 
+@pytest.mark.parametrize("payload", ["bomb", "cut"])
+def test_a_chunk_that_inflates_past_its_size_or_stops_short_is_store_damaged_without_inflating_it(
+    tmp_path, payload
+):
+    """A crafted raw chunk (``write_direct_chunk``): 64 MiB of zeros in a 4-sample chunk (a deflate bomb of
+    64 KiB), or a deflate stream cut short. The read inflates at most the chunk's 32 bytes + 1 and names the
+    channel; it never holds the 64 MiB (tracemalloc's peak)."""
+    import tracemalloc
+    import zlib
+
+    whole = zlib.compress(b"\0" * (64 << 20)) if payload == "bomb" else zlib.compress(bytes(range(32)))[:-5]
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        ds = f.create_dataset("x", shape=(4,), dtype="<f8", chunks=(4,), compression="gzip", shuffle=False)
+        ds.id.write_direct_chunk((0,), whole)
+        tracemalloc.start()
+        try:
+            with pytest.raises(
+                StoreDamaged, match="channel X: the samples cannot be read, the file is damaged"
+            ):
+                store_read.samples(ds, "channel X")
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    assert peak < 8 << 20
+
+
 def _recording(k: int) -> Recording:
     rng = np.random.default_rng(k)
     chans = tuple(
