@@ -239,10 +239,15 @@ def stats_table_rows(stats: Mapping[str, Mapping]) -> list[list[str]]:
     return rows
 
 
+FIRST_SECTION_MIN_SPACE = 200 * mm  # less room than this left on the page: section 1 starts a new one
+
+
 def measurement_section(doc: ReportDocument, inp: ReportInputs, st, stats: Mapping[str, Mapping],
                         *, number: int, psd_resolution_hz: float, spectrogram_resolution_hz: float) -> None:  # fmt: skip
     rec, ch = inp.recording, inp.channel
-    doc.add(PageBreak(), _p(f"{number}. Measurement", st, "h1"))
+    # the first section after the title page: a new page, unless the title page's last lines (its contents)
+    # ran over onto one that is otherwise empty, which would stay blank
+    doc.add(CondPageBreak(FIRST_SECTION_MIN_SPACE), _p(f"{number}. Measurement", st, "h1"))
     doc.add(
         _p(
             f"Recording {markup(inp.recording_name)}: {rec.n_samples} samples at {rec.fs:g} Hz ({rec.duration_s:g} s). "

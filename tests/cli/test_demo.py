@@ -16,7 +16,11 @@ def test_demo_runs_every_step(tmp_path, capsys):
     assert "=== Done" in text and "exit" not in text.split("=== Done")[1]
     for name in ("campaign.h5", "simulation.h5", "optimization.h5", "report.pdf", "paper_reproduction.csv"):
         assert (out / name).exists(), name
-    assert len(PdfReader(out / "report.pdf").pages) >= 4
+    report_pages = [p.extract_text() for p in PdfReader(out / "report.pdf").pages]
+    assert len(report_pages) >= 4
+    # no page holds only its footer and a line carried over (in the full demo the title page's contents ran
+    # one line onto a page of their own before section 1's page break: 149 characters; pages hold 600+)
+    assert min(len(t) for t in report_pages) > 400, [len(t) for t in report_pages]
     # every lock goes with the command that took it (issue 11): no empty .lock file, no temporary copy
     assert sorted(p.name for p in out.iterdir() if p.name.endswith(".lock") or ".tmp-" in p.name) == []
     # every sample export was ingested; run 03's three one-channel files are one recording
