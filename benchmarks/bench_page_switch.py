@@ -52,7 +52,13 @@ def cpu_s() -> dict[str, float]:
     out = {"server": 0.0, "browser": 0.0}
     for pid in mine:
         _, cpu, cmd = procs[pid]
-        kind = "server" if b"streamlit" in cmd else "browser" if b"chrom" in cmd else None
+        kind = (
+            "server"
+            if b"dashboard.serve" in cmd or b"streamlit" in cmd
+            else "browser"
+            if b"chrom" in cmd
+            else None
+        )
         if kind:
             out[kind] += cpu
     return out

@@ -263,12 +263,16 @@ def render() -> None:
 
         st.subheader("Spectra of chosen runs")
         p1, p2, p3 = st.columns([3, 1, 1])
-        chosen = p1.multiselect("Runs", runs, default=runs[: min(3, len(runs))], key="campaign_psd_runs")
+        # a large campaign not read yet reads no sample on its first render: no runs' spectra until picked
+        chosen = p1.multiselect("Runs", runs, default=runs[: min(3, len(runs))] if read_all else [],
+                                key="campaign_psd_runs", help="each run's channel is read from the store")  # fmt: skip
         psd_channel = "Z" if channel == ALL_CHANNELS else channel
         resolution = p2.number_input(
             "Resolution (Hz)", min_value=0.01, value=0.5, step=0.1, key="campaign_resolution"
         )
         fmax = p3.number_input("Show up to (Hz)", min_value=0.1, value=100.0, key="campaign_fmax")
+        if not chosen:
+            st.caption("Pick runs above to draw their spectra.")
         if chosen:
             with state.shown_errors("PSD"):
                 mtime = cache.mtime(store)

@@ -37,13 +37,14 @@ def app_path() -> Path:
 
 
 def streamlit_command(store: str | None, *, port: int = 8501, address: str = "127.0.0.1") -> list[str]:
-    """The ``streamlit run`` command line for the dashboard (the store is passed after ``--``).
+    """The ``streamlit run`` command line for the dashboard (the store is passed after ``--``), through
+    ``dashboard.serve`` (the pages' imports done while the server starts).
 
     The server is always headless: no e-mail prompt, no browser of its own."""
     cmd = [
         sys.executable,
         "-m",
-        "streamlit",
+        "dashboard.serve",
         "run",
         str(app_path()),
         "--server.address",

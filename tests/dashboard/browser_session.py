@@ -76,7 +76,7 @@ def serve_dashboard(
     cmd = [
         sys.executable,
         "-m",
-        "streamlit",
+        "dashboard.serve",  # as harvib dashboard runs it (streamlit run, the pages' imports warmed)
         "run",
         str(APP),
         "--server.headless",

@@ -98,8 +98,10 @@ def test_a_large_campaign_lists_its_runs_first_and_reads_every_sample_when_asked
     monkeypatch.setattr(campaign, "AUTO_SAMPLES", n_samples - 1)
     reads = []
     monkeypatch.setattr(campaign, "_table", lambda *a: reads.append(a) or pytest.fail("samples read"))
+    monkeypatch.setattr(campaign, "_psd", lambda *a: reads.append(a) or pytest.fail("a run's samples read"))
     at = page(day)
     assert not at.exception, [e.value for e in at.exception]
+    assert not reads and not at.multiselect(key="campaign_psd_runs").value  # no spectra until runs are picked
     table = at.dataframe[0].value
     assert list(table["recording"]) == [r[0] for r in RUNS] and "RMS" not in table
     speeds = [r[1] for r in _listing_speeds(day)]

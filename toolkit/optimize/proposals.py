@@ -2,9 +2,10 @@
 
 Every proposal is a pure function of (seed, row, history), so a run is reproducible and a resumed
 run repeats exactly the history an uninterrupted one would have had. The proposal (:func:`propose_bo`) is
-scikit-optimize's GP and acquisition functions (``skopt.learning.GaussianProcessRegressor``, the kernel of
-``cook_estimator``, ``gaussian_ei``/``pi``/``lcb``, L-BFGS on ``gaussian_acquisition_1D``) called directly
-on the unit cube, with the hyperparameters refitted every ``BO_BUDGET.refit_every`` rows: scikit-optimize's
+scikit-optimize's GP model (the kernel of ``cook_estimator``, computed by :mod:`toolkit.optimize.gp` without
+scikit-learn's per-call overhead) and acquisition functions (``gaussian_ei``/``pi``/``lcb``, L-BFGS on
+``gaussian_acquisition_1D``) on the unit cube, with the hyperparameters refitted every
+``BO_BUDGET.refit_every`` rows: scikit-optimize's
 ask/tell ``Optimizer`` spends more on its own bookkeeping (space normalisation, a hyperparameter fit on
 every ``tell``) than the model costs. The ``Optimizer`` (:func:`fitted_optimizer`) stays for ``gp_hedge``,
 the surrogate maps and :func:`propose_bo_skopt`, the earlier proposal, kept for the benchmark.
@@ -12,6 +13,7 @@ the surrogate maps and :func:`propose_bo_skopt`, the earlier proposal, kept for 
 
 from __future__ import annotations
 
+import functools
 import warnings
 import zlib
 from collections import OrderedDict
@@ -20,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.stats import qmc
 
+from toolkit.optimize.gp import GaussianProcess, GPHyper, fit_hyper, sklearn_kernel
 from toolkit.optimize.settings import BO_BUDGET, ProposalBudget
 from toolkit.ranges import ParameterRange
 
@@ -133,28 +136,32 @@ def _gp(d: int, noise, kernel=None, restarts: int = 0, seed: int = 0, fit: bool 
     )
 
 
-def fitted_kernel(U: np.ndarray, y: np.ndarray, noise, restarts: int):
-    """The kernel with hyperparameters fitted on (U, y) (unit cube) from ``cook_estimator``'s start, a fitted
-    white-noise level included and fixed; cached by the rows and seeded by them, so it is a function of the
-    history alone."""
-    from skopt.learning.gaussian_process.kernels import WhiteKernel
-
+def fitted_kernel(U: np.ndarray, y: np.ndarray, noise, restarts: int) -> GPHyper:
+    """The hyperparameters fitted on (U, y) (unit cube) from ``cook_estimator``'s start (:func:`gp.fit_hyper`,
+    a fitted white-noise level included when ``noise == "gaussian"``); ``restarts`` > 0 goes through
+    scikit-optimize's GP, seeded by the rows. Cached by the rows, so it is a function of the history alone."""
     U, y = np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(y, dtype=float)
     key = (U.shape, U.tobytes(), y.tobytes(), repr(noise), int(restarts))
     if key in _KERNELS:
         _KERNELS.move_to_end(key)
         return _KERNELS[key]
-    seed = zlib.crc32(U.tobytes() + y.tobytes()) & 0x7FFFFFFF
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        gp = _gp(U.shape[1], noise, restarts=restarts, seed=seed, fit=True).fit(U, y)
-    kernel = gp.kernel_.k1  # amplitude x Matern; the white term is set to zero for prediction by skopt
-    if noise == "gaussian":
-        kernel = kernel + WhiteKernel(noise_level=gp.noise_, noise_level_bounds="fixed")
-    _KERNELS[key] = kernel
+    if restarts:
+        seed = zlib.crc32(U.tobytes() + y.tobytes()) & 0x7FFFFFFF
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fitted = _gp(U.shape[1], noise, restarts=restarts, seed=seed, fit=True).fit(U, y)
+        k = fitted.kernel_.k1  # amplitude x Matern; skopt zeroes the white term after the fit
+        hyper = GPHyper(
+            float(k.k1.constant_value),
+            tuple(float(v) for v in np.atleast_1d(k.k2.length_scale)),
+            float(fitted.noise_) if noise == "gaussian" else float(noise),
+        )
+    else:
+        hyper = fit_hyper(U, y, noise)
+    _KERNELS[key] = hyper
     while len(_KERNELS) > _KERNELS_KEPT:
         _KERNELS.popitem(last=False)
-    return kernel
+    return hyper
 
 
 def window_kernel(U: np.ndarray, y: np.ndarray, n_design: int, noise, budget: ProposalBudget):
@@ -165,15 +172,36 @@ def window_kernel(U: np.ndarray, y: np.ndarray, n_design: int, noise, budget: Pr
     return fitted_kernel(U[:rows], y[:rows], noise, budget.gp_restarts)
 
 
-def _acquisition(U: np.ndarray, gp, y_opt: float, acq_func: str) -> np.ndarray:
-    """The acquisition to minimise at the rows of U, with scikit-optimize's defaults (xi = 0.01, kappa = 1.96)."""
-    from skopt.acquisition import gaussian_ei, gaussian_lcb, gaussian_pi
+XI, KAPPA = 0.01, 1.96  # scikit-optimize's defaults of gaussian_ei / gaussian_pi and gaussian_lcb
 
-    if acq_func == "EI":
-        return -gaussian_ei(U, gp, y_opt, xi=0.01)
+
+def _acquisition(U: np.ndarray, gp, y_opt: float, acq_func: str) -> np.ndarray:
+    """The acquisition to minimise at the rows of U: minus expected improvement (Jones et al. 1998, eq. 15),
+    minus probability of improvement, or the lower confidence bound, as ``skopt.acquisition`` defines them
+    (xi = 0.01, kappa = 1.96; zero where the predicted standard deviation is zero), without scipy.stats'
+    per-call overhead (tests/toolkit/test_bo_gp.py compares them)."""
+    from scipy.special import ndtr
+
+    mu, std = gp.predict(U, return_std=True)
+    if acq_func == "LCB":
+        return mu - KAPPA * std
+    values = np.zeros_like(mu)
+    ok = std > 0
+    improve = y_opt - XI - mu[ok]
+    z = improve / std[ok]
     if acq_func == "PI":
-        return -gaussian_pi(U, gp, y_opt, xi=0.01)
-    return gaussian_lcb(U, gp, kappa=1.96)
+        values[ok] = ndtr(z)
+    else:
+        values[ok] = improve * ndtr(z) + std[ok] * np.exp(-0.5 * z * z) / np.sqrt(2.0 * np.pi)
+    return -values
+
+
+@functools.cache
+def _blas_controller():
+    """The process's BLAS libraries, found once (a ``threadpool_limits`` call scans /proc/self/maps: 13 ms)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 def propose_bo(
@@ -190,7 +218,8 @@ def propose_bo(
 ) -> np.ndarray:
     """The next ``size`` points by GP + acquisition, deterministic given ``seed`` and the history.
 
-    The GP is scikit-optimize's (``_gp``) on the unit cube of ``space``, its hyperparameters those fitted on
+    The GP is scikit-optimize's model (:class:`gp.GaussianProcess`) on the unit cube of ``space``, its
+    hyperparameters those fitted on
     the first :func:`hyper_rows` rows (:func:`window_kernel`; ``n_design``: the design's size, default all
     of ``X``); the
     acquisition is minimised over ``budget.n_points`` uniform candidates and ``n_local`` about the incumbent
@@ -201,6 +230,14 @@ def propose_bo(
     """
     if acq_func == "gp_hedge":
         return propose_bo_skopt(space, X, y, size, seed=seed, acq_func=acq_func, noise=noise)
+    # one BLAS thread: on 30 x 30 matrices OpenBLAS's threads only spin (a hyperparameter fit 118 ms of CPU
+    # with them, 8 ms without, on the 2-core machine under load)
+    with _blas_controller().limit(limits=1):
+        return _propose_bo(space, X, y, size, seed=seed, acq_func=acq_func, noise=noise, n_design=n_design,
+                           budget=budget)  # fmt: skip
+
+
+def _propose_bo(space, X, y, size, *, seed, acq_func, noise, n_design, budget) -> np.ndarray:
     from scipy.optimize import fmin_l_bfgs_b
     from skopt.acquisition import gaussian_acquisition_1D
 
@@ -208,13 +245,13 @@ def propose_bo(
     X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
     U = np.column_stack([r.to_unit(X[:, j]) for j, r in enumerate(space)])
     d = U.shape[1]
-    kernel = window_kernel(U, y, len(y) if n_design is None else n_design, noise, b)
+    hyper = window_kernel(U, y, len(y) if n_design is None else n_design, noise, b)
     rng = np.random.default_rng(seed)
     pts = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for _ in range(size):
-            gp = _gp(d, noise, kernel=kernel).fit(U, y)
+            gp = GaussianProcess(hyper, U, y)
             y_opt = float(np.min(y))
             cand = rng.random((b.n_points, d))
             values = _acquisition(cand, gp, y_opt, acq_func)
@@ -229,6 +266,8 @@ def propose_bo(
                 )
                 order = np.argsort(values)
             best_x, best_v = cand[order[0]], float(values[order[0]])
+            if b.acq_restarts:  # the gradient polish needs scikit-optimize's GP (its predict gives gradients)
+                gp = _gp(d, noise, kernel=sklearn_kernel(hyper, noise)).fit(U, y)
             for x0 in cand[order[: b.acq_restarts]]:
                 x, v, _ = fmin_l_bfgs_b(
                     gaussian_acquisition_1D, x0, args=(gp, y_opt, acq_func, None), bounds=[(0.0, 1.0)] * d,

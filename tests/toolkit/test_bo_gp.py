@@ -1,0 +1,93 @@
+"""The BO surrogate (toolkit/optimize/gp.py) and acquisition (proposals._acquisition) against scikit-optimize's
+own GaussianProcessRegressor and skopt.acquisition: two implementations of one model, compared number by
+number (likelihood, gradient, fitted hyperparameters, posterior, EI / PI / LCB)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.optimize import approx_fprime
+
+from toolkit.optimize import gp, proposals
+
+
+def _data(n: int, d: int, seed: int, noisy: bool):
+    rng = np.random.default_rng(seed)
+    U = rng.random((n, d))
+    y = np.sin(3 * U[:, 0]) + U[:, 1] ** 2 + (0.1 * rng.normal(size=n) if noisy else 0.0)
+    return U, y
+
+
+def _skopt_fit(U, y, noise):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return proposals._gp(U.shape[1], noise, fit=True).fit(U, y)
+
+
+@pytest.mark.parametrize("noise", [1e-10, "gaussian"])
+def test_likelihood_and_gradient_equal_scikit_learns(noise):
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+
+    U, y = _data(20, 3, 0, noise == "gaussian")
+    yn = (y - y.mean()) / y.std()
+    fixed = None if noise == "gaussian" else noise
+    white = WhiteKernel(1.0) if fixed is None else WhiteKernel(fixed, "fixed")
+    kernel = ConstantKernel(1.0) * Matern(length_scale=np.ones(3), nu=2.5) + white  # theta: our order
+    ref_gp = GaussianProcessRegressor(kernel, alpha=gp.JITTER, normalize_y=True, optimizer=None).fit(U, y)
+    theta = np.log([2.0, 0.3, 0.7, 1.9] + ([0.05] if fixed is None else []))
+    lml, grad = gp.log_marginal_likelihood(theta, U, yn, fixed)
+    ref, ref_grad = ref_gp.log_marginal_likelihood(theta, eval_gradient=True)
+    assert lml == pytest.approx(ref, rel=1e-10)
+    np.testing.assert_allclose(grad, ref_grad, rtol=1e-8, atol=1e-10)
+    fd = approx_fprime(theta, lambda t: gp.log_marginal_likelihood(t, U, yn, fixed)[0], 1e-7)
+    np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)  # and the likelihood's own derivative
+
+
+@pytest.mark.parametrize("noise,seed", [(1e-10, 1), ("gaussian", 2), (1e-10, 3)])
+def test_fitted_hyperparameters_and_posterior_equal_scikit_optimizes(noise, seed):
+    U, y = _data(25, 4, seed, noise == "gaussian")
+    sk = _skopt_fit(U, y, noise)
+    hyper = gp.fit_hyper(U, y, noise)
+    k = sk.kernel_.k1
+    np.testing.assert_allclose(hyper.amplitude, k.k1.constant_value, rtol=0.02)
+    np.testing.assert_allclose(hyper.length_scales, k.k2.length_scale, rtol=0.02)
+    if noise == "gaussian":
+        assert hyper.noise_level == pytest.approx(sk.noise_, rel=0.05)
+    # the same posterior at the same hyperparameters, to rounding
+    X = np.random.default_rng(seed + 10).random((50, 4))
+    ref = proposals._gp(4, noise, kernel=gp.sklearn_kernel(hyper, noise)).fit(U, y)
+    mean, std = gp.GaussianProcess(hyper, U, y).predict(X, return_std=True)
+    ref_mean, ref_std = ref.predict(X, return_std=True)
+    np.testing.assert_allclose(mean, ref_mean, rtol=0, atol=1e-10 * np.ptp(y))
+    # the variance amp - k K^-1 k cancels where K is nearly singular (noise 1e-10): |L^-1 k|^2 here and
+    # k^T K^-1 k in scikit-optimize agree to ~1e-6 of the data's range there, to rounding elsewhere
+    np.testing.assert_allclose(std, ref_std, rtol=0, atol=(1e-5 if noise != "gaussian" else 1e-9) * np.ptp(y))
+    assert std.min() > 0  # away from the data the posterior is uncertain: the comparison is not of zeros
+    # a training point is predicted (nearly) exactly when the noise is negligible
+    if noise != "gaussian":
+        m0, s0 = gp.GaussianProcess(hyper, U, y).predict(U[:3], return_std=True)
+        np.testing.assert_allclose(m0, y[:3], atol=1e-6 * np.ptp(y))
+        assert s0.max() < 1e-3 * np.ptp(y)
+
+
+@pytest.mark.parametrize("acq", ["EI", "PI", "LCB"])
+def test_acquisition_equals_skopts(acq):
+    from skopt.acquisition import gaussian_ei, gaussian_lcb, gaussian_pi
+
+    U, y = _data(15, 2, 4, False)
+    hyper = gp.fit_hyper(U, y, 1e-10)
+    model = gp.GaussianProcess(hyper, U, y)
+    X = np.vstack([np.random.default_rng(5).random((200, 2)), U[:2]])  # U[:2]: std ~ 0 there
+    ours = proposals._acquisition(X, model, float(y.min()), acq)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = {
+            "EI": lambda: -gaussian_ei(X, model, float(y.min()), xi=proposals.XI),
+            "PI": lambda: -gaussian_pi(X, model, float(y.min()), xi=proposals.XI),
+            "LCB": lambda: gaussian_lcb(X, model, kappa=proposals.KAPPA),
+        }[acq]()
+    np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=1e-15)
+    assert np.ptp(ours) > 0

@@ -1,0 +1,156 @@
+"""The BO surrogate: a Gaussian process with scikit-optimize's kernel, fitted without scikit-learn's overhead.
+
+The model is the one of ``skopt.utils.cook_estimator("GP")`` on the unit cube (amplitude x Matern 5/2 with one
+length scale per parameter, normalised y, a fixed noise level or, for ``noise="gaussian"``, a fitted white
+term that is dropped for prediction, as ``skopt.learning.GaussianProcessRegressor`` does). The log marginal
+likelihood and its gradient are Rasmussen & Williams (2006) Alg. 2.1 and eq. 5.9, maximised by L-BFGS-B in
+log space from cook_estimator's start, as scikit-learn does, with a coarser stopping rule
+(:data:`FIT_OPTIONS`). The same numbers, many times cheaper at 30 rows: scikit-learn clones and validates its
+kernel objects on every evaluation, 60 % of a 30-call optimisation (issue 28).
+``tests/toolkit/test_bo_gp.py`` checks likelihood, gradient, fit and prediction against scikit-optimize's GP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
+from scipy.optimize import minimize
+
+# cook_estimator's start and bounds (ConstantKernel(1.0, (0.01, 1000.0)) * Matern(1.0, (0.01, 100))), and
+# scikit-learn's WhiteKernel defaults (1.0, (1e-5, 1e5)) for the fitted noise
+AMPLITUDE_BOUNDS = (0.01, 1000.0)
+LENGTH_SCALE_BOUNDS = (0.01, 100.0)
+WHITE_NOISE_BOUNDS = (1e-5, 1e5)
+JITTER = 1e-10  # scikit-optimize's GaussianProcessRegressor alpha, added to the diagonal
+SQRT5 = np.sqrt(5.0)
+# L-BFGS-B's stopping rule for the fit: scipy's defaults (ftol 2.2e-9, gtol 1e-5, scikit-learn's) spend
+# 40-80 % of 50-80 evaluations polishing the last 1e-5 of the log likelihood; these stop after 14-21 with the
+# likelihood within 1e-4 and the hyperparameters within 0.5 % (the paper problem's six fits of a 30-call run)
+FIT_OPTIONS = {"ftol": 1e-5, "gtol": 1e-3}
+
+
+@dataclass(frozen=True)
+class GPHyper:
+    """Hyperparameters on the unit cube, for normalised y: ``amplitude`` x Matern 5/2 (``length_scales``),
+    plus ``noise_level`` on the training covariance's diagonal (not in predictions)."""
+
+    amplitude: float
+    length_scales: tuple[float, ...]
+    noise_level: float
+
+
+def _scaled_sq_diffs(A: np.ndarray, B: np.ndarray, length_scales: np.ndarray) -> np.ndarray:
+    """(n_a, n_b, d) squared coordinate differences, each divided by its length scale squared."""
+    return ((A[:, None, :] - B[None, :, :]) / length_scales) ** 2
+
+
+def matern52(A: np.ndarray, B: np.ndarray, length_scales: np.ndarray) -> np.ndarray:
+    """Matern 5/2 correlation (1 + sqrt5 r + 5 r^2 / 3) exp(-sqrt5 r), r the scaled distance (R&W eq. 4.17)."""
+    r = np.sqrt(_scaled_sq_diffs(A, B, length_scales).sum(axis=-1))
+    return (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * np.exp(-SQRT5 * r)
+
+
+def _normalise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
+    mean, std = float(np.mean(y)), float(np.std(y))
+    std = std if std != 0.0 else 1.0  # scikit-learn's _handle_zeros_in_scale
+    return (y - mean) / std, mean, std
+
+
+def log_marginal_likelihood(
+    theta: np.ndarray, U: np.ndarray, yn: np.ndarray, fixed_noise: float | None
+) -> tuple[float, np.ndarray]:
+    """log p(yn | U, theta) and its gradient in theta = [log amplitude, log length scales, (log noise)]
+    (R&W Alg. 2.1 and eq. 5.9); the noise is fitted (last entry of theta) when ``fixed_noise`` is None."""
+    return _lml(theta, _pair_sq_diffs(U), yn, fixed_noise)
+
+
+def _pair_sq_diffs(U: np.ndarray) -> np.ndarray:
+    """(n * n, d) squared coordinate differences of every pair of rows: fixed while the hyperparameters move."""
+    return ((U[:, None, :] - U[None, :, :]) ** 2).reshape(-1, U.shape[1])
+
+
+def _lml(theta: np.ndarray, sq: np.ndarray, yn: np.ndarray, fixed_noise: float | None):
+    n, d = len(yn), sq.shape[1]
+    amp, inv_ls2 = np.exp(theta[0]), np.exp(-2.0 * theta[1 : 1 + d])
+    noise = np.exp(theta[1 + d]) if fixed_noise is None else fixed_noise
+    r = np.sqrt(sq @ inv_ls2).reshape(n, n)
+    e = np.exp(-SQRT5 * r)
+    M = (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e
+    K = amp * M
+    K[np.diag_indices_from(K)] += noise + JITTER
+    L, info = dpotrf(K, lower=1, clean=1)  # LAPACK directly: scipy.linalg's wrappers cost more than n = 30
+    if info != 0:
+        return -np.inf, np.zeros_like(theta)
+    alpha = dpotrs(L, yn, lower=1)[0]
+    lml = -0.5 * yn @ alpha - np.log(np.diag(L)).sum() - n / 2 * np.log(2 * np.pi)
+    K_inv = np.tril(dpotri(L, lower=1)[0])
+    W = np.outer(alpha, alpha) - K_inv - np.tril(K_inv, -1).T
+    grad = np.empty(len(theta))
+    grad[0] = 0.5 * np.sum(W * K) - 0.5 * (noise + JITTER) * np.trace(W)  # dK/d log amplitude = amp M
+    # dK/d log l_i = amp (5/3) (1 + sqrt5 r) exp(-sqrt5 r) (x_i - x'_i)^2 / l_i^2 (Matern 5/2)
+    WdM = (W * (amp * 5.0 / 3.0 * (1.0 + SQRT5 * r) * e)).ravel()
+    grad[1 : 1 + d] = 0.5 * (WdM @ sq) * inv_ls2
+    if fixed_noise is None:
+        grad[1 + d] = 0.5 * noise * np.trace(W)
+    return float(lml), grad
+
+
+def fit_hyper(U: np.ndarray, y: np.ndarray, noise) -> GPHyper:
+    """Maximum-likelihood hyperparameters on (U, y) from cook_estimator's start (amplitude 1, length scales 1,
+    white noise 1 when ``noise == "gaussian"``), L-BFGS-B in log space within its bounds, one start."""
+    U, (yn, _, _) = np.asarray(U, dtype=float), _normalise(np.asarray(y, dtype=float))
+    d = U.shape[1]
+    fixed = None if noise == "gaussian" else float(noise or 0.0)
+    bounds = [AMPLITUDE_BOUNDS] + [LENGTH_SCALE_BOUNDS] * d + ([WHITE_NOISE_BOUNDS] if fixed is None else [])
+    log_bounds = np.log(np.array(bounds))
+    theta0 = np.zeros(len(bounds))
+
+    sq = _pair_sq_diffs(U)
+
+    def objective(theta):
+        lml, grad = _lml(theta, sq, yn, fixed)
+        return -lml, -grad
+
+    theta = minimize(objective, theta0, method="L-BFGS-B", jac=True, bounds=log_bounds, options=FIT_OPTIONS).x
+    noise_level = float(np.exp(theta[1 + d])) if fixed is None else fixed
+    return GPHyper(float(np.exp(theta[0])), tuple(float(v) for v in np.exp(theta[1 : 1 + d])), noise_level)
+
+
+class GaussianProcess:
+    """The posterior at fixed hyperparameters: ``predict(X, return_std=True)`` as scikit-optimize's GP gives it
+    (R&W Alg. 2.1 lines 4-6, the white term left out of the prediction), for ``skopt.acquisition``."""
+
+    def __init__(self, hyper: GPHyper, U: np.ndarray, y: np.ndarray):
+        self.hyper = hyper
+        self.U = np.asarray(U, dtype=float)
+        yn, self.y_mean, self.y_std = _normalise(np.asarray(y, dtype=float))
+        self._ls = np.asarray(hyper.length_scales)
+        K = hyper.amplitude * matern52(self.U, self.U, self._ls)
+        K[np.diag_indices_from(K)] += hyper.noise_level + JITTER
+        L = cholesky(K, lower=True, check_finite=False)
+        self.alpha = cho_solve((L, True), yn, check_finite=False)
+        self._L_inv = solve_triangular(L, np.eye(len(yn)), lower=True, check_finite=False)
+
+    def predict(self, X: np.ndarray, return_std: bool = False):
+        K_trans = self.hyper.amplitude * matern52(np.asarray(X, dtype=float), self.U, self._ls)
+        mean = self.y_std * (K_trans @ self.alpha) + self.y_mean
+        if not return_std:
+            return mean
+        V = K_trans @ self._L_inv.T  # k*^T K^-1 k* = |L^-1 k*|^2
+        var = np.maximum(self.hyper.amplitude - np.einsum("ij,ij->i", V, V), 0.0)
+        return mean, np.sqrt(var) * self.y_std
+
+
+def sklearn_kernel(hyper: GPHyper, noise):
+    """The same kernel as scikit-optimize's objects (for its L-BFGS acquisition polish and the tests)."""
+    from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+
+    kernel = ConstantKernel(hyper.amplitude, "fixed") * Matern(
+        length_scale=np.array(hyper.length_scales), length_scale_bounds="fixed", nu=2.5
+    )
+    if noise == "gaussian":
+        kernel = kernel + WhiteKernel(noise_level=hyper.noise_level, noise_level_bounds="fixed")
+    return kernel
