@@ -298,26 +298,17 @@ def _run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
 # ------------------------------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="session")
 def campaign(tmp_path_factory) -> dict[str, str]:
-    """The sample campaign's store, a 30 s road simulation and a 4-evaluation optimisation (built once)."""
+    """The sample campaign's store and the 30 s road simulation as the demo makes them (its own argv), and a
+    4-evaluation optimisation (built once)."""
+    from harvib.cli.demo_cmds import demo_steps
+
     d = tmp_path_factory.mktemp("readme_campaign")
-    fx = {"store": str(d / "campaign.h5"), "sim": str(d / "sim.h5"), "bo": str(d / "bo.h5")}
+    demo = {argv[0]: argv for _, argv in demo_steps(d, quick=True) if argv[0] in ("ingest", "simulate")}
+    fx = {"store": str(d / "campaign.h5"), "sim": str(d / "simulation.h5"), "bo": str(d / "bo.h5")}
+    assert fx["store"] in demo["ingest"] and fx["sim"] in demo["simulate"], demo  # the demo's own outputs
     steps = [
-        ["ingest", str(ROOT / "sample_data" / "campaign"), "--store", fx["store"], "--merge-channels"],
-        [
-            "simulate",
-            "--excitation",
-            "road",
-            "--road-class",
-            "D",
-            "--speed",
-            "0.58",
-            "--duration",
-            "30",
-            "--seed",
-            "101",
-            "--out",
-            fx["sim"],
-        ],
+        demo["ingest"],
+        demo["simulate"],
         [
             "optimize",
             "--n-calls",
