@@ -91,3 +91,26 @@ def test_acquisition_equals_skopts(acq):
         }[acq]()
     np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=1e-15)
     assert np.ptp(ours) > 0
+
+
+@pytest.mark.parametrize("acq", ["EI", "PI", "LCB"])
+def test_the_polish_gradient_equals_skopts_and_finite_differences(acq):
+    from skopt.acquisition import gaussian_acquisition_1D
+
+    U, y = _data(15, 3, 6, False)
+    hyper = gp.fit_hyper(U, y, 1e-10)
+    ours = gp.GaussianProcess(hyper, U, y)
+    ref = proposals._gp(3, 1e-10, kernel=gp.sklearn_kernel(hyper, 1e-10)).fit(U, y)
+    y_opt = float(y.min())
+    for x in np.random.default_rng(7).random((5, 3)):
+        v, g = proposals.acquisition_and_gradient(x, ours, y_opt, acq)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rv, rg = gaussian_acquisition_1D(
+                x, ref, y_opt, acq, {"xi": proposals.XI, "kappa": proposals.KAPPA}
+            )
+        # to the conditioning of K at noise 1e-10 (the std's two formulas, above)
+        assert v == pytest.approx(float(np.ravel(rv)[0]), rel=1e-6, abs=1e-12)
+        np.testing.assert_allclose(g, np.ravel(rg), rtol=1e-4, atol=1e-8)
+        fd = approx_fprime(x, lambda z: proposals.acquisition_and_gradient(z, ours, y_opt, acq)[0], 1e-7)
+        np.testing.assert_allclose(g, fd, rtol=1e-3, atol=1e-7 * max(1.0, abs(v)))

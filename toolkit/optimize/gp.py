@@ -143,9 +143,28 @@ class GaussianProcess:
         var = np.maximum(self.hyper.amplitude - np.einsum("ij,ij->i", V, V), 0.0)
         return mean, np.sqrt(var) * self.y_std
 
+    def predict_with_gradient(self, x: np.ndarray) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """Mean, standard deviation and their gradients in x at one point: dk/dx_i = -amp (5/3)(1 + sqrt5 r)
+        exp(-sqrt5 r) (x_i - x'_i) / l_i^2 (Matern 5/2), d mean = y_std dk^T alpha, d std = -k^T K^-1 dk / std
+        (zero where std is zero, as scikit-optimize)."""
+        x = np.asarray(x, dtype=float).reshape(1, -1)
+        diff = (x - self.U) / self._ls**2  # (n, d)
+        r = np.sqrt((((x - self.U) / self._ls) ** 2).sum(axis=1))
+        e = np.exp(-SQRT5 * r)
+        k = self.hyper.amplitude * (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e
+        dk = -(self.hyper.amplitude * 5.0 / 3.0 * (1.0 + SQRT5 * r) * e)[:, None] * diff  # (n, d)
+        mean = float(self.y_std * (k @ self.alpha) + self.y_mean)
+        mean_grad = self.y_std * (dk.T @ self.alpha)
+        v = self._L_inv @ k
+        std_n = float(np.sqrt(max(self.hyper.amplitude - v @ v, 0.0)))
+        if std_n == 0.0:
+            return mean, 0.0, mean_grad, np.zeros_like(mean_grad)
+        std_grad = -(self._L_inv.T @ v) @ dk / std_n * self.y_std
+        return mean, std_n * self.y_std, mean_grad, std_grad
+
 
 def sklearn_kernel(hyper: GPHyper, noise):
-    """The same kernel as scikit-optimize's objects (for its L-BFGS acquisition polish and the tests)."""
+    """The same kernel as scikit-optimize's objects (the tests compare the two GPs with it)."""
     from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
     kernel = ConstantKernel(hyper.amplitude, "fixed") * Matern(

@@ -3,8 +3,8 @@
 Every proposal is a pure function of (seed, row, history), so a run is reproducible and a resumed
 run repeats exactly the history an uninterrupted one would have had. The proposal (:func:`propose_bo`) is
 scikit-optimize's GP model (the kernel of ``cook_estimator``, computed by :mod:`toolkit.optimize.gp` without
-scikit-learn's per-call overhead) and acquisition functions (``gaussian_ei``/``pi``/``lcb``, L-BFGS on
-``gaussian_acquisition_1D``) on the unit cube, with the hyperparameters refitted every
+scikit-learn's per-call overhead) and acquisition functions (those of ``gaussian_ei``/``pi``/``lcb``, an
+L-BFGS polish on their analytic gradient) on the unit cube, with the hyperparameters refitted every
 ``BO_BUDGET.refit_every`` rows: scikit-optimize's
 ask/tell ``Optimizer`` spends more on its own bookkeeping (space normalisation, a hyperparameter fit on
 every ``tell``) than the model costs. The ``Optimizer`` (:func:`fitted_optimizer`) stays for ``gp_hedge``,
@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from toolkit.optimize.gp import GaussianProcess, GPHyper, fit_hyper, sklearn_kernel
+from toolkit.optimize.gp import GaussianProcess, GPHyper, fit_hyper
 from toolkit.optimize.settings import BO_BUDGET, ProposalBudget
 from toolkit.ranges import ParameterRange
 
@@ -196,6 +196,24 @@ def _acquisition(U: np.ndarray, gp, y_opt: float, acq_func: str) -> np.ndarray:
     return -values
 
 
+def acquisition_and_gradient(x: np.ndarray, gp, y_opt: float, acq_func: str) -> tuple[float, np.ndarray]:
+    """:func:`_acquisition` at one point and its gradient in x, for the L-BFGS polish: d EI = -Phi(z) d mu +
+    phi(z) d sigma; d PI = phi(z) dz with z = (y_opt - xi - mu) / sigma; d LCB = d mu - kappa d sigma."""
+    from scipy.special import ndtr
+
+    mu, std, dmu, dstd = gp.predict_with_gradient(x)
+    if acq_func == "LCB":
+        return mu - KAPPA * std, dmu - KAPPA * dstd
+    if std == 0.0:
+        return 0.0, np.zeros_like(dmu)
+    improve = y_opt - XI - mu
+    z = improve / std
+    pdf = np.exp(-0.5 * z * z) / np.sqrt(2.0 * np.pi)
+    if acq_func == "PI":
+        return -float(ndtr(z)), -pdf * (-dmu * std - improve * dstd) / std**2
+    return -float(improve * ndtr(z) + std * pdf), -(-dmu * ndtr(z) + pdf * dstd)
+
+
 @functools.cache
 def _blas_controller():
     """The process's BLAS libraries, found once (a ``threadpool_limits`` call scans /proc/self/maps: 13 ms)."""
@@ -239,7 +257,6 @@ def propose_bo(
 
 def _propose_bo(space, X, y, size, *, seed, acq_func, noise, n_design, budget) -> np.ndarray:
     from scipy.optimize import fmin_l_bfgs_b
-    from skopt.acquisition import gaussian_acquisition_1D
 
     b = budget or BO_BUDGET
     X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
@@ -266,15 +283,11 @@ def _propose_bo(space, X, y, size, *, seed, acq_func, noise, n_design, budget) -
                 )
                 order = np.argsort(values)
             best_x, best_v = cand[order[0]], float(values[order[0]])
-            if b.acq_restarts:  # the gradient polish needs scikit-optimize's GP (its predict gives gradients)
-                gp = _gp(d, noise, kernel=sklearn_kernel(hyper, noise)).fit(U, y)
             for x0 in cand[order[: b.acq_restarts]]:
-                x, v, _ = fmin_l_bfgs_b(
-                    gaussian_acquisition_1D, x0, args=(gp, y_opt, acq_func, None), bounds=[(0.0, 1.0)] * d,
-                    approx_grad=False, maxiter=20,
-                )  # fmt: skip
-                if float(np.ravel(v)[0]) < best_v:
-                    best_x, best_v = x, float(np.ravel(v)[0])
+                x, v, _ = fmin_l_bfgs_b(acquisition_and_gradient, x0, args=(gp, y_opt, acq_func),
+                                        bounds=[(0.0, 1.0)] * d, maxiter=20)  # fmt: skip
+                if float(v) < best_v:
+                    best_x, best_v = x, float(v)
             best_x = np.clip(best_x, 0.0, 1.0)
             pts.append(best_x)
             U, y = np.vstack([U, best_x]), np.append(y, y_opt)
