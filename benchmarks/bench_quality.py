@@ -57,6 +57,7 @@ def run(n_clean: int, per_case: int) -> dict:
                 hits += bool(bad.of_kind(kind))
             detected[kind, severity] = hits / per_case
     return {
+        "elapsed_s": time.perf_counter() - t0,
         "n_clean": n_clean,
         "n_days": n_days,
         "per_case": per_case,
@@ -75,9 +76,17 @@ def table(res: dict) -> str:
         rows.append(f"| {kind} | {' | '.join(d)} | {res['false'].get(kind, 0)} |")
     total = sum(res["false"].values())
     rows.append(
-        f"| **all** | | | | {total} in {res['n_clean']} records ({100 * total / res['n_clean']:.2g} per 100) |"
+        f"| **all** | | | | {total} in {res['n_clean']} records ({100 * total / res['n_clean']:.2g} per 100; "
+        f"95 % upper bound {100 * false_rate_upper(total, res['n_clean']):.2g}) |"
     )
     return "\n".join(rows)
+
+
+def false_rate_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper-Pearson upper bound of a rate seen k times in n (0 in n: 1 - 0.05^(1/n) ≈ 3/n)."""
+    from scipy import stats
+
+    return 1.0 if k >= n else float(stats.beta.ppf(confidence, k + 1, n - k))
 
 
 def main(argv=None) -> int:
@@ -92,6 +101,8 @@ def main(argv=None) -> int:
         f"\n{res['n_clean']} clean records ({res['n_days']} days of six), {res['per_case']} per kind and severity; "
         f"simulating took {res['simulate_s']:.1f} s, one screen {1000 * res['screen_s']:.1f} ms on average"
     )
+    t = res["elapsed_s"]
+    print(f"the whole run took {t:.0f} s of wall time")
     for text in res["false_examples"]:
         print("false finding:", text)
     fails = [(k, s) for (k, s), v in res["detected"].items() if s != "mild" and v < 0.95]

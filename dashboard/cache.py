@@ -102,6 +102,23 @@ def frfs(
             for o in outputs]  # fmt: skip
 
 
+@st.cache_data(show_spinner=False, max_entries=16)
+def hum_lines_hz(
+    store: str, mtime: float, name: str, channels: tuple[str, ...], t0: float, t1: float
+) -> list[float]:
+    """``toolkit.quality.hum_frequencies_hz``: the mains lines the quality screen finds on ``channels`` over a
+    window (what the FRF page's peaks and modes leave out)."""
+    import dataclasses
+
+    from toolkit.quality import hum_frequencies_hz
+    from toolkit.signals import window_slice
+
+    rec = read_recording(store, name)
+    sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
+    return hum_frequencies_hz([dataclasses.replace(rec.channel(c), data=rec.channel(c).data[sl]) for c in channels],
+                              rec.fs)  # fmt: skip
+
+
 @st.cache_data(show_spinner="Fisher information of every sensor set…", max_entries=8)
 def test_plan(
     model_text: str,

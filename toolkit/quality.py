@@ -15,8 +15,8 @@ Per recording (:func:`screen_recording`):
   full scale when it is known;
 - ``flat_line`` (a run of identical samples), ``repeated_samples`` (many samples equal to the one
   before: a stuttering recorder), ``nan_gap`` (missing samples);
-- ``spike``: isolated samples many robust standard deviations from their neighbours (Hampel filter:
-  residual from a 7-sample running median, scaled by its MAD);
+- ``spike``: isolated samples many robust standard deviations from their neighbours (the second
+  difference x[i] - (x[i-1] + x[i+1])/2 scaled by its MAD, the neighbours agreeing: not a step);
 - ``sample_rate``: a length that is whole seconds at another standard rate (the 1280 Hz "1 kHz"
   case), and ``time_column``: the reader found the printed time column disagreeing with the rate
   (only known at ingest: the reader's warning is kept with the recording);
@@ -504,16 +504,33 @@ def _psd(c: _Channel, spec: QualitySpec) -> tuple[np.ndarray, np.ndarray] | None
     return f, p
 
 
-def _hum(c: _Channel, spec: QualitySpec, psd) -> list[QualityFinding]:
+def _hum_lines(c: _Channel, spec: QualitySpec, psd) -> list:
+    """The ``toolkit.mains.HumLine``s the screen attributes to hum: prominent and at least
+    ``mains_min_amplitude_m_s2`` (strongest first)."""
     from toolkit.mains import hum_lines
 
     if psd is None:
         return []
-    lines = [
+    return [
         line
         for line in hum_lines(psd[0], psd[1], fs=c.fs, min_prominence_db=spec.mains_min_prominence_db)
         if line.amplitude >= spec.mains_min_amplitude_m_s2
     ]
+
+
+def hum_frequencies_hz(channels, fs: float, spec: QualitySpec | None = None) -> list[float]:
+    """Frequencies of the lines the screen's ``mains_hum`` check attributes to hum on any of ``channels``
+    (``ingest.Channel``s sampled at ``fs``): what an FRF peak table must not call a resonance."""
+    spec = spec or QualitySpec()
+    found = set()
+    for ch in channels:
+        c = _Channel(ch.name, ch.unit, ch.data, fs)
+        found.update(round(line.frequency_hz, 6) for line in _hum_lines(c, spec, _psd(c, spec)))
+    return sorted(found)
+
+
+def _hum(c: _Channel, spec: QualitySpec, psd) -> list[QualityFinding]:
+    lines = _hum_lines(c, spec, psd)
     if not lines:
         return []
     top = lines[0]

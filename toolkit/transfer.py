@@ -199,9 +199,13 @@ def frf_peaks(
     max_peaks: int = 6,
     min_coherence: float = 0.5,
     prominence_db: float = 6.0,
+    mains_hz: Sequence[float] = (),
 ) -> list[FrfPeak]:
     """The strongest peaks of |H1| between ``fmin_hz`` and ``fmax_hz`` where the coherence is at least
-    ``min_coherence``, sorted by frequency."""
+    ``min_coherence``, sorted by frequency; a peak within ``toolkit.mains.TOL_HZ`` of a hum line in
+    ``mains_hz`` (``mains_lines_in``, ``toolkit.quality.hum_frequencies_hz``) is no resonance and is left out."""
+    from toolkit.mains import TOL_HZ
+
     f = resp.freq_hz
     mag = np.abs(resp.h1)
     lo = fmin_hz if fmin_hz is not None else 2 * resp.resolution_hz
@@ -216,7 +220,11 @@ def frf_peaks(
     idx = [
         i
         for i in idx
-        if 0 < i < f.size - 1 and sel[i - 1] and sel[i + 1] and resp.coherence[i] >= min_coherence
+        if 0 < i < f.size - 1
+        and sel[i - 1]
+        and sel[i + 1]
+        and resp.coherence[i] >= min_coherence
+        and not any(abs(f[i] - hum) <= TOL_HZ for hum in mains_hz)
     ]
     idx = sorted(sorted(idx, key=lambda i: -mag[i])[:max_peaks])
     out = []
@@ -270,9 +278,10 @@ def identify(
     fmin_hz: float | None = None,
     fmax_hz: float | None = None,
     max_order: int | None = None,
+    mains_hz: Sequence[float] = (),
 ):
     """pLSCF modal identification (``toolkit.modal_id``) of one input's FRFs to several outputs, the bins of
-    mains hum lines the spectra show left out and no mode kept there."""
+    mains hum lines the spectra show (and of those in ``mains_hz``) left out and no mode kept there."""
     from toolkit import modal_id
 
     f = responses[0].freq_hz
@@ -284,7 +293,7 @@ def identify(
         h,
         fmin_hz=lo,
         fmax_hz=hi,
-        mains_hz=mains_lines_in(responses),
+        mains_hz=sorted(set(mains_lines_in(responses)) | {float(x) for x in mains_hz}),
         max_order=max_order or modal_id.MAX_ORDER,
     )
 

@@ -30,7 +30,7 @@ def render() -> None:
         return
     t0, t1 = state.selected_window(store, name, rec.duration_s)
     with state.shown_errors("FRF"):
-        from toolkit.transfer import frf_peaks
+        from toolkit.transfer import frf_peaks, mains_lines_in
 
         resps = cache.frfs(
             store, cache.mtime(store), name, input_ch, tuple(outputs), float(resolution), 0.95, t0, t1
@@ -41,13 +41,18 @@ def render() -> None:
             f"{r0.n_independent:.1f} independent averages; the shaded band is the 95 % interval of |H1| alone "
             "(Student t, docs/frf_contributions.md), not Bendat & Piersol's joint gain-and-phase region (9.90)."
         )
-        peaks = {r.output_name: frf_peaks(r, fmax_hz=fmax) for r in resps}
+        hum_hz = sorted(set(mains_lines_in(resps))
+                        | set(cache.hum_lines_hz(store, cache.mtime(store), name, (input_ch, *outputs), t0, t1)))  # fmt: skip
+        peaks = {r.output_name: frf_peaks(r, fmax_hz=fmax, mains_hz=hum_hz) for r in resps}
         st.plotly_chart(figures_comfort.frf_figure({r.output_name: r.to_frame() for r in resps}, unit=r0.unit,
                                                    fmax_hz=fmax, peaks=peaks), width="stretch", key="frf_fig")  # fmt: skip
         rows = [{"output": o, "frequency (Hz)": p.frequency_hz, "|H1|": p.magnitude, "coherence": p.coherence,
                  "damping ratio (half-power)": p.damping_ratio} for o, ps in peaks.items() for p in ps]  # fmt: skip
         st.subheader("Peaks of |H1|")
         st.dataframe(pd.DataFrame(rows), width="stretch", hide_index=True)
+        if hum_hz:
+            st.caption("Mains hum lines left out of the peaks (no resonances; docs/quality.md): "
+                       + ", ".join(f"{f:.2f}" for f in hum_hz) + " Hz.")  # fmt: skip
 
     st.subheader("Modal identification (pLSCF)")
     ident = None
@@ -57,7 +62,7 @@ def render() -> None:
         from dashboard import figures_modal
         from toolkit.transfer import identify
 
-        ident = identify(resps, fmax_hz=min(fmax, 20.0) if fmax else None)
+        ident = identify(resps, fmax_hz=min(fmax, 20.0) if fmax else None, mains_hz=hum_hz)
         summed = np.sqrt(sum(np.abs(r.h1) ** 2 for r in resps))
         st.plotly_chart(figures_modal.stabilisation_figure(ident, r0.freq_hz, summed, unit=r0.unit), width="stretch",
                         key="frf_stabilisation")  # fmt: skip

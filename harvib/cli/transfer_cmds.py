@@ -44,7 +44,8 @@ def cmd_frf(args) -> int:
     from harvib.cli.common import open_store, pick_recording
     from toolkit.labels import labelled
     from toolkit.model import load_model, parse_point
-    from toolkit.transfer import frf, frf_peaks, identify, mode_table
+    from toolkit.quality import hum_frequencies_hz
+    from toolkit.transfer import frf, frf_peaks, identify, mains_lines_in, mode_table
 
     store = open_store(args.store)
     name, rec = pick_recording(store, args.recording)
@@ -80,8 +81,11 @@ def cmd_frf(args) -> int:
             f"{resps[0].resolution_hz:.4g} Hz bins, {resps[0].n_segments} segments, "
             f"{resps[0].n_independent:.1f} independent averages; {100 * args.confidence:g} % intervals of |H1| and of "
             "its phase, each at its own level)"]  # fmt: skip
+    hum_hz = sorted(set(mains_lines_in(resps)) | set(hum_frequencies_hz([x_ch], rec.fs))
+                    | set(hum_frequencies_hz(out_chs, out_rec.fs)))  # fmt: skip
+    payload["hum_lines_hz"] = hum_hz
     for ch, r in zip(out_chs, resps, strict=True):
-        peaks = frf_peaks(r, fmax_hz=args.fmax)
+        peaks = frf_peaks(r, fmax_hz=args.fmax, mains_hz=hum_hz)
         payload["outputs"][ch.name] = {**r.to_dict(), "peaks": [p.__dict__ for p in peaks]}
         text.append(f"\n{ch.name} [{r.unit}] peaks:")
         text.append(format_table([[p.frequency_hz, p.magnitude, p.coherence, p.damping_ratio] for p in peaks],
@@ -99,7 +103,7 @@ def cmd_frf(args) -> int:
         model = load_model(args.model)
         for b, _, _ in points:
             model.body(b)
-        ident = identify(resps, fmax_hz=args.fmax)
+        ident = identify(resps, fmax_hz=args.fmax, mains_hz=hum_hz)
         table = mode_table(resps, model, points, identification=ident)
         payload["mode_table"] = table.reset_index().to_dict(orient="records")
         payload["stabilisation"] = ident.diagram.to_dict(orient="records")
@@ -117,6 +121,9 @@ def cmd_frf(args) -> int:
                 "mains lines left out of the identification (Hz): "
                 + ", ".join(f"{f:g}" for f in ident.excluded_mains_hz)
             )
+    if hum_hz:
+        text.append("mains hum lines (toolkit.quality, docs/quality.md) left out of the peaks (Hz): "
+                    + ", ".join(f"{f:.2f}" for f in hum_hz))  # fmt: skip
     text += [f"note: {w}" for w in notes]
     emit(args, payload, "\n".join(text))
     return 0

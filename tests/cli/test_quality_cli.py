@@ -147,3 +147,30 @@ def test_compare_says_the_verdict_on_a_clipped_run_is_unsafe(store, tmp_path, ca
     assert _json(capsys, *argv[:2], CLEAN[1], *argv[3:])["verdict_unsafe"] is None
     assert main(argv) == 0
     assert "VERDICT UNSAFE: clipped: clipping on Z" in capsys.readouterr().out
+
+
+def test_frf_peak_table_leaves_out_the_hum_lines(store, capsys):
+    """A ground loop on X and Z of a clean run: 50 Hz is a coherent |H1| peak (reported without the hum list),
+    and ``frf``'s peak table leaves it out and lists the screen's hum lines (50 and 150 Hz)."""
+    import dataclasses
+
+    import numpy as np
+
+    from toolkit.transfer import frf, frf_peaks
+
+    s = Store(store, create=False)
+    rec = s.read_recording(CLEAN[1])
+    t = np.arange(rec.n_samples) / rec.fs
+    hum = 0.4 * np.sin(2 * np.pi * 50.0 * t) + 0.4 * np.sin(2 * np.pi * 150.0 * t + 1.0)
+    chans = tuple(dataclasses.replace(c, data=c.data + hum) if c.name in "XZ" else c for c in rec.channels)
+    s.write_recording(
+        dataclasses.replace(rec, channels=chans, sha256="d" * 64, source_path="hum.txt"), "hum_xz"
+    )
+    plain = frf_peaks(frf(chans[0].data, chans[2].data, rec.fs), fmax_hz=200)
+    assert 50 in {round(p.frequency_hz) for p in plain}  # what the table said before the screen
+    out = _json(capsys, "frf", store, "hum_xz", "--input", "X", "--output", "Z", "--fmax", "200")
+    assert {50, 150} <= {round(f) for f in out["hum_lines_hz"]}
+    peaks = [p["frequency_hz"] for p in out["outputs"]["Z"]["peaks"]]
+    assert not any(abs(f - k * 50.0) < 0.5 for f in peaks for k in range(1, 8))
+    assert main(["frf", store, "hum_xz", "--input", "X", "--output", "Z", "--fmax", "200"]) == 0
+    assert "left out of the peaks (Hz): 50.00, 150.00" in capsys.readouterr().out

@@ -207,3 +207,35 @@ def test_a_sine_sampled_in_step_is_not_clipping_but_a_clipped_one_is():
     assert not [f for f in screen_channel("Y", "m/s²", x, 200.0) if f.kind == "clipping"]
     (f,) = [f for f in screen_channel("Y", "m/s²", np.clip(x, -0.25, 0.25), 200.0) if f.kind == "clipping"]
     assert f.value == np.sum(np.abs(np.clip(x, -0.25, 0.25)) == 0.25) and "saturated" in f.message
+
+
+def test_the_frf_peak_table_leaves_out_the_lines_the_screen_calls_hum():
+    """Hum on input and output (a ground loop) is a coherent |H1| peak at 50 Hz, 28 dB over the structure's
+    1-DOF response there: without the screen's lines it is reported as a resonance, with them it is not,
+    and the true 12 Hz resonance stays."""
+    import scipy.signal as sg
+
+    from ingest.recording import Channel
+    from toolkit.quality import hum_frequencies_hz
+    from toolkit.transfer import frf, frf_peaks
+
+    fs = 1000.0
+    rng = np.random.default_rng(3)
+    t = np.arange(30_000) / fs
+    u = rng.standard_normal(t.size)
+    wn = 2 * np.pi * 12.0
+    b, a = sg.bilinear([wn**2], [1, 2 * 0.05 * wn, wn**2], fs)
+    hum = 0.3 * np.sin(2 * np.pi * 50.0 * t)
+    x, y = u + hum, sg.lfilter(b, a, u) + hum + 0.01 * rng.standard_normal(t.size)
+    r = frf(x, y, fs)
+    hum_hz = hum_frequencies_hz(
+        [Channel(name=n, unit="m/s^2", axis="Z", description="", data=d) for n, d in (("in", x), ("out", y))],
+        fs,
+    )
+    assert [round(f) for f in hum_hz] == [50]  # only the mains line, not the 12 Hz mode
+    before = [p.frequency_hz for p in frf_peaks(r)]
+    after = [p.frequency_hz for p in frf_peaks(r, mains_hz=hum_hz)]
+    assert any(abs(f - 50.0) < 0.5 for f in before) and not any(abs(f - 50.0) < 0.5 for f in after)
+    assert any(abs(f - 12.0) < 0.3 for f in after)
+    clean = [Channel(name="in", unit="m/s^2", axis="Z", description="", data=u)]
+    assert hum_frequencies_hz(clean, fs) == []
