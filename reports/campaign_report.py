@@ -115,7 +115,8 @@ class CampaignReportSummary:
     def to_dict(self) -> dict:
         verdicts = Counter(r.verdict or "not compared" for r in self.runs)
         cv = self.campaign_verdict.to_dict() if self.campaign_verdict is not None else None
-        return {"campaign_verdict": cv, "path": self.path, "pages": self.pages, "channel": self.channel,
+        return {"campaign_verdict": cv, "unsafe_runs": unsafe_runs(self.runs), "path": self.path,
+                "pages": self.pages, "channel": self.channel,
                 "tolerance_percent": self.tolerance_percent, "n_runs": len(self.runs), "verdicts": dict(verdicts),
                 "runs": [r.to_dict() for r in self.runs], "figures": list(self.figures),
                 "tables": list(self.tables)}  # fmt: skip
@@ -424,18 +425,33 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
                    f"{psd_resolution_hz:g} Hz bins, with confidence bands.", st)  # fmt: skip
 
 
-def _campaign_verdict_line(verdict, st) -> Paragraph:
-    """Line 1: the pooled verdict (toolkit.campaign_verdict), or why there is none."""
+def unsafe_runs(runs) -> list[str]:
+    """Labels of the compared runs whose quality findings make their verdict unsafe (toolkit.quality)."""
+    return [r.label for r in runs if r.check is not None and r.unsafe]
+
+
+def unsafe_pool_note(runs) -> str:
+    """'' or the sentence saying which pooled runs have a verdict the quality findings make unsafe."""
+    bad = unsafe_runs(runs)
+    if not bad:
+        return ""
+    return (f"UNSAFE: {len(bad)} of the pooled runs ({', '.join(bad)}) have clipping, dropouts or a "
+            "non-stationary record (table 1, harvib quality): the campaign verdict rests partly on them")  # fmt: skip
+
+
+def _campaign_verdict_line(verdict, st, runs=()) -> Paragraph:
+    """Line 1: the pooled verdict (toolkit.campaign_verdict) and whether unsafe runs are in it, or why there is none."""
     if verdict is None:
         return Paragraph(
             "Campaign verdict: none - no run could be compared with the model (see the table).",
             st["verdict_fail"],
         )
+    unsafe = unsafe_pool_note(runs)
     return Paragraph(
         markup(verdict.summary()) + ". One test of the spectral shape over every compared run, each "
         "with its own fitted road level, speed and fs (toolkit.campaign_verdict; false-fail rate in "
-        "docs/validation.md).",
-        st["verdict_pass" if verdict.passed else "verdict_fail"],
+        "docs/validation.md)." + (f" {markup(unsafe)}." if unsafe else ""),
+        st["verdict_pass" if verdict.passed and not unsafe else "verdict_fail"],
     )
 
 
@@ -539,7 +555,7 @@ def build_campaign_report(
 
     evidence = [r.evidence for r in runs if r.evidence is not None]
     verdict = pooled_verdict(evidence) if evidence else None
-    doc.add(_campaign_verdict_line(verdict, st))
+    doc.add(_campaign_verdict_line(verdict, st, runs))
     doc.add(
         Paragraph("Field-day report", st["title"]),
         Paragraph(

@@ -151,11 +151,16 @@ def cmd_campaign_report(args) -> int:
     summary = build_campaign_report(args.store, model_path=args.model, out_path=args.out, channel=args.channel,
                                     tolerance_percent=args.tolerance, progress=progress_bar(args))  # fmt: skip
     payload = summary.to_dict()
+    from reports.campaign_report import unsafe_pool_note
+
     rows = [[r["label"], r["metadata"].get("point", ""), r["metadata"].get("speed_m_s", ""), r["rms_m_s2"],
-             r.get("iso_class", ""), r.get("rms_error_percent", ""), r["verdict"] or "not compared"]
+             r.get("iso_class", ""), r.get("rms_error_percent", ""),
+             (r["verdict"] + (" (unsafe)" if r["verdict_unsafe"] else "")) if r["verdict"] else "not compared"]
             for r in payload["runs"]]  # fmt: skip
     cv = summary.campaign_verdict
+    unsafe = unsafe_pool_note(summary.runs)
     text = ((cv.summary() if cv is not None else "Campaign verdict: none - no run could be compared") + "\n"
+            + (f"{unsafe}\n" if unsafe and cv is not None else "")
             + f"wrote {summary.path}: {summary.pages} pages, {len(summary.runs)} runs, {len(summary.figures)} figures\n"
             + format_table(rows, ["run", "point", "speed (m/s)", f"RMS {summary.channel} (m/s²)", "class",
                                   "RMS error (%)", "verdict"]))  # fmt: skip

@@ -174,3 +174,39 @@ def test_frf_peak_table_leaves_out_the_hum_lines(store, capsys):
     assert not any(abs(f - k * 50.0) < 0.5 for f in peaks for k in range(1, 8))
     assert main(["frf", store, "hum_xz", "--input", "X", "--output", "Z", "--fmax", "200"]) == 0
     assert "left out of the peaks (Hz): 50.00, 150.00" in capsys.readouterr().out
+
+
+def test_the_day_report_says_a_flat_lined_runs_verdict_is_unsafe(tmp_path, capsys):
+    """A run whose Z went flat for 2 s (a loose cable) among clean runs: its row says its verdict is unsafe
+    and why, the pooled campaign verdict says an unsafe run is in it (JSON and the PDF's line 1 and table)."""
+    import dataclasses
+
+    import numpy as np
+    from pypdf import PdfReader
+
+    from toolkit.quality import screen_store
+
+    path = tmp_path / "day.h5"
+    assert main(["ingest", *(str(CAMPAIGN / f"{n}.txt") for n in CLEAN), "--store", str(path)]) == 0
+    s = Store(path, create=False)
+    rec = s.read_recording(CLEAN[0])
+    data = np.array(rec.channel("Z").data)
+    data[10_000:12_000] = 0.0
+    chans = tuple(dataclasses.replace(c, data=data) if c.name == "Z" else c for c in rec.channels)
+    loose = "2025-09-14_field3_run10_frontframe"
+    s.write_recording(
+        dataclasses.replace(rec, channels=chans, sha256="e" * 64, source_path="loose.txt"), loose
+    )
+    s.set_metadata(loose, point="frame:3.5:0", speed_m_s=0.58)
+    screen_store(s, [loose], save=True)
+    capsys.readouterr()
+    argv = ["report", str(path), "--campaign", "--model", str(PAPER_MODEL), "--out", str(tmp_path / "d.pdf")]
+    out = _json(capsys, *argv)
+    rows = {r["recording"]: r for r in out["runs"]}
+    assert "flat line on Z" in rows[loose]["verdict_unsafe"] and rows[loose]["verdict"]
+    assert rows[CLEAN[0]]["verdict_unsafe"] is None and rows[CLEAN[1]]["verdict_unsafe"] is None
+    assert out["unsafe_runs"] == ["run10"]
+    first = " ".join(PdfReader(tmp_path / "d.pdf").pages[0].extract_text().split())
+    assert (
+        "UNSAFE: 1 of the pooled runs (run10)" in first and "(unsafe)" in first
+    )  # line 1 and the day's table

@@ -1,6 +1,7 @@
 """The quality findings in headless Chromium: on the Recordings page the badge, the findings above the plot and
 the flat line's span shaded on the time plot (screenshot quality.png); on the Excitation page the 50 Hz hum
-line marked and not saved unless accepted (screenshot quality_excitation.png)."""
+line marked and not saved unless accepted (screenshot quality_excitation.png); on the FRF page the hum lines
+left out of the peaks (quality_frf.png)."""
 
 from __future__ import annotations
 
@@ -54,4 +55,9 @@ def test_recordings_page_shows_the_findings_and_marks_the_span(server):
         body = page.inner_text("body")
         assert "sits at a mains frequency" in body and "Accept the terms at a mains frequency" in body
         _check(page, "quality_excitation")
-    assert (SHOTS / "quality.png").exists() and (SHOTS / "quality_excitation.png").exists()
+        _open(page, "FRF between channels")  # Y per X: the screen's 50 and 150 Hz hum lines are no peaks
+        assert "Mains hum lines left out of the peaks (no resonances; docs/quality.md): 50.00, 150.00 Hz" in (
+            page.inner_text("body")
+        )
+        _check(page, "quality_frf")
+    assert all((SHOTS / f"quality{s}.png").exists() for s in ("", "_excitation", "_frf"))
