@@ -435,8 +435,8 @@ def unsafe_pool_note(runs) -> str:
     bad = unsafe_runs(runs)
     if not bad:
         return ""
-    return (f"UNSAFE: {len(bad)} of the pooled runs ({', '.join(bad)}) have clipping, dropouts or a "
-            "non-stationary record (table 1, harvib quality): the campaign verdict rests partly on them")  # fmt: skip
+    return (f"UNSAFE: the pool holds {', '.join(bad)}, with clipping, dropouts or a non-stationary "
+            "record (table 1)")  # fmt: skip
 
 
 def _campaign_verdict_line(verdict, st, runs=()) -> Paragraph:

@@ -208,5 +208,5 @@ def test_the_day_report_says_a_flat_lined_runs_verdict_is_unsafe(tmp_path, capsy
     assert out["unsafe_runs"] == ["run10"]
     first = " ".join(PdfReader(tmp_path / "d.pdf").pages[0].extract_text().split())
     assert (
-        "UNSAFE: 1 of the pooled runs (run10)" in first and "(unsafe)" in first
+        "UNSAFE: the pool holds run10, with clipping" in first and "(unsafe)" in first
     )  # line 1 and the day's table

@@ -239,3 +239,16 @@ def test_the_frf_peak_table_leaves_out_the_lines_the_screen_calls_hum():
     assert any(abs(f - 12.0) < 0.3 for f in after)
     clean = [Channel(name="in", unit="m/s^2", axis="Z", description="", data=u)]
     assert hum_frequencies_hz(clean, fs) == []
+
+
+def test_a_channel_reaching_its_stated_full_scale_is_clipping_only_when_the_range_is_known():
+    """Peaks that reach 98 % of a 10 m/s² range without sitting at one value (no flat top): found from the
+    range, and only from it; a range well above the record finds nothing."""
+    rng = np.random.default_rng(5)
+    x = rng.normal(0.0, 1.5, 30_000)  # its own peaks stay below 7 m/s²
+    x[[5_000, 15_000, 25_000]] = [9.85, -9.9, 9.95]  # distinct values: no three samples at one extreme
+    assert not [f for f in screen_channel("Z", "m/s^2", x, 1000.0) if f.kind == "clipping"]
+    (f,) = [f for f in screen_channel("Z", "m/s^2", x, 1000.0, full_scale=10.0) if f.kind == "clipping"]
+    assert f.value == pytest.approx(9.95) and f.threshold == 10.0 and f.start_s == 5.0 and f.end_s == 25.001
+    assert "3 samples reach 98 %" in f.message
+    assert not [f for f in screen_channel("Z", "m/s^2", x, 1000.0, full_scale=50.0) if f.kind == "clipping"]
