@@ -6,6 +6,8 @@ Day-level kinds (units, axes swapped) are judged with five clean records of the 
 alarms: every finding on the clean records (alone, and in days of six).
 
     python benchmarks/bench_quality.py [--clean 120] [--per-case 20] [--markdown]
+
+docs/quality.md: --clean 300 --per-case 20 (the false-finding bound), --clean 60 --per-case 60 (the detection bound).
 """
 
 from __future__ import annotations
@@ -106,6 +108,12 @@ def main(argv=None) -> int:
     for text in res["false_examples"]:
         print("false finding:", text)
     fails = [(k, s) for (k, s), v in res["detected"].items() if s != "mild" and v < 0.95]
+    worst = min(v for (k, s), v in res["detected"].items() if s != "mild")
+    n = res["per_case"]
+    print(
+        f"lowest medium/severe detection rate {100 * worst:.0f} % of {n}; its one-sided 95 % lower bound "
+        f"{100 * (1 - false_rate_upper(n - round(worst * n), n)):.0f} %"
+    )
     total_false = sum(res["false"].values())
     ok = not fails and total_false <= res["n_clean"] / 100
     print(
