@@ -192,7 +192,7 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
     """Statistics and model check of one run, or a row saying why it could not be compared."""
     from toolkit.campaign_verdict import run_evidence
     from toolkit.compare_workflow import channel_targets, compare_with_model, own_points
-    from toolkit.quality import screen_recording, stored_report
+    from toolkit.quality import screen_recording, stated_full_scale, stored_report
     from toolkit.run_context import how_to_set, run_context
     from toolkit.signals import time_stats
     from toolkit.validation import ValidationSpec
@@ -200,7 +200,7 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
     meta = getattr(info, "metadata", None)
     md = _metadata_dict(meta)
     rec = store.read_recording(name)
-    quality = stored_report(info) or screen_recording(rec, name=name)
+    quality = stored_report(info) or screen_recording(rec, name=name, full_scale=stated_full_scale(info, rec))
     try:
         ch = rec.channel(channel)
         data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store.path}: recording {name!r}").in_si().data

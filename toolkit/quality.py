@@ -825,6 +825,38 @@ def _days(infos) -> dict[str, str]:
 
 # -- a store ---------------------------------------------------------------------------------------
 
+FULL_SCALE_PREFIX = "full_scale_"  # run metadata full_scale_<channel> = the channel's range, in its unit
+
+
+def stated_full_scale(info, rec) -> dict[str, float]:
+    """channel -> full scale from a stored recording's run metadata ``full_scale_<channel>`` (set with
+    ``harvib meta STORE REC --set full_scale_Z=50`` or in campaign.toml: no supported export states it)."""
+    md = getattr(info, "metadata", None)
+    names = list(rec.channel_names)
+    out = {}
+    for key, value in md.extra.items() if md is not None else ():
+        if not key.startswith(FULL_SCALE_PREFIX):
+            continue
+        ch = key[len(FULL_SCALE_PREFIX) :]
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            v = math.nan
+        if ch not in names or not (math.isfinite(v) and v > 0):
+            raise HarvibError(
+                f"recording {info.name!r}: run metadata {key} = {value!r}: expected {FULL_SCALE_PREFIX}<channel> "
+                f"(channels: {', '.join(names)}) = the channel's full scale in its unit, a number > 0 "
+                f"(harvib meta STORE {info.name} --set {key}=VALUE, or '' to unset)"
+            )
+        out[ch] = v
+    return out
+
+
+def screen_stored(store, info, spec: QualitySpec | None = None) -> QualityReport:
+    """:func:`screen_recording` of a stored recording, with the full scale its run metadata states."""
+    rec = store.read_recording(info.name)
+    return screen_recording(rec, spec, name=info.name, full_scale=stated_full_scale(info, rec))
+
 
 def screen_store(
     store, names: Sequence[str] | None = None, spec: QualitySpec | None = None, *, save: bool = False
@@ -841,7 +873,7 @@ def screen_store(
             raise HarvibError(
                 f"{store.path}: no recording {name!r} (recordings: {', '.join(by_name) or 'none'})"
             )
-    fresh = {name: screen_recording(store.read_recording(name), spec, name=name) for name in wanted}
+    fresh = {name: screen_stored(store, by_name[name], spec) for name in wanted}
     day = _days(infos)
     stored = {i.name: stored_report(i) for i in infos}
     result = dict(fresh)
@@ -851,7 +883,7 @@ def screen_store(
         for name in members:
             rep = fresh.get(name) or stored.get(name)
             if rep is None:
-                rep = screen_recording(store.read_recording(name), spec, name=name)
+                rep = screen_stored(store, by_name[name], spec)
             reports.append(rep)
         for rep in screen_day(reports, spec):
             if rep.recording in fresh or stored.get(rep.recording) is not None:

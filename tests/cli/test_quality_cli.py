@@ -210,3 +210,29 @@ def test_the_day_report_says_a_flat_lined_runs_verdict_is_unsafe(tmp_path, capsy
     assert (
         "UNSAFE: the pool holds run10, with clipping" in first and "(unsafe)" in first
     )  # line 1 and the day's table
+
+
+def test_a_full_scale_stated_in_the_run_metadata_is_checked(store, capsys):
+    """``full_scale_Z`` in the run metadata (no export states the range): peaks at 99 % of it are clipping,
+    at 90 % not; a value that is not a number, or a channel the recording lacks, is an error naming the key."""
+    import numpy as np
+
+    s = Store(store, create=False)
+    peak = float(np.max(np.abs(s.read_recording(CLEAN[1]).channel("Z").data)))
+    argv = ["quality", store, CLEAN[1], "--no-save"]
+    try:
+        s.set_metadata(CLEAN[1], full_scale_Z=f"{peak / 0.99:.6f}")
+        (f,) = _json(capsys, *argv)["recordings"][0]["findings"]
+        assert (
+            f["kind"] == "clipping" and f["channel"] == "Z" and f["threshold"] == pytest.approx(peak / 0.99)
+        )
+        assert f["value"] == pytest.approx(peak) and "full scale" in f["message"]
+        s.set_metadata(CLEAN[1], full_scale_Z=f"{peak / 0.9:.6f}")
+        assert _json(capsys, *argv)["recordings"][0]["findings"] == []
+        for key, value in (("full_scale_Z", "abc"), ("full_scale_Q", "50")):
+            s.set_metadata(CLEAN[1], **{"full_scale_Z": "", key: value})
+            assert main(argv) == 2
+            assert f"{key} = '{value}': expected full_scale_<channel>" in capsys.readouterr().err
+    finally:
+        s.set_metadata(CLEAN[1], full_scale_Z="", full_scale_Q="")
+    assert _json(capsys, *argv)["recordings"][0]["findings"] == []
