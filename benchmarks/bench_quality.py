@@ -6,6 +6,8 @@ Day-level kinds (units, axes swapped) are judged with five clean records of the 
 alarms: every finding on the clean records (alone, and in days of six).
 
     python benchmarks/bench_quality.py [--clean 120] [--per-case 20] [--markdown]
+
+docs/quality.md: --clean 300 --per-case 20 (the false-finding bound), --clean 60 --per-case 60 (the detection bound).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ def run(n_clean: int, per_case: int) -> dict:
                 hits += bool(bad.of_kind(kind))
             detected[kind, severity] = hits / per_case
     return {
+        "elapsed_s": time.perf_counter() - t0,
         "n_clean": n_clean,
         "n_days": n_days,
         "per_case": per_case,
@@ -75,9 +78,17 @@ def table(res: dict) -> str:
         rows.append(f"| {kind} | {' | '.join(d)} | {res['false'].get(kind, 0)} |")
     total = sum(res["false"].values())
     rows.append(
-        f"| **all** | | | | {total} in {res['n_clean']} records ({100 * total / res['n_clean']:.2g} per 100) |"
+        f"| **all** | | | | {total} in {res['n_clean']} records ({100 * total / res['n_clean']:.2g} per 100; "
+        f"95 % upper bound {100 * false_rate_upper(total, res['n_clean']):.2g}) |"
     )
     return "\n".join(rows)
+
+
+def false_rate_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper-Pearson upper bound of a rate seen k times in n (0 in n: 1 - 0.05^(1/n) ≈ 3/n)."""
+    from scipy import stats
+
+    return 1.0 if k >= n else float(stats.beta.ppf(confidence, k + 1, n - k))
 
 
 def main(argv=None) -> int:
@@ -92,9 +103,17 @@ def main(argv=None) -> int:
         f"\n{res['n_clean']} clean records ({res['n_days']} days of six), {res['per_case']} per kind and severity; "
         f"simulating took {res['simulate_s']:.1f} s, one screen {1000 * res['screen_s']:.1f} ms on average"
     )
+    t = res["elapsed_s"]
+    print(f"the whole run took {t:.0f} s of wall time")
     for text in res["false_examples"]:
         print("false finding:", text)
     fails = [(k, s) for (k, s), v in res["detected"].items() if s != "mild" and v < 0.95]
+    worst = min(v for (k, s), v in res["detected"].items() if s != "mild")
+    n = res["per_case"]
+    print(
+        f"lowest medium/severe detection rate {100 * worst:.0f} % of {n}; its one-sided 95 % lower bound "
+        f"{100 * (1 - false_rate_upper(n - round(worst * n), n)):.0f} %"
+    )
     total_false = sum(res["false"].values())
     ok = not fails and total_false <= res["n_clean"] / 100
     print(

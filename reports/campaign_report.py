@@ -115,7 +115,8 @@ class CampaignReportSummary:
     def to_dict(self) -> dict:
         verdicts = Counter(r.verdict or "not compared" for r in self.runs)
         cv = self.campaign_verdict.to_dict() if self.campaign_verdict is not None else None
-        return {"campaign_verdict": cv, "path": self.path, "pages": self.pages, "channel": self.channel,
+        return {"campaign_verdict": cv, "unsafe_runs": unsafe_runs(self.runs), "path": self.path,
+                "pages": self.pages, "channel": self.channel,
                 "tolerance_percent": self.tolerance_percent, "n_runs": len(self.runs), "verdicts": dict(verdicts),
                 "runs": [r.to_dict() for r in self.runs], "figures": list(self.figures),
                 "tables": list(self.tables)}  # fmt: skip
@@ -191,7 +192,7 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
     """Statistics and model check of one run, or a row saying why it could not be compared."""
     from toolkit.campaign_verdict import run_evidence
     from toolkit.compare_workflow import channel_targets, compare_with_model, own_points
-    from toolkit.quality import screen_recording, stored_report
+    from toolkit.quality import screen_recording, stated_full_scale, stored_report
     from toolkit.run_context import how_to_set, run_context
     from toolkit.signals import time_stats
     from toolkit.validation import ValidationSpec
@@ -199,7 +200,7 @@ def _run(store, name: str, label: str, info, model, channel: str, tolerance_perc
     meta = getattr(info, "metadata", None)
     md = _metadata_dict(meta)
     rec = store.read_recording(name)
-    quality = stored_report(info) or screen_recording(rec, name=name)
+    quality = stored_report(info) or screen_recording(rec, name=name, full_scale=stated_full_scale(info, rec))
     try:
         ch = rec.channel(channel)
         data = Signal.from_channel(ch, fs_hz=rec.fs, where=f"{store.path}: recording {name!r}").in_si().data
@@ -424,18 +425,33 @@ def _run_page(doc, r: RunRow, rec, st, channel: str, psd_resolution_hz: float) -
                    f"{psd_resolution_hz:g} Hz bins, with confidence bands.", st)  # fmt: skip
 
 
-def _campaign_verdict_line(verdict, st) -> Paragraph:
-    """Line 1: the pooled verdict (toolkit.campaign_verdict), or why there is none."""
+def unsafe_runs(runs) -> list[str]:
+    """Labels of the compared runs whose quality findings make their verdict unsafe (toolkit.quality)."""
+    return [r.label for r in runs if r.check is not None and r.unsafe]
+
+
+def unsafe_pool_note(runs) -> str:
+    """'' or the sentence saying which pooled runs have a verdict the quality findings make unsafe."""
+    bad = unsafe_runs(runs)
+    if not bad:
+        return ""
+    return (f"UNSAFE: the pool holds {', '.join(bad)}, with clipping, dropouts or a non-stationary "
+            "record (table 1)")  # fmt: skip
+
+
+def _campaign_verdict_line(verdict, st, runs=()) -> Paragraph:
+    """Line 1: the pooled verdict (toolkit.campaign_verdict) and whether unsafe runs are in it, or why there is none."""
     if verdict is None:
         return Paragraph(
             "Campaign verdict: none - no run could be compared with the model (see the table).",
             st["verdict_fail"],
         )
+    unsafe = unsafe_pool_note(runs)
     return Paragraph(
         markup(verdict.summary()) + ". One test of the spectral shape over every compared run, each "
         "with its own fitted road level, speed and fs (toolkit.campaign_verdict; false-fail rate in "
-        "docs/validation.md).",
-        st["verdict_pass" if verdict.passed else "verdict_fail"],
+        "docs/validation.md)." + (f" {markup(unsafe)}." if unsafe else ""),
+        st["verdict_pass" if verdict.passed and not unsafe else "verdict_fail"],
     )
 
 
@@ -539,7 +555,7 @@ def build_campaign_report(
 
     evidence = [r.evidence for r in runs if r.evidence is not None]
     verdict = pooled_verdict(evidence) if evidence else None
-    doc.add(_campaign_verdict_line(verdict, st))
+    doc.add(_campaign_verdict_line(verdict, st, runs))
     doc.add(
         Paragraph("Field-day report", st["title"]),
         Paragraph(

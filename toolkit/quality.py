@@ -15,8 +15,8 @@ Per recording (:func:`screen_recording`):
   full scale when it is known;
 - ``flat_line`` (a run of identical samples), ``repeated_samples`` (many samples equal to the one
   before: a stuttering recorder), ``nan_gap`` (missing samples);
-- ``spike``: isolated samples many robust standard deviations from their neighbours (Hampel filter:
-  residual from a 7-sample running median, scaled by its MAD);
+- ``spike``: isolated samples many robust standard deviations from their neighbours (the second
+  difference x[i] - (x[i-1] + x[i+1])/2 scaled by its MAD, the neighbours agreeing: not a step);
 - ``sample_rate``: a length that is whole seconds at another standard rate (the 1280 Hz "1 kHz"
   case), and ``time_column``: the reader found the printed time column disagreeing with the rate
   (only known at ingest: the reader's warning is kept with the recording);
@@ -504,16 +504,33 @@ def _psd(c: _Channel, spec: QualitySpec) -> tuple[np.ndarray, np.ndarray] | None
     return f, p
 
 
-def _hum(c: _Channel, spec: QualitySpec, psd) -> list[QualityFinding]:
+def _hum_lines(c: _Channel, spec: QualitySpec, psd) -> list:
+    """The ``toolkit.mains.HumLine``s the screen attributes to hum: prominent and at least
+    ``mains_min_amplitude_m_s2`` (strongest first)."""
     from toolkit.mains import hum_lines
 
     if psd is None:
         return []
-    lines = [
+    return [
         line
         for line in hum_lines(psd[0], psd[1], fs=c.fs, min_prominence_db=spec.mains_min_prominence_db)
         if line.amplitude >= spec.mains_min_amplitude_m_s2
     ]
+
+
+def hum_frequencies_hz(channels, fs: float, spec: QualitySpec | None = None) -> list[float]:
+    """Frequencies of the lines the screen's ``mains_hum`` check attributes to hum on any of ``channels``
+    (``ingest.Channel``s sampled at ``fs``): what an FRF peak table must not call a resonance."""
+    spec = spec or QualitySpec()
+    found = set()
+    for ch in channels:
+        c = _Channel(ch.name, ch.unit, ch.data, fs)
+        found.update(round(line.frequency_hz, 6) for line in _hum_lines(c, spec, _psd(c, spec)))
+    return sorted(found)
+
+
+def _hum(c: _Channel, spec: QualitySpec, psd) -> list[QualityFinding]:
+    lines = _hum_lines(c, spec, psd)
     if not lines:
         return []
     top = lines[0]
@@ -808,6 +825,38 @@ def _days(infos) -> dict[str, str]:
 
 # -- a store ---------------------------------------------------------------------------------------
 
+FULL_SCALE_PREFIX = "full_scale_"  # run metadata full_scale_<channel> = the channel's range, in its unit
+
+
+def stated_full_scale(info, rec) -> dict[str, float]:
+    """channel -> full scale from a stored recording's run metadata ``full_scale_<channel>`` (set with
+    ``harvib meta STORE REC --set full_scale_Z=50`` or in campaign.toml: no supported export states it)."""
+    md = getattr(info, "metadata", None)
+    names = list(rec.channel_names)
+    out = {}
+    for key, value in md.extra.items() if md is not None else ():
+        if not key.startswith(FULL_SCALE_PREFIX):
+            continue
+        ch = key[len(FULL_SCALE_PREFIX) :]
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            v = math.nan
+        if ch not in names or not (math.isfinite(v) and v > 0):
+            raise HarvibError(
+                f"recording {info.name!r}: run metadata {key} = {value!r}: expected {FULL_SCALE_PREFIX}<channel> "
+                f"(channels: {', '.join(names)}) = the channel's full scale in its unit, a number > 0 "
+                f"(harvib meta STORE {info.name} --set {key}=VALUE, or '' to unset)"
+            )
+        out[ch] = v
+    return out
+
+
+def screen_stored(store, info, spec: QualitySpec | None = None) -> QualityReport:
+    """:func:`screen_recording` of a stored recording, with the full scale its run metadata states."""
+    rec = store.read_recording(info.name)
+    return screen_recording(rec, spec, name=info.name, full_scale=stated_full_scale(info, rec))
+
 
 def screen_store(
     store, names: Sequence[str] | None = None, spec: QualitySpec | None = None, *, save: bool = False
@@ -824,7 +873,7 @@ def screen_store(
             raise HarvibError(
                 f"{store.path}: no recording {name!r} (recordings: {', '.join(by_name) or 'none'})"
             )
-    fresh = {name: screen_recording(store.read_recording(name), spec, name=name) for name in wanted}
+    fresh = {name: screen_stored(store, by_name[name], spec) for name in wanted}
     day = _days(infos)
     stored = {i.name: stored_report(i) for i in infos}
     result = dict(fresh)
@@ -834,7 +883,7 @@ def screen_store(
         for name in members:
             rep = fresh.get(name) or stored.get(name)
             if rep is None:
-                rep = screen_recording(store.read_recording(name), spec, name=name)
+                rep = screen_stored(store, by_name[name], spec)
             reports.append(rep)
         for rep in screen_day(reports, spec):
             if rep.recording in fresh or stored.get(rep.recording) is not None:

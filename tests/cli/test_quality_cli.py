@@ -147,3 +147,92 @@ def test_compare_says_the_verdict_on_a_clipped_run_is_unsafe(store, tmp_path, ca
     assert _json(capsys, *argv[:2], CLEAN[1], *argv[3:])["verdict_unsafe"] is None
     assert main(argv) == 0
     assert "VERDICT UNSAFE: clipped: clipping on Z" in capsys.readouterr().out
+
+
+def test_frf_peak_table_leaves_out_the_hum_lines(store, capsys):
+    """A ground loop on X and Z of a clean run: 50 Hz is a coherent |H1| peak (reported without the hum list),
+    and ``frf``'s peak table leaves it out and lists the screen's hum lines (50 and 150 Hz)."""
+    import dataclasses
+
+    import numpy as np
+
+    from toolkit.transfer import frf, frf_peaks
+
+    s = Store(store, create=False)
+    rec = s.read_recording(CLEAN[1])
+    t = np.arange(rec.n_samples) / rec.fs
+    hum = 0.4 * np.sin(2 * np.pi * 50.0 * t) + 0.4 * np.sin(2 * np.pi * 150.0 * t + 1.0)
+    chans = tuple(dataclasses.replace(c, data=c.data + hum) if c.name in "XZ" else c for c in rec.channels)
+    s.write_recording(
+        dataclasses.replace(rec, channels=chans, sha256="d" * 64, source_path="hum.txt"), "hum_xz"
+    )
+    plain = frf_peaks(frf(chans[0].data, chans[2].data, rec.fs), fmax_hz=200)
+    assert 50 in {round(p.frequency_hz) for p in plain}  # what the table said before the screen
+    out = _json(capsys, "frf", store, "hum_xz", "--input", "X", "--output", "Z", "--fmax", "200")
+    assert {50, 150} <= {round(f) for f in out["hum_lines_hz"]}
+    peaks = [p["frequency_hz"] for p in out["outputs"]["Z"]["peaks"]]
+    assert not any(abs(f - k * 50.0) < 0.5 for f in peaks for k in range(1, 8))
+    assert main(["frf", store, "hum_xz", "--input", "X", "--output", "Z", "--fmax", "200"]) == 0
+    assert "left out of the peaks (Hz): 50.00, 150.00" in capsys.readouterr().out
+
+
+def test_the_day_report_says_a_flat_lined_runs_verdict_is_unsafe(tmp_path, capsys):
+    """A run whose Z went flat for 2 s (a loose cable) among clean runs: its row says its verdict is unsafe
+    and why, the pooled campaign verdict says an unsafe run is in it (JSON and the PDF's line 1 and table)."""
+    import dataclasses
+
+    import numpy as np
+    from pypdf import PdfReader
+
+    from toolkit.quality import screen_store
+
+    path = tmp_path / "day.h5"
+    assert main(["ingest", *(str(CAMPAIGN / f"{n}.txt") for n in CLEAN), "--store", str(path)]) == 0
+    s = Store(path, create=False)
+    rec = s.read_recording(CLEAN[0])
+    data = np.array(rec.channel("Z").data)
+    data[10_000:12_000] = 0.0
+    chans = tuple(dataclasses.replace(c, data=data) if c.name == "Z" else c for c in rec.channels)
+    loose = "2025-09-14_field3_run10_frontframe"
+    s.write_recording(
+        dataclasses.replace(rec, channels=chans, sha256="e" * 64, source_path="loose.txt"), loose
+    )
+    s.set_metadata(loose, point="frame:3.5:0", speed_m_s=0.58)
+    screen_store(s, [loose], save=True)
+    capsys.readouterr()
+    argv = ["report", str(path), "--campaign", "--model", str(PAPER_MODEL), "--out", str(tmp_path / "d.pdf")]
+    out = _json(capsys, *argv)
+    rows = {r["recording"]: r for r in out["runs"]}
+    assert "flat line on Z" in rows[loose]["verdict_unsafe"] and rows[loose]["verdict"]
+    assert rows[CLEAN[0]]["verdict_unsafe"] is None and rows[CLEAN[1]]["verdict_unsafe"] is None
+    assert out["unsafe_runs"] == ["run10"]
+    first = " ".join(PdfReader(tmp_path / "d.pdf").pages[0].extract_text().split())
+    assert (
+        "UNSAFE: the pool holds run10, with clipping" in first and "(unsafe)" in first
+    )  # line 1 and the day's table
+
+
+def test_a_full_scale_stated_in_the_run_metadata_is_checked(store, capsys):
+    """``full_scale_Z`` in the run metadata (no export states the range): peaks at 99 % of it are clipping,
+    at 90 % not; a value that is not a number, or a channel the recording lacks, is an error naming the key."""
+    import numpy as np
+
+    s = Store(store, create=False)
+    peak = float(np.max(np.abs(s.read_recording(CLEAN[1]).channel("Z").data)))
+    argv = ["quality", store, CLEAN[1], "--no-save"]
+    try:
+        s.set_metadata(CLEAN[1], full_scale_Z=f"{peak / 0.99:.6f}")
+        (f,) = _json(capsys, *argv)["recordings"][0]["findings"]
+        assert (
+            f["kind"] == "clipping" and f["channel"] == "Z" and f["threshold"] == pytest.approx(peak / 0.99)
+        )
+        assert f["value"] == pytest.approx(peak) and "full scale" in f["message"]
+        s.set_metadata(CLEAN[1], full_scale_Z=f"{peak / 0.9:.6f}")
+        assert _json(capsys, *argv)["recordings"][0]["findings"] == []
+        for key, value in (("full_scale_Z", "abc"), ("full_scale_Q", "50")):
+            s.set_metadata(CLEAN[1], **{"full_scale_Z": "", key: value})
+            assert main(argv) == 2
+            assert f"{key} = '{value}': expected full_scale_<channel>" in capsys.readouterr().err
+    finally:
+        s.set_metadata(CLEAN[1], full_scale_Z="", full_scale_Q="")
+    assert _json(capsys, *argv)["recordings"][0]["findings"] == []
