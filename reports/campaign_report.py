@@ -26,7 +26,7 @@ from pypdf import PdfReader
 from reportlab.lib.styles import ParagraphStyle
 from reportlab.lib.units import mm
 from reportlab.pdfbase.pdfmetrics import stringWidth
-from reportlab.platypus import KeepTogether, PageBreak, Paragraph
+from reportlab.platypus import CondPageBreak, KeepTogether, PageBreak, Paragraph
 
 import harvib
 from harvib.base.errors import HarvibError, HarvibWarning
@@ -58,6 +58,10 @@ METADATA_LABELS = {
 # rows of reports.sections.STAT_ROWS shown on a run's page (the whole set is in the one-run report)
 RUN_PAGE_STATS = ("maximum", "minimum", "mean", "RMS", "standard deviation", "crest factor", "kurtosis (Pearson)",
                   "skewness")  # fmt: skip
+
+
+KEEP_TOGETHER_ROWS = 12  # a day table of at most this many runs moves whole to the next page if it must
+DAY_TABLE_MIN_SPACE = 45 * mm  # a longer one starts where its heading, header and 4 rows fit
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -289,18 +293,14 @@ def _summary_table(doc, rows: list[RunRow], st, channel: str):
     for row in body:
         row[-2] = Paragraph(markup(row[-2]), small["cell"])
         row[-1] = Paragraph(row[-1], small["cell"])
-    return KeepTogether(
-        [
-            doc.table_heading("Every run of the day", st),
-            table(
-                header,
-                body,
-                small,
-                col_widths=[w * mm for w in widths],
-                numeric_from=header.index(f"RMS {channel} ({SI_ACCELERATION})"),
-            ),
-        ]
-    )
+    heading = doc.table_heading("Every run of the day", st)
+    body_table = table(header, body, small, col_widths=[w * mm for w in widths],
+                       numeric_from=header.index(f"RMS {channel} ({SI_ACCELERATION})"))  # fmt: skip
+    if len(body) <= KEEP_TOGETHER_ROWS:
+        return [KeepTogether([heading, body_table])]
+    # a long day's table starts under the title page's contents and runs on (its header repeated), instead
+    # of leaving page 1 blank below them; the heading never ends a page alone
+    return [CondPageBreak(DAY_TABLE_MIN_SPACE), heading, body_table]
 
 
 def _quality_cell(r: RunRow) -> str:
@@ -599,7 +599,7 @@ def build_campaign_report(
         )
     doc.add(table(["item", "value"], [(k, Paragraph(markup(v), st["cell"])) for k, v in kv], st,
                   col_widths=[32 * mm, TEXT_WIDTH - 32 * mm], numeric_from=99), spacer(3))  # fmt: skip
-    doc.add(_summary_table(doc, runs, st, channel))
+    doc.add(*_summary_table(doc, runs, st, channel))
     doc.add(
         Paragraph(
             f"Statistics of channel {markup(channel)} in m/s² over the whole record (toolkit.signals.time_stats; Pearson "

@@ -106,3 +106,31 @@ def test_pdftoppm_renders_every_page(day, tmp_path):
     assert all(v > 0.002 for v in ink), ink
     # a run page with its PSD figure holds more ink than the page of the run that was not compared
     assert min(ink[1:4]) > ink[4]
+
+
+def test_a_long_day_table_starts_on_page_one_and_runs_on():
+    """A day of 30 runs: Table 1 starts below the title page's contents and continues on page 2 with its header
+    repeated, instead of moving whole to page 2 and leaving page 1 blank below the contents (it did at 10+
+    runs); a short table still moves whole."""
+    import io
+
+    from pypdf import PdfReader
+
+    from reports import campaign_report as cr
+    from reports.pdf import ReportDocument, spacer, styles
+
+    def rendered(n_runs: int, above_mm: float = 150) -> list[str]:
+        doc = ReportDocument(title="t", footer="f")
+        rows = [cr.RunRow(name=f"day_run{k:02d}", label=f"run{k:02d}", metadata={"point": "frame:3.5:0",
+                          "speed_m_s": 0.58}, rms_m_s2=4.5, crest_factor=3.0, kurtosis=3.1, note="not compared")
+                for k in range(n_runs)]  # fmt: skip
+        doc.add(spacer(above_mm))  # the title page's contents
+        doc.add(*cr._summary_table(doc, rows, styles(), "Z"))
+        return [p.extract_text() for p in PdfReader(io.BytesIO(doc.render())).pages]
+
+    pages = rendered(30)
+    assert "Every run of the day" in pages[0] and "run00" in pages[0], pages[0]
+    assert "run29" in pages[-1] and "speed" in pages[-1]  # the header repeated where the table goes on
+    assert all(any(f"run{k:02d}" in p for p in pages) for k in range(30))
+    short = rendered(cr.KEEP_TOGETHER_ROWS, above_mm=200)
+    assert "Every run of the day" not in short[0] and "run00" in short[1]  # moved whole, as before
