@@ -434,7 +434,7 @@ def _campaign_verdict_line(verdict, st) -> Paragraph:
     return Paragraph(
         markup(verdict.summary()) + ". One test of the spectral shape over every compared run, each "
         "with its own fitted road level, speed and fs (toolkit.campaign_verdict; false-fail rate in "
-        "docs/validation.md).",
+        "docs/validation.md). " + markup(verdict.power_words),
         st["verdict_pass" if verdict.passed else "verdict_fail"],
     )
 
@@ -535,10 +535,11 @@ def build_campaign_report(
         (generated_at or datetime.now(timezone.utc)).astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     )
     counts = Counter(r.verdict or "not compared" for r in runs)
+    from toolkit.campaign_power import with_power
     from toolkit.campaign_verdict import pooled_verdict
 
     evidence = [r.evidence for r in runs if r.evidence is not None]
-    verdict = pooled_verdict(evidence) if evidence else None
+    verdict = with_power(pooled_verdict(evidence), model) if evidence else None
     doc.add(_campaign_verdict_line(verdict, st))
     doc.add(
         Paragraph("Field-day report", st["title"]),

@@ -76,3 +76,27 @@ def synthetic_day(truth: Model, seed: int, n_runs: int = 6) -> list[dict]:
         )
         runs.append({"name": f"run{k + 1:02d}", "x": x, "speed_m_s": speed})
     return runs
+
+
+def day_layout(seed: int, n_runs: int = 6) -> list[tuple[float, float, str]]:
+    """(speed m/s, duration s, ISO 8608 class) of the runs of a day like :func:`synthetic_day`'s: 0.4-1.0 m/s,
+    30-60 s, classes C and D alternating."""
+    rng = np.random.default_rng(44_000 + seed)
+    return [
+        (float(rng.uniform(0.4, 1.0)), float(rng.choice([30.0, 40.0, 50.0, 60.0])), "CD"[k % 2])
+        for k in range(n_runs)
+    ]
+
+
+def fixed_day(truth: Model, layout, seed: int, noise_rms: float = DAY_NOISE_RMS) -> list[dict]:
+    """A day of the runs ``layout`` ((speed, duration, class) each) with new records for ``seed``: the same
+    settings every seed, for Monte Carlo rates of one day's design (benchmarks/bench_campaign_power.py)."""
+    rng = np.random.default_rng(33_000 + seed)
+    runs = []
+    for k, (speed, duration, cls) in enumerate(layout):
+        road = RoadExcitation(speed_m_s=speed, gq_n0_m3=road_coefficient(cls))
+        x = gaussian_record(
+            truth, DAY_POINT, road, fs=DAY_FS, duration_s=duration, rng=rng, noise_rms=noise_rms
+        )
+        runs.append({"name": f"run{k + 1:02d}", "x": x, "speed_m_s": speed})
+    return runs

@@ -57,6 +57,7 @@ class RunEvidence:
     speed_m_s: float
     point: str
     duration_s: float
+    tracks: str = "same"
 
     @property
     def p_value(self) -> float:
@@ -89,10 +90,17 @@ class CampaignVerdict:
     runs: tuple[RunEvidence, ...]
     band_hz: tuple[float, float]
     notes: tuple[str, ...] = field(default=())
+    power: object | None = (
+        None  # toolkit.campaign_power.CampaignPower of this test (``campaign_power.with_power``)
+    )
 
     @property
     def passed(self) -> bool:
         return self.p_value >= self.alpha
+
+    @property
+    def power_words(self) -> str:
+        return self.power.words() if self.power is not None else ""
 
     @property
     def criteria(self) -> list[dict]:
@@ -132,6 +140,9 @@ class CampaignVerdict:
             "runs": [r.to_dict() for r in self.runs],
             "notes": list(self.notes),
             "method": "toolkit.campaign_verdict (docs/validation.md)",
+            "power": self.power.to_dict() if self.power is not None else None,
+            "power_context": self.power.context() if self.power is not None else None,
+            "power_words": self.power_words,
         }
 
 
@@ -153,6 +164,82 @@ def _cells(freq: np.ndarray, used: np.ndarray, lo: float, hi: float) -> list[tup
     return [(f"{a:.3g}-{b:.3g} Hz", sel) for a, b, sel in cells if sel.sum() > 0]
 
 
+@dataclass(frozen=True)
+class RunCells:
+    """The cells of one run's test, fixed by the model and the run's setting (not by its data): the Welch bins
+    of the valid band kept (``sel`` of the Welch grid), each cell's bin indices into them, its expected power
+    for a unit road (E_b, summed over the cell) and Satterthwaite's dof m_b."""
+
+    sel: np.ndarray
+    labels: tuple[str, ...]
+    index: tuple[np.ndarray, ...]
+    expected: np.ndarray
+    dof: np.ndarray
+
+    @property
+    def variance(self) -> np.ndarray:
+        """psi'(m/2): the variance of log(chi^2_m / m) of each cell."""
+        return scipy.special.polygamma(1, self.dof / 2)
+
+    @property
+    def log_bias(self) -> np.ndarray:
+        """E[log(chi^2_m / m)] = psi(m/2) - log(m/2) of each cell."""
+        return scipy.special.digamma(self.dof / 2) - np.log(self.dof / 2)
+
+
+def expected_cell_power(model, cells: RunCells, freq_all, fs, nperseg, *, point, speed_m_s, tracks="same"):
+    """E_b of ``model`` (unit road) on ``cells``: the exact sampled PSD through the Welch spectral window."""
+    freq = np.asarray(freq_all)[cells.sel]
+    road = RoadExcitation(speed_m_s=speed_m_s, gq_n0_m3=1.0, tracks=tracks)
+    E = expected_welch_bins(model, point_label(point), road, fs, freq, nperseg)
+    return np.array([E[idx].sum() for idx in cells.index]), E
+
+
+def run_cells(
+    model: Model,
+    freq_all,
+    fs: float,
+    *,
+    nperseg: int,
+    step: int,
+    n_segments: int,
+    dof: float,
+    point,
+    speed_m_s: float,
+    spec: ValidationSpec,
+    tracks: str = "same",
+    name: str = "run",
+) -> RunCells:
+    """The cells of a run's Welch grid ``freq_all`` (see module): valid band, sine lines left out, E_b and m_b."""
+    freq_all = np.asarray(freq_all, float)
+    lo, hi = spec.valid_band(fs)
+    sel = (freq_all >= lo) & (freq_all < hi)
+    freq = freq_all[sel]
+    res = fs / nperseg
+    used = np.ones(freq.size, bool)
+    for src in model.sources:
+        for t in src.terms:
+            if t.frequency_hz > 0:
+                used &= np.abs(freq - t.frequency_hz) > LINE_GUARD_BINS * res
+    labels, index = zip(*[(label, np.flatnonzero(c)) for label, c in _cells(freq, used, lo, hi)], strict=True)
+    cells = RunCells(sel=sel, labels=labels, index=index, expected=np.zeros(0), dof=np.zeros(0))
+    expected, E = expected_cell_power(
+        model, cells, freq_all, fs, nperseg, point=point, speed_m_s=speed_m_s, tracks=tracks
+    )
+    rho = whittle.bin_correlation("hann", nperseg, step, int(n_segments), MAX_LAG)
+    m = []
+    for idx in index:
+        s = E[idx]
+        gaps = np.subtract.outer(idx, idx)
+        corr = np.where(np.abs(gaps) <= MAX_LAG, rho[np.minimum(np.abs(gaps), MAX_LAG)], 0.0)
+        m.append(
+            dof * s.sum() ** 2 / float(s @ corr @ s)
+        )  # Satterthwaite: 2 mean^2 / var, var = (2/nu) s' R s
+    if len(m) < 2:
+        raise HarvibError(f"{name}: {len(m)} band(s) in the valid band {lo:g}-{hi:g} Hz; expected at least 2")
+    return RunCells(sel=sel, labels=labels, index=index, expected=expected, dof=np.array(m))
+
+
 def run_evidence(
     model: Model,
     x,
@@ -168,35 +255,24 @@ def run_evidence(
     spec = spec or ValidationSpec()
     x = np.asarray(x, float)
     est = welch_psd(x - x.mean(), fs, resolution_hz=spec.resolution_hz)
-    f_all = est.index.to_numpy()
-    lo, hi = spec.valid_band(fs)
-    sel = (f_all >= lo) & (f_all < hi)
-    freq, P = f_all[sel], est["psd"].to_numpy()[sel]
-    res, nperseg, dof = float(est.attrs["resolution_hz"]), int(est.attrs["nperseg"]), float(est.attrs["dof"])
-    step = nperseg - int(round(est.attrs["overlap"] * nperseg))
-    used = np.ones(freq.size, bool)
-    for src in model.sources:
-        for t in src.terms:
-            if t.frequency_hz > 0:
-                used &= np.abs(freq - t.frequency_hz) > LINE_GUARD_BINS * res
-    pt = point_label(point)
-    E = expected_welch_bins(
-        model, pt, RoadExcitation(speed_m_s=speed_m_s, gq_n0_m3=1.0, tracks=tracks), fs, freq, nperseg
+    nperseg = int(est.attrs["nperseg"])
+    cells = run_cells(
+        model,
+        est.index.to_numpy(),
+        fs,
+        nperseg=nperseg,
+        step=nperseg - int(round(est.attrs["overlap"] * nperseg)),
+        n_segments=int(est.attrs["n_segments"]),
+        dof=float(est.attrs["dof"]),
+        point=point,
+        speed_m_s=speed_m_s,
+        spec=spec,
+        tracks=tracks,
+        name=name,
     )
-    rho = whittle.bin_correlation("hann", nperseg, step, int(est.attrs["n_segments"]), MAX_LAG)
-    labels, y, v = [], [], []
-    for label, c in _cells(freq, used, lo, hi):
-        idx = np.flatnonzero(c)
-        s = E[idx]
-        gaps = np.subtract.outer(idx, idx)
-        corr = np.where(np.abs(gaps) <= MAX_LAG, rho[np.minimum(np.abs(gaps), MAX_LAG)], 0.0)
-        m = dof * s.sum() ** 2 / float(s @ corr @ s)  # Satterthwaite: 2 mean^2 / var, var = (2/nu) s' R s
-        y.append(math.log(P[idx].sum() / s.sum()) - (scipy.special.digamma(m / 2) - math.log(m / 2)))
-        v.append(float(scipy.special.polygamma(1, m / 2)))
-        labels.append(label)
-    if len(y) < 2:
-        raise HarvibError(f"{name}: {len(y)} band(s) in the valid band {lo:g}-{hi:g} Hz; expected at least 2")
-    y, v = np.array(y), np.array(v)
+    P = est["psd"].to_numpy()[cells.sel]
+    y = np.log(np.array([P[idx].sum() for idx in cells.index]) / cells.expected) - cells.log_bias
+    v = cells.variance
     log_g = float(np.sum(y / v) / np.sum(1 / v))
     z = (y - log_g) / np.sqrt(v)
     k = int(np.argmax(np.abs(z)))
@@ -205,12 +281,13 @@ def run_evidence(
         statistic=float(np.sum(z**2)),
         dof=len(y) - 1,
         gq_n0_m3=math.exp(log_g),
-        worst_band=labels[k],
+        worst_band=cells.labels[k],
         worst_z=float(z[k]),
         fs=float(fs),
         speed_m_s=float(speed_m_s),
-        point=pt,
+        point=point_label(point),
         duration_s=x.size / fs,
+        tracks=tracks,
     )
 
 

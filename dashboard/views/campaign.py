@@ -67,6 +67,7 @@ def _campaign_verdict(
 ) -> tuple[dict | None, list[str]]:
     """toolkit.campaign_verdict over the runs with a point and a speed (as the day's report): (verdict, notes)."""
     from harvib.base.errors import HarvibError
+    from toolkit.campaign_power import with_power
     from toolkit.campaign_verdict import pooled_verdict, run_evidence
     from toolkit.model import load_model
 
@@ -91,7 +92,7 @@ def _campaign_verdict(
             notes.append(f"{name}: {exc}")
     if not evidence:
         return None, notes
-    verdict = pooled_verdict(evidence)
+    verdict = with_power(pooled_verdict(evidence), model)
     return verdict.to_dict() | {"summary": verdict.summary()}, notes
 
 
@@ -156,7 +157,7 @@ def _verdict_section(store: str, channel: str) -> None:
                 "One goodness-of-fit test of the spectral shape over every run in the model's valid band "
                 f"{verdict['band_hz'][0]:g}–{verdict['band_hz'][1]:g} Hz, each run with its own fitted road "
                 "level (toolkit.campaign_verdict; false-fail rate 0.5 % at p < 0.01, docs/validation.md). "
-                "A single run's verdict has little power; this pools them."
+                "A single run's verdict has little power; this pools them. " + verdict["power_words"]
             )
             rows = [
                 {

@@ -155,7 +155,12 @@ def cmd_campaign_report(args) -> int:
              r.get("iso_class", ""), r.get("rms_error_percent", ""), r["verdict"] or "not compared"]
             for r in payload["runs"]]  # fmt: skip
     cv = summary.campaign_verdict
-    text = ((cv.summary() if cv is not None else "Campaign verdict: none - no run could be compared") + "\n"
+    head = (
+        cv.summary() + "\n" + cv.power_words
+        if cv is not None
+        else "Campaign verdict: none - no run could be compared"
+    )
+    text = (head + "\n"
             + f"wrote {summary.path}: {summary.pages} pages, {len(summary.runs)} runs, {len(summary.figures)} figures\n"
             + format_table(rows, ["run", "point", "speed (m/s)", f"RMS {summary.channel} (m/s²)", "class",
                                   "RMS error (%)", "verdict"]))  # fmt: skip

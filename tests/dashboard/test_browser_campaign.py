@@ -45,6 +45,8 @@ def test_campaign_page_in_a_real_browser(campaign_server):
         assert page.get_by_text("Spectra of chosen runs").count() == 1
         # the pooled verdict of the paper's model over the runs with a point and a speed (a 2 Hz sine is no model)
         page.get_by_text("Campaign verdict: FAIL").first.wait_for(timeout=STEP_TIMEOUT_MS)
+        # and what it could not have seen over these runs (toolkit.campaign_power)
+        assert page.get_by_text("the campaign verdict could not have seen a change of any size").count() == 1
         # hover each point of RMS against speed: plotly's hover label names the run
         points = charts.nth(1).locator(".scatterlayer .trace .points path")
         assert points.count() == len(names)

@@ -33,6 +33,11 @@ def test_pages_summary_and_verdicts(day):
     assert "Campaign verdict: FAIL - pooled goodness of fit of 3 runs" in above_title.split("page 1 of 6")[1]
     cv = summary.to_dict()["campaign_verdict"]
     assert list(summary.to_dict())[0] == "campaign_verdict" and cv["pass"] is False and cv["p_value"] < 1e-6
+    # what the pooled test could have seen over these runs (toolkit.campaign_power), in words and in the JSON
+    assert "the campaign verdict could not have seen a change of any size" in " ".join(above_title.split())
+    assert set(cv["power"]) >= {"k4", "k6", "c6", "road_level"} and cv["power"]["road_level"] == {
+        "decrease": None, "increase": None}  # fmt: skip
+    assert cv["power_context"]["n_runs"] == 3 and "k4" in cv["power_context"]["not_detectable"]
     assert [r["name"] for r in cv["runs"]] == [r.label for r in summary.runs[:3]]
     # the title names the store file and the day its runs started (not "campaign <stem>")
     assert f"day.h5 · 2025-09-14 · {len(RUNS)} runs, channel Z" in pages[0]
