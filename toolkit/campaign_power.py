@@ -50,6 +50,19 @@ from toolkit.validation import ValidationSpec
 
 
 @dataclass(frozen=True, kw_only=True)
+class RunSetting:
+    """What the pooled test needs of a run before any data: its point, speed, fs and length (a
+    ``toolkit.campaign_verdict.RunEvidence`` carries the same fields)."""
+
+    name: str
+    point: str
+    speed_m_s: float
+    fs: float
+    duration_s: float
+    tracks: str = "same"
+
+
+@dataclass(frozen=True, kw_only=True)
 class CampaignPower:
     """Detectable factors of each parameter by the campaign verdict over ``n_runs`` runs at level ``alpha``."""
 
@@ -157,13 +170,14 @@ class _Pooled:
 
 def campaign_power(
     model: Model,
-    runs: list[RunEvidence] | tuple[RunEvidence, ...],
+    runs: list[RunEvidence | RunSetting] | tuple[RunEvidence | RunSetting, ...],
     parameters: list[str] | None = None,
     *,
     alpha: float = ALPHA,
     spec: ValidationSpec | None = None,
 ) -> CampaignPower:
-    """Detectable factors of every connection parameter (default) by the pooled test over ``runs``."""
+    """Detectable factors of every connection parameter (default) by the pooled test over ``runs`` (their
+    settings only: RunEvidence of a verdict, or RunSetting of runs not yet compared)."""
     from harvib.base.errors import HarvibError
 
     runs = tuple(runs)

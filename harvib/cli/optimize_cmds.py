@@ -248,7 +248,9 @@ def cmd_optimize(args) -> int:
         text += (
             "\nthe stored measurements cannot see (x0.1-x10, probability 0.8): "
             + (", ".join(unseen["parameters"]) or "none")
-            + f" ({len(unseen['points'])} run settings)"
+            + f" by any one run's verdict ({len(unseen['points'])} run settings); "
+            + (", ".join(unseen["pooled_parameters"]) or "none")
+            + " by the campaign verdict over all of them (toolkit.campaign_power)"
         )
     if args.out:
         saved = save_optimization(
@@ -263,14 +265,19 @@ def cmd_optimize(args) -> int:
 def _unseen_by_store(store_path: str, model, names: list[str], road_class: str) -> dict:
     """The tuned parameters no run of ``store_path`` (with a point and a speed in its metadata) could see."""
     from harvib.cli.common import open_store
+    from toolkit.campaign_power import RunSetting, campaign_power
     from toolkit.excitation import RoadExcitation
     from toolkit.power import PowerSetting, unseen_by
     from toolkit.run_context import HOW_TO_SET
 
-    settings = []
+    settings, runs = [], []
     for info in open_store(store_path).list_recordings():
         md = info.metadata
         if md.point and md.speed_m_s and info.fs > 0 and info.n > 0:
+            runs.append(
+                RunSetting(name=info.name, point=md.point, speed_m_s=float(md.speed_m_s), fs=info.fs,
+                           duration_s=info.n / info.fs)
+            )  # fmt: skip
             settings.append(
                 PowerSetting(
                     point=md.point,
@@ -286,9 +293,11 @@ def _unseen_by_store(store_path: str, model, names: list[str], road_class: str) 
             f"(harvib meta STORE REC --set {HOW_TO_SET['point']} {HOW_TO_SET['speed_m_s']})"
         )
     settings = list(dict.fromkeys(settings))
+    pooled = campaign_power(model, runs, names)
     return {
         "store": store_path,
         "parameters": unseen_by(model, settings, names),
+        "pooled_parameters": list(pooled.not_seen),
         "points": [
             {"point": s.point, "speed_m_s": s.speed_m_s, "fs": s.fs, "duration_s": s.duration_s}
             for s in settings

@@ -117,6 +117,8 @@ def test_optimize_names_the_tuned_parameters_the_stored_points_cannot_see(capsys
     )
     unseen = out["unseen_by_measurements"]
     assert unseen["parameters"] == ["k4"]  # the frame sensor sees the wheel, not the soil-cutting disc
+    # pooled over the three runs (toolkit.campaign_power): the wheel is seen, the disc's k4 still not
+    assert unseen["pooled_parameters"] == ["k4"]
     assert {(p["point"], p["speed_m_s"]) for p in unseen["points"]} == {
         ("frame:3.5:0", 0.58),
         ("frame:3.5:0", 0.83),
