@@ -17,7 +17,9 @@ cannot see k4, toolkit.power). This test pools the spectral shape of all runs:
   band-averaged periodograms, Whittle 1953; a log-spectral chi^2 test as in Priestley 1981, 6.2).
 
 The model fails when p < ``ALPHA`` (0.01). The false-fail rate is measured in
-benchmarks/bench_campaign_verdict.py (docs/validation.md states it).
+benchmarks/bench_campaign_verdict.py (docs/validation.md states it). The cells, E_b and m_b depend on the
+model and the run's setting only (:func:`run_cells`); ``toolkit.campaign_power`` uses them for the test's
+power (``CampaignVerdict.power``, set by ``toolkit.campaign_power.with_power``).
 """
 
 from __future__ import annotations

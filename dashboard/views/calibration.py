@@ -209,7 +209,7 @@ def _show(res: dict) -> None:
     st.dataframe(fits, width="stretch")
     st.caption(
         "Verdict: toolkit.validation, as the Model vs measurement page and the reports use it, on the model simulated "
-        "on the road fitted to the run's RMS (the same road before and after)."
+        "on the road fitted to the run's RMS (the same road before and after). " + _evidence_note(res)
     )
     obj = res["objective"]
     st.caption(
@@ -249,6 +249,19 @@ def _summary(res: dict) -> str:
 def _sig(value, digits: int = 4):
     """``value`` rounded to ``digits`` significant digits for a table (None stays None)."""
     return None if value is None else float(f"{float(value):.{digits}g}")
+
+
+def _evidence_note(res: dict) -> str:
+    """Which criteria carried information in the before/after verdicts, and which were fitted (not counted)."""
+    crit = [c for fit in res["before"].values() for c in fit.get("validation", {}).get("criteria", [])]
+    fitted = list(dict.fromkeys(c["name"].split(" (")[0] for c in crit if c.get("fitted")))
+    carried = list(dict.fromkeys(c["name"].split(" (")[0] for c in crit if not c.get("fitted")))
+    if not crit:
+        return ""
+    return (
+        f"Fitted to the run, not counted: {', '.join(fitted) or 'none'}. "
+        f"Criteria that carried information: {'; '.join(carried)}."
+    )
 
 
 def _failed(fit: dict) -> str:

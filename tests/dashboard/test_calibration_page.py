@@ -38,6 +38,9 @@ def test_calibration_runs_and_shows_intervals(sample_store):
     fits = at.dataframe[2].value  # before and after, one row per recording: the verdict comes first
     assert list(fits.columns[:2]) == ["verdict before", "verdict after"]
     assert set(fits["verdict before"]) | set(fits["verdict after"]) <= {"pass", "fail"}
+    # the road is fitted to each run's RMS: the RMS criterion is named as fitted and not counted (issue 22)
+    note = next(c.value for c in at.caption if c.value.startswith("Verdict: toolkit.validation"))
+    assert "Fitted to the run, not counted: RMS error." in note and "PSD inside the measured" in note
 
 
 def test_bad_range_is_an_error_message(sample_store):
