@@ -125,3 +125,21 @@ def test_json_and_updated_copy(setup, capsys):
         ],
     )
     assert code == 2 and "input model file" in err
+
+
+def test_an_estimate_at_a_range_bound_keeps_the_model_value_unless_accept_bound(setup, capsys):
+    """Truth ka1 = 650 kN/m below the range 700 kN/m..2 MN/m (issue 22, item 5): the estimate ends at the bound,
+    is reported not identifiable and the updated model keeps 823 kN/m; --accept-bound writes the estimate."""
+    from toolkit.model import load_model
+
+    d, model_path = setup
+    base = ["calibrate", str(model_path), "--store", str(d / "s.h5"), "--recording", "r0", "--point",
+            "frame:3.5:0", "--speed", "0.58", "--param", "ka1=700000:2000000:log", "--band", "0.5:20", "--json"]  # fmt: skip
+    for flag, out in (([], d / "kept.toml"), (["--accept-bound"], d / "accepted.toml")):
+        code, text, _ = run(capsys, [*base, *flag, "--out", str(out)])
+        assert code == 0
+        ka1 = json.loads(text)["parameters"]["ka1"]
+        assert ka1["value"] == pytest.approx(700000.0, rel=0.02) and ka1["identifiable"] is False
+        assert "range bound 700000" in ka1["reason"] and ka1["applied"] is bool(flag)
+        written = load_model(out).parameters["ka1"].value
+        assert written == (pytest.approx(ka1["value"]) if flag else 823000.0)
