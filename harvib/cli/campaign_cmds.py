@@ -159,8 +159,12 @@ def cmd_campaign_report(args) -> int:
             for r in payload["runs"]]  # fmt: skip
     cv = summary.campaign_verdict
     unsafe = unsafe_pool_note(summary.runs)
-    text = ((cv.summary() if cv is not None else "Campaign verdict: none - no run could be compared") + "\n"
-            + (f"{unsafe}\n" if unsafe and cv is not None else "")
+    head = (
+        cv.summary() + "\n" + cv.power_words + (f"\n{unsafe}" if unsafe else "")
+        if cv is not None
+        else "Campaign verdict: none - no run could be compared"
+    )
+    text = (head + "\n"
             + f"wrote {summary.path}: {summary.pages} pages, {len(summary.runs)} runs, {len(summary.figures)} figures\n"
             + format_table(rows, ["run", "point", "speed (m/s)", f"RMS {summary.channel} (m/s²)", "class",
                                   "RMS error (%)", "verdict"]))  # fmt: skip
