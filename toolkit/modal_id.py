@@ -9,8 +9,12 @@ participation vector per pole. The reduced normal equations M = 2 Σ (T − Sᵀ
 α_p = I; the poles are the eigenvalues of A's block companion matrix, λ = ln(z)/Δt, f_n = |λ|/2π,
 ζ = −Re λ/|λ|. Orders 1..p_max give the stabilisation diagram; a pole is stable when the order
 below has one within ``STABLE_DF`` in frequency and ``STABLE_DZETA`` in damping; a mode is physical
-when it is stable in at least ``MIN_STABLE_SHARE`` of the upper half of the orders, 0 < ζ < ``MAX_ZETA``
-and it is no mains line the FRF's spectra show (``toolkit.mains``). Mode shapes: residues of
+when, in the upper half of the orders, a cluster of poles (one per order, within ``CLUSTER_DF`` of the
+cluster's median frequency and ``CLUSTER_DZETA`` of its median damping, 0 < ζ < ``MAX_ZETA``) is present
+in at least ``MIN_STABLE_SHARE`` of the orders with at least ``MIN_STABLE_POLES`` of them stable, and it
+is no mains line the FRF's spectra show (``toolkit.mains``). Measured on 18 simulated 30 s runs of the
+paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 14,
+15 of them, 2 poles no model mode explains; order-to-order stability alone found none. Mode shapes: residues of
 H(ω) = Σ_k R_k/(jω − λ_k) + R_k*/(jω − λ_k*) + residual terms, by linear least squares (LSFD).
 
 sdypy-EMA (``pyema``) implements the same estimator but imports matplotlib at module level, which the
@@ -42,6 +46,9 @@ STABLE_DF = 0.01  # relative frequency change between consecutive orders of a st
 STABLE_DZETA = 0.05  # relative damping change
 MIN_STABLE_SHARE = 0.6
 MAX_ZETA = 0.3
+CLUSTER_DF = 0.02  # a mode's poles over the orders: within 2 % of their median frequency
+CLUSTER_DZETA = 0.25  # and within 25 % of their median damping
+MIN_STABLE_POLES = 3  # of which at least 3 stable from the order below
 
 
 @dataclass(frozen=True)
@@ -146,31 +153,53 @@ def stabilisation(
 
 
 def _select(diagram: pd.DataFrame, max_order: int) -> list[tuple[float, float, int]]:
-    """(f_n, ζ, count) of the clusters of stable poles present in MIN_STABLE_SHARE of the upper orders."""
-    upper = diagram[
-        (diagram["order"] > max_order // 2) & diagram["stable"] & (diagram["damping_ratio"] < MAX_ZETA)
-    ]
+    """(f_n, ζ, count) of the physical modes: clusters of poles of the upper half of the orders, one per
+    order, within ``CLUSTER_DF`` of the cluster's median frequency and ``CLUSTER_DZETA`` of its median
+    damping (0 < ζ < MAX_ZETA), present in at least MIN_STABLE_SHARE of those orders and stable
+    (``STABLE_DF``, ``STABLE_DZETA`` from the order below) in at least MIN_STABLE_POLES of them.
+
+    Consistency with the cluster rather than with the order below: with few averages (a 30 s record) the
+    poles of a real mode move by 1-2 % in frequency and 5-15 % in damping from order to order, so
+    order-to-order stability alone drops modes a longer record shows; noise poles wander further."""
     n_orders = max_order - max_order // 2
-    out: list[tuple[float, float, int]] = []
-    for fi in upper.sort_values("frequency_hz")["frequency_hz"]:
-        if any(abs(fi - g[0]) <= 2 * STABLE_DF * g[0] for g in out):
+    upper = diagram[(diagram["order"] > max_order // 2) & (diagram["damping_ratio"] < MAX_ZETA)]
+    f_all = upper["frequency_hz"].to_numpy()
+    z_all = upper["damping_ratio"].to_numpy()
+    o_all = upper["order"].to_numpy()
+    s_all = upper["stable"].to_numpy(bool)
+    found: list[tuple[float, float, int]] = []
+    for seed in np.argsort(f_all):
+        f0 = f_all[seed]
+        if any(abs(f0 - g[0]) <= CLUSTER_DF * g[0] for g in found):
             continue
-        near = upper[np.abs(upper["frequency_hz"] - fi) <= 2 * STABLE_DF * fi]
-        count = near["order"].nunique()
-        if count >= MIN_STABLE_SHARE * n_orders:
-            out.append(
-                (float(near["frequency_hz"].median()), float(near["damping_ratio"].median()), int(count))
-            )
-    # two clusters within the merge width of each other are one mode
-    out.sort()
-    merged: list[tuple[float, float, int]] = []
-    for g in out:
-        if merged and abs(g[0] - merged[-1][0]) <= 2 * STABLE_DF * g[0]:
-            if g[2] > merged[-1][2]:
-                merged[-1] = g
+        members = _cluster(f_all, z_all, o_all, f0)
+        if members is None:
             continue
-        merged.append(g)
-    return merged
+        fn, zeta, idx = members
+        if len(idx) >= MIN_STABLE_SHARE * n_orders and s_all[idx].sum() >= MIN_STABLE_POLES:
+            if not any(abs(fn - g[0]) <= CLUSTER_DF * g[0] for g in found):
+                found.append((fn, zeta, len(idx)))
+    return sorted(found)
+
+
+def _cluster(f: np.ndarray, z: np.ndarray, order: np.ndarray, f0: float):
+    """(median f_n, median ζ, indices) of the poles consistent with a mode near ``f0``: per order the pole
+    nearest in frequency within CLUSTER_DF, then those within CLUSTER_DF and CLUSTER_DZETA of the medians
+    (iterated once, so one stray pole does not move the centre)."""
+    centre_f, centre_z = f0, None
+    idx = np.array([], dtype=int)
+    for _ in range(3):
+        near = np.nonzero(np.abs(f - centre_f) <= CLUSTER_DF * centre_f)[0]
+        if centre_z is not None:
+            near = near[np.abs(z[near] - centre_z) <= CLUSTER_DZETA * centre_z]
+        if not near.size:
+            return None
+        pick = {}
+        for i in near[np.argsort(np.abs(f[near] - centre_f))]:
+            pick.setdefault(int(order[i]), i)  # the nearest pole of each order
+        idx = np.array(sorted(pick.values()), dtype=int)
+        centre_f, centre_z = float(np.median(f[idx])), float(np.median(z[idx]))
+    return centre_f, centre_z, idx
 
 
 def lsfd_shapes(freq_hz, h, poles_rad_s: Sequence[complex]) -> np.ndarray:

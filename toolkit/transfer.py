@@ -293,6 +293,22 @@ MODAL_FMIN_HZ = 0.5  # ISO 2631-1's band starts here; below, the road's rigid-bo
 MODAL_FMAX_HZ = 20.0
 
 
+def _pair_modes(measured_hz, model_hz, visible, max_error_percent: float) -> dict[int, int]:
+    """{identified index: model index}, one to one: the (identified, visible model mode) pairs within
+    ``max_error_percent`` in natural frequency taken in order of increasing relative error, each mode used once."""
+    cand = sorted(
+        (abs(f - fm) / fm, k, j)
+        for k, f in enumerate(measured_hz)
+        for j, fm in enumerate(model_hz)
+        if visible[j] and fm > 0 and abs(f - fm) <= max_error_percent / 100 * fm
+    )
+    out: dict[int, int] = {}
+    for _, k, j in cand:
+        if k not in out and j not in out.values():
+            out[k] = j
+    return out
+
+
 def mode_table(
     responses: Sequence[FrequencyResponse],
     model,
@@ -300,7 +316,7 @@ def mode_table(
     *,
     fmin_hz: float | None = None,
     fmax_hz: float | None = None,
-    min_share: float = 0.05,
+    min_share: float = 0.01,
     max_error_percent: float = 25.0,
     identification=None,
 ) -> pd.DataFrame:
@@ -308,10 +324,12 @@ def mode_table(
 
     ``responses``: one FRF per output point (same input and frequency bins); ``points``: the
     (body, longitudinal_m, lateral_m) of each output. Each identified mode (stable in the
-    stabilisation diagram, 0 < ζ < 0.3, not a mains line) is paired with the nearest model mode whose
-    amplitude at the points is at least ``min_share`` of the largest (a mode that does not move the points
-    cannot be seen) and within ``max_error_percent`` of it in natural frequency (else the model columns
-    stay empty: no mode explains it, e.g. an aliased mode or a machine tone). With two or more points,
+    stabilisation diagram, 0 < ζ < 0.3, not a mains line) is paired one to one (``_pair_modes``, nearest
+    first) with a model mode whose amplitude at the points is at least ``min_share`` of the largest (a mode
+    that does not move the points cannot be seen; the paper model's mode 2 moves the frame points by 4.9 %
+    of the largest and is identified at 1.04 Hz) and within ``max_error_percent`` of it in natural
+    frequency (else the model columns stay empty: no mode explains it, e.g. an aliased mode or a machine
+    tone). With two or more points,
     ``mac`` compares the identified shape (LSFD residues) with the model's mode shape at the points.
     Frequencies are natural frequencies |λ|/2π on both sides.
     """
@@ -339,15 +357,14 @@ def mode_table(
     coh = np.min([r.coherence for r in responses], axis=0)
     modes = modal.modes
     fn_model = modes["frequency_hz"].to_numpy()
+    pairs = _pair_modes([p.frequency_hz for p in ident.modes], fn_model, visible, max_error_percent)
     rows = []
-    for p in ident.modes:
+    for k, p in enumerate(ident.modes):
         i = int(np.argmin(np.abs(f0 - p.frequency_hz)))
         row = {"measured_frequency_hz": p.frequency_hz, "measured_damping_ratio": p.damping_ratio,
                "stable_orders": p.stable_orders, "coherence": float(coh[i]), "peak_magnitude": float(power[i])}  # fmt: skip
-        cand = [j for j in range(len(modes)) if visible[j] and fn_model[j] > 0
-                and abs(p.frequency_hz - fn_model[j]) <= max_error_percent / 100 * fn_model[j]]  # fmt: skip
-        if cand:
-            m = min(cand, key=lambda j: abs(fn_model[j] - p.frequency_hz))
+        m = pairs.get(k)
+        if m is not None:
             fm = float(fn_model[m])
             row.update(model_mode=int(modes.index[m]), model_frequency_hz=fm,
                        model_damping_ratio=float(modes["damping_ratio"].iloc[m]),

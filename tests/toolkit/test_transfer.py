@@ -47,7 +47,7 @@ def test_h1_holds_the_analytic_frf_within_its_confidence_band(sdof_run):
 @pytest.mark.parametrize(("seconds", "resolution_hz"), [(8.0, 1.0), (60.0, 1.0)])
 def test_magnitude_interval_covers_at_its_label(seconds, resolution_hz):
     """y = FIR(x) + noise at three coherence levels (0.95, 0.6, 0.3): the 95 % interval of |H1| holds the
-    exact |H| in 95 % +- 3 % of the bins (n_d about 7 and 57); Bendat & Piersol's joint region covers ~100 %."""
+    exact |H| in 95 % +- 3 % of the bins (n_d 14.3 and 113); Bendat & Piersol's joint region covers ~100 %."""
     fs, b = 256.0, np.array([1.0, 0.6, -0.3])
     inside, inside_phase, joint = [], [], []
     for seed in range(12 if seconds < 10 else 4):
@@ -232,3 +232,44 @@ def test_gxx_gyy_match_scipy_one_sided_at_every_bin_dc_included(nperseg_even):
     _, pxx = scipy.signal.welch(x, fs, window="hann", nperseg=n, noverlap=n - max(1, int(round(n * 0.5))))
     _, pyy = scipy.signal.welch(y, fs, window="hann", nperseg=n, noverlap=n - max(1, int(round(n * 0.5))))
     assert np.allclose(r.gxx, pxx, rtol=1e-10, atol=1e-15) and np.allclose(r.gyy, pyy, rtol=1e-10, atol=1e-15)
+
+
+def test_mode_table_pairs_each_model_mode_once_and_sees_mode_2(four_point_road_frf):
+    """One identified mode per model mode; the 1.04 Hz pole is the model's mode 2 (1.037 Hz, 4.9 % of the
+    largest amplitude at the points), not mode 3 at -21 % (a nearest-visible-mode pairing gave that)."""
+    model, _, resp = four_point_road_frf
+    table = transfer.mode_table(resp, model, FOUR_POINTS, fmin_hz=0.5, fmax_hz=12.0)
+    paired = table["model_mode"].dropna()
+    assert paired.is_unique, table
+    near = table[(table["measured_frequency_hz"] - 1.037).abs() < 0.03 * 1.037]
+    assert len(near) == 1 and near["model_mode"].iloc[0] == 2, table
+    assert abs(near["frequency_error_percent"].iloc[0]) < 2
+
+
+def test_pairing_is_one_to_one_nearest_first():
+    visible = np.array([True, True, False])
+    # 1.00 and 1.02 both near model 1.01; 2.5 near the invisible 2.4 only; 3.9 is 30 % from everything
+    got = transfer._pair_modes([1.00, 1.02, 2.5, 3.9], np.array([1.01, 1.3, 2.4]), visible, 25.0)
+    assert got == {0: 0, 1: 1}  # 1.00 takes 1.01 (0.99 %), 1.02 the next free one within 25 %
+
+
+def test_a_30_s_record_of_few_averages_still_gives_the_flexible_modes():
+    """The report's setting: 30 s at 1 kHz, internal sources on, three frame points, 13 averages (0.217 Hz
+    bins). Poles of a real mode move 1-2 % in frequency and 5-15 % in damping from order to order here, so
+    order-to-order stability alone kept no mode (the report said "no pole passes"); the cluster selection
+    finds modes 7-9 within 2 % in frequency and 20 % in damping."""
+    from toolkit.road import road_coefficient
+
+    model = load_model(PAPER_MODEL_PATH)
+    road = RoadExcitation(speed_m_s=0.58, gq_n0_m3=road_coefficient("D"))
+    sim = simulate(model, road, duration_s=30.0, fs=1000.0, seed=4)
+    q = sim.road.iloc[:, 0].to_numpy()
+    points = FOUR_POINTS[:3]
+    resp = [transfer.frf(q, sim.point_acceleration(*p), 1000.0, resolution_hz=13 / 2 / 30) for p in points]
+    table = transfer.mode_table(resp, model, points, fmin_hz=0.5, fmax_hz=12.0)
+    for mode, (fn, zeta) in LOWEST_FLEXIBLE.items():
+        row = table[table["model_mode"] == mode]
+        assert len(row) == 1, table
+        assert row["measured_frequency_hz"].iloc[0] == pytest.approx(fn, rel=0.02)
+        assert row["measured_damping_ratio"].iloc[0] == pytest.approx(zeta, rel=0.20)
+    assert table["model_mode"].notna().all(), table  # no pole here that no model mode explains
