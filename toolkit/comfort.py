@@ -252,6 +252,11 @@ class ComfortResult:
             return NOT_A_SEAT
         return "seat" if self.posture == "seated" else "standing floor"
 
+    @property
+    def where(self) -> str:
+        """ "at a seat", "at a standing floor" or "at a point that is not a seat" (for a sentence)."""
+        return f"at a {self.location}" if self.seat else "at a point that is not a seat"
+
     def _qualified(self, status: str) -> str:
         return (
             status if self.seat else f"{status} if a person sat here ({NOT_A_SEAT}: not a person's exposure)"
@@ -296,7 +301,7 @@ class ComfortResult:
             "a8": self.a8_m_s2, "a8_axis": self.a8_axis, "a8_status": self.a8_status,
             "vdv_daily": self.vdv_daily_m_s175, "vdv_daily_axis": self.vdv_daily_axis,
             "vdv_status": self.vdv_status, "comfort": list(self.comfort), "seat": self.seat,
-            "location": self.location, "health_zone": None if self.health is None else self.health.to_dict(),
+            "location": self.location, "where": self.where, "health_zone": None if self.health is None else self.health.to_dict(),
             "eu_values": {"a8_action": EU_A8_ACTION_M_S2, "a8_limit": EU_A8_LIMIT_M_S2,
                           "vdv_action": EU_VDV_ACTION_M_S175, "vdv_limit": EU_VDV_LIMIT_M_S175},
             "units": UNITS, "warnings": list(self.warnings),
@@ -418,7 +423,7 @@ def comfort_metrics(
     if duration_s < 60 * tau_s:
         notes.append(
             f"record of {duration_s:.3g} s: ISO 2631-1 clause 5.5 asks for enough time to be "
-            "statistically representative (the weighting's start-up is part of it)"
+            "statistically representative"
         )
     aw = {a: r.aw_m_s2 for a, r in per_axis.items()}
     a8, a8_axis = daily_exposure_a8(aw, {a: r.k_health for a, r in per_axis.items()}, exposure_h)

@@ -167,8 +167,8 @@ def _sos(name: str, fs: float) -> np.ndarray:
 def weighting_sos(name: str, fs: float) -> np.ndarray:
     """Second-order sections (``scipy.signal.sosfilt`` layout) of weighting ``name`` at sample rate ``fs``.
 
-    Bilinear transform of each Annex A section, prewarped at its frequency (ISO 2631-1 Annex A;
-    ISO 8041-1 allows any realisation within the tolerance of the analogue response).
+    One matched biquad per Annex A section (``matched_biquad``: impulse-invariant poles, least-squares
+    magnitude numerator; ISO 8041-1 allows any realisation within the tolerance of the analogue response).
     """
     if not (isinstance(fs, (int, float, np.floating)) and math.isfinite(fs) and fs > 0):
         raise HarvibError(f"fs={fs!r}: expected a positive sample rate in Hz")

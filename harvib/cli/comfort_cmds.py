@@ -65,7 +65,8 @@ def cmd_comfort(args) -> int:
     from toolkit.signals import window_slice
     from toolkit.timeseries import Signal
 
-    name, rec = pick_recording(open_store(args.store), args.recording)
+    store = open_store(args.store)
+    name, rec = pick_recording(store, args.recording)
     chosen = axis_channels(rec, args.axes)
     sl = window_slice(rec.n_samples, rec.fs, args.start, args.end)
     notes, axes = [], {}
@@ -78,6 +79,12 @@ def cmd_comfort(args) -> int:
     seat = args.seat or all(
         is_seat_label(rec.channel(c).name, rec.channel(c).description) for c in chosen.values()
     )
+    point = store.recording_metadata(name).point
+    if args.seat and point and not is_seat_label(point):
+        notes.append(
+            f"--seat declares these channels a seat while the recording's point is {point} (harvib meta): "
+            "the exposure and health wording follows --seat"
+        )
     try:
         res = comfort_metrics(
             axes, rec.fs, posture=args.posture, exposure_h=args.duration_h, tau_s=args.tau, seat=seat
@@ -90,7 +97,7 @@ def cmd_comfort(args) -> int:
     payload["warnings"] = notes + payload["warnings"]
     rows = [[a, r.weighting, r.k_comfort, r.k_health, r.aw_m_s2, r.crest, r.mtvv_m_s2, r.vdv_m_s175,
              r.mtvv_ratio, r.vdv_ratio] for a, r in res.axes.items()]  # fmt: skip
-    text = (f"{name}: ISO 2631-1 {args.posture}, at a {res.location} point, {res.duration_s:g} s at {rec.fs:g} Hz "
+    text = (f"{name}: ISO 2631-1 {args.posture}, {res.where}, {res.duration_s:g} s at {rec.fs:g} Hz "
             f"({', '.join(f'{a}={c}' for a, c in chosen.items())})\n")  # fmt: skip
     text += format_table(rows, ["axis", "weighting", "k", "k (A(8))", "a_w (m/s²)", "crest", "MTVV (m/s²)",
                                 "VDV (m/s^1.75)", "MTVV/a_w", "VDV/(a_w T^1/4)"])  # fmt: skip

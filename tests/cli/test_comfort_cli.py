@@ -97,3 +97,23 @@ def test_seat_named_channels_get_the_health_zone(capsys, seat_store):
     assert main(["comfort", str(path), "seat", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["seat"] is True and set(out["health_zone"]) >= {"B.1", "B.2", "axis", "aw"}
+
+
+def test_the_header_reads_as_english_and_seat_over_a_frame_point_is_flagged(capsys, tmp_path):
+    """'at a point that is not a seat' (it printed 'at a not a seat point'); --seat on a recording whose
+    metadata point is the frame is allowed but warned about."""
+    z = np.sin(2 * np.pi * 6.3 * np.arange(int(20 * FS)) / FS)
+    rec = Recording(fs=FS, start_time=None, raw_header="", source_path="f.csv", sha256="4" * 64, source_format="csv",
+                    channels=(Channel(name="Z", unit="m/s²", axis="Z", description="", data=z),))  # fmt: skip
+    path = tmp_path / "f.h5"
+    store = Store(path)
+    store.write_recording(rec, "f")
+    assert main(["meta", str(path), "f", "--set", "point=frame:3.5:0"]) == 0
+    capsys.readouterr()
+    assert main(["comfort", str(path), "f"]) == 0
+    text = capsys.readouterr().out
+    assert "at a point that is not a seat," in text.splitlines()[0] and "not a seat point" not in text
+    assert "start-up" not in text  # the weighting starts settled (docs/iso2631.md), no caveat about it
+    assert main(["comfort", str(path), "f", "--seat", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["where"] == "at a seat" and any("frame:3.5:0" in w and "--seat" in w for w in out["warnings"])
