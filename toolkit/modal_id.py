@@ -14,7 +14,8 @@ cluster's median frequency and ``CLUSTER_DZETA`` of its median damping, 0 < ζ <
 in at least ``MIN_STABLE_SHARE`` of the orders with at least ``MIN_STABLE_POLES`` of them stable, and it
 is no mains line the FRF's spectra show (``toolkit.mains``). Measured on 18 simulated 30 s runs of the
 paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 14,
-15 of them, 2 poles no model mode explains; order-to-order stability alone found none. Mode shapes: residues of
+15 of them, 2 poles more than 3 % from every model mode; order-to-order stability alone found
+0, 2, 2. Mode shapes: residues of
 H(ω) = Σ_k R_k/(jω − λ_k) + R_k*/(jω − λ_k*) + residual terms, by linear least squares (LSFD).
 
 sdypy-EMA (``pyema``) implements the same estimator but imports matplotlib at module level, which the
