@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import plotly.graph_objects as go
 
+from dashboard.figures import decade_log_axis
+
 _LAYOUT = dict(margin=dict(l=60, r=60, t=60, b=50))
 
 
@@ -32,8 +34,9 @@ def stabilisation_figure(ident, freq_hz: np.ndarray, magnitude: np.ndarray, *, u
     for hum in ident.excluded_mains_hz:
         if ident.fmin_hz <= hum <= ident.fmax_hz:
             fig.add_vrect(x0=hum - 0.5, x1=hum + 0.5, fillcolor="#ff7f0e", opacity=0.2, line_width=0)
+    axis2 = dict(title=f"|H1| ({unit})" if unit else "|H1|", overlaying="y", side="right", showgrid=False)
     fig.update_layout(title="Stabilisation diagram (pLSCF): poles per model order, selected modes dashed",
                       xaxis_title="frequency (Hz)", yaxis_title="model order",
-                      yaxis2=dict(title=f"|H1| ({unit})" if unit else "|H1|", overlaying="y", side="right", type="log",
-                                  showgrid=False), legend=dict(orientation="h", y=-0.2), height=450, **_LAYOUT)  # fmt: skip
+                      yaxis2={**axis2, **decade_log_axis(magnitude[band])}, legend=dict(orientation="h", y=-0.2),
+                      height=450, **_LAYOUT)  # fmt: skip
     return fig

@@ -192,17 +192,17 @@ def before_model(inp):
 def modal_section(doc: ReportDocument, st, modal) -> None:
     """The pLSCF stabilisation diagram of the simulated run and its modes against the model's."""
     from reports.sections import fmt
+    from toolkit import modal_id
 
     ident, tab, points, resolution, freq, summed = modal
     doc.add(Paragraph(markup(
         f"Modal identification of the simulated run: H1 of the vertical acceleration at "
         f"{', '.join(f'{b}:{lo:g}:{la:g}' for b, lo, la in points)} per road elevation ({resolution:.3g} Hz bins), "
         f"poly-reference LSCF between {ident.fmin_hz:g} and {ident.fmax_hz:g} Hz, orders 1-"
-        f"{int(ident.diagram['order'].max()) if len(ident.diagram) else 0}; a mode is kept when, over the upper "
-        "half of the orders, its poles stay within 2 % of their median frequency and 25 % of their median damping "
-        "in 60 % of the orders (3 of them stable: 1 % and 5 % from the order below), with 0 < zeta < 0.3 "
-        "(toolkit.modal_id). MAC against the model's shape at these points; the model pairs one to one within "
-        "25 %. A short record gives few averages and a coarse resolution: fewer modes pass."), st["body"]))  # fmt: skip
+        f"{int(ident.diagram['order'].max()) if len(ident.diagram) else 0}; {modal_id.selection_rule().replace('ζ', 'zeta')} "
+        "(toolkit.modal_id). Identified and model modes pair one to one within 25 % in frequency, MAC against "
+        "the model's shape at these points. A short record gives few averages and a coarse resolution: fewer "
+        "modes pass."), st["body"]))  # fmt: skip
     rows = [[str(i), fmt(r["measured_frequency_hz"]), fmt(r["measured_damping_ratio"]),
              "-" if np.isnan(r["model_mode"]) else str(int(r["model_mode"])),
              "-" if np.isnan(r["model_frequency_hz"]) else fmt(r["model_frequency_hz"]),

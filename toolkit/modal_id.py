@@ -13,8 +13,8 @@ when, in the upper half of the orders, a cluster of poles (one per order, within
 cluster's median frequency and ``CLUSTER_DZETA`` of its median damping, 0 < ζ < ``MAX_ZETA``) is present
 in at least ``MIN_STABLE_SHARE`` of the orders with at least ``MIN_STABLE_POLES`` of them stable, and it
 is no mains line the FRF's spectra show (``toolkit.mains``). Measured on 18 simulated 30 s runs of the
-paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 14,
-15 of them, 2 poles more than 3 % from every model mode; order-to-order stability alone found
+paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 13,
+12 of them, 2 modes more than 3 % from every model mode; order-to-order stability alone found
 0, 2, 2. Mode shapes: residues of
 H(ω) = Σ_k R_k/(jω − λ_k) + R_k*/(jω − λ_k*) + residual terms, by linear least squares (LSFD).
 
@@ -40,6 +40,7 @@ __all__ = [
     "stabilisation",
     "identify_modes",
     "lsfd_shapes",
+    "selection_rule",
 ]
 
 MAX_ORDER = 24
@@ -71,6 +72,17 @@ class ModalIdentification:
     fmin_hz: float
     fmax_hz: float
     excluded_mains_hz: tuple[float, ...]
+
+
+def selection_rule() -> str:
+    """The stability and physical-mode rule in words, from the constants (for the dashboard and the report)."""
+    return (
+        f"a pole is stable when the order below has one within {100 * STABLE_DF:g} % in frequency and "
+        f"{100 * STABLE_DZETA:g} % in damping; a mode is kept when, over the upper half of the orders, its poles "
+        f"stay within {100 * CLUSTER_DF:g} % of their median frequency and {100 * CLUSTER_DZETA:g} % of their median "
+        f"damping in {100 * MIN_STABLE_SHARE:g} % of the orders ({MIN_STABLE_POLES} of them stable), "
+        f"with 0 < ζ < {MAX_ZETA:g}"
+    )
 
 
 def _basis(freq_hz: np.ndarray, order: int, dt: float) -> np.ndarray:

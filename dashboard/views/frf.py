@@ -55,6 +55,7 @@ def render() -> None:
         import numpy as np
 
         from dashboard import figures_modal
+        from toolkit import modal_id
         from toolkit.transfer import identify
 
         ident = identify(resps, fmax_hz=min(fmax, 20.0) if fmax else None)
@@ -63,8 +64,7 @@ def render() -> None:
                         key="frf_stabilisation")  # fmt: skip
         st.caption(
             f"Orders 1-{int(ident.diagram['order'].max())} between {ident.fmin_hz:g} and {ident.fmax_hz:g} Hz; "
-            "a pole is stable when the order below has one within 1 % in frequency and 5 % in damping; a mode "
-            "is kept when stable in 60 % of the upper half of the orders with 0 < ζ < 0.3"
+            + modal_id.selection_rule()
             + (
                 f"; mains lines left out: {', '.join(f'{f:g}' for f in ident.excluded_mains_hz)} Hz"
                 if ident.excluded_mains_hz
