@@ -73,7 +73,7 @@ def exposure_figure(result) -> go.Figure:
     layout: dict = {}
     for col, (value, action, limit, label, title, unit, domain) in enumerate(panels, start=1):
         x, y = ("x", "y") if col == 1 else (f"x{col}", f"y{col}")
-        data.append({"type": "bar", "x": [label], "y": [value], "name": label, "marker": {"color": "#404040"},
+        data.append({"type": "bar", "x": [label], "y": [value], "width": [0.4], "name": label, "marker": {"color": "#404040"},
                      "showlegend": False, "xaxis": x, "yaxis": y})  # fmt: skip
         layout[f"xaxis{'' if col == 1 else col}"] = {"anchor": y, "domain": list(domain)}
         layout[f"yaxis{'' if col == 1 else col}"] = {

@@ -28,6 +28,7 @@ __all__ = ["AxisSpec", "POSTURES", "AxisComfort", "ComfortResult", "weighted_rms
            "mtvv", "vdv", "vector_sum", "daily_exposure_a8", "daily_vdv", "axis_comfort", "comfort_metrics",
            "comfort_reaction", "EU_A8_ACTION_M_S2", "EU_A8_LIMIT_M_S2", "EU_VDV_ACTION_M_S175",
            "EU_VDV_LIMIT_M_S175", "HealthZone", "health_guidance_zone", "caution_zone_bounds", "is_seat_label",
+           "seat_declared_over",
            "NOT_A_SEAT"]  # fmt: skip
 
 # Directive 2002/44/EC, Article 3(2): whole-body daily exposure values.
@@ -214,6 +215,17 @@ def health_guidance_zone(
         aw_m_s2=k_by_axis[axis] * aw_by_axis[axis],
         exposure_h=float(exposure_h),
         bounds_m_s2={eq: caution_zone_bounds(exposure_h, eq) for eq in CAUTION_ZONE_8H_M_S2},
+    )
+
+
+def seat_declared_over(point: str | None, how: str) -> str | None:
+    """The warning when a record is declared a seat (``how``: "--seat", "the seat box") while its run
+    metadata point names no seat (e.g. frame:3.5:0), else None."""
+    if not point or is_seat_label(point):
+        return None
+    return (
+        f"{how} declares these channels a seat while the recording's point is {point} (harvib meta): "
+        "the exposure and health wording follows the declaration"
     )
 
 

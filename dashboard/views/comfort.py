@@ -89,7 +89,7 @@ def zone_table(health) -> pd.DataFrame:
     """The Annex B caution zone of eqs. B.1 and B.2 for the exposure time, and where k·a_w falls."""
     rows = {f"eq. {eq}": {"lower (m/s²)": lo, "upper (m/s²)": hi, "k·a_w (m/s²)": health.aw_m_s2,
                           "assessment": health.status(eq)} for eq, (lo, hi) in health.bounds_m_s2.items()}  # fmt: skip
-    return pd.DataFrame(rows).T.rename_axis(f"caution zone, {health.exposure_h:g} h")
+    return pd.DataFrame(rows).T.rename_axis(f"{health.exposure_h:g} h")  # short: the header is one column wide
 
 
 def render() -> None:
@@ -113,7 +113,7 @@ def render() -> None:
     if not chosen:
         st.info("Pick at least one channel for an axis.")
         return
-    from toolkit.comfort import is_seat_label
+    from toolkit.comfort import is_seat_label, seat_declared_over
 
     labelled = all(is_seat_label(rec.channel(c).name, rec.channel(c).description) for c in chosen.values())
     seat = st.checkbox(
@@ -149,7 +149,9 @@ def render() -> None:
         if res.health is not None:
             st.dataframe(zone_table(res.health), width="stretch")
         st.dataframe(axis_table(res), width="stretch")
-        for w in [*notes, *res.warnings]:
+        meta = next((r.get("metadata") or {} for r in cache.list_recordings(store) if r["name"] == name), {})
+        declared = seat and not labelled and seat_declared_over(meta.get("point"), "The seat box")
+        for w in [*notes, *([declared] if declared else []), *res.warnings]:
             st.warning(w)
         args = (
             store,

@@ -61,7 +61,7 @@ def axis_channels(rec, text: str | None) -> dict[str, str]:
 
 def cmd_comfort(args) -> int:
     from harvib.cli.common import open_store, pick_recording
-    from toolkit.comfort import comfort_metrics, is_seat_label
+    from toolkit.comfort import comfort_metrics, is_seat_label, seat_declared_over
     from toolkit.signals import window_slice
     from toolkit.timeseries import Signal
 
@@ -79,12 +79,8 @@ def cmd_comfort(args) -> int:
     seat = args.seat or all(
         is_seat_label(rec.channel(c).name, rec.channel(c).description) for c in chosen.values()
     )
-    point = store.recording_metadata(name).point
-    if args.seat and point and not is_seat_label(point):
-        notes.append(
-            f"--seat declares these channels a seat while the recording's point is {point} (harvib meta): "
-            "the exposure and health wording follows --seat"
-        )
+    if args.seat and (note := seat_declared_over(store.recording_metadata(name).point, "--seat")):
+        notes.append(note)
     try:
         res = comfort_metrics(
             axes, rec.fs, posture=args.posture, exposure_h=args.duration_h, tau_s=args.tau, seat=seat
