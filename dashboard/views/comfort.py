@@ -89,7 +89,9 @@ def zone_table(health) -> pd.DataFrame:
     """The Annex B caution zone of eqs. B.1 and B.2 for the exposure time, and where k·a_w falls."""
     rows = {f"eq. {eq}": {"lower (m/s²)": lo, "upper (m/s²)": hi, "k·a_w (m/s²)": health.aw_m_s2,
                           "assessment": health.status(eq)} for eq, (lo, hi) in health.bounds_m_s2.items()}  # fmt: skip
-    return pd.DataFrame(rows).T.rename_axis(f"{health.exposure_h:g} h")  # short: the header is one column wide
+    return pd.DataFrame(rows).T.rename_axis(
+        f"{health.exposure_h:g} h"
+    )  # short: the header is one column wide
 
 
 def render() -> None:
