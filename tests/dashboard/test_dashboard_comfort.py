@@ -81,3 +81,49 @@ def test_comfort_page_names_a_frame_point_and_gives_the_zone_only_for_a_seat(sma
     assert "Annex B health guidance" in texts and len(at.dataframe) == 2
     zone = next(d.value for d in at.dataframe if "lower (m/s²)" in d.value.columns)
     assert zone.loc["eq. B.1", "lower (m/s²)"] == 0.43 and zone.loc["eq. B.2", "upper (m/s²)"] == 0.9
+
+
+@pytest.fixture(scope="module")
+def road_input_store(tmp_path_factory) -> str:
+    """A simulated run with its road (input) and the vertical acceleration at three frame points (outputs),
+    200 s at 200 Hz, road only: what a shaker-free road-input test would record."""
+    from ingest import Channel, Recording, Store
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import PAPER_MODEL_PATH, load_model
+    from toolkit.simulate import simulate
+
+    sim = simulate(load_model(PAPER_MODEL_PATH), RoadExcitation(), duration_s=200.0, fs=200.0, seed=3,
+                   internal_sources=False)  # fmt: skip
+    points = {"f1": ("frame", 3.5, 0.0), "f2": ("frame", 0.6, -1.0), "f3": ("frame", 0.6, 1.0)}
+    chans = [Channel(name="q", unit="m", axis="", description="road", data=sim.road["left_track"].to_numpy())]
+    chans += [Channel(name=n, unit="m/s²", axis="Z", description="", data=np.asarray(sim.point_acceleration(*p)))
+              for n, p in points.items()]  # fmt: skip
+    rec = Recording(fs=200.0, start_time=None, raw_header="", source_path="road.csv", sha256="5" * 64,
+                    source_format="csv", channels=tuple(chans))  # fmt: skip
+    path = tmp_path_factory.mktemp("road_input") / "road.h5"
+    Store(path).write_recording(rec, "road_run")
+    return str(path)
+
+
+def test_frf_page_identifies_the_flexible_modes_of_a_road_input_run(road_input_store):
+    """Road in, three frame points out: the page's mode table holds model modes 7-9 within 2 % and MAC > 0.9,
+    each model mode once; its stabilisation diagram marks them."""
+    at = page_app("frf", road_input_store)
+    at.run()
+    at.selectbox(key="frf_input").set_value("q").run()
+    at.multiselect(key="frf_outputs").set_value(["f1", "f2", "f3"]).run()
+    at.number_input(key="frf_resolution").set_value(0.05).run()
+    at.number_input(key="frf_fmax").set_value(12.0).run()
+    at.text_input(key="frf_points").input("frame:3.5:0;frame:0.6:-1;frame:0.6:1").run()
+    no_exception(at)
+    assert not at.error, [e.value for e in at.error]
+    table = next(d.value for d in at.dataframe if "model mode" in d.value.columns)
+    paired = table["model mode"].dropna()
+    assert paired.is_unique, table
+    for mode, fn in ((7, 3.185), (8, 3.768), (9, 6.073)):
+        row = table[table["model mode"] == mode]
+        assert len(row) == 1, table
+        assert row["measured natural frequency (Hz)"].iloc[0] == pytest.approx(fn, rel=0.02)
+        assert row["MAC (-)"].iloc[0] > 0.9
+    stab = at.get("plotly_chart")[1]
+    assert "Stabilisation" in stab.proto.spec
