@@ -57,7 +57,7 @@ HEADERS = {
     # identified modes against the model's modes (toolkit.transfer.mode_table)
     "measured_frequency_hz": "measured natural frequency (Hz)",
     "measured_damping_ratio": "measured damping ratio (-)",
-    "stable_orders": "stable orders (-)",
+    "stable_orders": "orders holding the mode (-)",
     "peak_magnitude": "peak |H1| ({u})",
     "model_mode": "model mode",
     "model_frequency_hz": "model natural frequency (Hz)",

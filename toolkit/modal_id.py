@@ -55,7 +55,8 @@ MIN_STABLE_POLES = 3  # of which at least 3 stable from the order below
 
 @dataclass(frozen=True)
 class ModalPole:
-    """One identified mode: natural frequency (|λ|/2π), damping ratio, stability count, shape at the outputs."""
+    """One identified mode: natural frequency (|λ|/2π), damping ratio, the number of upper orders whose
+    pole joins its cluster (``stable_orders``), shape at the outputs."""
 
     frequency_hz: float
     damping_ratio: float

@@ -42,6 +42,7 @@ def register(sub) -> None:
 
 def cmd_frf(args) -> int:
     from harvib.cli.common import open_store, pick_recording
+    from toolkit import modal_id
     from toolkit.labels import labelled
     from toolkit.model import load_model, parse_point
     from toolkit.transfer import frf, frf_peaks, identify, mode_table
@@ -107,11 +108,13 @@ def cmd_frf(args) -> int:
         payload["excluded_mains_hz"] = list(ident.excluded_mains_hz)
         shown = labelled(table, resps[0].unit)
         text.append(f"\nmodes identified by pLSCF ({ident.fmin_hz:g}-{ident.fmax_hz:g} Hz, orders 1-"
-                    f"{int(ident.diagram['order'].max()) if len(ident.diagram) else 0}, stable in >= 60 % of the upper "
-                    f"half) vs the modes of {model.name} seen at {', '.join(table.attrs['points'])}:")  # fmt: skip
-        text.append(
-            format_table([[i, *row.to_list()] for i, row in shown.iterrows()], ["mode", *shown.columns])
-        )
+                    f"{int(ident.diagram['order'].max()) if len(ident.diagram) else 0}; {modal_id.selection_rule()}) "
+                    f"vs the modes of {model.name} seen at {', '.join(table.attrs['points'])} (paired one to one "
+                    "within 25 %; '-': no model mode explains it):")  # fmt: skip
+        cells = [
+            [i, *("-" if isinstance(v, float) and v != v else v for v in row)] for i, row in shown.iterrows()
+        ]
+        text.append(format_table(cells, ["mode", *shown.columns]))
         if ident.excluded_mains_hz:
             text.append(
                 "mains lines left out of the identification (Hz): "
