@@ -74,8 +74,12 @@ def test_frf_other_recording_and_mode_table(capsys, frf_store):
     assert "modes identified by pLSCF" in text and "60 % of the orders" in text  # the rule in force, stated
     table_text = text.split("modes identified by pLSCF")[1]
     assert not re.search(r"\bnan\b", table_text)  # an unexplained mode's empty model columns read '-'
-    unexplained = [r for r in out["mode_table"] if r["model_mode"] is None or r["model_mode"] != r["model_mode"]]
-    assert len(table_text.splitlines()) >= 3 + len(out["mode_table"]) and (not unexplained or " - " in table_text)
+    unexplained = [
+        r for r in out["mode_table"] if r["model_mode"] is None or r["model_mode"] != r["model_mode"]
+    ]
+    assert len(table_text.splitlines()) >= 3 + len(out["mode_table"]) and (
+        not unexplained or " - " in table_text
+    )
 
 
 @pytest.mark.parametrize(("argv", "message"), [
