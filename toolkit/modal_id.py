@@ -12,7 +12,8 @@ below has one within ``STABLE_DF`` in frequency and ``STABLE_DZETA`` in damping;
 when, in the upper half of the orders, a cluster of poles (one per order, within ``CLUSTER_DF`` of the
 cluster's median frequency and ``CLUSTER_DZETA`` of its median damping, 0 < ζ < ``MAX_ZETA``) is present
 in at least ``MIN_STABLE_SHARE`` of the orders with at least ``MIN_STABLE_POLES`` of them stable, and it
-is no mains line the FRF's spectra show (``toolkit.mains``). Measured on 18 simulated 30 s runs of the
+is no mains line the FRF's spectra show (``toolkit.mains``); given the FRF's random error, its peak
+contribution must be at least ``MIN_SNR`` times that error (else it is a fit to noise). Measured on 18 simulated 30 s runs of the
 paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 13,
 12 of them, 2 modes more than 3 % from every model mode; order-to-order stability alone found
 0, 2, 2. Mode shapes: residues of
@@ -51,6 +52,9 @@ MAX_ZETA = 0.3
 CLUSTER_DF = 0.02  # a mode's poles over the orders: within 2 % of their median frequency
 CLUSTER_DZETA = 0.25  # and within 25 % of their median damping
 MIN_STABLE_POLES = 3  # of which at least 3 stable from the order below
+MIN_SNR = (
+    5.0  # a mode's peak contribution |R|/|Re λ| over the FRF's random error there (root-sum over outputs)
+)
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class ModalIdentification:
     fmin_hz: float
     fmax_hz: float
     excluded_mains_hz: tuple[float, ...]
+    below_noise: tuple[tuple[float, float, float], ...] = ()  # (f_n, ζ, contribution / random error) left out
 
 
 def selection_rule() -> str:
@@ -82,7 +87,7 @@ def selection_rule() -> str:
         f"{100 * STABLE_DZETA:g} % in damping; a mode is kept when, over the upper half of the orders, its poles "
         f"stay within {100 * CLUSTER_DF:g} % of their median frequency and {100 * CLUSTER_DZETA:g} % of their median "
         f"damping in {100 * MIN_STABLE_SHARE:g} % of the orders ({MIN_STABLE_POLES} of them stable), "
-        f"with 0 < ζ < {MAX_ZETA:g}"
+        f"with 0 < ζ < {MAX_ZETA:g} and a peak contribution at least {MIN_SNR:g} times the FRF's random error"
     )
 
 
@@ -231,11 +236,20 @@ def lsfd_shapes(freq_hz, h, poles_rad_s: Sequence[complex]) -> np.ndarray:
 
 
 def identify_modes(
-    freq_hz, h, *, fmin_hz: float, fmax_hz: float, max_order: int = MAX_ORDER, mains_hz: Sequence[float] = ()
+    freq_hz,
+    h,
+    *,
+    fmin_hz: float,
+    fmax_hz: float,
+    max_order: int = MAX_ORDER,
+    mains_hz: Sequence[float] = (),
+    noise=None,
 ) -> ModalIdentification:
     """pLSCF stabilisation diagram of ``h`` (nf, n_out) between ``fmin_hz`` and ``fmax_hz``, its physical
     modes (stable, 0 < ζ < MAX_ZETA, not within ``toolkit.mains.TOL_HZ`` of a line in ``mains_hz``) and
-    their shapes at the outputs."""
+    their shapes at the outputs. ``noise`` (nf, n_out): the standard deviation of each H estimate (e.g.
+    Bendat & Piersol 9.65's random error); given it, a mode whose peak contribution sqrt(Σ_o |R_o|²)/|Re λ|
+    is below MIN_SNR times the root-sum of the noise at f_n is a fit to noise and left out (``below_noise``)."""
     from toolkit.mains import TOL_HZ
 
     f = np.asarray(freq_hz, dtype=float)
@@ -254,6 +268,25 @@ def identify_modes(
               if not any(abs(g[0] - hum) <= TOL_HZ for hum in mains_hz)]  # fmt: skip
     lam = [complex(-z * 2 * np.pi * fn, 2 * np.pi * fn * math.sqrt(1 - z * z)) for fn, z, _ in picked]
     shapes = lsfd_shapes(fb, hb, lam) if lam else np.zeros((0, h.shape[1]), complex)
+    keep, below = list(range(len(picked))), []
+    if noise is not None and lam:
+        sigma = np.asarray(noise, dtype=float).reshape(f.size, -1)[band]
+        keep = []
+        for i, (fn, z, _) in enumerate(picked):
+            level = float(np.sqrt(np.sum(sigma[int(np.argmin(np.abs(fb - fn)))] ** 2)))
+            snr = (
+                float(np.sqrt(np.sum(np.abs(shapes[i]) ** 2)) / abs(lam[i].real)) / level
+                if level > 0
+                else math.inf
+            )
+            if snr >= MIN_SNR:
+                keep.append(i)
+            else:
+                below.append((fn, z, snr))
+        if below:  # the residues of the modes kept, without the noise poles in the fit
+            lam = [lam[i] for i in keep]
+            shapes = lsfd_shapes(fb, hb, lam) if lam else np.zeros((0, h.shape[1]), complex)
+            picked = [picked[i] for i in keep]
     modes = tuple(ModalPole(frequency_hz=fn, damping_ratio=z, stable_orders=c, shape=shapes[i])
                   for i, (fn, z, c) in enumerate(picked))  # fmt: skip
     return ModalIdentification(
@@ -262,4 +295,5 @@ def identify_modes(
         fmin_hz=float(fmin_hz),
         fmax_hz=float(fmax_hz),
         excluded_mains_hz=tuple(float(x) for x in mains_hz),
+        below_noise=tuple(below),
     )

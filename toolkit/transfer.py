@@ -279,6 +279,14 @@ def identify(
     h = np.column_stack([r.h1 for r in responses])
     lo = max(2 * responses[0].resolution_hz, MODAL_FMIN_HZ) if fmin_hz is None else fmin_hz
     hi = min(responses[0].fs / 2, MODAL_FMAX_HZ) if fmax_hz is None else fmax_hz
+    # the random error of each H1 (Bendat & Piersol 9.65: |H1| sqrt((1 - γ²) / (2 γ² n_d))): a mode must stand out of it
+    with np.errstate(divide="ignore", invalid="ignore"):
+        noise = np.column_stack(
+            [
+                np.abs(r.h1) * np.sqrt((1 - r.coherence) / (2 * r.coherence * r.n_independent))
+                for r in responses
+            ]
+        )
     return modal_id.identify_modes(
         f,
         h,
@@ -286,6 +294,7 @@ def identify(
         fmax_hz=hi,
         mains_hz=mains_lines_in(responses),
         max_order=max_order or modal_id.MAX_ORDER,
+        noise=np.where(np.isfinite(noise), noise, 0.0),
     )
 
 

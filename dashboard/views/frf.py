@@ -70,6 +70,12 @@ def render() -> None:
                 if ident.excluded_mains_hz
                 else ""
             )
+            + (
+                f"; left out as fits to noise (peak contribution < {modal_id.MIN_SNR:g}× the FRF's random error): "
+                + ", ".join(f"{f:.4g} Hz" for f, _, _ in ident.below_noise)
+                if ident.below_noise
+                else ""
+            )
             + "."
         )
 

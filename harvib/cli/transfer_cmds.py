@@ -106,6 +106,9 @@ def cmd_frf(args) -> int:
         payload["stabilisation"] = ident.diagram.to_dict(orient="records")
         payload["modal_band_hz"] = [ident.fmin_hz, ident.fmax_hz]
         payload["excluded_mains_hz"] = list(ident.excluded_mains_hz)
+        payload["below_noise"] = [
+            {"frequency_hz": f, "damping_ratio": z, "snr": r} for f, z, r in ident.below_noise
+        ]
         shown = labelled(table, resps[0].unit)
         text.append(f"\nmodes identified by pLSCF ({ident.fmin_hz:g}-{ident.fmax_hz:g} Hz, orders 1-"
                     f"{int(ident.diagram['order'].max()) if len(ident.diagram) else 0}; {modal_id.selection_rule()}) "
@@ -115,6 +118,11 @@ def cmd_frf(args) -> int:
             [i, *("-" if isinstance(v, float) and v != v else v for v in row)] for i, row in shown.iterrows()
         ]
         text.append(format_table(cells, ["mode", *shown.columns]))
+        if ident.below_noise:
+            text.append(
+                f"left out as fits to noise (peak contribution < {modal_id.MIN_SNR:g} x the FRF's random error): "
+                + ", ".join(f"{f:.4g} Hz (zeta {z:.3g}, {r:.2g}x)" for f, z, r in ident.below_noise)
+            )
         if ident.excluded_mains_hz:
             text.append(
                 "mains lines left out of the identification (Hz): "

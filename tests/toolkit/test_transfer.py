@@ -273,3 +273,27 @@ def test_a_30_s_record_of_few_averages_still_gives_the_flexible_modes():
         assert row["measured_frequency_hz"].iloc[0] == pytest.approx(fn, rel=0.02)
         assert row["measured_damping_ratio"].iloc[0] == pytest.approx(zeta, rel=0.20)
     assert table["model_mode"].notna().all(), table  # no pole here that no model mode explains
+
+
+def test_a_pole_fitted_to_noise_is_left_out(four_point_road_frf):
+    """Three frame points of the same run: a 3.38 Hz pole (zeta 0.028) joins its cluster in 11 of 12 orders
+    but its peak contribution is 1.5 times the H1 random error there (modes 7-9: 53-149 times): it is
+    listed in below_noise, not in the table; without the noise it would be a mode."""
+    from toolkit import modal_id
+
+    model, sim, _ = four_point_road_frf
+    q = sim.road["left_track"].to_numpy()
+    resp = [
+        transfer.frf(q, np.asarray(sim.point_acceleration(*p)), 200.0, resolution_hz=0.05)
+        for p in FOUR_POINTS[:3]
+    ]
+    ident = transfer.identify(resp, fmin_hz=0.5, fmax_hz=12.0)
+    assert any(abs(f - 3.38) < 0.05 and snr < modal_id.MIN_SNR for f, _, snr in ident.below_noise), (
+        ident.below_noise
+    )
+    assert all(abs(m.frequency_hz - 3.38) > 0.05 for m in ident.modes)
+    found = [m.frequency_hz for m in ident.modes]
+    assert all(any(abs(f - fn) < 0.02 * fn for f in found) for fn, _ in LOWEST_FLEXIBLE.values())
+    h = np.column_stack([r.h1 for r in resp])
+    plain = modal_id.identify_modes(resp[0].freq_hz, h, fmin_hz=0.5, fmax_hz=12.0)  # no noise given
+    assert any(abs(m.frequency_hz - 3.38) < 0.05 for m in plain.modes)
