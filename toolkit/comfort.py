@@ -28,6 +28,7 @@ __all__ = ["AxisSpec", "POSTURES", "AxisComfort", "ComfortResult", "weighted_rms
            "mtvv", "vdv", "vector_sum", "daily_exposure_a8", "daily_vdv", "axis_comfort", "comfort_metrics",
            "comfort_reaction", "EU_A8_ACTION_M_S2", "EU_A8_LIMIT_M_S2", "EU_VDV_ACTION_M_S175",
            "EU_VDV_LIMIT_M_S175", "HealthZone", "health_guidance_zone", "caution_zone_bounds", "is_seat_label",
+           "seat_declared_over",
            "NOT_A_SEAT"]  # fmt: skip
 
 # Directive 2002/44/EC, Article 3(2): whole-body daily exposure values.
@@ -217,6 +218,17 @@ def health_guidance_zone(
     )
 
 
+def seat_declared_over(point: str | None, how: str) -> str | None:
+    """The warning when a record is declared a seat (``how``: "--seat", "the seat box") while its run
+    metadata point names no seat (e.g. frame:3.5:0), else None."""
+    if not point or is_seat_label(point):
+        return None
+    return (
+        f"{how} declares these channels a seat while the recording's point is {point} (harvib meta): "
+        "the exposure and health wording follows the declaration"
+    )
+
+
 def is_seat_label(*texts: str) -> bool:
     """True when a channel's name or description names a seat (e.g. "seat Z", "座椅")."""
     return any(word in (t or "").lower() for t in texts for word in SEAT_WORDS)
@@ -251,6 +263,11 @@ class ComfortResult:
         if not self.seat:
             return NOT_A_SEAT
         return "seat" if self.posture == "seated" else "standing floor"
+
+    @property
+    def where(self) -> str:
+        """ "at a seat", "at a standing floor" or "at a point that is not a seat" (for a sentence)."""
+        return f"at a {self.location}" if self.seat else "at a point that is not a seat"
 
     def _qualified(self, status: str) -> str:
         return (
@@ -296,7 +313,7 @@ class ComfortResult:
             "a8": self.a8_m_s2, "a8_axis": self.a8_axis, "a8_status": self.a8_status,
             "vdv_daily": self.vdv_daily_m_s175, "vdv_daily_axis": self.vdv_daily_axis,
             "vdv_status": self.vdv_status, "comfort": list(self.comfort), "seat": self.seat,
-            "location": self.location, "health_zone": None if self.health is None else self.health.to_dict(),
+            "location": self.location, "where": self.where, "health_zone": None if self.health is None else self.health.to_dict(),
             "eu_values": {"a8_action": EU_A8_ACTION_M_S2, "a8_limit": EU_A8_LIMIT_M_S2,
                           "vdv_action": EU_VDV_ACTION_M_S175, "vdv_limit": EU_VDV_LIMIT_M_S175},
             "units": UNITS, "warnings": list(self.warnings),
@@ -418,7 +435,7 @@ def comfort_metrics(
     if duration_s < 60 * tau_s:
         notes.append(
             f"record of {duration_s:.3g} s: ISO 2631-1 clause 5.5 asks for enough time to be "
-            "statistically representative (the weighting's start-up is part of it)"
+            "statistically representative"
         )
     aw = {a: r.aw_m_s2 for a, r in per_axis.items()}
     a8, a8_axis = daily_exposure_a8(aw, {a: r.k_health for a, r in per_axis.items()}, exposure_h)

@@ -9,8 +9,14 @@ participation vector per pole. The reduced normal equations M = 2 Σ (T − Sᵀ
 α_p = I; the poles are the eigenvalues of A's block companion matrix, λ = ln(z)/Δt, f_n = |λ|/2π,
 ζ = −Re λ/|λ|. Orders 1..p_max give the stabilisation diagram; a pole is stable when the order
 below has one within ``STABLE_DF`` in frequency and ``STABLE_DZETA`` in damping; a mode is physical
-when it is stable in at least ``MIN_STABLE_SHARE`` of the upper half of the orders, 0 < ζ < ``MAX_ZETA``
-and it is no mains line the FRF's spectra show (``toolkit.mains``). Mode shapes: residues of
+when, in the upper half of the orders, a cluster of poles (one per order, within ``CLUSTER_DF`` of the
+cluster's median frequency and ``CLUSTER_DZETA`` of its median damping, 0 < ζ < ``MAX_ZETA``) is present
+in at least ``MIN_STABLE_SHARE`` of the orders with at least ``MIN_STABLE_POLES`` of them stable, and it
+is no mains line the FRF's spectra show (``toolkit.mains``); given the FRF's random error, its peak
+contribution must be at least ``MIN_SNR`` times that error (else it is a fit to noise). Measured on 18 simulated 30 s runs of the
+paper model (13 averages, three frame points; docs/frf_contributions.md): modes 7, 8, 9 found in 14, 13,
+12 of them, 2 modes more than 3 % from every model mode; order-to-order stability alone found
+0, 2, 2. Mode shapes: residues of
 H(ω) = Σ_k R_k/(jω − λ_k) + R_k*/(jω − λ_k*) + residual terms, by linear least squares (LSFD).
 
 sdypy-EMA (``pyema``) implements the same estimator but imports matplotlib at module level, which the
@@ -35,6 +41,7 @@ __all__ = [
     "stabilisation",
     "identify_modes",
     "lsfd_shapes",
+    "selection_rule",
 ]
 
 MAX_ORDER = 24
@@ -42,11 +49,18 @@ STABLE_DF = 0.01  # relative frequency change between consecutive orders of a st
 STABLE_DZETA = 0.05  # relative damping change
 MIN_STABLE_SHARE = 0.6
 MAX_ZETA = 0.3
+CLUSTER_DF = 0.02  # a mode's poles over the orders: within 2 % of their median frequency
+CLUSTER_DZETA = 0.25  # and within 25 % of their median damping
+MIN_STABLE_POLES = 3  # of which at least 3 stable from the order below
+MIN_SNR = (
+    5.0  # a mode's peak contribution |R|/|Re λ| over the FRF's random error there (root-sum over outputs)
+)
 
 
 @dataclass(frozen=True)
 class ModalPole:
-    """One identified mode: natural frequency (|λ|/2π), damping ratio, stability count, shape at the outputs."""
+    """One identified mode: natural frequency (|λ|/2π), damping ratio, the number of upper orders whose
+    pole joins its cluster (``stable_orders``), shape at the outputs."""
 
     frequency_hz: float
     damping_ratio: float
@@ -63,6 +77,18 @@ class ModalIdentification:
     fmin_hz: float
     fmax_hz: float
     excluded_mains_hz: tuple[float, ...]
+    below_noise: tuple[tuple[float, float, float], ...] = ()  # (f_n, ζ, contribution / random error) left out
+
+
+def selection_rule() -> str:
+    """The stability and physical-mode rule in words, from the constants (for the dashboard and the report)."""
+    return (
+        f"a pole is stable when the order below has one within {100 * STABLE_DF:g} % in frequency and "
+        f"{100 * STABLE_DZETA:g} % in damping; a mode is kept when, over the upper half of the orders, its poles "
+        f"stay within {100 * CLUSTER_DF:g} % of their median frequency and {100 * CLUSTER_DZETA:g} % of their median "
+        f"damping in {100 * MIN_STABLE_SHARE:g} % of the orders ({MIN_STABLE_POLES} of them stable), "
+        f"with 0 < ζ < {MAX_ZETA:g} and a peak contribution at least {MIN_SNR:g} times the FRF's random error"
+    )
 
 
 def _basis(freq_hz: np.ndarray, order: int, dt: float) -> np.ndarray:
@@ -146,31 +172,53 @@ def stabilisation(
 
 
 def _select(diagram: pd.DataFrame, max_order: int) -> list[tuple[float, float, int]]:
-    """(f_n, ζ, count) of the clusters of stable poles present in MIN_STABLE_SHARE of the upper orders."""
-    upper = diagram[
-        (diagram["order"] > max_order // 2) & diagram["stable"] & (diagram["damping_ratio"] < MAX_ZETA)
-    ]
+    """(f_n, ζ, count) of the physical modes: clusters of poles of the upper half of the orders, one per
+    order, within ``CLUSTER_DF`` of the cluster's median frequency and ``CLUSTER_DZETA`` of its median
+    damping (0 < ζ < MAX_ZETA), present in at least MIN_STABLE_SHARE of those orders and stable
+    (``STABLE_DF``, ``STABLE_DZETA`` from the order below) in at least MIN_STABLE_POLES of them.
+
+    Consistency with the cluster rather than with the order below: with few averages (a 30 s record) the
+    poles of a real mode move by 1-2 % in frequency and 5-15 % in damping from order to order, so
+    order-to-order stability alone drops modes a longer record shows; noise poles wander further."""
     n_orders = max_order - max_order // 2
-    out: list[tuple[float, float, int]] = []
-    for fi in upper.sort_values("frequency_hz")["frequency_hz"]:
-        if any(abs(fi - g[0]) <= 2 * STABLE_DF * g[0] for g in out):
+    upper = diagram[(diagram["order"] > max_order // 2) & (diagram["damping_ratio"] < MAX_ZETA)]
+    f_all = upper["frequency_hz"].to_numpy()
+    z_all = upper["damping_ratio"].to_numpy()
+    o_all = upper["order"].to_numpy()
+    s_all = upper["stable"].to_numpy(bool)
+    found: list[tuple[float, float, int]] = []
+    for seed in np.argsort(f_all):
+        f0 = f_all[seed]
+        if any(abs(f0 - g[0]) <= CLUSTER_DF * g[0] for g in found):
             continue
-        near = upper[np.abs(upper["frequency_hz"] - fi) <= 2 * STABLE_DF * fi]
-        count = near["order"].nunique()
-        if count >= MIN_STABLE_SHARE * n_orders:
-            out.append(
-                (float(near["frequency_hz"].median()), float(near["damping_ratio"].median()), int(count))
-            )
-    # two clusters within the merge width of each other are one mode
-    out.sort()
-    merged: list[tuple[float, float, int]] = []
-    for g in out:
-        if merged and abs(g[0] - merged[-1][0]) <= 2 * STABLE_DF * g[0]:
-            if g[2] > merged[-1][2]:
-                merged[-1] = g
+        members = _cluster(f_all, z_all, o_all, f0)
+        if members is None:
             continue
-        merged.append(g)
-    return merged
+        fn, zeta, idx = members
+        if len(idx) >= MIN_STABLE_SHARE * n_orders and s_all[idx].sum() >= MIN_STABLE_POLES:
+            if not any(abs(fn - g[0]) <= CLUSTER_DF * g[0] for g in found):
+                found.append((fn, zeta, len(idx)))
+    return sorted(found)
+
+
+def _cluster(f: np.ndarray, z: np.ndarray, order: np.ndarray, f0: float):
+    """(median f_n, median ζ, indices) of the poles consistent with a mode near ``f0``: per order the pole
+    nearest in frequency within CLUSTER_DF, then those within CLUSTER_DF and CLUSTER_DZETA of the medians
+    (iterated once, so one stray pole does not move the centre)."""
+    centre_f, centre_z = f0, None
+    idx = np.array([], dtype=int)
+    for _ in range(3):
+        near = np.nonzero(np.abs(f - centre_f) <= CLUSTER_DF * centre_f)[0]
+        if centre_z is not None:
+            near = near[np.abs(z[near] - centre_z) <= CLUSTER_DZETA * centre_z]
+        if not near.size:
+            return None
+        pick = {}
+        for i in near[np.argsort(np.abs(f[near] - centre_f))]:
+            pick.setdefault(int(order[i]), i)  # the nearest pole of each order
+        idx = np.array(sorted(pick.values()), dtype=int)
+        centre_f, centre_z = float(np.median(f[idx])), float(np.median(z[idx]))
+    return centre_f, centre_z, idx
 
 
 def lsfd_shapes(freq_hz, h, poles_rad_s: Sequence[complex]) -> np.ndarray:
@@ -188,11 +236,20 @@ def lsfd_shapes(freq_hz, h, poles_rad_s: Sequence[complex]) -> np.ndarray:
 
 
 def identify_modes(
-    freq_hz, h, *, fmin_hz: float, fmax_hz: float, max_order: int = MAX_ORDER, mains_hz: Sequence[float] = ()
+    freq_hz,
+    h,
+    *,
+    fmin_hz: float,
+    fmax_hz: float,
+    max_order: int = MAX_ORDER,
+    mains_hz: Sequence[float] = (),
+    noise=None,
 ) -> ModalIdentification:
     """pLSCF stabilisation diagram of ``h`` (nf, n_out) between ``fmin_hz`` and ``fmax_hz``, its physical
     modes (stable, 0 < ζ < MAX_ZETA, not within ``toolkit.mains.TOL_HZ`` of a line in ``mains_hz``) and
-    their shapes at the outputs."""
+    their shapes at the outputs. ``noise`` (nf, n_out): the standard deviation of each H estimate (e.g.
+    Bendat & Piersol 9.65's random error); given it, a mode whose peak contribution sqrt(Σ_o |R_o|²)/|Re λ|
+    is below MIN_SNR times the root-sum of the noise at f_n is a fit to noise and left out (``below_noise``)."""
     from toolkit.mains import TOL_HZ
 
     f = np.asarray(freq_hz, dtype=float)
@@ -211,6 +268,25 @@ def identify_modes(
               if not any(abs(g[0] - hum) <= TOL_HZ for hum in mains_hz)]  # fmt: skip
     lam = [complex(-z * 2 * np.pi * fn, 2 * np.pi * fn * math.sqrt(1 - z * z)) for fn, z, _ in picked]
     shapes = lsfd_shapes(fb, hb, lam) if lam else np.zeros((0, h.shape[1]), complex)
+    keep, below = list(range(len(picked))), []
+    if noise is not None and lam:
+        sigma = np.asarray(noise, dtype=float).reshape(f.size, -1)[band]
+        keep = []
+        for i, (fn, z, _) in enumerate(picked):
+            level = float(np.sqrt(np.sum(sigma[int(np.argmin(np.abs(fb - fn)))] ** 2)))
+            snr = (
+                float(np.sqrt(np.sum(np.abs(shapes[i]) ** 2)) / abs(lam[i].real)) / level
+                if level > 0
+                else math.inf
+            )
+            if snr >= MIN_SNR:
+                keep.append(i)
+            else:
+                below.append((fn, z, snr))
+        if below:  # the residues of the modes kept, without the noise poles in the fit
+            lam = [lam[i] for i in keep]
+            shapes = lsfd_shapes(fb, hb, lam) if lam else np.zeros((0, h.shape[1]), complex)
+            picked = [picked[i] for i in keep]
     modes = tuple(ModalPole(frequency_hz=fn, damping_ratio=z, stable_orders=c, shape=shapes[i])
                   for i, (fn, z, c) in enumerate(picked))  # fmt: skip
     return ModalIdentification(
@@ -219,4 +295,5 @@ def identify_modes(
         fmin_hz=float(fmin_hz),
         fmax_hz=float(fmax_hz),
         excluded_mains_hz=tuple(float(x) for x in mains_hz),
+        below_noise=tuple(below),
     )
