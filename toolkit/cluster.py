@@ -166,6 +166,9 @@ def serve(workers: int, scratch: str, state_file: str) -> None:
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
+    from dask import config as dask_config
+
+    dask_config.set({"temporary-directory": scratch})  # the scheduler's scratch (it ignores local_directory)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            local_directory=scratch, silence_logs=logging.ERROR)  # fmt: skip
     try:

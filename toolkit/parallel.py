@@ -71,8 +71,9 @@ def dask_client(dask) -> Iterator[Any]:
     ``local`` connects to the cluster ``harvib cluster start`` left running (``toolkit.cluster``), if
     any; otherwise, and for ``local:N``, it starts a LocalCluster of N worker processes (at most the
     usable cores) with one thread each (numpy work holds the GIL between calls, so processes, not
-    threads), no dashboard and its scratch space in a temporary folder, and stops it and removes the
-    folder after.
+    threads), no dashboard and its scratch space (the workers' and the scheduler's, which takes dask's
+    ``temporary-directory``, not ``local_directory``: else ``$TMPDIR/dask-scratch-space/*.lock`` stays) in a
+    temporary folder, and stops it and removes the folder after.
     """
     check_scheduler(dask)
     if dask is None or _is_client(dask):
@@ -88,10 +89,13 @@ def dask_client(dask) -> Iterator[Any]:
             dask = state.address  # reuse: no start-up paid
             m = None
     if m:
+        from dask import config as dask_config  # the scheduler's scratch too (it ignores local_directory)
+
         from toolkit.cluster import max_local_workers
 
         n = int(m.group(1) or min(DEFAULT_LOCAL_WORKERS, max_local_workers()))
         with tempfile.TemporaryDirectory(prefix="harvib-dask-") as scratch, \
+                dask_config.set({"temporary-directory": scratch}), \
                 LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                              local_directory=scratch, silence_logs=logging.ERROR) as cluster, \
                 Client(cluster) as client:  # fmt: skip

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 
 import pytest
 
@@ -58,9 +59,26 @@ def test_a_stale_state_file_is_removed_with_its_scratch(state_file, tmp_path):
     assert cluster.stop() is None
 
 
-def test_start_reuse_stop(state_file):
+@pytest.fixture
+def temp_dir(tmp_path, monkeypatch):
+    """A temp folder of the test's own (``$TMPDIR`` for the cluster's processes, ``tempfile`` here)."""
+    d = tmp_path / "tmp"
+    d.mkdir()
+    monkeypatch.setenv("TMPDIR", str(d))
+    monkeypatch.setattr(tempfile, "tempdir", str(d))
+    return d
+
+
+def test_a_local_run_leaves_nothing_in_the_temp_folder(state_file, temp_dir):
+    """issue 29: the scheduler made ``$TMPDIR/dask-scratch-space/{global,purge}.lock`` on every run."""
+    assert parallel.map_items(abs, [-1, 2], dask="local:1") == [1, 2]
+    assert sorted(p.name for p in temp_dir.rglob("*")) == []
+
+
+def test_start_reuse_stop(state_file, temp_dir):
     """One start; ``dask="local"`` runs on that cluster (same workers, twice); stop removes everything."""
     state = cluster.start(1)
+    assert os.path.dirname(state.scratch) == str(temp_dir)
     try:
         assert state_file.exists() and os.path.isdir(state.scratch) and state.workers == 1
         assert cluster.start() == state  # already running: returned, not started again
@@ -77,4 +95,5 @@ def test_start_reuse_stop(state_file):
         stopped = cluster.stop()
     assert stopped == state
     assert not state_file.exists() and not os.path.exists(state.scratch)
+    assert sorted(p.name for p in temp_dir.rglob("*")) == []  # no dask-scratch-space beside it either
     assert cluster.running() is None
