@@ -27,6 +27,7 @@ import h5py
 import numpy as np
 
 from harvib.base.errors import HarvibError
+from ingest.store import chunks
 from ingest.store.files import DATA_SUFFIX, LINK_TARGET, SAMPLE_NAME
 
 RUN_GROUPS = ("simulations", "optimizations")
@@ -328,7 +329,8 @@ def check_extent(ds: h5py.Dataset, where: str) -> None:
     HDF5 reads an unwritten chunk (or unallocated contiguous storage) as its fill value, so a few bytes can
     declare shape (2**40,) and make a reader allocate 8 TiB. harvib writes every chunk of every dataset, so a
     dataset must have all ``prod(ceil(shape / chunks))`` chunks stored (contiguous: all its bytes), and its
-    bytes may not exceed the stored ones by more than deflate's maximum ratio (plus one chunk)."""
+    bytes may not exceed the stored ones by more than deflate's maximum ratio (a chunk never inflates more:
+    one chunk of 2 GiB declared in 20 stored bytes is refused here, not allocated)."""
     shape, chunks = ds.shape, ds.chunks
     n_bytes = math.prod(shape) * ds.dtype.itemsize  # Python ints: no overflow
     if n_bytes == 0 or ds.is_virtual or ds.external:  # stored elsewhere: read only with allow_external
@@ -343,8 +345,7 @@ def check_extent(ds: h5py.Dataset, where: str) -> None:
         return
     expected = math.prod(-(-s // c) for s, c in zip(shape, chunks, strict=True))
     have = ds.id.get_num_chunks()
-    chunk_bytes = math.prod(chunks) * ds.dtype.itemsize
-    if have < expected or n_bytes > DEFLATE_MAX_RATIO * stored + chunk_bytes:
+    if have < expected or n_bytes > DEFLATE_MAX_RATIO * stored:
         raise StoreDamaged(
             f"{where}: declares shape {ds.shape} ({n_bytes} bytes) but only {have} of its {expected} "
             f"chunks ({stored} bytes) are stored: damaged or crafted, not read"
@@ -368,8 +369,20 @@ def check_attributes(obj, where: str, file_bytes: int | None = None) -> None:
             )
 
 
+def check_chunks(ds: h5py.Dataset, where: str) -> None:
+    """Refuse a dataset with a deflate chunk that does not inflate to its size, before HDF5 decodes it
+    (HDF5 2.0 reads such a chunk as uninitialised memory, or crashes: ``ingest.store.chunks``)."""
+    try:
+        bad = chunks.problem(ds)
+    except (OSError, RuntimeError, ValueError) as exc:
+        bad = str(exc)
+    if bad:
+        raise StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here ({bad})")
+
+
 def read_samples(ds: h5py.Dataset, where: str) -> np.ndarray:
-    """All samples of a validated dataset; an undecodable chunk (flipped bytes) is a message."""
+    """All samples of a validated dataset; an undecodable chunk (flipped bytes, a short one) is a message."""
+    check_chunks(ds, where)
     try:
         return ds[()]
     except (OSError, RuntimeError, ValueError) as exc:

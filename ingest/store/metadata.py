@@ -210,6 +210,7 @@ def _history(f: h5py.File, path: str | None = None) -> h5py.Dataset:
             f"{getattr(ds, 'dtype', '')} (the index is damaged or crafted); restore the index from a backup"
         )
     store_check.check_extent(ds, where)
+    store_check.check_chunks(ds, where)  # harvib writes it unfiltered: only a crafted one is inflated here
     return ds
 
 

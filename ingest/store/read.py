@@ -8,7 +8,8 @@ Three things made reading a recording slow, and each is avoided here without cha
   them on in its ``RecordingLayout``.
 - *Decompression ran under h5py's global lock*, so threads could not overlap it. :func:`samples` fetches
   each chunk's compressed bytes (``read_direct_chunk``, under the lock, fast) and inflates and unshuffles
-  them outside it, with ISA-L's inflate when ``isal`` is installed (about 2x zlib's; the same
+  them outside it (``ingest.store.chunks.inflate_exact``: at most the chunk's size), with ISA-L's
+  inflate when ``isal`` is installed (about 2x zlib's; the same
   RFC 1950 stream, Adler-32 checked) else :mod:`zlib`. A dataset with any other filter pipeline, a skipped
   filter or a missing chunk is read by HDF5 as before (:func:`ingest.store.check.read_samples`).
 - *One open per recording*: a campaign read opens the index once and shares it across the reading threads
@@ -31,12 +32,8 @@ import numpy as np
 from ingest.recording import Channel, Recording
 from ingest.store import check as store_check
 from ingest.store import metadata as smeta
+from ingest.store.chunks import inflate_exact
 from ingest.store.summary import Entry
-
-try:  # ISA-L's inflate: same zlib stream, about twice as fast (docs/dependencies.md); zlib otherwise
-    from isal import isal_zlib as _inflate_module
-except ImportError:  # pragma: no cover - isal is a dependency; kept working without it
-    import zlib as _inflate_module
 
 ENV_READ_PATH = "HARVIB_READ_PATH"  # "hdf5": every dataset read by HDF5 itself (the old path)
 _SHUFFLE_DEFLATE = (h5py.h5z.FILTER_SHUFFLE, h5py.h5z.FILTER_DEFLATE)
@@ -90,16 +87,10 @@ def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
                                            f"({exc})") from None  # fmt: skip
         if mask != 0:  # a filter was skipped for this chunk: let HDF5 decode it
             return store_check.read_samples(ds, where)
-        try:  # at most one byte more than the chunk holds: a crafted chunk cannot inflate to gigabytes here
-            inflater = _inflate_module.decompressobj()
-            plain = inflater.decompress(raw, c * size + 1)  # releases the GIL: threads overlap here
-        except Exception as exc:  # zlib.error / isal_zlib.error: a flipped byte or a bad Adler-32
-            raise store_check.StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here "
-                                           f"(chunk at sample {first}: {exc})") from None  # fmt: skip
-        if len(plain) != c * size or not inflater.eof:  # too long, or the stream cut short
+        plain, bad = inflate_exact(raw, c * size, f"chunk at sample {first}")  # at most one byte more
+        if bad:
             raise store_check.StoreDamaged(
-                f"{where}: the samples cannot be read, the file is damaged here (chunk at "
-                f"sample {first} inflates to {len(plain)} bytes, expected {c * size})"
+                f"{where}: the samples cannot be read, the file is damaged here ({bad})"
             )
         k = min(c, n - first)
         src = np.frombuffer(plain, dtype=np.uint8)

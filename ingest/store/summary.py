@@ -67,6 +67,7 @@ def load(f: h5py.File, index_path: str) -> dict[str, str] | None:
         if int(ds.attrs.get(MTIME_ATTR, -1)) != os.stat(index_path).st_mtime_ns:
             return None
         store_check.check_extent(ds, f"{index_path}: /{SUMMARY}")
+        store_check.check_chunks(ds, f"{index_path}: /{SUMMARY}")
         rows = ds[()]
     except (HarvibError, *store_check.INDEX_ERRORS):
         return None

@@ -20,6 +20,7 @@ from ingest.store.check import (
     recording,
     run_group,
 )
+from ingest.store.read import samples
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,10 @@ def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
             try:
                 g, layout = recording(f, path, name, allow_external=allow_external)
                 for key in layout.keys:
-                    data = read_samples(g[key], f"{path}: recording {name!r}: channel {key!r}")
+                    ds = layout.datasets.get(key)  # the fast path: a chunk inflates to at most its size
+                    data = samples(
+                        g[key] if ds is None else ds, f"{path}: recording {name!r}: channel {key!r}"
+                    )
                     if not np.all(np.isfinite(data)):
                         raise StoreDamaged(
                             f"{path}: recording {name!r}: channel {key!r}: holds NaN or inf samples"

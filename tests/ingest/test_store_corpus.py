@@ -14,6 +14,8 @@ import hashlib
 import json
 import re
 import shutil
+import time
+import zlib
 from pathlib import Path
 
 import h5py
@@ -26,6 +28,7 @@ from harvib.cli.main import main
 from ingest import Store
 from ingest.store import StaleMetadata
 from ingest.store import check as store_check
+from ingest.store import read as store_read
 from ingest.writers import write_dhdas_txt
 
 READERS = [("list",), ("check",), ("meta", "run01"), ("meta", "run01", "--history")]
@@ -193,6 +196,87 @@ def test_a_chunk_bomb_is_refused_before_anything_is_allocated(store, capsys):
         Store(store).read_recording("run01")
 
 
+def _replace_channels(g, make):
+    """Each channel of ``g`` replaced by ``make(group, key)`` with its attributes kept."""
+    for key in json.loads(g.attrs["channel_order"]):
+        attrs = dict(g[key].attrs)
+        del g[key]
+        make(g, key).attrs.update(attrs)
+
+
+def test_one_chunk_of_2_gib_declared_in_a_few_bytes_is_refused_before_it_is_read(store, capsys):
+    """The bound was deflate's ratio *plus one chunk*: one 2 GiB chunk held in 20 bytes passed it, and
+    ``harvib check`` (HDF5 decoding a short chunk) died of SIGSEGV."""
+    n = 2**28
+
+    def one_chunk(g, key):
+        ds = g.create_dataset(key, shape=(n,), dtype="f8", chunks=(n,), compression="gzip", shuffle=True)
+        ds.id.write_direct_chunk((0,), zlib.compress(b"\0" * 1000))
+        return ds
+
+    _craft_sample(store, lambda g: _replace_channels(g, one_chunk))
+    before = sentinel(store)
+    for argv in (("check",), ("stats", "run01"), ("stats", "--all"), ("export", "run01", "--format", "csv",
+                 "--out", store.parent / "o")):  # fmt: skip
+        code, out, err = run(capsys, argv[0], store, *argv[1:])
+        assert code == 2 and "Traceback" not in err, (argv, err)
+        assert "declares shape (268435456,) (2147483648 bytes) but only 1 of its 1 chunks" in out + err
+    assert sentinel(store) == before
+
+
+@pytest.mark.parametrize("pipeline", ["shuffle+deflate", "deflate+fletcher32", "skipped-shuffle"])
+def test_a_chunk_that_inflates_short_is_refused_before_hdf5_decodes_it(tmp_path, pipeline):
+    """HDF5 2.0 reads a deflate chunk inflating to fewer bytes than its size as uninitialised memory (8 KB)
+    or crashes (8 MiB): the fast path and the HDF5 path (other pipelines, ``harvib check``, runs) refuse it."""
+    n = 1 << 20  # 8 MiB chunk: SIGSEGV in HDF5 itself
+    stream = zlib.compress(b"\0" * 1000)
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        ds = f.create_dataset("x", shape=(n,), dtype="f8", chunks=(n,), compression="gzip",
+                              shuffle=pipeline != "deflate+fletcher32", fletcher32=pipeline == "deflate+fletcher32")  # fmt: skip
+        if pipeline == "deflate+fletcher32":
+            ds.id.write_direct_chunk((0,), stream + b"\0" * 4)
+        else:  # filter mask bit 0: the shuffle was skipped for this chunk, so the HDF5 path decodes it
+            ds.id.write_direct_chunk((0,), stream, filter_mask=int(pipeline == "skipped-shuffle"))
+    with h5py.File(tmp_path / "s.h5") as f:
+        for read in (store_read.samples, store_check.read_samples):
+            with pytest.raises(store_check.StoreDamaged, match="chunk at sample 0 inflates to 1000 bytes, "
+                               "expected 8388608"):  # fmt: skip
+                read(f["x"], "where")
+
+
+def test_every_chunk_inflating_to_64_mib_is_refused_at_its_size_plus_one_byte(store, capsys):
+    """64 chunks of 64 KiB each a zlib stream of 64 MiB of zeros: ``harvib check`` inflated all (38 s)."""
+    c = 1 << 13
+    raw = zlib.compress(b"\0" * (64 << 20), 9)
+
+    def zeros(g, key):
+        ds = g.create_dataset(key, shape=(64 * c,), dtype="f8", chunks=(c,), compression="gzip", shuffle=True)
+        for i in range(64):
+            ds.id.write_direct_chunk((i * c,), raw)
+        return ds
+
+    _craft_sample(store, lambda g: _replace_channels(g, zeros))
+    t0 = time.perf_counter()
+    code, out, err = run(capsys, "check", store)
+    assert code == 2 and "chunk at sample 0 inflates to 65537 bytes, expected 65536" in out + err
+    assert time.perf_counter() - t0 < 5
+
+
+def test_a_compressed_history_with_a_short_chunk_is_a_message(store, capsys):
+    """harvib writes /history unfiltered; a crafted deflate one whose chunk inflates short is refused."""
+    from ingest.store import metadata as store_metadata
+
+    with h5py.File(store, "r+") as f:
+        rows = f["history"][()]
+        del f["history"]
+        ds = f.create_dataset("history", data=rows, maxshape=(None,), chunks=(64,), compression="gzip")
+        assert store_metadata.read_history(f)  # a genuine compressed one is read (its disk size is right)
+        ds.id.write_direct_chunk((0,), zlib.compress(b"\0" * 100))
+    for argv in (("meta", "run01", "--history"), ("meta", "run01", "--set", "field=x")):
+        code, _, err = run(capsys, argv[0], store, *argv[1:])
+        expect_message(code, err, names="/history: the samples cannot be read")
+
+
 def test_a_contiguous_dataset_without_its_bytes_is_refused(store):
     def unwritten(g):
         key = json.loads(g.attrs["channel_order"])[0]
@@ -245,6 +329,18 @@ def test_metadata_is_bounded_at_write_time(store, capsys):
         code, _, err = run(capsys, "meta", store, "run01", *argv)
         expect_message(code, err, names=message)
     assert sha(store) == before
+
+
+def test_an_old_store_with_more_keys_than_the_bound_may_shrink_but_not_grow(store, capsys):
+    with h5py.File(store, "r+") as f:  # written before the bounds existed
+        for k in range(300):
+            f["metadata/run01"].attrs[f"k{k}"] = "v"
+    assert run(capsys, "meta", store, "run01", "--set", "field=x")[0] == 0  # was refused: 300 > 64
+    assert run(capsys, "meta", store, "run01", "--set", "k0=")[0] == 0
+    code, _, err = run(capsys, "meta", store, "run01", "--set", "new=1")
+    expect_message(code, err, names="more than the 64 a recording may have")
+    md = Store(store).recording_metadata("run01")
+    assert md.field == "x" and "k0" not in md.extra and "k1" in md.extra and "new" not in md.extra
 
 
 def test_a_long_value_of_an_old_store_is_printed_cut(store, capsys):
