@@ -70,7 +70,9 @@ class RunMetadata:
                 extra.pop(key, None)
             else:
                 extra[key] = value
-        if len(extra) > MAX_EXTRA_KEYS and len(extra) > len(self.extra):  # an old store with more may still shrink
+        if len(extra) > MAX_EXTRA_KEYS and len(extra) > len(
+            self.extra
+        ):  # an old store with more may still shrink
             raise HarvibError(
                 f"{len(extra)} metadata keys besides {', '.join(KNOWN_KEYS)}: more than the "
                 f"{MAX_EXTRA_KEYS} a recording may have"
