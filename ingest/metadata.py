@@ -70,9 +70,8 @@ class RunMetadata:
                 extra.pop(key, None)
             else:
                 extra[key] = value
-        if len(extra) > MAX_EXTRA_KEYS and len(extra) > len(
-            self.extra
-        ):  # an old store with more may still shrink
+        grows = len(extra) > len(self.extra)  # a store written before the bound may still shrink
+        if len(extra) > MAX_EXTRA_KEYS and grows:
             raise HarvibError(
                 f"{len(extra)} metadata keys besides {', '.join(KNOWN_KEYS)}: more than the "
                 f"{MAX_EXTRA_KEYS} a recording may have"
