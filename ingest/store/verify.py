@@ -1,5 +1,6 @@
-"""``harvib check STORE``: every recording (attributes, shapes, every chunk decoded), every run's storage, and
-the store's summary table against the recordings (``ingest.store.summary.verify``)."""
+"""``harvib check STORE``: every recording (attributes, shapes, every chunk decoded, its run metadata and channel
+labels as every reader checks them), every run's storage, the history, and the store's summary table against
+the recordings (``ingest.store.summary.verify``)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import h5py
 import numpy as np
 
 from harvib.base.errors import HarvibError
+from ingest.store import metadata as smeta
 from ingest.store import summary
 from ingest.store.check import (
     INDEX_ERRORS,
@@ -50,6 +52,9 @@ def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
         for name in f["recordings"].keys():
             try:
                 g, layout = recording(f, path, name, allow_external=allow_external)
+                smeta.read_run_metadata(f, name, path=path)  # what list, meta and every reader refuse too
+                for key in layout.keys:
+                    smeta.channel_labels(f, name, key, layout.channel_attrs[key])
                 for key in layout.keys:
                     ds = layout.datasets.get(key)  # the fast path: a chunk inflates to at most its size
                     data = samples(
@@ -78,6 +83,13 @@ def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
                     results[f"{kind}/{name}"] = str(exc)
                 except INDEX_ERRORS as exc:
                     results[f"{kind}/{name}"] = f"{path}: /{kind}/{name}: cannot be read ({exc}): damaged"
+        try:  # every page of the history (its extent and chunks checked first)
+            for _ in smeta.iter_history(f, path=path):
+                pass
+        except HarvibError as exc:
+            results[smeta.HISTORY] = str(exc)
+        except INDEX_ERRORS as exc:
+            results[smeta.HISTORY] = f"{path}: /{smeta.HISTORY}: cannot be read ({exc}): damaged"
         problem = summary.verify(f, path, allow_external=allow_external)
         if problem:
             results[summary.SUMMARY] = problem

@@ -112,6 +112,8 @@ def test_wrong_metadata_types_name_the_key_and_how_to_set_it(store, capsys):
         assert f"--set {key}=" in err
         code, out, err = run(capsys, "list", store, "--json")  # listed as damaged, not a crash
         assert code == 0 and "metadata" in json.loads(out)["recordings"][0]["problem"]
+        code, out, _ = run(capsys, "check", store, "--json")  # check names it too (it said "ok")
+        assert code == 2 and f"metadata {key!r}" in json.loads(out)["results"]["recordings/run01"]
         code, out, err = run(capsys, "meta", store, "run01", "--set", f"{key}=", "--json")  # --set repairs it
         assert code == 0, err
         assert json.loads(out)["metadata"][key] in (None, "")
@@ -298,6 +300,8 @@ def test_a_history_declaring_2_31_rows_is_refused_not_allocated(store, capsys):
     for argv in (("meta", "run01", "--history"), ("meta", "run01", "--set", "field=x")):
         code, _, err = run(capsys, argv[0], store, *argv[1:])
         expect_message(code, err, names="/history: declares shape (2147483648,)")
+    code, out, _ = run(capsys, "check", store, "--json")  # check said every recording was sound, exit 0
+    assert code == 2 and "/history: declares shape (2147483648,)" in json.loads(out)["results"]["history"]
 
 
 def test_the_history_is_read_in_pages_and_follows_renames(store, capsys, monkeypatch):
