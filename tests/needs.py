@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -20,3 +21,20 @@ def require(ok: bool, reason: str) -> None:
     if os.environ.get("CI"):
         pytest.fail(f"{reason} (CI must provide it; see .ci/run)")
     pytest.skip(reason)
+
+
+ROOT = os.geteuid() == 0
+
+
+def require_root(what: str) -> None:
+    """``what`` needs root: CI runs as root (.ci/run), so there a non-root run fails instead of skipping."""
+    require(ROOT, f"{what} needs root (CI runs as root)")
+
+
+def mount_tmpfs(mnt: Path, options: str) -> None:
+    """Mount a tmpfs with ``options`` (``size=20m``) at ``mnt``: the full-disk and read-only-mount tests."""
+    require_root("mounting a tmpfs")
+    res = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(mnt)], capture_output=True, text=True
+    )
+    require(res.returncode == 0, f"cannot mount a tmpfs here ({res.stderr.strip()}): needs CAP_SYS_ADMIN")

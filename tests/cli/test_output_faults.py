@@ -13,11 +13,10 @@ from pathlib import Path
 
 import pytest
 from campaign_fixtures import RUNS, build_campaign_store
+from needs import ROOT, mount_tmpfs, require
 from writing_commands import REC, WRITING_COMMANDS, M
 
 from harvib.cli.main import main
-
-ROOT = os.geteuid() == 0
 
 
 def digest(path) -> str:
@@ -50,15 +49,9 @@ def test_every_writing_command_creates_a_missing_output_folder(store, tmp_path, 
 @pytest.fixture
 def full_disk(tmp_path):
     """A 20 MiB tmpfs holding the store, then filled to the last block (CI runs as root)."""
-    if not ROOT:
-        pytest.skip("mounting a tmpfs needs root (CI runs as root)")
     mnt = tmp_path / "mnt"
     mnt.mkdir()
-    res = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=20m", "tmpfs", str(mnt)], capture_output=True, text=True
-    )
-    if res.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here ({res.stderr.strip()})")
+    mount_tmpfs(mnt, "size=20m")
     try:
         store = build_campaign_store(mnt / "day.h5", runs=RUNS[:2])
         (mnt / "out").mkdir()
@@ -159,8 +152,7 @@ def test_export_into_an_unwritable_folder(store, tmp_path, capsys):
         ROOT
     ):  # root ignores the mode bits: an immutable folder needs chattr, a read-only bind mount is simpler
         res = subprocess.run(["mount", "--bind", "-o", "ro", str(locked), str(locked)], capture_output=True)
-        if res.returncode != 0:
-            pytest.skip("cannot bind-mount a read-only folder here")
+        require(res.returncode == 0, f"cannot bind-mount a read-only folder here ({res.stderr!r})")
         subprocess.run(["mount", "-o", "remount,bind,ro", str(locked)], check=False)
     else:
         locked.chmod(0o555)

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from needs import mount_tmpfs, require_root
 
 from harvib.base.errors import HarvibError
 from ingest import Store
@@ -28,10 +29,12 @@ from ingest.store.lock import WriterLock, is_held
 REPO = Path(__file__).resolve().parents[2]
 CAMPAIGN = REPO / "sample_data" / "campaign"
 RUN01 = CAMPAIGN / "2025-09-14_field3_run01_frontframe.txt"
-ROOT = os.geteuid() == 0
-needs_root = pytest.mark.skipif(
-    not ROOT, reason="mounting a tmpfs and switching users need root (CI runs as root)"
-)
+needs_root = pytest.mark.usefixtures("root")
+
+
+@pytest.fixture
+def root():
+    require_root("mounting a tmpfs and switching users")  # skipped off CI, failed in CI
 
 
 def digest(path) -> str:
@@ -149,13 +152,7 @@ def shared_dir():
 def tmpfs(shared_dir):
     mnt = shared_dir / "mnt"
     mnt.mkdir()
-    res = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=1m,mode=0777", "tmpfs", str(mnt)], capture_output=True, text=True
-    )
-    if res.returncode != 0:
-        pytest.skip(
-            f"cannot mount a tmpfs here ({res.stderr.strip()}): the full-disk case needs CAP_SYS_ADMIN"
-        )
+    mount_tmpfs(mnt, "size=1m,mode=0777")
     try:
         yield mnt
     finally:
