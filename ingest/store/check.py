@@ -168,7 +168,10 @@ def group_layout(
         raise StoreDamaged(f"{where}: a dataset directly under /recordings, not a recording group")
     file_bytes = h5py.h5i.get_file_id(g.id).get_filesize()
     if known is not None:
-        layout = _known_layout(g, where, known, file_bytes, allow_external)
+        try:
+            layout = _known_layout(g, where, known, file_bytes, allow_external)
+        except StoreDamaged:  # a crafted summary entry (or damage the full checks name from the file itself)
+            layout = None
         if layout is not None:
             return layout
     check_attributes(g, where, file_bytes)

@@ -59,7 +59,7 @@ def _scalar(value):
     return value.item() if isinstance(value, np.generic) and not isinstance(value, np.bytes_) else value
 
 
-def _checked(key: str, value, where: str, replacing: frozenset):
+def checked_value(key: str, value, where: str, replacing: frozenset):
     """The value of metadata ``key`` if its type is what harvib writes; else ``StoreDamaged`` (None when the key is
     being replaced, so a ``--set`` of it repairs it)."""
     value = _scalar(value)
@@ -104,7 +104,7 @@ def read_run_metadata(
             f"{where}: /{META}/{rec} is not a group (the index is damaged or crafted)"
         )
     store_check.check_attributes(g, where)
-    attrs = {k: _checked(k, v, where, replacing) for k, v in g.attrs.items()}
+    attrs = {k: checked_value(k, v, where, replacing) for k, v in g.attrs.items()}
     point = attrs.pop("point", None) or None
     speed = attrs.pop("speed_m_s", None)
     known = {k: attrs.pop(k, None) or "" for k in ("field", "condition", "notes")}

@@ -24,6 +24,7 @@ time, as before. ``harvib check`` compares every entry with its recording.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 
@@ -121,18 +122,55 @@ def entry_of(f: h5py.File, index_path: str, name: str, *, allow_external: bool) 
 
 
 class Entry:
-    """One parsed entry: ``known`` for ``ingest.store.check.group_layout``, ``labels``, ``metadata``, ``n``."""
+    """One parsed entry: ``known`` for ``ingest.store.check.group_layout``, ``labels``, ``metadata``, ``n``.
+
+    The table is as crafted as anything else in the index (its stamp is a modification time anyone can set), so
+    every value is checked for what harvib writes (the run metadata by the index's own rules,
+    ``ingest.store.metadata.checked_value``); any other raises ``TypeError``/``ValueError`` and the entry is not
+    used: the recording is read from its files, which are checked as ever."""
 
     def __init__(self, data: dict):
-        self.attrs: dict = data["attrs"]
-        self.channel_attrs: dict = data["channels"]
-        self.n = int(data["n"])
-        self.labels: list[dict] = [dict(c) for c in data["labels"]]
-        self.metadata = RunMetadata(**{**data["metadata"], "extra": dict(data["metadata"]["extra"])})
+        self.attrs: dict = _typed(data["attrs"], dict)
+        store_check.sample_rate(
+            self.attrs, "summary"
+        )  # what harvib list shows of them, checked as from a file
+        store_check.start_time(self.attrs, "summary")
+        self.channel_attrs: dict = _typed(data["channels"], dict)
+        if not all(isinstance(a, dict) for a in self.channel_attrs.values()):
+            raise TypeError("channel attributes")
+        self.n = _typed(data["n"], int)
+        if isinstance(self.n, bool) or self.n < 0:
+            raise ValueError("sample count")
+        self.labels: list[dict] = [_label(c) for c in _typed(data["labels"], list)]
+        md = _typed(data["metadata"], dict)
+        extra = _typed(md.get("extra", {}), dict)
+        values = {k: md.get(k) for k in ("point", "speed_m_s", "field", "condition", "notes")}
+        values = {k: smeta.checked_value(k, v if v is not None else ("" if k != "speed_m_s" else np.nan), "", frozenset())
+                  for k, v in values.items()}  # fmt: skip
+        if not all(isinstance(k, str) and isinstance(v, str) for k, v in extra.items()):
+            raise TypeError("metadata keys and values are text")
+        self.metadata = RunMetadata(**{**values, "point": values["point"] or None}, extra=dict(extra))
 
     @property
     def known(self) -> tuple[dict, dict]:
         return self.attrs, self.channel_attrs
+
+
+def _typed(value, kind):
+    if not isinstance(value, kind):
+        raise TypeError(f"expected {kind.__name__}")
+    return value
+
+
+def _label(c) -> dict:
+    """A channel's labels as harvib writes them: name, unit, axis text; sensitivity a finite number or None."""
+    c = dict(_typed(c, dict))
+    if not all(isinstance(c.get(k), str) for k in ("name", "unit", "axis")):
+        raise TypeError("channel labels are text")
+    s = c.get("sensitivity")
+    if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float)) or not math.isfinite(s)):
+        raise TypeError("sensitivity")
+    return c
 
 
 def parse(index_path: str, text: str | None) -> Entry | None:
@@ -146,7 +184,14 @@ def parse(index_path: str, text: str | None) -> Entry | None:
         if (st.st_size, st.st_mtime_ns) != (size, mtime_ns):
             return None
         return Entry(data)
-    except (OSError, ValueError, KeyError, TypeError, RecursionError):
+    except (
+        OSError,
+        ValueError,
+        KeyError,
+        TypeError,
+        RecursionError,
+        HarvibError,
+    ):  # a crafted entry: not used
         return None
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
 import time
@@ -26,7 +27,7 @@ from ingest_helpers import START, xyz_channels
 from harvib.base.errors import HarvibError
 from harvib.cli.main import main
 from ingest import Store
-from ingest.store import StaleMetadata
+from ingest.store import StaleMetadata, summary
 from ingest.store import check as store_check
 from ingest.store import read as store_read
 from ingest.writers import write_dhdas_txt
@@ -277,6 +278,45 @@ def test_a_compressed_history_with_a_short_chunk_is_a_message(store, capsys):
     for argv in (("meta", "run01", "--history"), ("meta", "run01", "--set", "field=x")):
         code, _, err = run(capsys, argv[0], store, *argv[1:])
         expect_message(code, err, names="/history: the samples cannot be read")
+
+
+def _craft_summary(store: Path, mutate) -> None:
+    """Rewrite run01's /summary entry with ``mutate(entry)`` and stamp the index's time back (as a crafter can)."""
+    with h5py.File(store, "r+") as f:
+        ds = f["summary"]
+        name, text = ds[0]
+        entry = json.loads(text)
+        mutate(entry)
+        ds[0] = (name, json.dumps(entry))
+        stamp = int(ds.attrs["index_mtime_ns"])
+    os.utime(store, ns=(stamp, stamp))
+    with h5py.File(store) as f:  # the table is current: readers would use it
+        assert "run01" in summary.load(f, str(store))
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda e: e["metadata"].update(speed_m_s="fast", point=[0, 1, 2]),  # list, meta: TypeError/ValueError
+        lambda e: e["labels"][0].update(name=["a"], sensitivity="x"),
+        lambda e: e["attrs"].update(fs="nan"),  # named the (sound) sample file as damaged
+        lambda e: e.update(n=True),
+    ],
+    ids=["metadata-types", "label-types", "fs-nan", "n-bool"],
+)
+def test_a_crafted_summary_entry_is_not_used(store, capsys, mutate):
+    """/summary is trusted while the index's time is its stamp, and anyone can set a time: an entry of the wrong
+    types is ignored and the recording read from its files."""
+    _craft_summary(store, mutate)
+    with h5py.File(store) as f:
+        assert summary.fresh(f, str(store)) == {}
+    code, out, err = run(capsys, "list", store, "--json")
+    assert code == 0, err
+    (rec,) = json.loads(out)["recordings"]
+    assert rec["problem"] == "" and rec["fs"] == 1000.0 and rec["channels"] == ["X", "Y", "Z"]
+    for argv in (("meta", "run01"), ("stats", "--all")):
+        code, _, err = run(capsys, argv[0], store, *argv[1:])
+        assert code == 0, (argv, err)
 
 
 def test_a_contiguous_dataset_without_its_bytes_is_refused(store):
