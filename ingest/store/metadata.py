@@ -114,16 +114,26 @@ def read_run_metadata(
 
 
 def write_run_metadata(f: h5py.File, rec: str, md: RunMetadata) -> None:
+    """Make ``/metadata/<rec>``'s attributes ``md``, writing only what differs: HDF5 deletes and writes
+    attributes one at a time, and rewriting all of an old store's 3,000 took minutes for one ``--set``."""
     g = f.require_group(META).require_group(rec)
+    new = {"point": md.point or "", "speed_m_s": np.nan if md.speed_m_s is None else float(md.speed_m_s)}
+    new |= {key: getattr(md, key) for key in ("field", "condition", "notes")}
+    new |= {key: value for key, value in md.extra.items() if key not in KNOWN_KEYS}
     for key in list(g.attrs):
-        del g.attrs[key]
-    g.attrs["point"] = md.point or ""
-    g.attrs["speed_m_s"] = np.nan if md.speed_m_s is None else float(md.speed_m_s)
-    for key in ("field", "condition", "notes"):
-        g.attrs[key] = getattr(md, key)
-    for key, value in md.extra.items():
-        if key not in KNOWN_KEYS:
+        if key not in new:
+            del g.attrs[key]
+    for key, value in new.items():
+        if key not in g.attrs or not _same(g.attrs[key], value):
             g.attrs[key] = value
+
+
+def _same(stored, value) -> bool:
+    """True when attribute value ``stored`` is ``value`` with the type harvib writes (NaN equal to NaN)."""
+    stored = _scalar(stored)
+    if isinstance(value, float):
+        return isinstance(stored, float) and (stored == value or (math.isnan(stored) and math.isnan(value)))
+    return isinstance(stored, str) and stored == value
 
 
 def revision(f: h5py.File, rec: str) -> str:

@@ -375,11 +375,28 @@ def test_metadata_is_bounded_at_write_time(store, capsys):
     assert sha(store) == before
 
 
-def test_an_old_store_with_more_keys_than_the_bound_may_shrink_but_not_grow(store, capsys):
+def test_an_old_store_with_more_keys_than_the_bound_may_shrink_but_not_grow(store, capsys, monkeypatch):
     with h5py.File(store, "r+") as f:  # written before the bounds existed
         for k in range(300):
             f["metadata/run01"].attrs[f"k{k}"] = "v"
+    from h5py._hl.attrs import AttributeManager
+
+    written = []
+    real_set, real_del = AttributeManager.__setitem__, AttributeManager.__delitem__
+
+    def spy(real, op):
+        def call(self, key, *value):
+            if h5py.h5i.get_name(self._id) == b"/metadata/run01":
+                written.append((op, key))
+            return real(self, key, *value)
+
+        return call
+
+    monkeypatch.setattr(AttributeManager, "__setitem__", spy(real_set, "set"))
+    monkeypatch.setattr(AttributeManager, "__delitem__", spy(real_del, "del"))
     assert run(capsys, "meta", store, "run01", "--set", "field=x")[0] == 0  # was refused: 300 > 64
+    assert written == [("set", "field")]  # not all 300 deleted and written again (minutes for 3,000)
+    monkeypatch.undo()
     assert run(capsys, "meta", store, "run01", "--set", "k0=")[0] == 0
     code, _, err = run(capsys, "meta", store, "run01", "--set", "new=1")
     expect_message(code, err, names="more than the 64 a recording may have")
