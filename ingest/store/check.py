@@ -89,6 +89,12 @@ def child(group: h5py.Group, name: str, where: str, *, allow_external: bool, own
                 f"{where}: {name!r} is a sample file that cannot be opened, {link.filename} (keep the "
                 "store's .d folder beside it)"
             ) from None
+        if isinstance(link, h5py.HardLink):  # an object of the index itself: a flipped bit (a bad checksum)
+            raise StoreDamaged(
+                f"{where}: {name!r} cannot be read ({exc}): the index is damaged; nothing was changed. Run "
+                "harvib check on the store to see what is affected, and restore the index from a backup (the "
+                "sample files beside it are separate)"
+            ) from None
         raise StoreDamaged(f"{where}: {name!r} is a link that cannot be followed ({exc})") from None
 
 

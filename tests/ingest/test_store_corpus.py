@@ -100,6 +100,7 @@ def test_a_bit_flip_in_any_object_header_is_a_message(store, capsys):
         flipped[at + 6] ^= 0x01
         for code, err in every_command(capsys, store, bytes(flipped)):
             expect_message(code, err, names=str(store))
+            assert "restore the index from a backup" in err, err  # what to do, for every object
     assert sentinel(store) == before
 
 
