@@ -114,10 +114,13 @@ def test_every_writer_leaves_everything_behind_links_untouched(linked, capsys):
     store, root, victims = linked
     data = store.parent / "s.h5.d"
     own_files = {p.name for p in data.iterdir() if p.is_file() and not p.is_symlink() and p.suffix == ".h5"}
+    write_dhdas_txt(store.parent / "run03.txt", xyz_channels(2000, 3), 1000.0, START)
     before = tree_digest(root, skip=data)
     for argv in WRITERS:
         code, _, err = run(capsys, argv[0], store, *argv[1:])
         assert code == 0, (argv, err)
+    code, _, err = run(capsys, "ingest", store.parent / "run03.txt", "--store", store)  # sweeps orphans too
+    assert code == 0, err
     after = tree_digest(root, skip=data)
     assert {k for k in before.keys() | after.keys() if before.get(k) != after.get(k)} == {str(store)}
     # in the data folder: the two symlinks and the foreign file stay; of the own files only run02's went
