@@ -228,6 +228,22 @@ def test_one_chunk_of_2_gib_declared_in_a_few_bytes_is_refused_before_it_is_read
     assert sentinel(store) == before
 
 
+def test_the_most_compressible_recording_is_within_the_bound(tmp_path):
+    """All zeros deflate at about 900:1 (under deflate's 1032:1, the bound without slack): still read."""
+    from ingest.recording import Channel, Recording
+
+    zeros = [Channel(name=a, unit="g", axis=a, description="", data=np.zeros(300_000)) for a in "XYZ"]
+    store = Store(tmp_path / "z.h5")
+    store.write_recording(Recording(fs=1000.0, start_time=START, channels=tuple(zeros), raw_header="",
+                                    source_path="z.txt", sha256="0" * 64, source_format="dhdas-txt"))  # fmt: skip
+    (info,) = store.list_recordings()
+    assert info.problem == ""
+    assert not Store(tmp_path / "z.h5").read_recording(info.name).channels[0].data.any()
+    with h5py.File(tmp_path / "z.h5") as f:
+        ds = f["recordings"][info.name]["X"]
+        assert 800 < ds.size * 8 / ds.id.get_storage_size() < store_check.DEFLATE_MAX_RATIO
+
+
 @pytest.mark.parametrize("pipeline", ["shuffle+deflate", "deflate+fletcher32", "skipped-shuffle"])
 def test_a_chunk_that_inflates_short_is_refused_before_hdf5_decodes_it(tmp_path, pipeline):
     """HDF5 2.0 reads a deflate chunk inflating to fewer bytes than its size as uninitialised memory (8 KB)
