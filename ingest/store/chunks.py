@@ -4,7 +4,8 @@
 HDF5 2.0 trusts a deflate chunk to inflate to its chunk's size: one that inflates short (a crafted chunk, a
 valid zlib stream of too few bytes) is read as uninitialised memory when small and crashes the process
 (SIGSEGV) when a few MiB, before any error is raised. So before HDF5 decodes a dataset whose pipeline
-holds deflate, every chunk is inflated here, at most its size plus one byte, and must give exactly its size.
+holds deflate, every chunk is inflated here, at most its size plus one byte, and must give exactly its size;
+a dataset with any other filter is not decoded at all.
 """
 
 from __future__ import annotations
@@ -47,13 +48,19 @@ def disk_itemsize(dtype: np.dtype) -> int:
 
 
 def problem(ds: h5py.Dataset) -> str | None:
-    """What is wrong with a chunk of ``ds`` that HDF5 would decode unsafely, or None (also when the pipeline
-    holds a filter other than shuffle, deflate and Fletcher-32: that filter's own decoder checks the size)."""
+    """What is wrong with a chunk of ``ds`` that HDF5 would decode unsafely, or None. A pipeline holding a filter
+    other than shuffle, deflate and Fletcher-32 is refused whole: harvib never writes one, and its chunks cannot
+    be checked here (LZF, for one, returns a short chunk's missing bytes as whatever memory held)."""
     if ds.chunks is None:
         return None
     dcpl = ds.id.get_create_plist()
     filters = [dcpl.get_filter(i)[0] for i in range(dcpl.get_nfilters())]
-    if DEFLATE not in filters or not set(filters) <= {SHUFFLE, DEFLATE, FLETCHER32}:
+    other = [f for f in filters if f not in (SHUFFLE, DEFLATE, FLETCHER32)]
+    if other:
+        names = ", ".join(_filter_name(dcpl, filters.index(f)) for f in other)
+        return (f"compressed with {names}, a filter harvib does not write (only shuffle, deflate, Fletcher-32): "
+                "its chunks cannot be checked before they are decoded, so it is not read")  # fmt: skip
+    if DEFLATE not in filters:
         return None
     n_bytes = math.prod(ds.chunks) * disk_itemsize(ds.dtype)
     for i in range(ds.id.get_num_chunks()):
@@ -72,3 +79,9 @@ def problem(ds: h5py.Dataset) -> str | None:
         if len(raw) != n_bytes:
             return f"{label} holds {len(raw)} bytes, expected {n_bytes}"
     return None
+
+
+def _filter_name(dcpl, i: int) -> str:
+    code, _, _, name = dcpl.get_filter(i)
+    text = name.decode("utf-8", "replace") if isinstance(name, bytes) else str(name)
+    return f"{text.strip() or 'filter'} (id {code})"

@@ -27,7 +27,6 @@ from ingest.store.check import StoreDamaged
         (5_000, 1000, ">f8", True, "gzip"),  # big-endian in the file
         (7_777, 500, "<f4", True, "gzip"),
         (3_000, 256, "<i2", False, "gzip"),  # deflate without shuffle
-        (3_000, 256, "<f8", True, "lzf"),  # another filter: HDF5 decodes it
         (3_000, None, "<f8", False, None),  # contiguous: HDF5 reads it
     ],
 )
@@ -40,6 +39,22 @@ def test_samples_equal_hdf5_bit_for_bit(tmp_path, n, chunk, dtype, shuffle, comp
         )
         got, want = store_read.samples(ds, "where"), ds[()]
     assert got.dtype == want.dtype and got.tobytes() == want.tobytes() and got.tobytes() == data.tobytes()
+
+
+def test_another_filter_is_refused_not_decoded(tmp_path):
+    """LZF returns a chunk that decodes short as uninitialised memory, silently: a filter harvib does not write
+    is refused (named), not read."""
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        a = f.create_dataset("a", data=np.arange(125.0), chunks=(125,), compression="lzf")
+        _, short = a.id.read_direct_chunk((0,))
+        b = f.create_dataset("b", shape=(1 << 16,), dtype="f8", chunks=(1 << 16,), compression="lzf")
+        b.id.write_direct_chunk((0,), short)  # 1000 bytes for a chunk of 512 KiB
+        assert b[()].shape == (1 << 16,)  # HDF5 itself reads it without a word
+        for ds in (a, b):
+            with pytest.raises(
+                StoreDamaged, match=r"compressed with lzf \(id 32000\), a filter harvib does not"
+            ):
+                store_read.samples(ds, "where")
 
 
 def test_fast_path_is_taken_for_the_stores_layout(tmp_path):
