@@ -59,7 +59,7 @@ def _scalar(value):
     return value.item() if isinstance(value, np.generic) and not isinstance(value, np.bytes_) else value
 
 
-def _checked(key: str, value, where: str, replacing: frozenset):
+def checked_value(key: str, value, where: str, replacing: frozenset):
     """The value of metadata ``key`` if its type is what harvib writes; else ``StoreDamaged`` (None when the key is
     being replaced, so a ``--set`` of it repairs it)."""
     value = _scalar(value)
@@ -104,7 +104,7 @@ def read_run_metadata(
             f"{where}: /{META}/{rec} is not a group (the index is damaged or crafted)"
         )
     store_check.check_attributes(g, where)
-    attrs = {k: _checked(k, v, where, replacing) for k, v in g.attrs.items()}
+    attrs = {k: checked_value(k, v, where, replacing) for k, v in g.attrs.items()}
     point = attrs.pop("point", None) or None
     speed = attrs.pop("speed_m_s", None)
     known = {k: attrs.pop(k, None) or "" for k in ("field", "condition", "notes")}
@@ -114,16 +114,26 @@ def read_run_metadata(
 
 
 def write_run_metadata(f: h5py.File, rec: str, md: RunMetadata) -> None:
+    """Make ``/metadata/<rec>``'s attributes ``md``, writing only what differs: HDF5 deletes and writes
+    attributes one at a time, and rewriting all of an old store's 3,000 took minutes for one ``--set``."""
     g = f.require_group(META).require_group(rec)
+    new = {"point": md.point or "", "speed_m_s": np.nan if md.speed_m_s is None else float(md.speed_m_s)}
+    new |= {key: getattr(md, key) for key in ("field", "condition", "notes")}
+    new |= {key: value for key, value in md.extra.items() if key not in KNOWN_KEYS}
     for key in list(g.attrs):
-        del g.attrs[key]
-    g.attrs["point"] = md.point or ""
-    g.attrs["speed_m_s"] = np.nan if md.speed_m_s is None else float(md.speed_m_s)
-    for key in ("field", "condition", "notes"):
-        g.attrs[key] = getattr(md, key)
-    for key, value in md.extra.items():
-        if key not in KNOWN_KEYS:
+        if key not in new:
+            del g.attrs[key]
+    for key, value in new.items():
+        if key not in g.attrs or not _same(g.attrs[key], value):
             g.attrs[key] = value
+
+
+def _same(stored, value) -> bool:
+    """True when attribute value ``stored`` is ``value`` with the type harvib writes (NaN equal to NaN)."""
+    stored = _scalar(stored)
+    if isinstance(value, float):
+        return isinstance(stored, float) and (stored == value or (math.isnan(stored) and math.isnan(value)))
+    return isinstance(stored, str) and stored == value
 
 
 def revision(f: h5py.File, rec: str) -> str:
@@ -210,6 +220,7 @@ def _history(f: h5py.File, path: str | None = None) -> h5py.Dataset:
             f"{getattr(ds, 'dtype', '')} (the index is damaged or crafted); restore the index from a backup"
         )
     store_check.check_extent(ds, where)
+    store_check.check_chunks(ds, where)  # harvib writes it unfiltered: only a crafted one is inflated here
     return ds
 
 

@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
+import time
+import zlib
 from pathlib import Path
 
 import h5py
@@ -24,8 +27,9 @@ from ingest_helpers import START, xyz_channels
 from harvib.base.errors import HarvibError
 from harvib.cli.main import main
 from ingest import Store
-from ingest.store import StaleMetadata
+from ingest.store import StaleMetadata, summary
 from ingest.store import check as store_check
+from ingest.store import read as store_read
 from ingest.writers import write_dhdas_txt
 
 READERS = [("list",), ("check",), ("meta", "run01"), ("meta", "run01", "--history")]
@@ -96,6 +100,7 @@ def test_a_bit_flip_in_any_object_header_is_a_message(store, capsys):
         flipped[at + 6] ^= 0x01
         for code, err in every_command(capsys, store, bytes(flipped)):
             expect_message(code, err, names=str(store))
+            assert "restore the index from a backup" in err, err  # what to do, for every object
     assert sentinel(store) == before
 
 
@@ -109,6 +114,8 @@ def test_wrong_metadata_types_name_the_key_and_how_to_set_it(store, capsys):
         assert f"--set {key}=" in err
         code, out, err = run(capsys, "list", store, "--json")  # listed as damaged, not a crash
         assert code == 0 and "metadata" in json.loads(out)["recordings"][0]["problem"]
+        code, out, _ = run(capsys, "check", store, "--json")  # check names it too (it said "ok")
+        assert code == 2 and f"metadata {key!r}" in json.loads(out)["results"]["recordings/run01"]
         code, out, err = run(capsys, "meta", store, "run01", "--set", f"{key}=", "--json")  # --set repairs it
         assert code == 0, err
         assert json.loads(out)["metadata"][key] in (None, "")
@@ -193,6 +200,142 @@ def test_a_chunk_bomb_is_refused_before_anything_is_allocated(store, capsys):
         Store(store).read_recording("run01")
 
 
+def _replace_channels(g, make):
+    """Each channel of ``g`` replaced by ``make(group, key)`` with its attributes kept."""
+    for key in json.loads(g.attrs["channel_order"]):
+        attrs = dict(g[key].attrs)
+        del g[key]
+        make(g, key).attrs.update(attrs)
+
+
+def test_one_chunk_of_2_gib_declared_in_a_few_bytes_is_refused_before_it_is_read(store, capsys):
+    """The bound was deflate's ratio *plus one chunk*: one 2 GiB chunk held in 20 bytes passed it, and
+    ``harvib check`` (HDF5 decoding a short chunk) died of SIGSEGV."""
+    n = 2**28
+
+    def one_chunk(g, key):
+        ds = g.create_dataset(key, shape=(n,), dtype="f8", chunks=(n,), compression="gzip", shuffle=True)
+        ds.id.write_direct_chunk((0,), zlib.compress(b"\0" * 1000))
+        return ds
+
+    _craft_sample(store, lambda g: _replace_channels(g, one_chunk))
+    before = sentinel(store)
+    for argv in (("check",), ("stats", "run01"), ("stats", "--all"), ("export", "run01", "--format", "csv",
+                 "--out", store.parent / "o")):  # fmt: skip
+        code, out, err = run(capsys, argv[0], store, *argv[1:])
+        assert code == 2 and "Traceback" not in err, (argv, err)
+        assert "declares shape (268435456,) (2147483648 bytes) but only 1 of its 1 chunks" in out + err
+    assert sentinel(store) == before
+
+
+def test_the_most_compressible_recording_is_within_the_bound(tmp_path):
+    """All zeros deflate at about 900:1 (under deflate's 1032:1, the bound without slack): still read."""
+    from ingest.recording import Channel, Recording
+
+    zeros = [Channel(name=a, unit="g", axis=a, description="", data=np.zeros(300_000)) for a in "XYZ"]
+    store = Store(tmp_path / "z.h5")
+    store.write_recording(Recording(fs=1000.0, start_time=START, channels=tuple(zeros), raw_header="",
+                                    source_path="z.txt", sha256="0" * 64, source_format="dhdas-txt"))  # fmt: skip
+    (info,) = store.list_recordings()
+    assert info.problem == ""
+    assert not Store(tmp_path / "z.h5").read_recording(info.name).channels[0].data.any()
+    with h5py.File(tmp_path / "z.h5") as f:
+        ds = f["recordings"][info.name]["X"]
+        assert 800 < ds.size * 8 / ds.id.get_storage_size() < store_check.DEFLATE_MAX_RATIO
+
+
+@pytest.mark.parametrize("pipeline", ["shuffle+deflate", "deflate+fletcher32", "skipped-shuffle"])
+def test_a_chunk_that_inflates_short_is_refused_before_hdf5_decodes_it(tmp_path, pipeline):
+    """HDF5 2.0 reads a deflate chunk inflating to fewer bytes than its size as uninitialised memory (8 KB)
+    or crashes (8 MiB): the fast path and the HDF5 path (other pipelines, ``harvib check``, runs) refuse it."""
+    n = 1 << 20  # 8 MiB chunk: SIGSEGV in HDF5 itself
+    stream = zlib.compress(b"\0" * 1000)
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        ds = f.create_dataset("x", shape=(n,), dtype="f8", chunks=(n,), compression="gzip",
+                              shuffle=pipeline != "deflate+fletcher32", fletcher32=pipeline == "deflate+fletcher32")  # fmt: skip
+        if pipeline == "deflate+fletcher32":
+            ds.id.write_direct_chunk((0,), stream + b"\0" * 4)
+        else:  # filter mask bit 0: the shuffle was skipped for this chunk, so the HDF5 path decodes it
+            ds.id.write_direct_chunk((0,), stream, filter_mask=int(pipeline == "skipped-shuffle"))
+    with h5py.File(tmp_path / "s.h5") as f:
+        for read in (store_read.samples, store_check.read_samples):
+            with pytest.raises(store_check.StoreDamaged, match="chunk at sample 0 inflates to 1000 bytes, "
+                               "expected 8388608"):  # fmt: skip
+                read(f["x"], "where")
+
+
+def test_every_chunk_inflating_to_64_mib_is_refused_at_its_size_plus_one_byte(store, capsys):
+    """64 chunks of 64 KiB each a zlib stream of 64 MiB of zeros: ``harvib check`` inflated all (38 s)."""
+    c = 1 << 13
+    raw = zlib.compress(b"\0" * (64 << 20), 9)
+
+    def zeros(g, key):
+        ds = g.create_dataset(key, shape=(64 * c,), dtype="f8", chunks=(c,), compression="gzip", shuffle=True)
+        for i in range(64):
+            ds.id.write_direct_chunk((i * c,), raw)
+        return ds
+
+    _craft_sample(store, lambda g: _replace_channels(g, zeros))
+    t0 = time.perf_counter()
+    code, out, err = run(capsys, "check", store)
+    assert code == 2 and "chunk at sample 0 inflates to 65537 bytes, expected 65536" in out + err
+    assert time.perf_counter() - t0 < 5
+
+
+def test_a_compressed_history_with_a_short_chunk_is_a_message(store, capsys):
+    """harvib writes /history unfiltered; a crafted deflate one whose chunk inflates short is refused."""
+    from ingest.store import metadata as store_metadata
+
+    with h5py.File(store, "r+") as f:
+        rows = f["history"][()]
+        del f["history"]
+        ds = f.create_dataset("history", data=rows, maxshape=(None,), chunks=(64,), compression="gzip")
+        assert store_metadata.read_history(f)  # a genuine compressed one is read (its disk size is right)
+        ds.id.write_direct_chunk((0,), zlib.compress(b"\0" * 100))
+    for argv in (("meta", "run01", "--history"), ("meta", "run01", "--set", "field=x")):
+        code, _, err = run(capsys, argv[0], store, *argv[1:])
+        expect_message(code, err, names="/history: the samples cannot be read")
+
+
+def _craft_summary(store: Path, mutate) -> None:
+    """Rewrite run01's /summary entry with ``mutate(entry)`` and stamp the index's time back (as a crafter can)."""
+    with h5py.File(store, "r+") as f:
+        ds = f["summary"]
+        name, text = ds[0]
+        entry = json.loads(text)
+        mutate(entry)
+        ds[0] = (name, json.dumps(entry))
+        stamp = int(ds.attrs["index_mtime_ns"])
+    os.utime(store, ns=(stamp, stamp))
+    with h5py.File(store) as f:  # the table is current: readers would use it
+        assert "run01" in summary.load(f, str(store))
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda e: e["metadata"].update(speed_m_s="fast", point=[0, 1, 2]),  # list, meta: TypeError/ValueError
+        lambda e: e["labels"][0].update(name=["a"], sensitivity="x"),
+        lambda e: e["attrs"].update(fs="nan"),  # named the (sound) sample file as damaged
+        lambda e: e.update(n=True),
+    ],
+    ids=["metadata-types", "label-types", "fs-nan", "n-bool"],
+)
+def test_a_crafted_summary_entry_is_not_used(store, capsys, mutate):
+    """/summary is trusted while the index's time is its stamp, and anyone can set a time: an entry of the wrong
+    types is ignored and the recording read from its files."""
+    _craft_summary(store, mutate)
+    with h5py.File(store) as f:
+        assert summary.fresh(f, str(store)) == {}
+    code, out, err = run(capsys, "list", store, "--json")
+    assert code == 0, err
+    (rec,) = json.loads(out)["recordings"]
+    assert rec["problem"] == "" and rec["fs"] == 1000.0 and rec["channels"] == ["X", "Y", "Z"]
+    for argv in (("meta", "run01"), ("stats", "--all")):
+        code, _, err = run(capsys, argv[0], store, *argv[1:])
+        assert code == 0, (argv, err)
+
+
 def test_a_contiguous_dataset_without_its_bytes_is_refused(store):
     def unwritten(g):
         key = json.loads(g.attrs["channel_order"])[0]
@@ -214,6 +357,8 @@ def test_a_history_declaring_2_31_rows_is_refused_not_allocated(store, capsys):
     for argv in (("meta", "run01", "--history"), ("meta", "run01", "--set", "field=x")):
         code, _, err = run(capsys, argv[0], store, *argv[1:])
         expect_message(code, err, names="/history: declares shape (2147483648,)")
+    code, out, _ = run(capsys, "check", store, "--json")  # check said every recording was sound, exit 0
+    assert code == 2 and "/history: declares shape (2147483648,)" in json.loads(out)["results"]["history"]
 
 
 def test_the_history_is_read_in_pages_and_follows_renames(store, capsys, monkeypatch):
@@ -245,6 +390,35 @@ def test_metadata_is_bounded_at_write_time(store, capsys):
         code, _, err = run(capsys, "meta", store, "run01", *argv)
         expect_message(code, err, names=message)
     assert sha(store) == before
+
+
+def test_an_old_store_with_more_keys_than_the_bound_may_shrink_but_not_grow(store, capsys, monkeypatch):
+    with h5py.File(store, "r+") as f:  # written before the bounds existed
+        for k in range(300):
+            f["metadata/run01"].attrs[f"k{k}"] = "v"
+    from h5py._hl.attrs import AttributeManager
+
+    written = []
+    real_set, real_del = AttributeManager.__setitem__, AttributeManager.__delitem__
+
+    def spy(real, op):
+        def call(self, key, *value):
+            if h5py.h5i.get_name(self._id) == b"/metadata/run01":
+                written.append((op, key))
+            return real(self, key, *value)
+
+        return call
+
+    monkeypatch.setattr(AttributeManager, "__setitem__", spy(real_set, "set"))
+    monkeypatch.setattr(AttributeManager, "__delitem__", spy(real_del, "del"))
+    assert run(capsys, "meta", store, "run01", "--set", "field=x")[0] == 0  # was refused: 300 > 64
+    assert written == [("set", "field")]  # not all 300 deleted and written again (minutes for 3,000)
+    monkeypatch.undo()
+    assert run(capsys, "meta", store, "run01", "--set", "k0=")[0] == 0
+    code, _, err = run(capsys, "meta", store, "run01", "--set", "new=1")
+    expect_message(code, err, names="more than the 64 a recording may have")
+    md = Store(store).recording_metadata("run01")
+    assert md.field == "x" and "k0" not in md.extra and "k1" in md.extra and "new" not in md.extra
 
 
 def test_a_long_value_of_an_old_store_is_printed_cut(store, capsys):
