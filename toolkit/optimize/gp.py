@@ -15,8 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_solve, cholesky, solve_triangular
-from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
+from scipy.linalg.lapack import dpotrf, dpotri, dpotrs, dtrtri
 from scipy.optimize import minimize
 
 # cook_estimator's start and bounds (ConstantKernel(1.0, (0.01, 1000.0)) * Matern(1.0, (0.01, 100))), and
@@ -42,15 +41,16 @@ class GPHyper:
     noise_level: float
 
 
-def _scaled_sq_diffs(A: np.ndarray, B: np.ndarray, length_scales: np.ndarray) -> np.ndarray:
-    """(n_a, n_b, d) squared coordinate differences, each divided by its length scale squared."""
-    return ((A[:, None, :] - B[None, :, :]) / length_scales) ** 2
+def _matern(r: np.ndarray) -> np.ndarray:
+    return (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * np.exp(-SQRT5 * r)
 
 
 def matern52(A: np.ndarray, B: np.ndarray, length_scales: np.ndarray) -> np.ndarray:
-    """Matern 5/2 correlation (1 + sqrt5 r + 5 r^2 / 3) exp(-sqrt5 r), r the scaled distance (R&W eq. 4.17)."""
-    r = np.sqrt(_scaled_sq_diffs(A, B, length_scales).sum(axis=-1))
-    return (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * np.exp(-SQRT5 * r)
+    """Matern 5/2 correlation (1 + sqrt5 r + 5 r^2 / 3) exp(-sqrt5 r), r the scaled distance (R&W eq. 4.17),
+    r^2 = |a|^2 + |b|^2 - 2 a.b of the scaled points (one matrix product; clipped at 0 against rounding)."""
+    a, b = A / length_scales, B / length_scales
+    r2 = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * (a @ b.T)
+    return _matern(np.sqrt(np.maximum(r2, 0.0)))
 
 
 def _normalise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -80,14 +80,16 @@ def _lml(theta: np.ndarray, sq: np.ndarray, yn: np.ndarray, fixed_noise: float |
     e = np.exp(-SQRT5 * r)
     M = (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e
     K = amp * M
-    K[np.diag_indices_from(K)] += noise + JITTER
+    K.flat[:: n + 1] += noise + JITTER  # the diagonal (a strided view: no index arrays)
     L, info = dpotrf(K, lower=1, clean=1)  # LAPACK directly: scipy.linalg's wrappers cost more than n = 30
     if info != 0:
         return -np.inf, np.zeros_like(theta)
     alpha = dpotrs(L, yn, lower=1)[0]
     lml = -0.5 * yn @ alpha - np.log(np.diag(L)).sum() - n / 2 * np.log(2 * np.pi)
-    K_inv = np.tril(dpotri(L, lower=1)[0])
-    W = np.outer(alpha, alpha) - K_inv - np.tril(K_inv, -1).T
+    K_inv = dpotri(L, lower=1)[0]  # its lower triangle; the upper is still clean=1's zeros
+    K_inv += K_inv.T
+    K_inv.flat[:: n + 1] *= 0.5
+    W = np.outer(alpha, alpha) - K_inv
     grad = np.empty(len(theta))
     grad[0] = 0.5 * np.sum(W * K) - 0.5 * (noise + JITTER) * np.trace(W)  # dK/d log amplitude = amp M
     # dK/d log l_i = amp (5/3) (1 + sqrt5 r) exp(-sqrt5 r) (x_i - x'_i)^2 / l_i^2 (Matern 5/2)
@@ -128,11 +130,16 @@ class GaussianProcess:
         self.U = np.asarray(U, dtype=float)
         yn, self.y_mean, self.y_std = _normalise(np.asarray(y, dtype=float))
         self._ls = np.asarray(hyper.length_scales)
-        K = hyper.amplitude * matern52(self.U, self.U, self._ls)
-        K[np.diag_indices_from(K)] += hyper.noise_level + JITTER
-        L = cholesky(K, lower=True, check_finite=False)
-        self.alpha = cho_solve((L, True), yn, check_finite=False)
-        self._L_inv = solve_triangular(L, np.eye(len(yn)), lower=True, check_finite=False)
+        # the training covariance from the coordinate differences themselves: exact where points are close
+        # (its conditioning decides the posterior's variance), the candidates' by matrix product (predict)
+        n = len(self.U)
+        K = hyper.amplitude * _matern(np.sqrt(_pair_sq_diffs(self.U) @ self._ls**-2.0).reshape(n, n))
+        K.flat[:: n + 1] += hyper.noise_level + JITTER
+        L, info = dpotrf(K, lower=1, clean=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"the GP's covariance is not positive definite (LAPACK dpotrf info {info})")
+        self.alpha = dpotrs(L, yn, lower=1)[0]
+        self._L_inv = dtrtri(L, lower=1)[0]
 
     def predict(self, X: np.ndarray, return_std: bool = False):
         K_trans = self.hyper.amplitude * matern52(np.asarray(X, dtype=float), self.U, self._ls)

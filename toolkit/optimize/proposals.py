@@ -285,7 +285,7 @@ def _propose_bo(space, X, y, size, *, seed, acq_func, noise, n_design, budget) -
             best_x, best_v = cand[order[0]], float(values[order[0]])
             for x0 in cand[order[: b.acq_restarts]]:
                 x, v, _ = fmin_l_bfgs_b(acquisition_and_gradient, x0, args=(gp, y_opt, acq_func),
-                                        bounds=[(0.0, 1.0)] * d, maxiter=20)  # fmt: skip
+                                        bounds=[(0.0, 1.0)] * d, maxiter=b.polish_maxiter)  # fmt: skip
                 if float(v) < best_v:
                     best_x, best_v = x, float(v)
             best_x = np.clip(best_x, 0.0, 1.0)
