@@ -137,7 +137,9 @@ class GaussianProcess:
         K.flat[:: n + 1] += hyper.noise_level + JITTER
         L, info = dpotrf(K, lower=1, clean=1)
         if info != 0:
-            raise np.linalg.LinAlgError(f"the GP's covariance is not positive definite (LAPACK dpotrf info {info})")
+            raise np.linalg.LinAlgError(
+                f"the GP's covariance is not positive definite (LAPACK dpotrf info {info})"
+            )
         self.alpha = dpotrs(L, yn, lower=1)[0]
         self._L_inv = dtrtri(L, lower=1)[0]
 
