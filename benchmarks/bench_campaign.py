@@ -12,7 +12,8 @@ generated once (written through ``Store.batch`` with run metadata, as an ingest 
 4. with ``--page``: the dashboard's Campaign page in headless Chromium (issue 28: first render <= 3 s at 2000
    recordings): a fresh server, the page opened by its URL, the time until its title and run table are drawn
    and the script has stopped, with the server's CPU time; then once more in a new browser session (the
-   server's caches warm). ``--page-only`` skips 1-3.
+   server's caches warm); and the server's start until it answers (``dashboard.serve`` imports the pages
+   first). ``--page-only`` skips 1-3.
 
 The ratio stats / baseline says what the statistics add on top of reading the data. Each is given as
 wall time and CPU time (the CPU time of the command's process for 1): on a shared machine the wall
@@ -97,19 +98,27 @@ def campaign_page(store: Path) -> dict:
         )
 
     out = {}
-    with tempfile.TemporaryDirectory(prefix="harvib-bench-page-") as tmp, bs.serve_dashboard(
-        str(store), Path(tmp) / "streamlit.log", root=str(store.parent)
-    ) as url, bs._chromium() as browser:  # fmt: skip
-        for label in ("first_render", "second_session"):
-            context = browser.new_context(viewport=bs.VIEWPORT)
-            page = context.new_page()
-            c0, t0 = cpu_s()["server"], time.monotonic()
-            page.goto(f"{url}/campaign")
-            out[f"page_{label}_s"] = _wait_done(page, drawn, t0, timeout_s=600)
-            out[f"page_{label}_server_cpu_s"] = cpu_s()["server"] - c0
-            shot = Path(tempfile.gettempdir()) / f"harvib-campaign-page-{label}.png"
-            page.screenshot(path=str(shot), full_page=True)
-            context.close()
+    started = time.monotonic()
+    with (
+        tempfile.TemporaryDirectory(prefix="harvib-bench-page-") as tmp,
+        bs.serve_dashboard(str(store), Path(tmp) / "streamlit.log", root=str(store.parent)) as url,
+    ):
+        # until the server answers: Python, the pages' imports (dashboard.serve) and Streamlit's start
+        out["server_start_s"] = time.monotonic() - started
+        with bs._chromium() as browser:
+            warm = browser.new_context(viewport=bs.VIEWPORT)  # a user's browser is running already: its own
+            warm.new_page().goto("about:blank")  # start-up (a few seconds of CPU after launch) is not the page's
+            warm.close()
+            for label in ("first_render", "second_session"):
+                context = browser.new_context(viewport=bs.VIEWPORT)
+                page = context.new_page()
+                c0, t0 = cpu_s()["server"], time.monotonic()
+                page.goto(f"{url}/campaign")
+                out[f"page_{label}_s"] = _wait_done(page, drawn, t0, timeout_s=600)
+                out[f"page_{label}_server_cpu_s"] = cpu_s()["server"] - c0
+                shot = Path(tempfile.gettempdir()) / f"harvib-campaign-page-{label}.png"
+                page.screenshot(path=str(shot), full_page=True)
+                context.close()
     return out
 
 
@@ -136,7 +145,8 @@ def main() -> int:
         print(json.dumps({"recordings": args.recordings, "load_average_1min": load, **page, "target_page_s": 3.0})
               if args.json else f"{args.recordings} recordings, load average {load:.1f}: Campaign page first render "
               f"{page['page_first_render_s']:.2f} s wall / {page['page_first_render_server_cpu_s']:.2f} s server CPU, "
-              f"second session {page['page_second_session_s']:.2f} / {page['page_second_session_server_cpu_s']:.2f} "
+              f"second session {page['page_second_session_s']:.2f} / {page['page_second_session_server_cpu_s']:.2f}; "
+              f"server start (until it answers) {page['server_start_s']:.2f} s "
               "(target <= 3 s)")  # fmt: skip
         if tmp is not None:
             tmp.cleanup()
