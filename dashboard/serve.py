@@ -7,7 +7,8 @@ scipy and the toolkit, 1.5-2.5 s of CPU on the 2-core machine (issue 28: the Cam
 what they use) and :data:`LAZY` as soon as Streamlit's runtime exists, while the server binds its port; a
 session that starts before it is done waits on Python's per-module import lock for the rest only. (Importing
 them before Streamlit starts was measured too: the first page alone was drawn 3.8-4.0 s after its request
-instead of 4.2-5.3 s, but the server answered 2.5 s later, and every later session took 0.5 s more.) A module that fails to import here fails again, with its message, where the page imports it.
+instead of 4.2-5.3 s, but the server answered 2.5 s later, and every later session took 0.5 s more.) A
+module that fails to import here fails again, with its message, where the page imports it.
 """
 
 from __future__ import annotations
