@@ -107,7 +107,9 @@ def campaign_page(store: Path) -> dict:
         out["server_start_s"] = time.monotonic() - started
         with bs._chromium() as browser:
             warm = browser.new_context(viewport=bs.VIEWPORT)  # a user's browser is running already: its own
-            warm.new_page().goto("about:blank")  # start-up (a few seconds of CPU after launch) is not the page's
+            warm.new_page().goto(
+                "about:blank"
+            )  # start-up (a few seconds of CPU after launch) is not the page's
             warm.close()
             for label in ("first_render", "second_session"):
                 context = browser.new_context(viewport=bs.VIEWPORT)
