@@ -106,10 +106,9 @@ def campaign_page(store: Path) -> dict:
         # until the server answers: Python, the pages' imports (dashboard.serve) and Streamlit's start
         out["server_start_s"] = time.monotonic() - started
         with bs._chromium() as browser:
-            warm = browser.new_context(viewport=bs.VIEWPORT)  # a user's browser is running already: its own
-            warm.new_page().goto(
-                "about:blank"
-            )  # start-up (a few seconds of CPU after launch) is not the page's
+            # a user's browser is running already: its own start-up (CPU after launch) is not the page's
+            warm = browser.new_context(viewport=bs.VIEWPORT)
+            warm.new_page().goto("about:blank")
             warm.close()
             for label in ("first_render", "second_session"):
                 context = browser.new_context(viewport=bs.VIEWPORT)
