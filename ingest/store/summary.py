@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 import time
 
 import h5py
@@ -54,24 +55,35 @@ def stamp_ns() -> int:
     return time.time_ns() // 1_000_000_000 * 1_000_000_000
 
 
+# One thread reading the summary's variable-length strings while another opened or closed its own h5py.File of
+# the same index (a campaign's recordings mapped over a thread pool, each task opening the store) crashed the
+# process with SIGSEGV inside h5py's Dataset.__getitem__: HDF5 shares one file structure between the handles,
+# and h5py's own lock is not held over the whole read. Opening and closing an index for reading
+# (``Store._read``) and this read take INDEX_LOCK (tests/ingest/test_store_threads.py).
+INDEX_LOCK = threading.RLock()
+
+
 def load(f: h5py.File, index_path: str) -> dict[str, str] | None:
     """name -> entry JSON of the summary in the index ``f`` of the store at ``index_path``, or None when there is
     none, it is not what harvib writes, or the index was changed since (its modification time)."""
-    if f.get(SUMMARY, getlink=True) is None or not isinstance(f.get(SUMMARY, getlink=True), h5py.HardLink):
-        return None
-    try:
-        ds = f[SUMMARY]
-        if not isinstance(ds, h5py.Dataset) or ds.ndim != 1 or ds.dtype.names != DTYPE.names:
+    with INDEX_LOCK:  # not while another thread opens or closes the index (see INDEX_LOCK)
+        link = f.get(SUMMARY, getlink=True)
+        if link is None or not isinstance(link, h5py.HardLink):
             return None
-        if int(ds.attrs.get(FORMAT_ATTR, -1)) != FORMAT:
+        try:
+            ds = f[SUMMARY]
+            if not isinstance(ds, h5py.Dataset) or ds.ndim != 1 or ds.dtype.names != DTYPE.names:
+                return None
+            if int(ds.attrs.get(FORMAT_ATTR, -1)) != FORMAT:
+                return None
+            if int(ds.attrs.get(MTIME_ATTR, -1)) != os.stat(index_path).st_mtime_ns:
+                return None
+            store_check.check_extent(ds, f"{index_path}: /{SUMMARY}")
+            store_check.check_chunks(ds, f"{index_path}: /{SUMMARY}")
+            rows = ds[()]
+            del ds
+        except (HarvibError, *store_check.INDEX_ERRORS):
             return None
-        if int(ds.attrs.get(MTIME_ATTR, -1)) != os.stat(index_path).st_mtime_ns:
-            return None
-        store_check.check_extent(ds, f"{index_path}: /{SUMMARY}")
-        store_check.check_chunks(ds, f"{index_path}: /{SUMMARY}")
-        rows = ds[()]
-    except (HarvibError, *store_check.INDEX_ERRORS):
-        return None
     return {_text(r["name"]): _text(r["entry"]) for r in rows}
 
 
