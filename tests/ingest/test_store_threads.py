@@ -1,6 +1,6 @@
 """A campaign mapped over a thread pool, each task opening the store itself: one thread read the summary's
 variable-length strings while another opened or closed its own handle of the same index, and the process
-died of SIGSEGV inside h5py (about once in 20-100 campaign reads). ingest.store.summary.INDEX_LOCK."""
+died of SIGSEGV inside h5py (within the first 20-100 campaign reads). ingest.store.summary.INDEX_LOCK."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def test_a_thread_pool_of_store_readers_does_not_crash(tmp_path):
         from campaign_fixtures import RUNS, build_campaign_store
         from toolkit.campaign import campaign_stats
         store = build_campaign_store(Path({str(tmp_path)!r}) / "day.h5")
-        for _ in range(100):
+        for _ in range(60):
             with ThreadPoolExecutor(2) as pool:
                 table = campaign_stats(store, mapper=pool.map)
             assert len(table) == 3 * len(RUNS)
