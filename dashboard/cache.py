@@ -15,6 +15,8 @@ import os
 import numpy as np
 import streamlit as st
 
+from ingest.store.overview import OVERVIEW_MIN_SAMPLES as LONG_RECORD_SAMPLES
+
 
 def mtime(store: str) -> int:
     """The store file's (or model file's) modification time (ns): part of every key of data read from it;
@@ -51,6 +53,30 @@ def _read_recording(path: str, name: str, mtime_ns: int):
 def read_recording(path: str, name: str):
     """A stored ``Recording`` (shared, read-only arrays; cached until the store file changes)."""
     return _read_recording(path, name, mtime(path))
+
+
+@st.cache_data(show_spinner=False, max_entries=32)
+def _recording_header(path: str, name: str, mtime_ns: int):
+    import ingest
+
+    return ingest.Store(path, create=False).recording_header(name)
+
+
+def recording_header(path: str, name: str):
+    """A stored recording without its samples (``ingest.RecordingHeader``; cached until the store file changes)."""
+    return _recording_header(path, name, mtime(path))
+
+
+@st.cache_resource(show_spinner=False, max_entries=32)
+def _overviews(path: str, name: str, mtime_ns: int) -> dict:
+    import ingest
+
+    return ingest.Store(path, create=False).overview(name)
+
+
+def stored_overview(path: str, name: str, channel: str):
+    """The overview stored with a long channel (``ingest.store.overview.ChannelOverview``), else None."""
+    return _overviews(path, name, mtime(path)).get(channel)
 
 
 @st.cache_data(show_spinner=False, max_entries=16)
@@ -180,46 +206,92 @@ def window_stats(
     detrend: str | None,
     highpass_hz: float | None,
 ) -> dict:
-    """``toolkit.signals.time_stats`` of one channel over a window, as a dict with the unit."""
-    from toolkit.signals import time_stats
+    """``toolkit.signals.time_stats`` of one channel over a window, as a dict with the unit. Without a
+    high-pass (which filters the whole record first) only the window's samples are read, and the whole
+    record's statistics come from its stored moments when it has them (``ingest.store.overview``): the same
+    numbers, bit for bit (tests/dashboard/test_long_records.py)."""
+    from toolkit import signals
 
-    rec = read_recording(store, name)
-    ch = rec.channel(channel)
-    s = time_stats(
-        ch.data, rec.fs, start_s=start_s, end_s=end_s, detrend=detrend, highpass_hz=highpass_hz, unit=ch.unit
-    )
-    return s.to_dict()
+    hdr = recording_header(store, name)
+    ch = hdr.channel(channel)
+    if highpass_hz:
+        rec = read_recording(store, name)
+        return signals.time_stats(
+            rec.channel(channel).data, rec.fs, start_s=start_s, end_s=end_s, detrend=detrend,
+            highpass_hz=highpass_hz, unit=ch.unit,
+        ).to_dict()  # fmt: skip
+    sl = signals.window_slice(hdr.n_samples, hdr.fs, start_s, end_s)
+    ov = stored_overview(store, name, ch.name)
+    whole = (sl.start, sl.stop) == (0, hdr.n_samples)
+    if whole and detrend is None and ov is not None and _finite(ov.moments):
+        return signals.moments_stats(ov.moments, hdr.fs, unit=ch.unit).to_dict()
+    seg, _ = signals.as_signal(segment(store, mtime_ns, name, ch.name, start_s, end_s), hdr.fs)
+    return signals.segment_stats(
+        signals.detrend(seg, detrend), hdr.fs, first_index=sl.start, unit=ch.unit, detrend=detrend
+    ).to_dict()
+
+
+def _finite(m) -> bool:
+    """Moments of finite samples (NaN samples are the toolkit's to refuse, with its message)."""
+    return bool(np.isfinite([m.max, m.min, m.mean, m.m2, m.m3, m.m4, m.rms, m.median]).all())
 
 
 @st.cache_data(show_spinner=False, max_entries=32)
 def overview(store: str, mtime_ns: int, name: str, channel: str) -> tuple[np.ndarray, np.ndarray]:
-    """The whole-record plot of a channel, (t, x) min/max-decimated (``dashboard.figures.decimate``): a rerun
-    for a new window redraws it without another pass over an hour of samples."""
+    """The whole-record plot of a channel, (t, x) min/max-decimated (``dashboard.figures.decimate``): the
+    overview stored with a long record when it has one (no sample read), else computed from its samples."""
     from dashboard.figures import decimate
 
-    rec = read_recording(store, name)
-    return decimate(rec.channel(channel).data, rec.fs)
+    hdr = recording_header(store, name)
+    ov = stored_overview(store, name, hdr.channel(channel).name)
+    if ov is not None:
+        return ov.index / hdr.fs, ov.value
+    return decimate(read_recording(store, name).channel(channel).data, hdr.fs)
+
+
+@st.cache_data(show_spinner=False, max_entries=32)
+def window_plot(
+    store: str, mtime_ns: int, name: str, channel: str, start_s: float, end_s: float, max_points: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(t, x) of a window's plot (``dashboard.figures.decimate`` of the span), from that span's samples only."""
+    from dashboard.figures import decimate_part, span_indices
+
+    hdr = recording_header(store, name)
+    i0, i1 = span_indices(hdr.n_samples, hdr.fs, (start_s, end_s))
+    return decimate_part(samples(store, name, hdr.channel(channel).name, i0, i1), i0, hdr.fs, max_points)
+
+
+def samples(store: str, name: str, channel: str, start: int, stop: int) -> np.ndarray:
+    """Samples ``start:stop`` of a channel: of a short record a view of its cached whole recording, of a long
+    one (``ingest.store.overview.OVERVIEW_MIN_SAMPLES`` a channel) only these samples, read from the store
+    (a window of an hour does not read the hour)."""
+    if recording_header(store, name).n_samples < LONG_RECORD_SAMPLES:
+        return read_recording(store, name).channel(channel).data[start:stop]
+    import ingest
+
+    return ingest.Store(store, create=False).read_samples(name, channel, start, stop)
 
 
 @st.cache_resource(show_spinner=False, max_entries=32)
 def segment(store: str, mtime_ns: int, name: str, channel: str, start_s: float, end_s: float) -> np.ndarray:
-    """The window ``start_s``..``end_s`` of a channel (``toolkit.signals.condition``), read-only and shared:
-    a view of the cached recording when it is at least half of it, else a copy (a short window must not keep
-    a whole hour alive). Not ``st.cache_data``: that pickles the result and copies it back on every hit,
-    0.4 s for the whole of a 10 kHz hour (36 M samples) on each rerun of the Spectra page."""
-    from toolkit.signals import condition
+    """The window ``start_s``..``end_s`` of a channel's samples (``toolkit.signals.window_slice``), read-only and
+    shared: of a long record (``ingest.store.overview.OVERVIEW_MIN_SAMPLES``) only the window is read, of a
+    short one it is a view of the cached recording when at least half of it, else a copy (a short window must
+    not keep a whole record alive). Not ``st.cache_data``: that pickles the result and copies it back on
+    every hit, 0.4 s for the whole of a 10 kHz hour (36 M samples) on each rerun of the Spectra page."""
+    from toolkit.signals import window_slice
 
-    rec = read_recording(store, name)
-    data = rec.channel(channel).data
-    seg, _ = condition(data, rec.fs, start_s=start_s, end_s=end_s)
-    seg = seg.view() if np.shares_memory(seg, data) and 2 * seg.size >= data.size else seg.copy()
+    hdr = recording_header(store, name)
+    sl = window_slice(hdr.n_samples, hdr.fs, start_s, end_s)
+    seg = samples(store, name, channel, sl.start, sl.stop)
+    seg = seg.copy() if seg.base is not None and 2 * seg.size < hdr.n_samples else seg.view()
     seg.flags.writeable = False
     return seg
 
 
 def _seg(key: tuple) -> tuple[np.ndarray, float]:
     store, mtime_ns, name, channel, start_s, end_s = key
-    return segment(store, mtime_ns, name, channel, start_s, end_s), read_recording(store, name).fs
+    return segment(store, mtime_ns, name, channel, start_s, end_s), recording_header(store, name).fs
 
 
 @st.cache_data(show_spinner=False, max_entries=32)

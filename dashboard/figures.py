@@ -15,10 +15,12 @@ import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 
+from ingest.store.overview import OVERVIEW_POINTS
 from toolkit.signals import minmax_band, minmax_indices
 from toolkit.signals import minmax_envelope as envelope  # also used by the views
 
-MAX_PLOT_POINTS = 2000  # per trace sent to the browser (1000 min/max bins: more than the plot has pixels)
+# per trace sent to the browser: 2000 (1000 min/max bins, more than the plot has pixels), as the store's overview
+MAX_PLOT_POINTS = OVERVIEW_POINTS
 OVERLAY_BINS = 300  # min/max bins of a whole-record overlay: an envelope that reads as one, not a block
 ZOOM_POINTS = 8000  # per trace of a zoom panel (2 s at 4 kHz, sample by sample)
 MAX_HEATMAP_CELLS = 250_000
@@ -27,22 +29,33 @@ OVERLAY_COLOURS = ("#404040", "#d62728", "#1f77b4", "#2ca02c", "#9467bd")
 TRACE_COLOURS = ("#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e", "#8c564b")  # X, Y, Z, then others
 
 
+def span_indices(n: int, fs: float, span_s: tuple[float, float] | None) -> tuple[int, int]:
+    """The samples [i0, i1) a plot of ``span_s`` (s from the record's start; all n by default) draws: the
+    sample at or before its start to the one at or after its end."""
+    if span_s is None:
+        return 0, n
+    i0 = max(0, int(np.floor(span_s[0] * fs)))
+    return i0, max(i0, min(n, int(np.ceil(span_s[1] * fs)) + 1))
+
+
+def decimate_part(
+    seg, first_index: int, fs: float, max_points: int = MAX_PLOT_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
+    """(t, x) to draw of samples ``seg`` that start at sample ``first_index`` of their record: every sample
+    when they are at most ``max_points``, else each bucket's min and max in time order
+    (``toolkit.signals.minmax_indices``), so no peak is lost. Times are i/fs: no time array is built."""
+    seg = np.asarray(seg)
+    idx = minmax_indices(seg, max_points)
+    return (first_index + idx) / fs, seg[idx]
+
+
 def decimate(
     x, fs: float, span_s: tuple[float, float] | None = None, max_points: int = MAX_PLOT_POINTS
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(t, x) to draw of the samples inside ``span_s`` (s from the record's start; the whole record by
-    default): every sample when they are at most ``max_points``, else each bucket's min and max in
-    time order (``toolkit.signals.minmax_indices``), so no peak is lost. Times are i/fs: no time array
-    of the record is built."""
+    """:func:`decimate_part` of the samples of ``x`` inside ``span_s`` (:func:`span_indices`)."""
     x = np.asarray(x)
-    i0, i1 = (
-        (0, x.size)
-        if span_s is None
-        else (max(0, int(np.floor(span_s[0] * fs))), min(x.size, int(np.ceil(span_s[1] * fs)) + 1))
-    )
-    seg = x[i0 : max(i0, i1)]
-    idx = minmax_indices(seg, max_points)
-    return (i0 + idx) / fs, seg[idx]
+    i0, i1 = span_indices(x.size, fs, span_s)
+    return decimate_part(x[i0:i1], i0, fs, max_points)
 
 
 def _axis(k: int, letter: str) -> str:

@@ -170,8 +170,9 @@ def open_store() -> str | None:
     return path
 
 
-def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] | None:
-    """Recording picker shared by all pages (the choice is remembered across pages and store changes)."""
+def select_recording(store: str, *, key_suffix: str = "", samples: bool = True) -> tuple[str, object] | None:
+    """Recording picker shared by all pages (the choice is remembered across pages and store changes): the
+    name and the ``Recording``, or without ``samples`` its ``RecordingHeader`` (nothing of an hour is read)."""
     from dashboard import choices
 
     rows = cache.list_recordings(store)
@@ -188,7 +189,7 @@ def select_recording(store: str, *, key_suffix: str = "") -> tuple[str, object] 
     name = st.selectbox("Recording", names, key=key)
     choices.remember(key, names)
     session.recording = name
-    return name, cache.read_recording(store, name)
+    return name, cache.read_recording(store, name) if samples else cache.recording_header(store, name)
 
 
 def default_channel(rec) -> str:

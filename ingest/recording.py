@@ -67,8 +67,35 @@ class Channel:
     __hash__ = None
 
 
+class _ChannelLookup:
+    """Channel names and lookup, and the duration, shared by a record and its header."""
+
+    @property
+    def duration_s(self) -> float:
+        """Record length n/fs in seconds."""
+        return self.n_samples / self.fs
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.channels)
+
+    def channel(self, name_or_axis: str):
+        """The channel with this name, else the only channel on this axis (X/Y/Z, case-insensitive)."""
+        for c in self.channels:
+            if c.name == name_or_axis:
+                return c
+        on_axis = [c for c in self.channels if c.axis and c.axis == name_or_axis.upper()]
+        if len(on_axis) == 1:
+            return on_axis[0]
+        raise IngestError(
+            self.source_path,
+            None,
+            f"no channel {name_or_axis!r}; channels are {', '.join(self.channel_names)}",
+        )
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
-class Recording:
+class Recording(_ChannelLookup):
     """A record from one export: channels sampled together at ``fs`` (Hz) from ``start_time``."""
 
     fs: float
@@ -102,28 +129,15 @@ class Recording:
     def n_samples(self) -> int:
         return int(self.channels[0].data.size)
 
-    @property
-    def duration_s(self) -> float:
-        """Record length n/fs in seconds."""
-        return self.n_samples / self.fs
-
-    @property
-    def channel_names(self) -> tuple[str, ...]:
-        return tuple(c.name for c in self.channels)
-
-    def channel(self, name_or_axis: str) -> Channel:
-        """The channel with this name, else the only channel on this axis (X/Y/Z, case-insensitive)."""
-        for c in self.channels:
-            if c.name == name_or_axis:
-                return c
-        on_axis = [c for c in self.channels if c.axis and c.axis == name_or_axis.upper()]
-        if len(on_axis) == 1:
-            return on_axis[0]
-        raise IngestError(
-            self.source_path,
-            None,
-            f"no channel {name_or_axis!r}; channels are {', '.join(self.channel_names)}",
-        )
+    def header(self) -> RecordingHeader:
+        """This record without its samples (what ``Store.recording_header`` reads from the store)."""
+        return RecordingHeader(
+            fs=self.fs, start_time=self.start_time, n_samples=self.n_samples, raw_header=self.raw_header,
+            source_path=self.source_path, sha256=self.sha256, source_format=self.source_format,
+            warnings=self.warnings,
+            channels=tuple(ChannelHeader(name=c.name, unit=c.unit, axis=c.axis, description=c.description,
+                                         sensitivity=c.sensitivity) for c in self.channels),
+        )  # fmt: skip
 
     def time(self) -> np.ndarray:
         """Sample times t = i/fs in seconds from the record start."""
@@ -151,6 +165,34 @@ class Recording:
         )
 
     __hash__ = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChannelHeader:
+    """A stored channel without its samples: the labels of a :class:`Channel`."""
+
+    name: str
+    unit: str
+    axis: str
+    description: str
+    sensitivity: float | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordingHeader(_ChannelLookup):
+    """A stored record without its samples (``Store.recording_header``): the fields of a :class:`Recording`,
+    its ``n_samples`` per channel and the channels' labels; samples are read by window
+    (``Store.read_samples``)."""
+
+    fs: float
+    start_time: datetime | None
+    n_samples: int
+    channels: tuple[ChannelHeader, ...]
+    raw_header: str
+    source_path: str
+    sha256: str
+    source_format: str
+    warnings: tuple[str, ...] = field(default=())
 
 
 def sha256_in_background(path: str | os.PathLike) -> Callable[[], str]:

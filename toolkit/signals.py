@@ -23,6 +23,7 @@ import numpy as np
 
 from harvib.base.errors import HarvibError, HarvibWarning
 from harvib.base.numeric import rms as base_rms
+from harvib.base.samples import SampleMoments, minmax_indices, sample_moments
 
 DETREND_CHOICES = (None, "constant", "linear")
 HIGHPASS_ORDER = 4
@@ -167,17 +168,6 @@ STATS_JSON_KEYS = (
 CLIP_RUN = 3  # this many consecutive samples exactly at the extreme suggest an overloaded (clipped) channel
 
 
-def longest_run_at(x: np.ndarray, value: float) -> int:
-    """Length of the longest run of consecutive samples equal to ``value``."""
-    idx = np.flatnonzero(x == value)
-    if idx.size == 0:
-        return 0
-    breaks = np.flatnonzero(np.diff(idx) != 1)
-    starts = np.concatenate(([0], breaks + 1))
-    ends = np.concatenate((breaks, [idx.size - 1]))
-    return int((ends - starts).max() + 1)
-
-
 def time_stats(
     x,
     fs: float,
@@ -204,85 +194,61 @@ def segment_stats(
 ) -> TimeStats:
     """:func:`time_stats` of samples already conditioned by :func:`condition` (which returned
     ``first_index``); ``detrend`` and ``highpass_hz`` are recorded, not applied again."""
+    return moments_stats(
+        sample_moments(seg), fs, first_index=first_index, unit=unit, detrend=detrend, highpass_hz=highpass_hz
+    )
+
+
+def moments_stats(
+    m: SampleMoments,
+    fs: float,
+    *,
+    first_index: int = 0,
+    unit: str = "",
+    detrend: str | None = None,
+    highpass_hz: float | None = None,
+) -> TimeStats:
+    """:func:`segment_stats` from the samples' moments (``harvib.base.samples.sample_moments``, e.g. as the
+    store keeps them for a long record): std = sqrt(m2), skewness m3/m2^1.5, Pearson kurtosis m4/m2², crest
+    factor peak/RMS; a warning when ``CLIP_RUN`` samples in a row sit exactly at an extreme."""
     i0 = first_index
     fs = float(fs)
-    n = seg.size
-    i_max = int(np.argmax(seg))
-    i_min = int(np.argmin(seg))
-    vmax = float(seg[i_max])
-    vmin = float(seg[i_min])
-    mean = float(np.mean(seg))
-    dev = seg - mean
-    dev2 = dev * dev
-    m2 = float(np.mean(dev2))
-    m3 = float(np.dot(dev2, dev)) / n
-    m4 = float(np.dot(dev2, dev2)) / n
-    r = rms(seg)
+    vmax, vmin, m2, r = m.max, m.min, m.m2, m.rms
     peak = max(abs(vmax), abs(vmin))
-    if vmax > vmin:
-        for label, value in (("maximum", vmax), ("minimum", vmin)):
-            run = longest_run_at(seg, value)
-            if run >= CLIP_RUN:
-                warnings.warn(
-                    f"{run} consecutive samples sit exactly at the {label} {value:g}{(' ' + unit) if unit else ''}: "
-                    "the channel may be clipped (range overload); its peak values and RMS are then too low",
-                    SignalWarning,
-                    stacklevel=3,
-                )
+    for label, value, run in (("maximum", vmax, m.run_at_max), ("minimum", vmin, m.run_at_min)):
+        if run >= CLIP_RUN:
+            warnings.warn(
+                f"{run} consecutive samples sit exactly at the {label} {value:g}{(' ' + unit) if unit else ''}: "
+                "the channel may be clipped (range overload); its peak values and RMS are then too low",
+                SignalWarning,
+                stacklevel=4,
+            )
     if m2**2 > 0:  # also guards underflow of m2² for denormal-sized signals
-        skew = m3 / m2**1.5
-        kurt = m4 / m2**2
+        skew = m.m3 / m2**1.5
+        kurt = m.m4 / m2**2
     else:
         skew = kurt = float("nan")
     return TimeStats(
         max=vmax,
         min=vmin,
-        mean=mean,
-        median=float(np.median(seg)),
+        mean=m.mean,
+        median=m.median,
         peak_to_peak=vmax - vmin,
         rms=r,
         std=math.sqrt(m2),
         crest_factor=peak / r if r > 0 else float("nan"),
         kurtosis=kurt,
         skewness=skew,
-        n=n,
+        n=m.n,
         fs=fs,
-        t_max_s=(i0 + i_max) / fs,
-        t_min_s=(i0 + i_min) / fs,
+        t_max_s=(i0 + m.i_max) / fs,
+        t_min_s=(i0 + m.i_min) / fs,
         start_s=i0 / fs,
-        end_s=(i0 + n) / fs,
+        end_s=(i0 + m.n) / fs,
         unit=str(unit),
         detrend=detrend,
         highpass_hz=None if highpass_hz is None else float(highpass_hz),
     )
-
-
-def minmax_indices(x, max_points: int = 4000) -> np.ndarray:
-    """Indices of the samples a min/max decimation keeps: at most ``max_points``, each bucket's extremes in time order.
-
-    ``x`` of n <= max_points samples: every index. Otherwise buckets of k = ceil(n / (max_points // 2))
-    consecutive samples (the last one shorter) each give the index of their minimum and of their maximum,
-    the earlier first, so every peak of the record is kept. The full buckets are one reshaped view
-    (no copy): a 36-million-sample record takes tens of milliseconds.
-    """
-    x = np.asarray(x)
-    if x.ndim != 1:
-        raise ValueError(f"minmax_indices: x must be 1-D, got shape {x.shape}")
-    if max_points < 2:
-        raise ValueError(f"minmax_indices: max_points must be >= 2, got {max_points}")
-    n = x.size
-    if n <= max_points:
-        return np.arange(n)
-    k = -(-n // (max_points // 2))  # bucket length: ceil
-    full = n // k
-    body = x[: full * k].reshape(full, k)
-    starts = np.arange(full) * k
-    i_min, i_max = starts + body.argmin(axis=1), starts + body.argmax(axis=1)
-    if full * k < n:  # the last, shorter bucket
-        tail = x[full * k :]
-        i_min = np.append(i_min, full * k + int(tail.argmin()))
-        i_max = np.append(i_max, full * k + int(tail.argmax()))
-    return np.column_stack([np.minimum(i_min, i_max), np.maximum(i_min, i_max)]).ravel()
 
 
 def minmax_envelope(t, x, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray]:

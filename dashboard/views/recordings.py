@@ -157,7 +157,7 @@ def render() -> None:
     st.caption(plain(f"Store: {store} — {len(rows)} recording(s)"))
     if rows:
         st.dataframe(recordings_table(rows), width="stretch")
-    picked = state.select_recording(store)
+    picked = state.select_recording(store, samples=False)  # samples are read by window, below
     if picked is None:
         return
     name, rec = picked
@@ -229,30 +229,29 @@ def render() -> None:
         st.info("Pick at least one channel to plot.")
         recording_admin.render(store, name, rec)
         return
-    data = {c: rec.channel(c).data for c in shown}
     units = {c: rec.channel(c).unit for c in shown}
     marks = finding_marks(quality, rec.duration_s)
-    whole = {c: cache.overview(store, cache.mtime(store), name, c) for c in shown}
+    mtime = cache.mtime(store)
+    whole = {c: cache.overview(store, mtime, name, c) for c in shown}
     fig = figures.time_figure(
         None, whole, fs=rec.fs, units=units, window=window, title=f"{name}", marks=marks
     )
     st.plotly_chart(fig, key=CHART_KEY, on_select="rerun", selection_mode="box", width="stretch")
     if window[1] - window[0] < 0.999 * duration:  # a zoom: the window again, from the raw samples
+        points = detail_points(window, rec.fs)
         detail = figures.time_figure(
             None,
-            data,
+            {c: cache.window_plot(store, mtime, name, c, window[0], window[1], points) for c in shown},
             fs=rec.fs,
             units=units,
             span_s=window,
             marks=marks,
-            max_points=detail_points(window, rec.fs),
             title=detail_title(window, rec.fs),
             row_height_px=130,
         )
         st.plotly_chart(detail, key=DETAIL_KEY, on_select="rerun", selection_mode="box", width="stretch")
 
     with state.shown_errors("statistics"):
-        mtime = cache.mtime(store)
         stats = {
             c: cache.window_stats(
                 store,

@@ -44,9 +44,9 @@ from ingest.metadata import (
     split_changes,
     without_nul,
 )
-from ingest.recording import Recording
+from ingest.recording import Recording, RecordingHeader
 from ingest.store import check as store_check
-from ingest.store import files, summary
+from ingest.store import files, overview, summary
 from ingest.store import lock as lock_module
 from ingest.store import metadata as smeta
 from ingest.store import read as store_read
@@ -469,6 +469,35 @@ class Store:
         with self._read() as f:
             self._require(f, name)
             return store_read.recording(f, self.path, name, allow_external=self.allow_external)
+
+    def recording_header(self, name: str) -> RecordingHeader:
+        """The stored recording without its samples (fs, length, channel labels, source), validated as
+        :meth:`read_recording` validates it: what a viewer needs before it reads any sample."""
+        with self._read() as f:
+            self._require(f, name)
+            return store_read.header(f, self.path, name, allow_external=self.allow_external)
+
+    def read_samples(self, name: str, channel: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Samples ``start:stop`` of one channel (its name or its axis X/Y/Z), bit-exact as
+        ``read_recording(name).channel(channel).data[start:stop]``; only the chunks holding them are read."""
+        for label, value in (("start", start), ("stop", stop)):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
+                raise HarvibError(
+                    f"{self.path}: recording {name!r}: {label} must be a sample index, got {value!r}"
+                )
+        with self._read() as f:
+            self._require(f, name)
+            return store_read.channel_samples(
+                f, self.path, name, channel, int(start), None if stop is None else int(stop),
+                allow_external=self.allow_external,
+            )  # fmt: skip
+
+    def overview(self, name: str) -> dict[str, overview.ChannelOverview]:
+        """The overviews stored with a long recording's channels (``ingest.store.overview``: the min/max plot
+        and the moments of the whole record), by channel name; empty for a short one or an older store."""
+        with self._read() as f:
+            self._require(f, name)
+            return store_read.overviews(f, self.path, name, allow_external=self.allow_external)
 
     def recording_names(self) -> list[str]:
         """The recordings' names, in store order (the index only: no sample file is opened)."""
@@ -989,3 +1018,4 @@ def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, positi
         ds.attrs["sensitivity"] = np.nan if ch.sensitivity is None else ch.sensitivity
     g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)
     g.attrs[store_check.DIGEST] = store_check.attributes_digest(g, keys)  # the last attribute written
+    overview.write(parent, keys, rec.channels)  # beside the group: a long record's plot and moments

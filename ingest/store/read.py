@@ -29,9 +29,10 @@ from concurrent.futures import ThreadPoolExecutor
 import h5py
 import numpy as np
 
-from ingest.recording import Channel, Recording
+from ingest.recording import Channel, ChannelHeader, Recording, RecordingHeader
 from ingest.store import check as store_check
 from ingest.store import metadata as smeta
+from ingest.store import overview
 from ingest.store.chunks import inflate_exact
 from ingest.store.summary import Entry
 
@@ -69,17 +70,26 @@ def _fast_plan(ds: h5py.Dataset) -> tuple[bool, list[tuple[int, int]]] | None:
     return filters == _SHUFFLE_DEFLATE, [(i, c) for i in range(0, n, c)]
 
 
-def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
-    """All samples of a validated 1-D dataset, equal bit for bit to ``ds[()]``; a damaged chunk is a
-    ``StoreDamaged`` naming ``where`` (as :func:`ingest.store.check.read_samples`)."""
+def samples(ds: h5py.Dataset, where: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """Samples ``start:stop`` (all by default) of a validated 1-D dataset, equal bit for bit to
+    ``ds[start:stop]``; only the chunks holding them are inflated. A damaged chunk is a ``StoreDamaged``
+    naming ``where`` (as :func:`ingest.store.check.read_samples`)."""
+    n_all = ds.shape[0] if ds.ndim == 1 else 0
+    start, stop, _ = slice(start, stop).indices(n_all)
+    stop = max(start, stop)
     plan = _fast_plan(ds)
     if plan is None:
-        return store_check.read_samples(ds, where)
+        whole = (start, stop) == (0, n_all)
+        return (
+            store_check.read_samples(ds, where) if whole else store_check.read_samples(ds, where)[start:stop]
+        )
     shuffled, chunks = plan
-    n, size = ds.shape[0], ds.dtype.itemsize
-    out = np.empty(n, dtype=ds.dtype)
-    raw_out = out.view(np.uint8).reshape(n, size)
+    size = ds.dtype.itemsize
+    out = np.empty(stop - start, dtype=ds.dtype)
+    raw_out = out.view(np.uint8).reshape(stop - start, size)
     for first, c in chunks:
+        if first + c <= start or first >= stop:
+            continue
         try:
             mask, raw = ds.id.read_direct_chunk((first,))
         except (OSError, RuntimeError, ValueError) as exc:
@@ -92,28 +102,43 @@ def samples(ds: h5py.Dataset, where: str) -> np.ndarray:
             raise store_check.StoreDamaged(
                 f"{where}: the samples cannot be read, the file is damaged here ({bad})"
             )
-        k = min(c, n - first)
+        a, b = max(start, first), min(stop, first + c)  # the part of this chunk wanted
         src = np.frombuffer(plain, dtype=np.uint8)
         if shuffled:  # HDF5's shuffle filter: byte j of every value stored together (a row per byte is 2x
             planes = src.reshape(size, c)  # faster than one transposed copy)
             for j in range(size):
-                raw_out[first : first + k, j] = planes[j, :k]
+                raw_out[a - start : b - start, j] = planes[j, a - first : b - first]
         else:
-            raw_out[first : first + k] = src.reshape(c, size)[:k]
+            raw_out[a - start : b - start] = src.reshape(c, size)[a - first : b - first]
     return out
 
 
-def recording(
-    f: h5py.File, path: str, name: str, *, allow_external: bool, summary: Entry | None = None
-) -> Recording:
-    """Recording ``name`` of the open index ``f``, validated (``store_check.recording``), attributes read once;
-    with its ``summary`` entry (``ingest.store.summary``), only the attributes' checksum is read."""
+def _labelled(
+    f: h5py.File, path: str, name: str, allow_external: bool, summary: Entry | None
+) -> tuple[h5py.Group, store_check.RecordingLayout, list[dict]]:
+    """(group, validated layout, channel labels) of recording ``name``: attributes read once; with its
+    ``summary`` entry (``ingest.store.summary``), only the attributes' checksum is read."""
     g, layout = store_check.recording(f, path, name, allow_external=allow_external,
                                       known=None if summary is None else summary.known)  # fmt: skip
     if summary is not None and layout.attrs is summary.attrs:  # the summary's attributes, checked: its labels
         labels = summary.labels
     else:
         labels = [smeta.channel_labels(f, name, k, layout.channel_attrs[k]) for k in layout.keys]
+    return g, layout, labels
+
+
+def _fields(layout: store_check.RecordingLayout) -> dict:
+    ga = layout.attrs
+    return dict(fs=layout.fs, start_time=layout.start, raw_header=_text(ga.get("raw_header", "")),
+                source_path=_text(ga.get("source_file", "")), sha256=_text(ga.get("source_sha256", "")),
+                source_format=_text(ga.get("source_format", "")), warnings=layout.warnings)  # fmt: skip
+
+
+def recording(
+    f: h5py.File, path: str, name: str, *, allow_external: bool, summary: Entry | None = None
+) -> Recording:
+    """Recording ``name`` of the open index ``f``, validated (``store_check.recording``), with its samples."""
+    g, layout, labels = _labelled(f, path, name, allow_external, summary)
     channels = []
     for key, label in zip(layout.keys, labels, strict=True):
         attrs, ds = layout.channel_attrs[key], layout.datasets.get(key)
@@ -122,11 +147,50 @@ def recording(
             description=_text(attrs.get("description", "")),
             data=samples(g[key] if ds is None else ds, f"{path}: recording {name!r}: channel {key!r}"),
         ))  # fmt: skip
-    ga = layout.attrs
-    return Recording(fs=layout.fs, start_time=layout.start, channels=tuple(channels),
-                     raw_header=_text(ga.get("raw_header", "")), source_path=_text(ga.get("source_file", "")),
-                     sha256=_text(ga.get("source_sha256", "")), source_format=_text(ga.get("source_format", "")),
-                     warnings=layout.warnings)  # fmt: skip
+    return Recording(channels=tuple(channels), **_fields(layout))
+
+
+def _header(layout: store_check.RecordingLayout, labels: list[dict]) -> RecordingHeader:
+    channels = tuple(
+        ChannelHeader(name=label["name"], unit=label["unit"], axis=label["axis"], sensitivity=label["sensitivity"],
+                      description=_text(layout.channel_attrs[key].get("description", "")))
+        for key, label in zip(layout.keys, labels, strict=True)
+    )  # fmt: skip
+    return RecordingHeader(channels=channels, n_samples=layout.n, **_fields(layout))
+
+
+def header(
+    f: h5py.File, path: str, name: str, *, allow_external: bool, summary: Entry | None = None
+) -> RecordingHeader:
+    """Recording ``name`` without its samples (validated as :func:`recording` validates it)."""
+    _, layout, labels = _labelled(f, path, name, allow_external, summary)
+    return _header(layout, labels)
+
+
+def channel_samples(
+    f: h5py.File, path: str, name: str, channel: str, start: int, stop: int, *, allow_external: bool
+) -> np.ndarray:
+    """Samples ``start:stop`` of recording ``name``'s channel ``channel`` (its name, or its axis as
+    ``Recording.channel`` takes it)."""
+    g, layout, labels = _labelled(f, path, name, allow_external, None)
+    hdr = _header(layout, labels)
+    key = layout.keys[hdr.channel_names.index(hdr.channel(channel).name)]
+    ds = layout.datasets.get(key)
+    return samples(g[key] if ds is None else ds, f"{path}: recording {name!r}: channel {key!r}", start, stop)
+
+
+def overviews(
+    f: h5py.File, path: str, name: str, *, allow_external: bool
+) -> dict[str, overview.ChannelOverview]:
+    """The stored overviews (``ingest.store.overview``) of recording ``name``'s channels, by channel name;
+    a channel without a sound one is left out."""
+    g, layout, labels = _labelled(f, path, name, allow_external, None)
+    out = {}
+    for key, label in zip(layout.keys, labels, strict=True):
+        ov = overview.read(g.file, key, layout.n)
+        if ov is not None:
+            out[label["name"]] = ov
+    return out
 
 
 def map_recordings(

@@ -11,7 +11,7 @@ import numpy as np
 
 from harvib.base.errors import HarvibError
 from ingest.store import metadata as smeta
-from ingest.store import summary
+from ingest.store import overview, summary
 from ingest.store.check import (
     INDEX_ERRORS,
     RUN_GROUPS,
@@ -64,6 +64,7 @@ def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
                         raise StoreDamaged(
                             f"{path}: recording {name!r}: channel {key!r}: holds NaN or inf samples"
                         )
+                    _check_overview(g.file, key, data, f"{path}: recording {name!r}: channel {key!r}")
                 results[f"recordings/{name}"] = "ok"
             except HarvibError as exc:
                 results[f"recordings/{name}"] = str(exc)
@@ -94,3 +95,23 @@ def check_store(path: str, *, allow_external: bool = False) -> CheckReport:
         if problem:
             results[summary.SUMMARY] = problem
     return CheckReport(path, results)
+
+
+def _check_overview(sample_file: h5py.File, key: str, data: np.ndarray, where: str) -> None:
+    """A channel's stored overview (``ingest.store.overview``), if it has one, is sound and is its samples'."""
+    problem = overview.problem(sample_file, key, data.size)
+    if problem == "missing":
+        return
+    if problem is not None:
+        raise StoreDamaged(f"{where}: its overview (/{overview.GROUP}/{key}) is damaged: {problem}")
+    stored, fresh = overview.read(sample_file, key, data.size), overview.compute(data)
+    if (
+        stored is None
+        or not np.array_equal(stored.index, fresh.index)
+        or not np.array_equal(stored.value, fresh.value)
+        or stored.moments != fresh.moments
+    ):
+        raise StoreDamaged(
+            f"{where}: its overview (/{overview.GROUP}/{key}: plot and moments of the whole record) does not "
+            "match its samples: the file is damaged"
+        )

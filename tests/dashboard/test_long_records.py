@@ -139,19 +139,64 @@ def test_spectra_of_a_window_of_an_hour_are_those_of_its_raw_samples(hour_store)
     assert any("600000 samples" in c.value for c in at.caption)
 
 
-def test_a_window_of_an_hour_is_shared_not_copied_on_each_rerun(hour_store):
-    """cache.segment is a resource: every rerun gets the same read-only view of the cached recording (a
-    st.cache_data result is unpickled, i.e. copied, on every hit: 29 MB here, 288 MB at 10 kHz)."""
+def test_a_window_of_an_hour_is_read_alone_and_shared_on_each_rerun(hour_store, monkeypatch):
+    """cache.segment is a resource: every rerun gets the same read-only array (a st.cache_data result is
+    unpickled, i.e. copied, on every hit: 29 MB here, 288 MB at 10 kHz); of an hour only the window is read."""
+    import streamlit as st
+
+    import ingest
     from dashboard import cache
 
     store, z = hour_store
+    st.cache_resource.clear()
+    monkeypatch.setattr(ingest.Store, "read_recording", _refused)
     key = (store, cache.mtime(store), "hour", "Z", 100.0, 3600.0)
     first, again = cache.segment(*key), cache.segment(*key)
     assert again is first and not first.flags.writeable
-    assert np.shares_memory(first, cache.read_recording(store, "hour").channel("Z").data)
     np.testing.assert_array_equal(first, z[100_000:])
-    short = cache.segment(
-        store, cache.mtime(store), "hour", "Z", 100.0, 136.0
-    )  # 1 %: a copy, the hour can go
-    assert not np.shares_memory(short, z) and not short.flags.writeable and cache.segment(*key) is first
+    short = cache.segment(store, cache.mtime(store), "hour", "Z", 100.0, 136.0)
+    assert not short.flags.writeable and cache.segment(*key) is first
     np.testing.assert_array_equal(short, z[100_000:136_000])
+
+
+def _refused(*args, **kwargs):
+    raise AssertionError("the whole recording was read")
+
+
+def test_the_first_render_of_an_hour_reads_no_sample_and_states_its_exact_statistics(hour_store, monkeypatch):
+    """The plot and the statistics of the whole hour come from the overview stored with it
+    (ingest/store/overview.py): the same numbers as from the samples; a zoom reads only its window."""
+    import streamlit as st
+
+    import ingest
+    from toolkit.signals import time_stats
+
+    store, z = hour_store
+    st.cache_data.clear()
+    st.cache_resource.clear()
+    reads: list[tuple] = []
+    real = ingest.Store.read_samples
+    monkeypatch.setattr(ingest.Store, "read_recording", _refused)
+    monkeypatch.setattr(ingest.Store, "read_samples", lambda self, *a: reads.append(a) or real(self, *a))
+    at = page_app("recordings", store)
+    at.run()
+    no_exception(at)
+    assert reads == []  # nothing of the hour's samples
+    t, y = figures.decimate(z, FS)
+    whole = figure_json(at)["data"][0]
+    np.testing.assert_array_equal(values(whole["y"]), y)
+    np.testing.assert_allclose(values(whole["x"]), t, rtol=0, atol=1e-9)
+    ref = time_stats(z, FS)
+    stats = _stats_frame(at)
+    assert stats.loc["Z", "samples (-)"] == N
+    for column, value in [("RMS (m/s²)", ref.rms), ("median (m/s²)", ref.median), ("kurtosis, Pearson (-)", ref.kurtosis),
+                          ("maximum (m/s²)", 25.0), ("standard deviation (m/s²)", ref.std)]:  # fmt: skip
+        assert float(stats.loc["Z", column]) == value, column  # bit for bit
+    at.slider(key="recordings_window::hour").set_value((2000.0, 2036.0)).run()  # 1 % of the hour
+    no_exception(at)
+    assert reads == [
+        ("hour", "Z", 2_000_000, 2_036_001),
+        ("hour", "Z", 2_000_000, 2_036_000),
+    ]  # the plot's span, the stats'
+    window = time_stats(z, FS, start_s=2000.0, end_s=2036.0)
+    assert float(_stats_frame(at).loc["Z", "RMS (m/s²)"]) == window.rms
