@@ -237,20 +237,22 @@ def select_channel(rec, *, label: str = "Channel", key: str = "channel_select") 
     return choice
 
 
-def select_store_recording() -> tuple[str, str, object] | None:
-    """(store, recording name, Recording) from the shared pickers; None, said on the page, when one is missing."""
+def select_store_recording(*, samples: bool = True) -> tuple[str, str, object] | None:
+    """(store, recording name, Recording, or without ``samples`` its header) from the shared pickers; None,
+    said on the page, when one is missing."""
     store = open_store()
     if store is None:
         return None
-    picked = select_recording(store)
+    picked = select_recording(store, samples=samples)
     if picked is None:
         return None
     return store, *picked
 
 
-def select_store_recording_channel(*, label: str = "Channel"):
-    """(store, recording name, Recording, channel name) from the shared pickers; None when one is missing."""
-    picked = select_store_recording()
+def select_store_recording_channel(*, label: str = "Channel", samples: bool = True):
+    """(store, recording name, Recording or its header, channel name) from the shared pickers; None when one
+    is missing."""
+    picked = select_store_recording(samples=samples)
     if picked is None:
         return None
     store, name, rec = picked

@@ -38,7 +38,7 @@ def parse_bands(text: str) -> list[tuple[float, float]]:
 
 def render() -> None:
     st.title(TITLE)
-    picked = state.select_store_recording_channel()
+    picked = state.select_store_recording_channel(samples=False)  # the window's samples: cache.segment
     if picked is None:
         return
     store, name, rec, channel = picked
