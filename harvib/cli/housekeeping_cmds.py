@@ -61,7 +61,11 @@ def register(sub) -> None:
     add_json_flag(p)
     p.set_defaults(func=cmd_delete)
 
-    p = sub.add_parser("compact", help="give back the space deleted recordings left inside the store file")
+    p = sub.add_parser(
+        "compact",
+        help="give back the space deleted recordings left inside the store file; give long recordings "
+        "stored before overviews existed one (docs/store.md)",
+    )
     p.add_argument("store", metavar="STORE.h5")
     add_json_flag(p)
     p.set_defaults(func=cmd_compact)
@@ -223,9 +227,11 @@ def cmd_delete(args) -> int:
 def cmd_compact(args) -> int:
     store = open_store(args.store)
     before, after = store.compact()
+    for note in store.notes:
+        print(f"harvib compact: {note}", file=sys.stderr)
     emit(
         args,
-        {"store": store.path, "bytes_before": before, "bytes_after": after},
+        {"store": store.path, "bytes_before": before, "bytes_after": after, "notes": store.notes},
         f"compacted {store.path}: {before / 1e6:.3g} MB -> {after / 1e6:.3g} MB",
     )
     return 0

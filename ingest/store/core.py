@@ -712,10 +712,13 @@ class Store:
                     )
 
     def compact(self) -> tuple[int, int]:
-        """Rewrite the index without the free space that deletes and commits left in it, and move recordings
-        held inline (layout 1) into sample files of their own; returns the store's bytes (before, after)."""
+        """Rewrite the index without the free space that deletes and commits left in it, move recordings
+        held inline (layout 1) into sample files of their own, and give a long recording stored before
+        overviews existed a new sample file with one (``ingest.store.overview``; the old file goes once the
+        commit is in); returns the store's bytes (before, after)."""
         with self._locked():
             before = self.size_bytes()
+            replaced: list[str] = []
             with self._commit(copy=False) as commit, self._read() as old:
                 new = commit.f
                 for key, value in old.attrs.items():
@@ -731,11 +734,23 @@ class Store:
                     for child in old[top]:
                         link = old[top].get(child, getlink=True)
                         if top == "recordings" and isinstance(link, h5py.ExternalLink):
-                            group[child] = h5py.ExternalLink(link.filename, link.path)
+                            own = files.own_sample_path(self.path, link.filename)
+                            if own is not None and commit.with_overview(old, child):
+                                replaced.append(own)  # its copy, with an overview, is linked now
+                            else:
+                                group[child] = h5py.ExternalLink(link.filename, link.path)
                         elif top == "recordings":
                             commit.move_out(old[top][child], child)
                         else:
                             old.copy(old[top][child], group, name=child)
+            with self._read() as f:
+                linked = files.linked_files(f, self.path)
+            for path in replaced:
+                if path not in linked:
+                    files.remove_own(self.path, path)
+            if replaced:
+                self.notes.append(f"{self.path}: {len(replaced)} long recording(s) given an overview (a new "
+                                  "sample file each, docs/store.md): their first view reads no samples")  # fmt: skip
             self._remove_stale_temps()
             return before, self.size_bytes()
 
@@ -843,6 +858,27 @@ class _Commit:
     def move_out(self, group: h5py.Group, name: str) -> None:
         """Copy a recording held inline (layout 1) into a sample file of its own, linked as ``name``."""
         self._sample_file(name, lambda data: group.file.copy(group, data, name=files.LINK_TARGET.strip("/")))
+
+    def with_overview(self, old: h5py.File, name: str) -> bool:
+        """Copy an own sample file's recording that lacks the overview a long record gets into a new sample
+        file, with it, linked as ``name``; False (nothing done) when it has one, is short, or is damaged
+        (``harvib check`` names that)."""
+        path = self.store.path
+        try:
+            g, layout = store_check.recording(old, path, name, allow_external=False)
+            if not overview.lacking(g.file, layout.keys, layout.n):
+                return False
+            where = f"{path}: recording {name!r}"
+
+            def fill(data: h5py.File) -> None:
+                g.file.copy(g, data, name=files.LINK_TARGET.strip("/"))
+                overview.write(data, list(layout.keys), layout.n,
+                               lambda k: store_read.samples(layout.datasets[k], f"{where}: channel {k!r}"))  # fmt: skip
+
+            self._sample_file(name, fill)
+        except store_check.StoreDamaged:  # a damaged chunk: left as it is (the temporary file is gone)
+            return False
+        return True
 
     def _sample_file(self, name: str, fill) -> None:
         path = self.store.path
@@ -1018,4 +1054,5 @@ def _write_recording_group(parent: h5py.Group, name: str, rec: Recording, positi
         ds.attrs["sensitivity"] = np.nan if ch.sensitivity is None else ch.sensitivity
     g.attrs["channel_order"] = json.dumps(keys, ensure_ascii=False)
     g.attrs[store_check.DIGEST] = store_check.attributes_digest(g, keys)  # the last attribute written
-    overview.write(parent, keys, rec.channels)  # beside the group: a long record's plot and moments
+    by_key = dict(zip(keys, rec.channels, strict=True))
+    overview.write(parent, keys, rec.n_samples, lambda k: by_key[k].data)  # a long record's plot and moments

@@ -14,6 +14,7 @@ shape and type written, inside the file); anything else is no overview, and ``ha
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import h5py
@@ -41,19 +42,24 @@ def compute(x: np.ndarray) -> ChannelOverview:
     return ChannelOverview(idx, np.asarray(x)[idx], sample_moments(x))
 
 
-def write(sample_file: h5py.Group, keys: list[str], channels) -> None:
-    """``/overview`` of the channels (their dataset ``keys``) long enough to need one; nothing when none is."""
-    long = [(k, c) for k, c in zip(keys, channels, strict=True) if c.data.size >= OVERVIEW_MIN_SAMPLES]
-    if not long:
+def write(sample_file: h5py.Group, keys: list[str], n: int, samples: Callable[[str], np.ndarray]) -> None:
+    """``/overview`` of a record of ``n`` samples a channel when it is long enough to need one (nothing
+    otherwise); ``samples(key)`` gives a channel's samples, asked one channel at a time."""
+    if n < OVERVIEW_MIN_SAMPLES:
         return
     top = sample_file.create_group(GROUP, track_order=True)
     top.attrs["points"] = OVERVIEW_POINTS
-    for key, ch in long:
-        ov = compute(ch.data)
+    for key in keys:
+        ov = compute(samples(key))
         g = top.create_group(key)
         g.create_dataset("index", data=ov.index)  # contiguous, no filter: read without any inflate
         g.create_dataset("value", data=ov.value)
         g.attrs["moments"] = json.dumps(ov.moments.to_dict())
+
+
+def lacking(sample_file: h5py.Group, keys, n: int) -> bool:
+    """True when a record of ``n`` samples a channel should have an overview and lacks a sound one."""
+    return n >= OVERVIEW_MIN_SAMPLES and any(problem(sample_file, k, n) is not None for k in keys)
 
 
 def problem(sample_file: h5py.Group, key: str, n: int) -> str | None:

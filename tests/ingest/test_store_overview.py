@@ -4,6 +4,7 @@ full read gives, checked by ``harvib check``; a sample-free header and window re
 from __future__ import annotations
 
 import hashlib
+import os
 
 import h5py
 import numpy as np
@@ -150,3 +151,25 @@ def test_a_damaged_overview_is_not_used_and_check_names_it(tmp_path, low_thresho
     else:
         assert store.overview("long") == {}  # a reader then reads the samples
     assert store.read_recording("long").channel("Z").data.size == SHORT + 10  # the samples are untouched
+
+
+def test_compact_gives_a_long_recording_of_an_older_store_its_overview(tmp_path, monkeypatch, capsys):
+    from harvib.cli.main import main
+
+    path = str(tmp_path / "c.h5")
+    monkeypatch.setattr(overview, "OVERVIEW_MIN_SAMPLES", 10**12)  # written as before overviews existed
+    store = Store(path)
+    store.write_recording(_rec(SHORT + 5), name="long")
+    store.write_recording(_rec(500, seed=4), name="short")
+    old_file = _sample_file(path, "long")
+    before = store.read_recording("long")
+    assert store.overview("long") == {}
+    monkeypatch.setattr(overview, "OVERVIEW_MIN_SAMPLES", SHORT)
+    assert main(["compact", path]) == 0
+    assert "1 long recording(s) given an overview" in capsys.readouterr().err
+    store = Store(path, create=False)
+    assert list(store.overview("long")) == ["acc X", "acc Z"] and store.overview("short") == {}
+    assert store.read_recording("long") == before  # the samples and attributes as they were
+    assert _sample_file(path, "long") != old_file and not os.path.exists(old_file)
+    assert check_store(path).ok
+    assert main(["compact", path]) == 0 and "given an overview" not in capsys.readouterr().err  # once
