@@ -9,12 +9,16 @@ dashboard's cache), then a box is dragged over 1 % of the plot and the time unti
 window and timed too. Also prints what the browser received per
 plot (points per trace) and writes screenshots to ``--shots``.
 
-    python benchmarks/bench_long_record.py [--repeats 3] [--fs 1000 10000]
+    python benchmarks/bench_long_record.py [--repeats 3] [--fs 1000 10000] [--baseline] [--keep DIR]
+
+``--baseline`` stores each hour a second time as a store written before overviews existed holds it
+(``ingest/store/overview.py``; the page then reads every sample), so both are timed in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
@@ -59,23 +63,37 @@ def hour_recording(fs: float, seed: int):
     )
 
 
-def build_store(d: Path, rates: list[float]) -> tuple[str, list[str]]:
+def build_store(d: Path, rates: list[float], baseline: bool) -> tuple[str, list[str]]:
+    """The store; with ``baseline``, each hour also as a store written before overviews existed holds it
+    (``<name>_no_overview``), with the CPU time of writing it either way."""
     from dashboard_helpers import build_field_store
 
     import ingest
+    from ingest.store import overview
 
     store = build_field_store(d, fs=200.0, duration_s=10.0)  # "field_run": the page opens on it
     s = ingest.Store(store, create=False)
     names = []
     for k, fs in enumerate(rates):
-        t0 = time.perf_counter()
+        rec = hour_recording(fs, 10 + k)
         name = f"hour_{fs / 1000:g}khz"
-        s.write_recording(hour_recording(fs, 10 + k), name=name)
-        print(
-            f"stored {name}: 3 x {int(DURATION_S * fs)} samples in {time.perf_counter() - t0:.1f} s",
-            flush=True,
-        )
-        names.append(name)
+        for suffix in ("", "_no_overview") if baseline else ("",):
+            threshold = overview.OVERVIEW_MIN_SAMPLES
+            if suffix:
+                overview.OVERVIEW_MIN_SAMPLES = 1 << 62  # as before overviews existed
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:  # the same samples, another source hash (a store skips a file it holds already)
+                s.write_recording(
+                    dataclasses.replace(rec, sha256=f"{k}{suffix}".ljust(64, "0")), name=name + suffix
+                )
+            finally:
+                overview.OVERVIEW_MIN_SAMPLES = threshold
+            print(
+                f"stored {name + suffix}: 3 x {int(DURATION_S * fs)} samples in {time.perf_counter() - t0:.1f} s "
+                f"({time.process_time() - c0:.1f} s CPU)",
+                flush=True,
+            )
+            names.append(name + suffix)
     return store, names
 
 
@@ -99,6 +117,11 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fs", type=float, nargs="+", default=[1000.0, 10000.0])
     ap.add_argument("--shots", default=str(Path(tempfile.gettempdir()) / "harvib-long-record"))
+    ap.add_argument(
+        "--baseline",
+        action="store_true",
+        help="also each hour as stored before overviews existed (<name>_no_overview), timed alike",
+    )
     ap.add_argument("--keep", default=None, metavar="DIR", help="build the store here once and reuse it")
     args = ap.parse_args()
     tb.SHOTS = Path(args.shots)
@@ -106,9 +129,12 @@ def main() -> int:
     d = Path(args.keep or tempfile.mkdtemp(prefix="harvib-bench-"))
     d.mkdir(parents=True, exist_ok=True)
     if args.keep and (d / "campaign.h5").exists():  # built before (build_field_store's name)
-        store, names = str(d / "campaign.h5"), [f"hour_{fs / 1000:g}khz" for fs in args.fs]
+        store = str(d / "campaign.h5")
+        names = [
+            f"hour_{fs / 1000:g}khz{x}" for fs in args.fs for x in ("", "_no_overview")[: 1 + args.baseline]
+        ]
     else:
-        store, names = build_store(d, args.fs)
+        store, names = build_store(d, args.fs, args.baseline)
     render: dict[str, list[float]] = {n: [] for n in names}
     zoom: dict[str, list[float]] = {n: [] for n in names}
     cpu: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # server CPU s of (render, zoom)

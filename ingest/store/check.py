@@ -389,11 +389,12 @@ def check_chunks(ds: h5py.Dataset, where: str) -> None:
         raise StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here ({bad})")
 
 
-def read_samples(ds: h5py.Dataset, where: str) -> np.ndarray:
-    """All samples of a validated dataset; an undecodable chunk (flipped bytes, a short one) is a message."""
+def read_samples(ds: h5py.Dataset, where: str, part: slice | None = None) -> np.ndarray:
+    """All samples of a validated dataset (or its ``part``); an undecodable chunk (flipped bytes, a short one)
+    is a message."""
     check_chunks(ds, where)
     try:
-        return ds[()]
+        return ds[()] if part is None else ds[part]
     except (OSError, RuntimeError, ValueError) as exc:
         raise StoreDamaged(f"{where}: the samples cannot be read, the file is damaged here ({exc})") from None
 

@@ -80,9 +80,7 @@ def samples(ds: h5py.Dataset, where: str, start: int = 0, stop: int | None = Non
     plan = _fast_plan(ds)
     if plan is None:
         whole = (start, stop) == (0, n_all)
-        return (
-            store_check.read_samples(ds, where) if whole else store_check.read_samples(ds, where)[start:stop]
-        )
+        return store_check.read_samples(ds, where, None if whole else slice(start, stop))
     shuffled, chunks = plan
     size = ds.dtype.itemsize
     out = np.empty(stop - start, dtype=ds.dtype)
