@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import scipy.stats
@@ -35,10 +36,10 @@ from toolkit.campaign_verdict import ALPHA, CampaignVerdict, RunEvidence, expect
 from toolkit.excitation import RoadExcitation
 from toolkit.model import Model
 from toolkit.power import (
-    DETECTION,
     FACTOR_RANGE,
     ROAD_LEVEL,
     Detectable,
+    DetectableFactors,
     _Derivatives,
     _smallest,
     _welch_grid,
@@ -63,22 +64,14 @@ class RunSetting:
 
 
 @dataclass(frozen=True, kw_only=True)
-class CampaignPower:
-    """Detectable factors of each parameter by the campaign verdict over ``n_runs`` runs at level ``alpha``."""
+class CampaignPower(DetectableFactors):
+    """Detectable factors of each parameter by the campaign verdict over ``n_runs`` runs at level ``alpha``
+    (the road level, fitted to each run, is never listed as not seen)."""
 
-    parameters: dict[str, Detectable]
     alpha: float
     n_runs: int
     dof: int
-    detection: float = DETECTION
-    notes: tuple[str, ...] = field(default=())
-
-    @property
-    def not_seen(self) -> tuple[str, ...]:
-        return tuple(n for n, d in self.parameters.items() if not d.seen and n != ROAD_LEVEL)
-
-    def to_dict(self) -> dict:
-        return {n: d.to_dict() for n, d in self.parameters.items()}
+    UNLISTED: ClassVar[tuple[str, ...]] = (ROAD_LEVEL,)
 
     def context(self) -> dict:
         return {

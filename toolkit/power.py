@@ -40,6 +40,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
 import scipy.stats
@@ -145,22 +146,33 @@ class Detectable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class PowerTable:
-    """Detectable factors per parameter, the verdict's false-fail probability, and the setting."""
+class DetectableFactors:
+    """Detectable factors per parameter of one test (a verdict, ``PowerTable``; a day's pooled test,
+    ``toolkit.campaign_power.CampaignPower``) at detection probability ``detection``."""
 
     parameters: dict[str, Detectable]
-    false_fail_probability: float
-    setting: PowerSetting
-    spec: ValidationSpec
     detection: float = DETECTION
     notes: tuple[str, ...] = field(default=())
+    # names never listed as not seen (CampaignPower: the road level, fitted to each run by construction)
+    UNLISTED: ClassVar[tuple[str, ...]] = ()
 
     @property
     def not_seen(self) -> tuple[str, ...]:
-        return tuple(n for n, d in self.parameters.items() if not d.seen)
+        """The parameters no change of which within x0.1-x10 the test would see (less ``UNLISTED``)."""
+        return tuple(n for n, d in self.parameters.items() if not d.seen and n not in self.UNLISTED)
 
     def to_dict(self) -> dict:
+        """``{parameter: {"decrease": f or None, "increase": f or None}}``: the JSON ``power`` key."""
         return {n: d.to_dict() for n, d in self.parameters.items()}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PowerTable(DetectableFactors):
+    """Detectable factors per parameter, the verdict's false-fail probability, and the setting."""
+
+    false_fail_probability: float
+    setting: PowerSetting
+    spec: ValidationSpec
 
     def context(self) -> dict:
         s = self.setting
