@@ -65,14 +65,14 @@ def test_hyperparameters_are_refitted_every_k_rows_after_the_design():
 
 
 def test_a_proposal_is_a_function_of_its_history_not_of_the_cache():
-    """A resumed run recomputes its proposals in a fresh process: clearing the kernel cache must not change them."""
+    """A resumed run recomputes its proposals in a fresh process: clearing the hyperparameter cache must not change them."""
     X = proposals.to_values(SPACE, proposals.unit_design(8, 2, 4, "lhs"))
     y = np.array([branin(x) for x in X])
     for _ in range(5):  # rows 8..12: two hyperparameter windows (refit_every rows each) with the default
         p = proposals.propose_bo(SPACE, X, y, 1, seed=7, acq_func="EI", noise=1e-10, n_design=8)
         X, y = np.vstack([X, p]), np.append(y, branin(p[0]))
     a = proposals.propose_bo(SPACE, X, y, 3, seed=11, acq_func="EI", noise=1e-10, n_design=8)
-    proposals._KERNELS.clear()
+    proposals._HYPERS.clear()
     b = proposals.propose_bo(SPACE, X, y, 3, seed=11, acq_func="EI", noise=1e-10, n_design=8)
     assert np.array_equal(a, b)
     assert len({tuple(r) for r in a}) == 3  # constant liar: three different points

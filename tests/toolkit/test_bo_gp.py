@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 import pytest
 from scipy.optimize import approx_fprime
+from skopt_reference import log_marginal_likelihood, sklearn_kernel, skopt_gp
 
 from toolkit.optimize import gp, proposals
 
@@ -23,7 +24,7 @@ def _data(n: int, d: int, seed: int, noisy: bool):
 def _skopt_fit(U, y, noise):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return proposals._gp(U.shape[1], noise, fit=True).fit(U, y)
+        return skopt_gp(U.shape[1], noise, fit=True).fit(U, y)
 
 
 @pytest.mark.parametrize("noise", [1e-10, "gaussian"])
@@ -38,11 +39,11 @@ def test_likelihood_and_gradient_equal_scikit_learns(noise):
     kernel = ConstantKernel(1.0) * Matern(length_scale=np.ones(3), nu=2.5) + white  # theta: our order
     ref_gp = GaussianProcessRegressor(kernel, alpha=gp.JITTER, normalize_y=True, optimizer=None).fit(U, y)
     theta = np.log([2.0, 0.3, 0.7, 1.9] + ([0.05] if fixed is None else []))
-    lml, grad = gp.log_marginal_likelihood(theta, U, yn, fixed)
+    lml, grad = log_marginal_likelihood(theta, U, yn, fixed)
     ref, ref_grad = ref_gp.log_marginal_likelihood(theta, eval_gradient=True)
     assert lml == pytest.approx(ref, rel=1e-10)
     np.testing.assert_allclose(grad, ref_grad, rtol=1e-8, atol=1e-10)
-    fd = approx_fprime(theta, lambda t: gp.log_marginal_likelihood(t, U, yn, fixed)[0], 1e-7)
+    fd = approx_fprime(theta, lambda t: log_marginal_likelihood(t, U, yn, fixed)[0], 1e-7)
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)  # and the likelihood's own derivative
 
 
@@ -58,7 +59,7 @@ def test_fitted_hyperparameters_and_posterior_equal_scikit_optimizes(noise, seed
         assert hyper.noise_level == pytest.approx(sk.noise_, rel=0.05)
     # the same posterior at the same hyperparameters, to rounding
     X = np.random.default_rng(seed + 10).random((50, 4))
-    ref = proposals._gp(4, noise, kernel=gp.sklearn_kernel(hyper, noise)).fit(U, y)
+    ref = skopt_gp(4, noise, kernel=sklearn_kernel(hyper, noise)).fit(U, y)
     mean, std = gp.GaussianProcess(hyper, U, y).predict(X, return_std=True)
     ref_mean, ref_std = ref.predict(X, return_std=True)
     np.testing.assert_allclose(mean, ref_mean, rtol=0, atol=1e-10 * np.ptp(y))
@@ -100,7 +101,7 @@ def test_the_polish_gradient_equals_skopts_and_finite_differences(acq):
     U, y = _data(15, 3, 6, False)
     hyper = gp.fit_hyper(U, y, 1e-10)
     ours = gp.GaussianProcess(hyper, U, y)
-    ref = proposals._gp(3, 1e-10, kernel=gp.sklearn_kernel(hyper, 1e-10)).fit(U, y)
+    ref = skopt_gp(3, 1e-10, kernel=sklearn_kernel(hyper, 1e-10)).fit(U, y)
     y_opt = float(y.min())
     for x in np.random.default_rng(7).random((5, 3)):
         v, g = proposals.acquisition_and_gradient(x, ours, y_opt, acq)
@@ -114,3 +115,46 @@ def test_the_polish_gradient_equals_skopts_and_finite_differences(acq):
         np.testing.assert_allclose(g, np.ravel(rg), rtol=1e-4, atol=1e-8)
         fd = approx_fprime(x, lambda z: proposals.acquisition_and_gradient(z, ours, y_opt, acq)[0], 1e-7)
         np.testing.assert_allclose(g, fd, rtol=1e-3, atol=1e-7 * max(1.0, abs(v)))
+
+
+def _two_scales(seed: int):
+    """y = sin(15 u0) + noise at 25 points: its likelihood (noise fitted) has a smooth, all-noise optimum
+    near cook_estimator's start and a better one at length scale ~0.1 in u0."""
+    rng = np.random.default_rng(seed)
+    U = rng.random((25, 2))
+    return U, np.sin(15 * U[:, 0]) + 0.3 * rng.normal(size=25)
+
+
+def _lml_of(hyper, U, y):
+    theta = np.log([hyper.amplitude, *hyper.length_scales, hyper.noise_level])
+    return log_marginal_likelihood(theta, U, (y - y.mean()) / y.std(), None)[0]
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_restarts_reach_scikit_learns_optimum_from_its_starts(seed):
+    """``restarts`` more starts drawn as scikit-learn's ``n_restarts_optimizer`` draws them (the same
+    RandomState): where the one start stays in the all-noise optimum, both reach the short length scale."""
+    U, y = _two_scales(seed)
+    one, four = gp.fit_hyper(U, y, "gaussian"), gp.fit_hyper(U, y, "gaussian", restarts=4, seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sk = skopt_gp(2, "gaussian", restarts=4, seed=seed, fit=True).fit(U, y)
+    assert _lml_of(one, U, y) < sk.log_marginal_likelihood_value_ - 5  # one start: the poor optimum
+    assert _lml_of(four, U, y) == pytest.approx(sk.log_marginal_likelihood_value_, abs=2e-3)
+    assert four.length_scales[0] == pytest.approx(sk.kernel_.k1.k2.length_scale[0], rel=0.02)
+    assert 0.05 < four.length_scales[0] < 0.15 and one.length_scales[0] > 1
+    assert four.noise_level == pytest.approx(sk.noise_, rel=0.02)
+
+
+def test_the_proposals_restarts_are_the_budgets_and_seeded_by_the_rows():
+    """``ProposalBudget.gp_restarts`` reaches the fit (the restarts' seed a function of the rows alone)."""
+    import zlib
+
+    U, y = _two_scales(1)
+    proposals._HYPERS.clear()
+    got = proposals.fitted_hyper(U, y, "gaussian", 4)
+    seed = zlib.crc32(np.ascontiguousarray(U).tobytes() + np.ascontiguousarray(y).tobytes()) & 0x7FFFFFFF
+    assert got == gp.fit_hyper(U, y, "gaussian", restarts=4, seed=seed)
+    assert got.length_scales[0] < 0.15 and proposals.fitted_hyper(U, y, "gaussian", 0).length_scales[0] > 1
+    budget = proposals.ProposalBudget(gp_restarts=4, refit_every=4)
+    assert proposals.window_hyper(U, y, 25, "gaussian", budget) == got

@@ -4,10 +4,11 @@ The model is the one of ``skopt.utils.cook_estimator("GP")`` on the unit cube (a
 length scale per parameter, normalised y, a fixed noise level or, for ``noise="gaussian"``, a fitted white
 term that is dropped for prediction, as ``skopt.learning.GaussianProcessRegressor`` does). The log marginal
 likelihood and its gradient are Rasmussen & Williams (2006) Alg. 2.1 and eq. 5.9, maximised by L-BFGS-B in
-log space from cook_estimator's start, as scikit-learn does, with a coarser stopping rule
+log space from cook_estimator's start (and any restarts), as scikit-learn does, with a coarser stopping rule
 (:data:`FIT_OPTIONS`). The same numbers, many times cheaper at 30 rows: scikit-learn clones and validates its
 kernel objects on every evaluation, 60 % of a 30-call optimisation (issue 28).
-``tests/toolkit/test_bo_gp.py`` checks likelihood, gradient, fit and prediction against scikit-optimize's GP.
+``tests/toolkit/test_bo_gp.py`` checks likelihood, gradient, fit (with restarts too) and prediction against
+scikit-optimize's GP (its scikit-learn objects are in ``tests/toolkit/skopt_reference.py``).
 """
 
 from __future__ import annotations
@@ -59,14 +60,6 @@ def _normalise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
     return (y - mean) / std, mean, std
 
 
-def log_marginal_likelihood(
-    theta: np.ndarray, U: np.ndarray, yn: np.ndarray, fixed_noise: float | None
-) -> tuple[float, np.ndarray]:
-    """log p(yn | U, theta) and its gradient in theta = [log amplitude, log length scales, (log noise)]
-    (R&W Alg. 2.1 and eq. 5.9); the noise is fitted (last entry of theta) when ``fixed_noise`` is None."""
-    return _lml(theta, _pair_sq_diffs(U), yn, fixed_noise)
-
-
 def _pair_sq_diffs(U: np.ndarray) -> np.ndarray:
     """(n * n, d) squared coordinate differences of every pair of rows: fixed while the hyperparameters move."""
     return ((U[:, None, :] - U[None, :, :]) ** 2).reshape(-1, U.shape[1])
@@ -100,15 +93,20 @@ def _lml(theta: np.ndarray, sq: np.ndarray, yn: np.ndarray, fixed_noise: float |
     return float(lml), grad
 
 
-def fit_hyper(U: np.ndarray, y: np.ndarray, noise) -> GPHyper:
-    """Maximum-likelihood hyperparameters on (U, y) from cook_estimator's start (amplitude 1, length scales 1,
-    white noise 1 when ``noise == "gaussian"``), L-BFGS-B in log space within its bounds, one start."""
+def fit_hyper(U: np.ndarray, y: np.ndarray, noise, restarts: int = 0, seed: int = 0) -> GPHyper:
+    """Maximum-likelihood hyperparameters on (U, y): L-BFGS-B in log space within the bounds from
+    cook_estimator's start (amplitude 1, length scales 1, white noise 1 when ``noise == "gaussian"``) and from
+    ``restarts`` more starts drawn log-uniform within the bounds by ``np.random.RandomState(seed)``, the largest
+    likelihood kept: scikit-learn's ``n_restarts_optimizer`` with ``random_state=seed``, the same starts."""
     U, (yn, _, _) = np.asarray(U, dtype=float), _normalise(np.asarray(y, dtype=float))
     d = U.shape[1]
     fixed = None if noise == "gaussian" else float(noise or 0.0)
     bounds = [AMPLITUDE_BOUNDS] + [LENGTH_SCALE_BOUNDS] * d + ([WHITE_NOISE_BOUNDS] if fixed is None else [])
     log_bounds = np.log(np.array(bounds))
-    theta0 = np.zeros(len(bounds))
+    rng = np.random.RandomState(seed)
+    starts = [np.zeros(len(bounds))] + [
+        rng.uniform(log_bounds[:, 0], log_bounds[:, 1]) for _ in range(restarts)
+    ]
 
     sq = _pair_sq_diffs(U)
 
@@ -116,7 +114,11 @@ def fit_hyper(U: np.ndarray, y: np.ndarray, noise) -> GPHyper:
         lml, grad = _lml(theta, sq, yn, fixed)
         return -lml, -grad
 
-    theta = minimize(objective, theta0, method="L-BFGS-B", jac=True, bounds=log_bounds, options=FIT_OPTIONS).x
+    fits = [
+        minimize(objective, t0, method="L-BFGS-B", jac=True, bounds=log_bounds, options=FIT_OPTIONS)
+        for t0 in starts
+    ]
+    theta = min(fits, key=lambda r: r.fun).x  # the first of equals, as scikit-learn's argmin
     noise_level = float(np.exp(theta[1 + d])) if fixed is None else fixed
     return GPHyper(float(np.exp(theta[0])), tuple(float(v) for v in np.exp(theta[1 : 1 + d])), noise_level)
 
@@ -170,15 +172,3 @@ class GaussianProcess:
             return mean, 0.0, mean_grad, np.zeros_like(mean_grad)
         std_grad = -(self._L_inv.T @ v) @ dk / std_n * self.y_std
         return mean, std_n * self.y_std, mean_grad, std_grad
-
-
-def sklearn_kernel(hyper: GPHyper, noise):
-    """The same kernel as scikit-optimize's objects (the tests compare the two GPs with it)."""
-    from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
-
-    kernel = ConstantKernel(hyper.amplitude, "fixed") * Matern(
-        length_scale=np.array(hyper.length_scales), length_scale_bounds="fixed", nu=2.5
-    )
-    if noise == "gaussian":
-        kernel = kernel + WhiteKernel(noise_level=hyper.noise_level, noise_level_bounds="fixed")
-    return kernel

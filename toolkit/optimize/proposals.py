@@ -103,8 +103,10 @@ def propose_bo_skopt(
     return np.asarray(pts, dtype=float)
 
 
-_KERNELS: OrderedDict = OrderedDict()  # fitted kernels by history prefix (a cache: refitting gives the same)
-_KERNELS_KEPT = 64
+_HYPERS: OrderedDict = (
+    OrderedDict()
+)  # fitted hyperparameters by history prefix (a cache: refitting gives the same)
+_HYPERS_KEPT = 64
 
 
 def hyper_rows(n_rows: int, n_design: int, every: int) -> int:
@@ -115,61 +117,29 @@ def hyper_rows(n_rows: int, n_design: int, every: int) -> int:
     return n_design + every * ((n_rows - n_design) // max(every, 1))
 
 
-def _gp(d: int, noise, kernel=None, restarts: int = 0, seed: int = 0, fit: bool = False):
-    """scikit-optimize's GP with ``cook_estimator``'s kernel (amplitude x Matern 5/2 on the unit cube,
-    normalised y): its hyperparameters fitted from ``kernel`` (default ``cook_estimator``'s start) when
-    ``fit``, else held at ``kernel``."""
-    from skopt.learning import GaussianProcessRegressor
-    from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern
-
-    if kernel is None:
-        kernel = ConstantKernel(1.0, (0.01, 1000.0)) * Matern(
-            length_scale=np.ones(d), length_scale_bounds=[(0.01, 100)] * d, nu=2.5
-        )
-    return GaussianProcessRegressor(
-        kernel=kernel,
-        normalize_y=True,
-        noise=noise,
-        optimizer="fmin_l_bfgs_b" if fit else None,
-        n_restarts_optimizer=restarts,
-        random_state=seed,
-    )
-
-
-def fitted_kernel(U: np.ndarray, y: np.ndarray, noise, restarts: int) -> GPHyper:
-    """The hyperparameters fitted on (U, y) (unit cube) from ``cook_estimator``'s start (:func:`gp.fit_hyper`,
-    a fitted white-noise level included when ``noise == "gaussian"``); ``restarts`` > 0 goes through
-    scikit-optimize's GP, seeded by the rows. Cached by the rows, so it is a function of the history alone."""
+def fitted_hyper(U: np.ndarray, y: np.ndarray, noise, restarts: int) -> GPHyper:
+    """The hyperparameters fitted on (U, y) (unit cube) from ``cook_estimator``'s start and ``restarts`` more
+    (:func:`gp.fit_hyper`, a fitted white-noise level included when ``noise == "gaussian"``), the restarts
+    seeded by the rows. Cached by the rows, so it is a function of the history alone."""
     U, y = np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(y, dtype=float)
     key = (U.shape, U.tobytes(), y.tobytes(), repr(noise), int(restarts))
-    if key in _KERNELS:
-        _KERNELS.move_to_end(key)
-        return _KERNELS[key]
-    if restarts:
-        seed = zlib.crc32(U.tobytes() + y.tobytes()) & 0x7FFFFFFF
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            fitted = _gp(U.shape[1], noise, restarts=restarts, seed=seed, fit=True).fit(U, y)
-        k = fitted.kernel_.k1  # amplitude x Matern; skopt zeroes the white term after the fit
-        hyper = GPHyper(
-            float(k.k1.constant_value),
-            tuple(float(v) for v in np.atleast_1d(k.k2.length_scale)),
-            float(fitted.noise_) if noise == "gaussian" else float(noise),
-        )
-    else:
-        hyper = fit_hyper(U, y, noise)
-    _KERNELS[key] = hyper
-    while len(_KERNELS) > _KERNELS_KEPT:
-        _KERNELS.popitem(last=False)
+    if key in _HYPERS:
+        _HYPERS.move_to_end(key)
+        return _HYPERS[key]
+    seed = zlib.crc32(U.tobytes() + y.tobytes()) & 0x7FFFFFFF
+    hyper = fit_hyper(U, y, noise, restarts=int(restarts), seed=seed)
+    _HYPERS[key] = hyper
+    while len(_HYPERS) > _HYPERS_KEPT:
+        _HYPERS.popitem(last=False)
     return hyper
 
 
-def window_kernel(U: np.ndarray, y: np.ndarray, n_design: int, noise, budget: ProposalBudget):
+def window_hyper(U: np.ndarray, y: np.ndarray, n_design: int, noise, budget: ProposalBudget) -> GPHyper:
     """The hyperparameters of a proposal after the rows (U, y): fitted on the first :func:`hyper_rows` rows
     from ``cook_estimator``'s start, as scikit-optimize does on every call (a warm start from the previous
     window's carried a poor local optimum on: benchmarks/bench_bo_overhead.py, Branin's worst seeds)."""
     rows = hyper_rows(len(y), n_design, budget.refit_every)
-    return fitted_kernel(U[:rows], y[:rows], noise, budget.gp_restarts)
+    return fitted_hyper(U[:rows], y[:rows], noise, budget.gp_restarts)
 
 
 XI, KAPPA = 0.01, 1.96  # scikit-optimize's defaults of gaussian_ei / gaussian_pi and gaussian_lcb
@@ -238,7 +208,7 @@ def propose_bo(
 
     The GP is scikit-optimize's model (:class:`gp.GaussianProcess`) on the unit cube of ``space``, its
     hyperparameters those fitted on
-    the first :func:`hyper_rows` rows (:func:`window_kernel`; ``n_design``: the design's size, default all
+    the first :func:`hyper_rows` rows (:func:`window_hyper`; ``n_design``: the design's size, default all
     of ``X``); the
     acquisition is minimised over ``budget.n_points`` uniform candidates and ``n_local`` about the incumbent
     and the best candidates (:class:`~toolkit.optimize.settings.ProposalBudget`), the best ``acq_restarts``
@@ -262,7 +232,7 @@ def _propose_bo(space, X, y, size, *, seed, acq_func, noise, n_design, budget) -
     X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
     U = np.column_stack([r.to_unit(X[:, j]) for j, r in enumerate(space)])
     d = U.shape[1]
-    hyper = window_kernel(U, y, len(y) if n_design is None else n_design, noise, b)
+    hyper = window_hyper(U, y, len(y) if n_design is None else n_design, noise, b)
     rng = np.random.default_rng(seed)
     pts = []
     with warnings.catch_warnings():
