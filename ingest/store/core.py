@@ -380,14 +380,14 @@ class Store:
     @contextlib.contextmanager
     def _read(self) -> Iterator[h5py.File]:
         """The committed index, read-only; what h5py raises on a damaged one becomes ``StoreDamaged``. Opened
-        and closed under ``summary.INDEX_LOCK`` (another thread's summary read must not overlap either)."""
+        and closed under ``lock_module.INDEX_LOCK`` (another thread's summary read must not overlap either)."""
         with store_check.damage_as_message(self.path):
-            with summary.INDEX_LOCK:
+            with lock_module.INDEX_LOCK:
                 f = h5py.File(self.path, "r")
             try:
                 yield f
             finally:
-                with summary.INDEX_LOCK:
+                with lock_module.INDEX_LOCK:
                     f.close()
 
     # -- recordings -----------------------------------------------------------------------------

@@ -7,6 +7,8 @@
 - The holder records its PID in the file (for the "held by process N" message) and removes the file when
   it releases the lock. A waiter that locked a file which was meanwhile removed or replaced retries on the
   file now at the path, so removal never lets two writers in.
+
+Inside one process, :data:`INDEX_LOCK` keeps threads from opening or closing an index while another reads it.
 """
 
 from __future__ import annotations
@@ -15,12 +17,20 @@ import contextlib
 import errno
 import fcntl
 import os
+import threading
 import time
 from collections.abc import Iterator
 
 from harvib.base.errors import HarvibError
 
 _POLL_S = 0.05
+
+# One thread reading the summary's variable-length strings while another opened or closed its own h5py.File of
+# the same index (a campaign's recordings mapped over a thread pool, each task opening the store) crashed the
+# process with SIGSEGV inside h5py's Dataset.__getitem__: HDF5 shares one file structure between the handles,
+# and h5py's own lock is not held over the whole read. Opening and closing an index for reading
+# (``Store._read``) and the summary read (``summary.load``) take INDEX_LOCK (tests/ingest/test_store_threads.py).
+INDEX_LOCK = threading.RLock()
 
 
 class LockBusy(HarvibError):

@@ -26,7 +26,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import threading
 import time
 
 import h5py
@@ -37,6 +36,7 @@ from ingest.metadata import RunMetadata
 from ingest.store import check as store_check
 from ingest.store import files
 from ingest.store import metadata as smeta
+from ingest.store.lock import INDEX_LOCK
 
 SUMMARY = "summary"
 ENV_SUMMARY = (
@@ -55,18 +55,10 @@ def stamp_ns() -> int:
     return time.time_ns() // 1_000_000_000 * 1_000_000_000
 
 
-# One thread reading the summary's variable-length strings while another opened or closed its own h5py.File of
-# the same index (a campaign's recordings mapped over a thread pool, each task opening the store) crashed the
-# process with SIGSEGV inside h5py's Dataset.__getitem__: HDF5 shares one file structure between the handles,
-# and h5py's own lock is not held over the whole read. Opening and closing an index for reading
-# (``Store._read``) and this read take INDEX_LOCK (tests/ingest/test_store_threads.py).
-INDEX_LOCK = threading.RLock()
-
-
 def load(f: h5py.File, index_path: str) -> dict[str, str] | None:
     """name -> entry JSON of the summary in the index ``f`` of the store at ``index_path``, or None when there is
     none, it is not what harvib writes, or the index was changed since (its modification time)."""
-    with INDEX_LOCK:  # not while another thread opens or closes the index (see INDEX_LOCK)
+    with INDEX_LOCK:  # not while another thread opens or closes the index (see ingest.store.lock.INDEX_LOCK)
         link = f.get(SUMMARY, getlink=True)
         if link is None or not isinstance(link, h5py.HardLink):
             return None

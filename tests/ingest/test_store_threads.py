@@ -1,6 +1,6 @@
 """A campaign mapped over a thread pool, each task opening the store itself: one thread read the summary's
 variable-length strings while another opened or closed its own handle of the same index, and the process
-died of SIGSEGV inside h5py (within the first 20-100 campaign reads). ingest.store.summary.INDEX_LOCK."""
+died of SIGSEGV inside h5py (within the first 20-100 campaign reads). ingest.store.lock.INDEX_LOCK."""
 
 from __future__ import annotations
 
