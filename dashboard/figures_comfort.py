@@ -22,19 +22,18 @@ _LAYOUT = dict(margin=dict(l=60, r=20, t=60, b=50))
 AXIS_COLOURS = {"X": TRACE_COLOURS[0], "Y": TRACE_COLOURS[1], "Z": TRACE_COLOURS[2]}
 
 
-def running_rms_figure(
-    t: np.ndarray, running: Mapping[str, np.ndarray], result, *, max_points: int = MAX_PLOT_POINTS
-) -> go.Figure:
-    """Running RMS (tau) of each weighted axis against time, with a_w and MTVV marked. SVG traces (``go.Scatter``)
-    of min/max-decimated points: WebGL drew slower in a browser without a GPU (dashboard/figures.py)."""
+def running_rms_figure(t: np.ndarray, result, *, max_points: int = MAX_PLOT_POINTS) -> go.Figure:
+    """Running RMS (tau) of each weighted axis against time (``result.axes[a].running_m_s2``, kept by
+    ``comfort_metrics(..., keep_running=True)``), with a_w and MTVV marked. SVG traces (``go.Scatter``) of
+    min/max-decimated points: WebGL drew slower in a browser without a GPU (dashboard/figures.py)."""
     fig = go.Figure()
-    for axis, r in running.items():
+    for axis, a in result.axes.items():
+        r = a.running_m_s2
         te, re = envelope(t, r, max_points)
         colour = AXIS_COLOURS.get(axis)
         fig.add_trace(
             go.Scatter(x=te, y=re, mode="lines", name=f"{axis} running RMS", line=dict(width=1, color=colour))
         )
-        a = result.axes[axis]
         fig.add_hline(
             y=a.aw_m_s2,
             line=dict(dash="dash", width=1, color=colour),

@@ -19,10 +19,9 @@ AXIS_STYLE = {"X": {"color": "black", "linestyle": "-"}, "Y": {"color": "0.45", 
 
 
 def comfort_numbers(inp, *, posture: str = "seated", exposure_h: float = 8.0):
-    """(ComfortResult, {axis: running RMS}, {axis: channel name}) of the axis channels in m/s², or None
+    """(ComfortResult with each axis's running RMS, {axis: channel name}) of the axis channels in m/s², or None
     when the recording has no X/Y/Z acceleration channel."""
-    from toolkit.comfort import POSTURES, comfort_metrics, is_seat_label, running_rms
-    from toolkit.weighting import apply_weighting
+    from toolkit.comfort import comfort_metrics, is_seat_label
 
     rec = inp.recording
     axes, names, seat = {}, {}, True
@@ -40,26 +39,25 @@ def comfort_numbers(inp, *, posture: str = "seated", exposure_h: float = 8.0):
         return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = comfort_metrics(axes, rec.fs, posture=posture, exposure_h=exposure_h, seat=seat)
-    weighting = {s.axis: s.weighting for s in POSTURES[posture]}
-    running = {
-        a: running_rms(apply_weighting(x, rec.fs, weighting[a]), rec.fs, res.tau_s) for a, x in axes.items()
-    }
-    return res, running, names
+        res = comfort_metrics(
+            axes, rec.fs, posture=posture, exposure_h=exposure_h, seat=seat, keep_running=True
+        )
+    return res, names
 
 
-def comfort_figure(t, running, res):
-    """Running RMS of each weighted axis (a_w dashed) and A(8)/daily VDV against the directive's values."""
+def comfort_figure(t, res):
+    """Running RMS of each weighted axis (``res.axes[a].running_m_s2``, a_w dashed) and A(8)/daily VDV against
+    the directive's values."""
     from toolkit.comfort import EU_A8_ACTION_M_S2, EU_A8_LIMIT_M_S2, EU_VDV_ACTION_M_S175, EU_VDV_LIMIT_M_S175
 
     with report_style():
         fig = _figure(2.9)
         ax, ax_a8, ax_vdv = fig.subplots(1, 3, width_ratios=[3.2, 1, 1])
-        for axis, r in running.items():
+        for axis, a in res.axes.items():
             style = AXIS_STYLE[axis]
-            ax.plot(*envelope(t, r), label=f"{axis} (a_w {res.axes[axis].aw_m_s2:.3g}, MTVV {res.axes[axis].mtvv_m_s2:.3g})",
+            ax.plot(*envelope(t, a.running_m_s2), label=f"{axis} (a_w {a.aw_m_s2:.3g}, MTVV {a.mtvv_m_s2:.3g})",
                     linewidth=0.7, **style)  # fmt: skip
-            ax.axhline(res.axes[axis].aw_m_s2, linewidth=0.5, color=style["color"], linestyle="-.")
+            ax.axhline(a.aw_m_s2, linewidth=0.5, color=style["color"], linestyle="-.")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("running RMS, 1 s (m/s²)")
         ax.set_xlim(t[0], t[-1])
@@ -84,7 +82,7 @@ def comfort_section(doc: ReportDocument, inp, st, numbers, *, number: int) -> No
     """Per-axis a_w, crest factor, MTVV, VDV, ratios; a_v, A(8), daily VDV and their status; the figure."""
     from reports.sections import fmt
 
-    res, running, names = numbers
+    res, names = numbers
     doc.add(CondPageBreak(120 * mm), Paragraph(f"{number}. {TITLE}", st["h1"]))
     doc.add(
         Paragraph(
@@ -132,10 +130,10 @@ def comfort_section(doc: ReportDocument, inp, st, numbers, *, number: int) -> No
         doc.add(Paragraph(markup(res.health_text + "."), st["small"]))
     for w in res.warnings:
         doc.add(Paragraph("• " + markup(w), st["small"]))
-    t = np.arange(next(iter(running.values())).size) / res.fs
+    t = np.arange(next(iter(res.axes.values())).running_m_s2.size) / res.fs
     doc.add_figure(
         "comfort",
-        comfort_figure(t, running, res),
+        comfort_figure(t, res),
         "Running RMS (1 s, linear integration, ISO 2631-1 6.3.1) of each weighted axis with its a_w "
         "(dash-dot); A(8) and daily VDV against the directive's action (dashed) and limit (solid) values.",
         st,

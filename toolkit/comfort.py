@@ -97,11 +97,17 @@ def running_rms(aw, fs: float, tau_s: float = 1.0) -> np.ndarray:
     Before t0 = tau the integral runs from the record start (the signal is zero before it).
     """
     n = max(1, int(round(tau_s * fs)))
-    sq = np.square(np.asarray(aw, dtype=float))
-    c = np.cumsum(sq)
+    return _running_from_cumsum(np.cumsum(np.square(np.asarray(aw, dtype=float))), n)
+
+
+def _running_from_cumsum(c: np.ndarray, n: int) -> np.ndarray:
+    """The running RMS over n samples from the cumulative sum ``c`` of the squares (windows before n samples
+    start at the record start)."""
     window = c.copy()
     window[n:] -= c[:-n]
-    return np.sqrt(np.maximum(window, 0.0) / n)
+    np.maximum(window, 0.0, out=window)
+    window /= n
+    return np.sqrt(window, out=window)
 
 
 def _max_window_sum(c: np.ndarray, n: int, scratch: np.ndarray | None = None) -> float:
@@ -143,6 +149,9 @@ class AxisComfort:
     mtvv_m_s2: float
     vdv_m_s175: float
     duration_s: float
+    # the running RMS a_w(t0) at every sample (clause 6.3.1; its maximum is mtvv_m_s2), kept only when asked
+    # (``comfort_metrics(..., keep_running=True)``: a full-rate array, 29 MB an axis for an hour at 1 kHz)
+    running_m_s2: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def mtvv_ratio(self) -> float:
@@ -356,9 +365,12 @@ def daily_vdv(
 
 
 # ------------------------------------------------------------------------------- entry points
-def axis_comfort(x, fs: float, spec: AxisSpec, *, tau_s: float = 1.0) -> AxisComfort:
+def axis_comfort(
+    x, fs: float, spec: AxisSpec, *, tau_s: float = 1.0, keep_running: bool = False
+) -> AxisComfort:
     """Weight one axis (the filter started on the backcast past of the record, ``apply_weighting``) and take
-    its metrics: a_w (6.1), crest factor (6.2.1), MTVV (6.3.1), VDV (6.3.2)."""
+    its metrics: a_w (6.1), crest factor (6.2.1), MTVV (6.3.1), VDV (6.3.2); with ``keep_running`` the running
+    RMS itself (``running_m_s2``), MTVV its maximum."""
     a = np.asarray(x, dtype=float)
     if a.ndim != 1 or a.size < 2:
         raise HarvibError(
@@ -377,10 +389,15 @@ def axis_comfort(x, fs: float, spec: AxisSpec, *, tau_s: float = 1.0) -> AxisCom
         raise HarvibError(f"axis {spec.axis}: the record holds NaN or infinite values")
     n_tau = max(1, int(round(tau_s * fs)))
     r = math.sqrt(total / a.size)
+    running = _running_from_cumsum(sq, n_tau) if keep_running else None
+    mtvv_m_s2 = (
+        float(running.max())
+        if running is not None
+        else math.sqrt(max(_max_window_sum(sq, n_tau, scratch=aw), 0.0) / n_tau)
+    )
     return AxisComfort(axis=spec.axis, weighting=spec.weighting, k_comfort=spec.k_comfort, k_health=spec.k_health,
-                       aw_m_s2=r, crest=peak / r if r > 0 else math.nan, peak_m_s2=peak,
-                       mtvv_m_s2=math.sqrt(max(_max_window_sum(sq, n_tau, scratch=aw), 0.0) / n_tau),
-                       vdv_m_s175=(dose / fs) ** 0.25, duration_s=a.size / fs)  # fmt: skip
+                       aw_m_s2=r, crest=peak / r if r > 0 else math.nan, peak_m_s2=peak, mtvv_m_s2=mtvv_m_s2,
+                       vdv_m_s175=(dose / fs) ** 0.25, duration_s=a.size / fs, running_m_s2=running)  # fmt: skip
 
 
 def comfort_metrics(
@@ -391,13 +408,15 @@ def comfort_metrics(
     exposure_h: float = 8.0,
     tau_s: float = 1.0,
     seat: bool = False,
+    keep_running: bool = False,
 ) -> ComfortResult:
     """ISO 2631-1 evaluation of translational accelerations ``{"X": x, "Y": y, "Z": z}`` (m/s², any subset).
 
     ``seat``: the record is at a person's seat surface (or standing floor); only then is the Annex B
     health zone assessed and A(8) called an exposure;
     ``posture``: seated (seat surface, clause 8.2.2) or standing (floor, clause 8.2.3);
-    ``exposure_h``: the daily exposure time of A(8) and the daily VDV; ``tau_s``: the MTVV window.
+    ``exposure_h``: the daily exposure time of A(8) and the daily VDV; ``tau_s``: the MTVV window;
+    ``keep_running``: each axis keeps its running RMS (``AxisComfort.running_m_s2``, for a figure).
     """
     if posture not in POSTURES:
         raise HarvibError(f"posture={posture!r}: expected one of {', '.join(POSTURES)}")
@@ -415,7 +434,11 @@ def comfort_metrics(
     lengths = {np.asarray(v).size for v in axes.values()}
     if len(lengths) != 1:
         raise HarvibError(f"axes have different lengths {sorted(lengths)}: expected one record")
-    per_axis = {a: axis_comfort(axes[a], fs, specs[a], tau_s=tau_s) for a in ("X", "Y", "Z") if a in axes}
+    per_axis = {
+        a: axis_comfort(axes[a], fs, specs[a], tau_s=tau_s, keep_running=keep_running)
+        for a in ("X", "Y", "Z")
+        if a in axes
+    }
     notes = []
     if len(per_axis) < 3:
         notes.append(

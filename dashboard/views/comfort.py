@@ -12,7 +12,7 @@ from toolkit.timeseries import Signal
 TITLE = "Comfort (ISO 2631-1)"
 
 
-# A resource (shared, never copied): the running RMS and time axis are full-rate arrays, which st.cache_data
+# A resource (shared, never copied): the result's running RMS and the time axis are full-rate arrays, which st.cache_data
 # would pickle and copy back on every rerun (115 MB for an hour at 1 kHz). The page only reads them.
 @st.cache_resource(show_spinner=False, max_entries=16)
 def _evaluate(
@@ -27,9 +27,8 @@ def _evaluate(
     tau_s: float,
     seat: bool = False,
 ):
-    from toolkit.comfort import POSTURES, comfort_metrics, running_rms
+    from toolkit.comfort import comfort_metrics
     from toolkit.signals import window_slice
-    from toolkit.weighting import apply_weighting
 
     rec = cache.read_recording(store, name)
     sl = window_slice(rec.n_samples, rec.fs, t0, min(t1, rec.duration_s))
@@ -40,13 +39,11 @@ def _evaluate(
         axes[axis] = sig.data[sl]
         if sig.unit_note:
             notes.append(sig.unit_note)
-    res = comfort_metrics(axes, rec.fs, posture=posture, exposure_h=exposure_h, tau_s=tau_s, seat=seat)
-    weighting = {s.axis: s.weighting for s in POSTURES[posture]}
-    running = {
-        a: running_rms(apply_weighting(x, rec.fs, weighting[a]), rec.fs, tau_s) for a, x in axes.items()
-    }
+    # each axis keeps the running RMS its MTVV is the maximum of: the figure draws those numbers
+    res = comfort_metrics(axes, rec.fs, posture=posture, exposure_h=exposure_h, tau_s=tau_s, seat=seat,
+                          keep_running=True)  # fmt: skip
     t = sl.start / rec.fs + np.arange(sl.stop - sl.start) / rec.fs
-    return res, running, t, notes
+    return res, t, notes
 
 
 @st.cache_resource(show_spinner=False, max_entries=16)
@@ -68,12 +65,12 @@ def _figures(
     first visit evaluated everything twice)."""
     from toolkit.weighting import WEIGHTINGS, digital_response
 
-    res, running, t, _ = _evaluate(store, mtime, name, channels, t0, t1, posture, exposure_h, tau_s, seat)
+    res, t, _ = _evaluate(store, mtime, name, channels, t0, t1, posture, exposure_h, tau_s, seat)
     f = np.geomspace(0.05, min(400.0, res.fs / 2 * 0.99), 300)
     curves = pd.DataFrame({n: np.abs(digital_response(n, res.fs, f)) for n in WEIGHTINGS}, index=f)
     return (
         figures_comfort.exposure_figure(res),
-        figures_comfort.running_rms_figure(t, running, res),
+        figures_comfort.running_rms_figure(t, res),
         figures_comfort.weightings_figure(curves),
     )
 
@@ -126,7 +123,7 @@ def render() -> None:
         "assessed; ticked when every channel names a seat",
     )
     with state.shown_errors("comfort"):
-        res, running, t, notes = _evaluate(store, cache.mtime(store), name, tuple(chosen.items()), t0, t1, posture,
+        res, _, notes = _evaluate(store, cache.mtime(store), name, tuple(chosen.items()), t0, t1, posture,
                                            float(exposure_h), 1.0, bool(seat))  # fmt: skip
         st.caption(
             f"{res.duration_s:g} s at {res.fs:g} Hz from {t0:.3f} s (the window of the Recordings page); "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_dashboard_pages import no_exception, page_app
+from test_dashboard_pages import figure_json, no_exception, page_app, values
 
 
 def test_comfort_page_shows_the_toolkit_numbers(small_store):
@@ -127,3 +127,27 @@ def test_frf_page_identifies_the_flexible_modes_of_a_road_input_run(road_input_s
         assert row["MAC (-)"].iloc[0] > 0.9
     stab = at.get("plotly_chart")[1]
     assert "Stabilisation" in stab.proto.spec
+
+
+def test_the_comfort_pages_running_rms_figure_draws_the_evaluations_numbers(small_store):
+    """The running-RMS curve is the toolkit's (one evaluation, ``keep_running``): its peak and the MTVV marker
+    are the MTVV of the page's table, and equal the running RMS computed here from the weighted record."""
+    import ingest
+    from toolkit.comfort import running_rms
+    from toolkit.weighting import apply_weighting
+
+    at = page_app("comfort", small_store)
+    at.run()
+    no_exception(at)
+    table = at.dataframe[0].value
+    fig = figure_json(at, 1)
+    assert "Running RMS" in fig["layout"]["title"]["text"]
+    rec = ingest.Store(small_store, create=False).read_recording("field_run")
+    for axis, weighting in (("X", "Wd"), ("Y", "Wd"), ("Z", "Wk")):
+        (curve,) = [t for t in fig["data"] if t["name"] == f"{axis} running RMS"]
+        (marker,) = [t for t in fig["data"] if t["name"].startswith(f"{axis} MTVV")]
+        mtvv = table.loc[axis, "MTVV (m/s²)"]
+        assert values(marker["y"])[0] == mtvv and values(curve["y"]).max() == mtvv
+        ref = running_rms(apply_weighting(rec.channel(axis).data, rec.fs, weighting), rec.fs, 1.0)
+        assert mtvv == pytest.approx(ref.max(), rel=1e-12)
+        assert values(marker["x"])[0] == pytest.approx(np.argmax(ref) / rec.fs, abs=1e-9)

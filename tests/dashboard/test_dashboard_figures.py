@@ -217,8 +217,8 @@ def test_the_running_rms_is_drawn_as_svg_within_the_point_limit_keeping_its_peak
     t = np.arange(3_600_000) / 1000.0  # an hour at 1 kHz
     r = np.abs(np.sin(t / 100.0))
     r[2_345_678] = 9.0  # the MTVV, one sample
-    axes = {"Z": SimpleNamespace(aw_m_s2=0.6, mtvv_m_s2=9.0)}
-    fig = figures_comfort.running_rms_figure(t, {"Z": r}, SimpleNamespace(axes=axes, tau_s=1.0))
+    axes = {"Z": SimpleNamespace(aw_m_s2=0.6, mtvv_m_s2=9.0, running_m_s2=r)}
+    fig = figures_comfort.running_rms_figure(t, SimpleNamespace(axes=axes, tau_s=1.0))
     lines = [tr for tr in fig.data if tr.mode == "lines"]
     assert [tr.type for tr in fig.data] == ["scatter", "scatter"]  # no WebGL (slow without a GPU)
     assert len(lines[0].x) <= figures.MAX_PLOT_POINTS and max(lines[0].y) == 9.0

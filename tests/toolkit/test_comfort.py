@@ -189,3 +189,25 @@ def test_gravity_offset_gives_the_same_numbers_and_fast_path_matches_the_clause_
     assert a.crest == pytest.approx(comfort.crest_factor(aw), rel=1e-12)
     assert a.mtvv_m_s2 == pytest.approx(comfort.running_rms(aw, FS, 1.0).max(), rel=1e-9)
     assert a.vdv_m_s175 == pytest.approx(comfort.vdv(aw, FS), rel=1e-12)
+
+
+def test_the_kept_running_rms_is_clause_6_3_1s_and_its_maximum_the_mtvv():
+    """``keep_running``: each axis carries the running RMS of its weighted record (the figures draw it), the
+    same as ``running_rms`` of ``apply_weighting``; MTVV is its maximum to the last bit, and every number is
+    what the evaluation without it gives."""
+    from toolkit.weighting import apply_weighting
+
+    rng = np.random.default_rng(3)
+    x = 0.3 * rng.standard_normal(int(20 * FS))
+    x[12_000:12_300] += 4.0 * np.sin(2 * np.pi * 5.0 * np.arange(300) / FS)  # a shock: the MTVV is there
+    axes = {"X": x[::-1].copy(), "Z": x}
+    kept = comfort.comfort_metrics(axes, FS, tau_s=0.5, keep_running=True)
+    plain = comfort.comfort_metrics(axes, FS, tau_s=0.5)
+    for a, weighting in (("X", "Wd"), ("Z", "Wk")):
+        r = kept.axes[a].running_m_s2
+        want = comfort.running_rms(apply_weighting(axes[a], FS, weighting), FS, 0.5)
+        np.testing.assert_allclose(r, want, rtol=1e-12, atol=1e-15)
+        assert r.shape == x.shape and kept.axes[a].mtvv_m_s2 == r.max()
+        assert kept.axes[a] == plain.axes[a] and plain.axes[a].running_m_s2 is None
+    assert 12.0 < np.argmax(kept.axes["Z"].running_m_s2) / FS < 12.8
+    assert kept.to_dict() == plain.to_dict()  # the JSON has no array
