@@ -77,6 +77,8 @@ def calibration_figure(curves: dict, unit: str = "m/s²"):
 
 def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> None:
     """Parameters table, fits before/after, correlation matrix, and the spectra figure."""
+    from toolkit.calibrate_check import NO_VERDICT, NO_VERDICT_REASON
+
     body = st["body"]
     obj = cal["objective"]
     settings = cal.get("settings", {})
@@ -132,6 +134,7 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
         )
     )
     rows, fails = [], []
+    unjudged = any("verdict" not in f for f in (*cal["before"].values(), *cal["after"].values()))
     for name, b in cal["before"].items():
         a = cal["after"].get(name, {})
         rows.append(
@@ -143,7 +146,7 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
                 _f(a.get("rms_error_pct")),
                 _f(b["deviance_per_bin"]),
                 _f(a.get("deviance_per_bin")),
-                f"{b.get('verdict', '-')} / {a.get('verdict', '-')}",
+                f"{b.get('verdict', NO_VERDICT)} / {a.get('verdict', NO_VERDICT)}",
             ]
         )
         fails += [f"{name} {when}: fails {'; '.join(f['validation']['failed'])}" for when, f in (("before", b), ("after", a))
@@ -179,8 +182,11 @@ def calibration_section(doc: ReportDocument, cal: dict, st, *, number: int) -> N
             markup(
                 "The verdict is the validation rule of the report's comparison (toolkit.validation: RMS "
                 "error, band RMS ratios, PSD inside the measured band), applied to the model simulated "
-                "on the road fitted to each run's RMS, the same road before and after."
+                "on the road fitted to "
+                + ("each channel's RMS at the channel's own point" if cal.get("joint") else "each run's RMS")
+                + ", the same road before and after."
                 + (" " + ". ".join(fails) + "." if fails else "")
+                + (f" '{NO_VERDICT}' in the verdict column: {NO_VERDICT_REASON}" if unjudged else "")
             ),
             st["small"],
         )

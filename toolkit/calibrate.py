@@ -124,8 +124,36 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+class Checked:
+    """A fit that carries ``check`` (a ``RunCheck`` or None): its verdict and the verdict's JSON."""
+
+    check: RunCheck | None
+
+    @property
+    def verdict(self) -> str:
+        """``pass``/``fail`` of toolkit.validation (the rule of ``compare`` and the reports); ``not checked``
+        when no time series was compared."""
+        return self.check.verdict if self.check is not None else "not checked"
+
+    def with_verdict(self, fields: dict) -> dict:
+        """``fields`` after ``"verdict"`` and, when checked, before ``"validation"``: passed, failed, the fitted
+        criteria, RMS error, seed and every criterion."""
+        out = {"verdict": self.verdict, **fields}
+        if self.check is not None:
+            v = self.check.validation
+            out["validation"] = {
+                "passed": v.passed,
+                "failed": list(v.failed),
+                "fitted": [c.name for c in v.criteria if c.fitted],
+                "rms_error_percent": self.check.rms_error_percent,
+                "seed": self.check.seed,
+                "criteria": v.to_dict()["criteria"],
+            }
+        return out
+
+
 @dataclass(frozen=True, kw_only=True)
-class RunFit:
+class RunFit(Checked):
     """A recording against the model: band RMS (model with its fitted road roughness), per-band power
     ratios and the Whittle deviance per bin; ``check`` is the verdict of ``toolkit.validation`` on a
     simulated run (``toolkit.calibrate_check.with_verdicts``), None until it is attached."""
@@ -141,32 +169,21 @@ class RunFit:
     check: RunCheck | None = None
 
     @property
-    def verdict(self) -> str:
-        """``pass``/``fail`` of toolkit.validation (the rule of ``compare`` and the reports); ``not checked``
-        when no time series was compared."""
-        return self.check.verdict if self.check is not None else "not checked"
+    def key(self) -> str:
+        """The fit's name in ``before``/``after`` and in ``with_verdicts``' series: the recording."""
+        return self.name
 
     def to_json(self) -> dict:
-        out = {
-            "verdict": self.verdict,
-            "gq_n0_m3": self.gq_n0_m3,
-            "rms_measured_m_s2": self.rms_measured_m_s2,
-            "rms_model_m_s2": self.rms_model_m_s2,
-            "rms_error_pct": self.rms_error_pct,
-            "band_power_ratio_model_over_measured": self.band_ratios,
-            "deviance_per_bin": self.deviance_per_bin,
-        }
-        if self.check is not None:
-            v = self.check.validation
-            out["validation"] = {
-                "passed": v.passed,
-                "failed": list(v.failed),
-                "fitted": [c.name for c in v.criteria if c.fitted],
-                "rms_error_percent": self.check.rms_error_percent,
-                "seed": self.check.seed,
-                "criteria": v.to_dict()["criteria"],
+        return self.with_verdict(
+            {
+                "gq_n0_m3": self.gq_n0_m3,
+                "rms_measured_m_s2": self.rms_measured_m_s2,
+                "rms_model_m_s2": self.rms_model_m_s2,
+                "rms_error_pct": self.rms_error_pct,
+                "band_power_ratio_model_over_measured": self.band_ratios,
+                "deviance_per_bin": self.deviance_per_bin,
             }
-        return out
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -105,6 +105,17 @@ def series_from_store(store_path, names, *, channel: str = "Z") -> dict[str, tup
     return out
 
 
+def joint_series_from_store(store_path, runs) -> dict[str, tuple[np.ndarray, float]]:
+    """``{"recording/channel": (acceleration in m/s^2, fs in Hz)}`` of every channel of a joint calibration's
+    ``runs`` (``toolkit.whittle_vector.MeasuredCSD``; keys as ``toolkit.calibrate_joint.ChannelFit.key``)."""
+    return {
+        f"{r.name}/{channel}": x
+        for r in runs
+        for channel in r.channels
+        for x in series_from_store(store_path, [r.name], channel=channel).values()
+    }
+
+
 def _channel_m_s2(store, name: str, channel: str):
     """(Recording, channel data in m/s^2, where-text for errors)."""
     rec = store.read_recording(name)

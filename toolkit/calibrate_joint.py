@@ -33,9 +33,17 @@ import scipy.stats
 from harvib.base.errors import HarvibError
 from toolkit import plan as plan_mod
 from toolkit import whittle
-from toolkit.calibrate import RESIDUAL_LAGS, CalibrationError, Estimate, check_ranges, estimate_intervals
+from toolkit.calibrate import (
+    RESIDUAL_LAGS,
+    CalibrationError,
+    Checked,
+    Estimate,
+    check_ranges,
+    estimate_intervals,
+)
 from toolkit.model import Model
 from toolkit.ranges import ParameterRange
+from toolkit.run_check import RunCheck
 from toolkit.whittle_vector import MeasuredCSD
 
 FD_EPS = 1e-5  # finite-difference step of the local search on the profiled -log L (unit coordinates)
@@ -46,8 +54,10 @@ MAX_SCORING_STEPS = 60  # Fisher-scoring steps of the nuisance fit (a handful fr
 
 
 @dataclass(frozen=True, kw_only=True)
-class ChannelFit:
-    """One channel of one run against the model (diagonal of the fitted matrix)."""
+class ChannelFit(Checked):
+    """One channel of one run against the model (diagonal of the fitted matrix); ``check`` is the verdict of
+    ``toolkit.validation`` on the model simulated at the channel's point (``toolkit.calibrate_check.with_verdicts``,
+    the rule ``compare`` applies to each channel), None until it is attached."""
 
     run: str
     channel: str
@@ -59,25 +69,28 @@ class ChannelFit:
     noise_rms_m_s2: float
     gq_n0_m3: float
     model_psd: np.ndarray
+    check: RunCheck | None = None
 
     @property
     def key(self) -> str:
         return f"{self.run}/{self.channel}"
 
     def to_json(self) -> dict:
-        """The keys of ``toolkit.calibrate.RunFit.to_json`` but the verdict (none: no time series is simulated) plus
-        channel, point and noise."""
-        return {
-            "run": self.run,
-            "channel": self.channel,
-            "point": self.point,
-            "gq_n0_m3": self.gq_n0_m3,
-            "rms_measured_m_s2": self.rms_measured_m_s2,
-            "rms_model_m_s2": self.rms_model_m_s2,
-            "rms_error_pct": self.rms_error_pct,
-            "deviance_per_bin": self.deviance_per_bin,
-            "noise_rms_m_s2": self.noise_rms_m_s2,
-        }
+        """The keys of ``toolkit.calibrate.RunFit.to_json`` (the verdict, and ``validation`` when checked) plus
+        run, channel, point and noise."""
+        return self.with_verdict(
+            {
+                "run": self.run,
+                "channel": self.channel,
+                "point": self.point,
+                "gq_n0_m3": self.gq_n0_m3,
+                "rms_measured_m_s2": self.rms_measured_m_s2,
+                "rms_model_m_s2": self.rms_model_m_s2,
+                "rms_error_pct": self.rms_error_pct,
+                "deviance_per_bin": self.deviance_per_bin,
+                "noise_rms_m_s2": self.noise_rms_m_s2,
+            }
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

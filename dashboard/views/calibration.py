@@ -129,8 +129,11 @@ def _channel_picker(rows: list[dict]) -> list[str]:
 
 
 def _joint(model, store, recs, channels, point, speed, band, resolution, ranges, road, status):
-    """Joint calibration of several channels (``toolkit.calibrate_joint``), road level per recording."""
+    """Joint calibration of several channels (``toolkit.calibrate_joint``), road level per recording, with each
+    channel's verdict before and after (``toolkit.calibrate_check.with_verdicts``, as ``compare`` judges it)."""
     from toolkit.calibrate import CalibrationError
+    from toolkit.calibrate_check import with_verdicts
+    from toolkit.calibrate_inputs import joint_series_from_store
     from toolkit.calibrate_joint import calibrate_joint
     from toolkit.channel_points import csd_from_store
 
@@ -146,7 +149,8 @@ def _joint(model, store, recs, channels, point, speed, band, resolution, ranges,
         band=band,
         resolution_hz=resolution,
     )
-    return calibrate_joint(model, runs, ranges, progress=status.write)
+    result = calibrate_joint(model, runs, ranges, progress=status.write)
+    return with_verdicts(result, joint_series_from_store(store, runs), progress=status.write)
 
 
 def _open_saved() -> None:
@@ -166,6 +170,8 @@ def _open_saved() -> None:
 
 
 def _show(res: dict) -> None:
+    from toolkit.calibrate_check import NO_VERDICT, NO_VERDICT_REASON
+
     st.subheader("Parameters")
     rows = pd.DataFrame(
         {
@@ -190,8 +196,8 @@ def _show(res: dict) -> None:
     fits = pd.DataFrame(
         {
             n: {
-                "verdict before": b.get("verdict", ""),
-                "verdict after": res["after"][n].get("verdict", ""),
+                "verdict before": b.get("verdict", NO_VERDICT),
+                "verdict after": res["after"][n].get("verdict", NO_VERDICT),
                 "fails before": _failed(b),
                 "fails after": _failed(res["after"][n]),
                 "G_q(n0) (1e-6 m³)": _sig(1e6 * b["gq_n0_m3"]),
@@ -209,7 +215,18 @@ def _show(res: dict) -> None:
     st.dataframe(fits, width="stretch")
     st.caption(
         "Verdict: toolkit.validation, as the Model vs measurement page and the reports use it, on the model simulated "
-        "on the road fitted to the run's RMS (the same road before and after). " + _evidence_note(res)
+        + (
+            "at each channel's point on the road fitted to its RMS"
+            if res.get("joint")
+            else "on the road fitted to the run's RMS"
+        )
+        + " (the same road before and after). "
+        + _evidence_note(res)
+        + (
+            f" '{NO_VERDICT}' in the verdict column: {NO_VERDICT_REASON}"
+            if NO_VERDICT in {*fits["verdict before"], *fits["verdict after"]}
+            else ""
+        )
     )
     obj = res["objective"]
     st.caption(

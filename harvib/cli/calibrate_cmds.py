@@ -158,7 +158,7 @@ def cmd_calibrate(args) -> int:
     if args.joint or args.channels:
         from harvib.cli.calibrate_joint_cmds import joint_result, joint_text
 
-        result = joint_result(args, model, ranges, band)
+        result = joint_result(args, model, ranges, band, spec)
         payload, save = _write_outputs(args, result)
         emit(args, payload, joint_text(result, payload, save))
         return 0
@@ -218,12 +218,9 @@ def cmd_calibrate(args) -> int:
         ]
         for b, a in zip(result.before, result.after, strict=True)
     ]
-    failed = [
-        f"  {r.name} {when}: fails {'; '.join(r.check.validation.failed)}"
-        for when, fits_ in (("before", result.before), ("after", result.after))
-        for r in fits_
-        if r.check is not None and not r.check.validation.passed
-    ]
+    from harvib.cli.calibrate_joint_cmds import failed_lines
+
+    failed = failed_lines(result)
     human = "\n".join(
         [
             format_table(rows, ["parameter", "before", "after", "ci95 low", "ci95 high", "identifiable"]),

@@ -8,17 +8,16 @@ from harvib.base.errors import HarvibError
 from harvib.cli.common import format_table
 
 
-def joint_result(args, model, ranges, band: tuple[float, float]):
-    """The joint calibration of ``harvib calibrate --joint`` (model, ranges and outputs checked by the caller)."""
+def joint_result(args, model, ranges, band: tuple[float, float], spec=None):
+    """The joint calibration of ``harvib calibrate --joint`` (model, ranges and outputs checked by the caller),
+    each channel's verdict before and after attached (``toolkit.calibrate_check.with_verdicts``, ``spec``)."""
+    from toolkit.calibrate_check import with_verdicts
+    from toolkit.calibrate_inputs import joint_series_from_store
     from toolkit.calibrate_joint import calibrate_joint
     from toolkit.channel_points import csd_from_store
 
     if args.road != "per-run":
         raise HarvibError("--joint: the road level is one per recording (--road per-run)")
-    if args.validation:
-        raise HarvibError(
-            "--joint: --validation verdicts are per channel with harvib compare; leave --validation out"
-        )
     runs = csd_from_store(
         args.store,
         args.recording,
@@ -30,7 +29,7 @@ def joint_result(args, model, ranges, band: tuple[float, float]):
         resolution_hz=args.resolution,
     )
     progress = None if args.json else (lambda m: print(f"calibrate: {m}", file=sys.stderr, flush=True))
-    return calibrate_joint(
+    result = calibrate_joint(
         model,
         runs,
         ranges,
@@ -40,6 +39,7 @@ def joint_result(args, model, ranges, band: tuple[float, float]):
         progress=progress,
         accept_bound=args.accept_bound,
     )
+    return with_verdicts(result, joint_series_from_store(args.store, runs), spec=spec, progress=progress)
 
 
 def joint_text(result, payload: dict, save: str | None) -> str:
@@ -58,6 +58,8 @@ def joint_text(result, payload: dict, save: str | None) -> str:
             b.deviance_per_bin,
             a.deviance_per_bin,
             a.noise_rms_m_s2,
+            b.verdict,
+            a.verdict,
         ]
         for b, a in zip(result.before, result.after, strict=True)
     ]
@@ -79,11 +81,26 @@ def joint_text(result, payload: dict, save: str | None) -> str:
                     "deviance/bin before",
                     "after",
                     "noise RMS (m/s²)",
+                    "verdict before",
+                    "verdict after",
                 ],
             ),
+            "verdict: toolkit.validation on the model simulated at each channel's point (road fitted to the "
+            "channel's RMS), as compare judges each channel",
+            *failed_lines(result),
             f"\nobjective: -log L {result.objective['neg_log_likelihood']:.6g} over {result.objective['n_bins']} bins, "
             f"{result.objective['evaluations']} evaluations, {result.objective['elapsed_s']:.1f} s",
         ]
         + ([f"updated model written to {payload['updated_model']}"] if "updated_model" in payload else [])
         + ([f"result with spectra written to {payload['saved']}"] if save else [])
     )
+
+
+def failed_lines(result) -> list[str]:
+    """``  FIT before|after: fails CRITERIA`` for each checked fit (recording, or recording/channel) that fails."""
+    return [
+        f"  {r.key} {when}: fails {'; '.join(r.check.validation.failed)}"
+        for when, fits in (("before", result.before), ("after", result.after))
+        for r in fits
+        if r.check is not None and not r.check.validation.passed
+    ]

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pypdf import PdfReader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "toolkit"))
 
@@ -196,6 +197,12 @@ def test_point_per_channel_and_joint_calibration(three_channel_store, capsys):
     assert [x["points"] for x in js["recordings"]][0] == list(POINTS.values())
     assert {f["channel"] for f in js["after"].values()} == {"Z1", "Z2", "Z3"} and "r1/Z3" in js["after"]
     assert "point frame:3.5:0+soil_cutting_disc:0:0+lifting_chain:0:0" in (d / "cal.toml").read_text()
+    # every channel judged before and after at its own point, as compare judges it (one road per recording)
+    fits = [*js["before"].values(), *js["after"].values()]
+    assert all(f["verdict"] in ("pass", "fail") and "criteria" in f["validation"] for f in fits)
+    assert {k: f["validation"]["seed"] for k, f in js["after"].items()} == {
+        f"r{r}/Z{c}": r for r in (0, 1) for c in (1, 2, 3)
+    }
     # the saved result reads as harvib calibrate's: the report's calibration section takes it
     code, _, err = run(
         capsys,
@@ -212,6 +219,10 @@ def test_point_per_channel_and_joint_calibration(three_channel_store, capsys):
         ],
     )
     assert code == 0, err
+    text = " ".join(p.extract_text() for p in PdfReader(d / "cal.pdf").pages).replace("\n", " ")
+    for key, b in js["before"].items():  # the before/after table: a verdict in every row
+        assert f"{b['verdict']} / {js['after'][key]['verdict']}" in text, key
+    assert "each channel's RMS at the channel's own point" in text and "holds no verdict" not in text
     # a point on a body the model does not have is an error naming the bodies
     code, _, err = run(capsys, ["meta", store, "r1", "--set", "point.Z3=sieve"])
     assert code == 0

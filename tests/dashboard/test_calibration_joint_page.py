@@ -74,5 +74,25 @@ def test_calibration_page_joint_two_channels(two_channel_store):
     assert table.loc["k4", "identifiable"] == "yes" and hi - lo < 200.0
     assert abs(table.loc["k4", "estimate"] - 4176.0) < 3 * (hi - lo) / 3.92
     fits = at.dataframe[2].value
-    assert list(fits.index) == ["r0/Z1", "r0/Z2"] and set(fits["verdict before"]) == {""}
+    # each channel judged at its own point (toolkit.calibrate_check.with_verdicts): no empty cell
+    assert list(fits.index) == ["r0/Z1", "r0/Z2"]
+    assert list(fits.loc["r0/Z1", ["verdict before", "verdict after"]]) == ["pass", "pass"]
+    # the disc: the k4 fit clears its band-ratio failures; the PSD criterion still fails there, the 0.05 m/s^2
+    # sensor noise of a 0.34 m/s^2 channel lying above the model's PSD (the verdict's model has no noise floor)
+    before, after = (set(fits.loc["r0/Z2", f"fails {w}"].split("; ")) for w in ("before", "after"))
+    assert list(fits.loc["r0/Z2", ["verdict before", "verdict after"]]) == ["fail", "fail"]
+    assert after < before and any(f.startswith("band RMS ratio") for f in before - after)
+    saved = at.session_state["cal_result"]
+    assert [saved["after"][k]["validation"]["seed"] for k in fits.index] == [0, 0]  # one road per recording
     assert len(at.get("plotly_chart")) == 2  # one PSD figure per channel
+    assert "at each channel's point" in " ".join(c.value for c in at.caption)
+    # a joint result saved before the verdicts: '-' cells, and the caption says why
+    for fit in (*saved["before"].values(), *saved["after"].values()):
+        del fit["verdict"], fit["validation"]
+    at.session_state["cal_result"] = saved
+    at.run()
+    fits = at.dataframe[2].value
+    assert set(fits["verdict before"]) == set(fits["verdict after"]) == {"-"}
+    assert "'-' in the verdict column: the result holds no verdict for this fit" in " ".join(
+        c.value for c in at.caption
+    )

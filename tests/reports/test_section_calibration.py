@@ -44,7 +44,7 @@ def test_section_prints_the_estimate_and_its_interval(cal):
     before, after = cal["result"].before[0], cal["result"].after[0]
     assert {before.verdict, after.verdict} <= {"pass", "fail"}  # checked, by toolkit.validation
     assert f"{after.rms_error_pct:.4g}" in text and f"{before.verdict} / {after.verdict}" in text
-    assert "validation rule of the report's comparison" in text
+    assert "validation rule of the report's comparison" in text and "holds no verdict" not in text
     assert any("expected Welch" in c for c in summary.figures)
 
 
@@ -56,3 +56,18 @@ def test_bad_calibration_file_names_the_key(cal, tmp_path):
     with pytest.raises(ReportError, match="'curves' missing"):
         build_report(cal["store"], "run01", out_path=tmp_path / "r.pdf", calibration_path=bad)
     assert not (tmp_path / "r.pdf").exists()
+
+
+def test_a_file_without_verdicts_shows_a_dash_and_says_why(cal, tmp_path):
+    """A result saved without verdicts (a joint calibration before harvib judged each channel): '-' in the
+    verdict cell and a footnote with the reason, not an empty cell."""
+    data = json.loads(open(cal["json"]).read())
+    for fit in (*data["before"].values(), *data["after"].values()):
+        del fit["verdict"], fit["validation"]
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(data))
+    out = tmp_path / "r.pdf"
+    build_report(cal["store"], "run01", out_path=out, calibration_path=old)
+    text = " ".join(p.extract_text() for p in PdfReader(out).pages).replace("\n", " ")
+    assert "- / -" in text and "'-' in the verdict column: the result holds no verdict for this fit" in text
+    assert "pass / " not in text and "fail / " not in text

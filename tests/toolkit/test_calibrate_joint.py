@@ -55,3 +55,45 @@ def test_frame_channel_alone_by_the_joint_code_is_wide(case, joint):
     # the same rule as toolkit.calibrate's (toolkit.identifiability): the frame alone does not pin k4
     assert not res.estimates[0].identifiable and not res.estimates[0].applied and res.estimates[0].reason
     assert res.updated.parameters["k4"].value == nominal.parameters["k4"].value
+
+
+def test_each_channel_gets_the_verdict_compare_gives_it_at_its_point(case, joint):
+    """``with_verdicts`` on a joint result: every channel of every run judged before and after by
+    ``toolkit.run_check.check_run`` at its own point (the rule ``compare`` applies per channel), the runs'
+    seeds those of the single-channel path (calibration seed + recording index); the JSON carries them."""
+
+    from model_files import TWO_SENSOR_POINTS
+
+    from toolkit.calibrate_check import with_verdicts
+    from toolkit.excitation import RoadExcitation
+    from toolkit.model import parse_point
+    from toolkit.run_check import check_run
+    from toolkit.simulate import simulate
+
+    nominal, truth, runs, _ = case
+    series = {}
+    for k, run in enumerate(runs):  # records of the truth at each channel's point (their own road)
+        sim = simulate(
+            truth, RoadExcitation(road_class="D", speed_m_s=0.58), duration_s=60.0, fs=FS, seed=90 + k
+        )
+        for ch, p in zip(run.channels, TWO_SENSOR_POINTS, strict=True):
+            series[f"{run.name}/{ch}"] = (sim.point_acceleration(*parse_point(p)), FS)
+    checked = with_verdicts(joint, series)
+    assert [f.key for f in checked.before] == [f.key for f in joint.before] == list(series)
+    seed = int(joint.settings.get("seed", 0))
+    for k, (b, a) in enumerate(zip(checked.before, checked.after, strict=True)):
+        x, fs = series[b.key]
+        kw = {"point": parse_point(b.point), "speed_m_s": 0.58, "seed": seed + k // 2, "label": b.key}
+        for fit, model in ((b, nominal), (a, joint.updated)):
+            want = check_run(model, x, fs, **kw)
+            assert fit.check.seed == want.seed and fit.verdict == want.verdict in ("pass", "fail")
+            assert fit.check.rms_error_percent == want.rms_error_percent
+            assert fit.check.validation.failed == want.validation.failed
+    assert [f.verdict for f in joint.before] == ["not checked"] * 4  # the result itself is unchanged
+    js = checked.to_json()
+    for fits in (js["before"], js["after"]):
+        assert all(f["verdict"] in ("pass", "fail") and "criteria" in f["validation"] for f in fits.values())
+        assert list(next(iter(fits.values())))[:2] == ["verdict", "run"]
+    assert {f["validation"]["seed"] for f in js["after"].values()} == {seed, seed + 1}
+    # the records come from the truth: the updated model (k4 within 3 % of it) passes on every channel
+    assert {f["verdict"] for f in js["after"].values()} == {"pass"}, js["after"]
