@@ -41,3 +41,4 @@ def test_calibration_page_joint_in_a_real_browser(tmp_path):
         lo, hi = (float(x) for x in line.split("(95 %: ")[1].split(",")[0].split(" to "))
         assert lo <= 4176.0 <= hi and hi - lo < 200.0 and "k4" in line and "(not identifiable)" not in line
         assert page.locator('[data-testid="stPlotlyChart"]').count() == 2
+        assert "at each channel's point on the road fitted to its RMS" in body  # each channel has its verdict
