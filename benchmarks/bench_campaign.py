@@ -1,6 +1,7 @@
 """Benchmark: ``harvib stats STORE --all`` on a generated campaign of 200 recordings (30 s x 3 channels at 1 kHz).
 
-Run: ``python benchmarks/bench_campaign.py [--recordings 200] [--keep DIR] [--json] [--page [--page-only]]``. The store is
+Run: ``python benchmarks/bench_campaign.py [--recordings 200] [--keep DIR] [--json] [--page [--page-only [--rounds N]
+[--sessions S] [--baseline-ref REF]]]``. The store is
 generated once (written through ``Store.batch`` with run metadata, as an ingest writes it), then:
 
 1. the command ``harvib stats STORE --all --json`` as a user runs it (a new process: interpreter and
@@ -10,10 +11,12 @@ generated once (written through ``Store.batch`` with run metadata, as an ingest 
    gzip decompression the statistics cannot avoid), measured in the same run.
 
 4. with ``--page``: the dashboard's Campaign page in headless Chromium (issue 28: first render <= 3 s at 2000
-   recordings): a fresh server, the page opened by its URL, the time until its title and run table are drawn
-   and the script has stopped, with the server's CPU time; then once more in a new browser session (the
-   server's caches warm); and the server's start until it answers (``dashboard.serve`` imports the pages
-   first). ``--page-only`` skips 1-3.
+   recordings): a fresh server, the page opened by its URL as soon as the server answers, the time until its
+   title and run table are drawn and the script has stopped, with the server's CPU time; then in new browser
+   sessions (the server's caches warm); the server's start until it answers, and the command's start until the
+   first page is drawn. ``--page-only`` skips 1-3; with it, ``--rounds N`` fresh servers, ``--sessions S`` sessions
+   each, and ``--baseline-ref REF`` the same for the code at a git ref (``git archive``), alternating with this
+   checkout's in the same run.
 
 The ratio stats / baseline says what the statistics add on top of reading the data. Each is given as
 wall time and CPU time (the CPU time of the command's process for 1): on a shared machine the wall
@@ -26,6 +29,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -84,43 +88,85 @@ def read_all(path: Path) -> int:
     return sum(store.read_recording(info.name).n_samples for info in store.list_recordings())
 
 
-def campaign_page(store: Path) -> dict:
-    """Wall and server CPU s of the Campaign page's first render, in a fresh server and in a second session."""
+def _drawn(page) -> bool:
+    return (
+        page.locator('h1:has-text("Campaign")').count() == 1
+        and page.locator('[data-testid="stDataFrame"]').count() >= 1
+    )
+
+
+def campaign_page(store: Path, tree: Path = ROOT, sessions: int = 2) -> dict:
+    """One fresh server of the dashboard in ``tree`` (this checkout, or an old one from :func:`old_tree`): the wall
+    and server CPU s of the Campaign page in its first session and in ``sessions - 1`` new sessions after it (the
+    server's caches warm), the server's start until it answers, and the command's start until the first page is
+    drawn, each with the 1-minute load average beside it."""
     sys.path[:0] = [str(ROOT / "benchmarks"), str(ROOT / "tests" / "dashboard")]
     import browser_session as bs
     from bench_page_switch import cpu_s
     from test_browser_glance import _wait_done
 
-    def drawn(page) -> bool:
-        return (
-            page.locator('h1:has-text("Campaign")').count() == 1
-            and page.locator('[data-testid="stDataFrame"]').count() >= 1
-        )
-
-    out = {}
-    started = time.monotonic()
-    with (
-        tempfile.TemporaryDirectory(prefix="harvib-bench-page-") as tmp,
-        bs.serve_dashboard(str(store), Path(tmp) / "streamlit.log", root=str(store.parent)) as url,
-    ):
-        # until the server answers: Python, the pages' imports (dashboard.serve) and Streamlit's start
-        out["server_start_s"] = time.monotonic() - started
-        with bs._chromium() as browser:
-            # a user's browser is running already: its own start-up (CPU after launch) is not the page's
-            warm = browser.new_context(viewport=bs.VIEWPORT)
-            warm.new_page().goto("about:blank")
-            warm.close()
-            for label in ("first_render", "second_session"):
+    out = {"tree": str(tree), "load_before": os.getloadavg()[0]}
+    with bs._chromium() as browser:
+        # a user's browser is running already: its own start-up (CPU after launch) is not the page's
+        warm = browser.new_context(viewport=bs.VIEWPORT)
+        warm.new_page().goto("about:blank")
+        warm.close()
+        started = time.monotonic()
+        with (
+            tempfile.TemporaryDirectory(prefix="harvib-bench-page-") as tmp,
+            bs.serve_dashboard(str(store), Path(tmp) / "streamlit.log", root=str(store.parent), cwd=tree,
+                               env={"PYTHONPATH": str(tree)}, app=tree / "dashboard" / "app.py") as url,
+        ):  # fmt: skip
+            # until the server answers: Python, Streamlit's start (dashboard.serve warms the pages meanwhile)
+            out["server_start_s"] = time.monotonic() - started
+            for k in range(sessions):
+                label = "first_render" if k == 0 else "second_session" if k == 1 else f"session_{k + 1}"
                 context = browser.new_context(viewport=bs.VIEWPORT)
                 page = context.new_page()
                 c0, t0 = cpu_s()["server"], time.monotonic()
                 page.goto(f"{url}/campaign")
-                out[f"page_{label}_s"] = _wait_done(page, drawn, t0, timeout_s=600)
+                out[f"page_{label}_s"] = _wait_done(page, _drawn, t0, timeout_s=600)
                 out[f"page_{label}_server_cpu_s"] = cpu_s()["server"] - c0
+                if k == 0:
+                    out["start_to_first_page_s"] = time.monotonic() - started
                 shot = Path(tempfile.gettempdir()) / f"harvib-campaign-page-{label}.png"
                 page.screenshot(path=str(shot), full_page=True)
                 context.close()
+    out["load_after"] = os.getloadavg()[0]
     return out
+
+
+def old_tree(ref: str, folder: Path) -> Path:
+    """The repository at ``ref`` (``git archive``) in ``folder``: the old code, served the same way in the same run."""
+    folder.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", ref], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder
+
+
+def page_rounds(store: Path, rounds: int, sessions: int, baseline_ref: str | None) -> list[dict]:
+    """``rounds`` fresh servers of this checkout (alternating with the ``baseline_ref`` tree's, when given)."""
+    with tempfile.TemporaryDirectory(prefix="harvib-bench-old-") as tmp:
+        trees = [ROOT] + ([old_tree(baseline_ref, Path(tmp) / "old")] if baseline_ref else [])
+        out = []
+        for r in range(rounds):
+            for tree in trees:
+                res = campaign_page(store, tree, sessions) | {
+                    "round": r,
+                    "code": "new" if tree == ROOT else baseline_ref,
+                }
+                print(_page_line(res), file=sys.stderr, flush=True)
+                out.append(res)
+        return out
+
+
+def _page_line(r: dict) -> str:
+    later = [f"{r[k]:.2f} / {r[k[:-2] + '_server_cpu_s']:.2f}" for k in r
+             if k.startswith("page_") and k.endswith("_s") and "cpu" not in k and "first" not in k]  # fmt: skip
+    return (f"  [{r.get('code', 'new')}] load {r['load_before']:.1f}->{r['load_after']:.1f}: server answers after "
+            f"{r['server_start_s']:.2f} s; Campaign page, first session {r['page_first_render_s']:.2f} s wall / "
+            f"{r['page_first_render_server_cpu_s']:.2f} s server CPU (command start to drawn "
+            f"{r['start_to_first_page_s']:.2f} s); later sessions {', '.join(later)}")  # fmt: skip
 
 
 def main() -> int:
@@ -131,6 +177,16 @@ def main() -> int:
     ap.add_argument("--store", default=None, help="an existing generated store (bench_season's or --keep's)")
     ap.add_argument("--page", action="store_true", help="also time the Campaign page in headless Chromium")
     ap.add_argument("--page-only", action="store_true", help="only the Campaign page (implies --page)")
+    ap.add_argument("--rounds", type=int, default=1, help="fresh servers for --page-only (each code)")
+    ap.add_argument(
+        "--sessions", type=int, default=2, help="sessions of each fresh server (the first and later)"
+    )
+    ap.add_argument(
+        "--baseline-ref",
+        default=None,
+        metavar="REF",
+        help="--page-only: also the code at this git ref (git archive), alternating, in the same run",
+    )
     args = ap.parse_args()
     tmp = None if args.keep else tempfile.TemporaryDirectory(prefix="harvib-bench-campaign-")
     folder = Path(args.keep or tmp.name)
@@ -141,14 +197,24 @@ def main() -> int:
     size_mb = sum(p.stat().st_size for p in {store, *Path(f"{store}.d").rglob("*")} if p.is_file()) / 1e6
 
     if args.page_only:
-        page = campaign_page(store)
-        load = os.getloadavg()[0]
-        print(json.dumps({"recordings": args.recordings, "load_average_1min": load, **page, "target_page_s": 3.0})
-              if args.json else f"{args.recordings} recordings, load average {load:.1f}: Campaign page first render "
-              f"{page['page_first_render_s']:.2f} s wall / {page['page_first_render_server_cpu_s']:.2f} s server CPU, "
-              f"second session {page['page_second_session_s']:.2f} / {page['page_second_session_server_cpu_s']:.2f}; "
-              f"server start (until it answers) {page['server_start_s']:.2f} s "
-              "(target <= 3 s)")  # fmt: skip
+        runs = page_rounds(store, args.rounds, args.sessions, args.baseline_ref)
+        if args.json:
+            print(json.dumps({"recordings": args.recordings, "runs": runs, "target_page_s": 3.0}))
+        else:
+            for code in dict.fromkeys(r["code"] for r in runs):
+                mine = [r for r in runs if r["code"] == code]
+                first = sorted(r["page_first_render_s"] for r in mine)
+                cpu = sorted(r["page_first_render_server_cpu_s"] for r in mine)
+                later = sorted(r[k] for r in mine for k in r if k.startswith("page_") and k.endswith("_s")
+                               and "cpu" not in k and "first" not in k)  # fmt: skip
+                print(f"{args.recordings} recordings, {code} code, {len(mine)} fresh servers (load "
+                      f"{min(r['load_before'] for r in mine):.1f}-{max(r['load_after'] for r in mine):.1f}): Campaign "
+                      f"page first session {first[0]:.2f}-{first[-1]:.2f} s wall (median {statistics.median(first):.2f}) "
+                      f"/ {cpu[0]:.2f}-{cpu[-1]:.2f} s server CPU; later sessions "
+                      + (f"{later[0]:.2f}-{later[-1]:.2f} s" if later else "not run") + "; server answers after "
+                      f"{min(r['server_start_s'] for r in mine):.2f}-{max(r['server_start_s'] for r in mine):.2f} s; "
+                      f"command start to first page {min(r['start_to_first_page_s'] for r in mine):.2f}-"
+                      f"{max(r['start_to_first_page_s'] for r in mine):.2f} s (target <= 3 s from navigation)")  # fmt: skip
         if tmp is not None:
             tmp.cleanup()
         return 0

@@ -18,20 +18,22 @@ import streamlit as st  # noqa: E402
 
 from dashboard import sidebar  # noqa: E402
 
-# (module under dashboard.views, url path, icon)
+# (module under dashboard.views, its TITLE, url path, icon): the navigation imports no page module; a page's module
+# is imported when the page runs (a fresh server's first page does not wait for every page's libraries, issue 28;
+# tests/dashboard/test_dashboard_serve.py checks the titles against the modules)
 PAGES = [
-    ("recordings", "recordings", ":material/table_chart:"),
-    ("spectra", "spectra", ":material/graphic_eq:"),
-    ("campaign", "campaign", ":material/view_list:"),
-    ("model", "model", ":material/precision_manufacturing:"),
-    ("excitation", "excitation", ":material/waves:"),
-    ("optimisation", "optimisation", ":material/tune:"),
-    ("calibration", "calibration", ":material/model_training:"),
-    ("test_plan", "test-plan", ":material/sensors:"),
-    ("comfort", "comfort", ":material/airline_seat_recline_normal:"),
-    ("frf", "frf", ":material/ssid_chart:"),
-    ("contributions", "contributions", ":material/stacked_bar_chart:"),
-    ("report", "report", ":material/picture_as_pdf:"),
+    ("recordings", "Recordings", "recordings", ":material/table_chart:"),
+    ("spectra", "Spectra", "spectra", ":material/graphic_eq:"),
+    ("campaign", "Campaign", "campaign", ":material/view_list:"),
+    ("model", "Model vs measurement", "model", ":material/precision_manufacturing:"),
+    ("excitation", "Excitation fitting", "excitation", ":material/waves:"),
+    ("optimisation", "Optimisation", "optimisation", ":material/tune:"),
+    ("calibration", "Calibration", "calibration", ":material/model_training:"),
+    ("test_plan", "Test plan", "test-plan", ":material/sensors:"),
+    ("comfort", "Comfort (ISO 2631-1)", "comfort", ":material/airline_seat_recline_normal:"),
+    ("frf", "FRF between channels", "frf", ":material/ssid_chart:"),
+    ("contributions", "Source contributions", "contributions", ":material/stacked_bar_chart:"),
+    ("report", "Report", "report", ":material/picture_as_pdf:"),
 ]
 
 
@@ -59,11 +61,10 @@ def main(page: str | None = None) -> None:
         _guarded(_page_module(page).render)()
         return
     pages = []
-    for i, (module, url, icon) in enumerate(PAGES):
-        mod = _page_module(module)
-        fn = _guarded(mod.render)
+    for i, (module, title, url, icon) in enumerate(PAGES):
+        fn = _guarded(lambda module=module: _page_module(module).render())  # imported when the page runs
         fn.__name__ = f"page_{module}"  # st.Page derives identity from the callable's name
-        pages.append(st.Page(fn, title=mod.TITLE, url_path=url, icon=icon, default=i == 0))
+        pages.append(st.Page(fn, title=title, url_path=url, icon=icon, default=i == 0))
     st.navigation(pages).run()
 
 

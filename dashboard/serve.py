@@ -1,64 +1,161 @@
-"""``python -m dashboard.serve ARGS``: ``streamlit run ARGS`` with the pages' libraries imported while the server
-starts, so that the first page a user opens does not pay them.
+"""``python -m dashboard.serve ARGS``: ``streamlit run ARGS``, with a fresh server's first-page work done while the
+server starts and between the sessions' script runs (issue 28: the Campaign page's first render at 2000 recordings).
 
-Streamlit imports a page's modules on the first script run of the first session: pandas, plotly, pyarrow,
-scipy and the toolkit, 1.5-2.5 s of CPU on the 2-core machine (issue 28: the Campaign page's first render at
-2000 recordings). Here a background thread imports every module under ``dashboard/views`` (and through them
-what they use) and :data:`LAZY` as soon as Streamlit's runtime exists, while the server binds its port; a
-session that starts before it is done waits on Python's per-module import lock for the rest only. (Importing
-them before Streamlit starts was measured too: the first page alone was drawn 3.8-4.0 s after its request
-instead of 4.2-5.3 s, but the server answered 2.5 s later, and every later session took 0.5 s more.) A
-module that fails to import here fails again, with its message, where the page imports it.
+A fresh server's first session paid, on top of what every later session pays (docs/speed.md, fourth session): the
+pages' imports (pandas, scipy, matplotlib, the toolkit: 2-3 s of CPU on the 2-core machine), Streamlit's one-off check
+whether it runs in a REPL (``inspect.stack()`` of the script thread's deep stack, 0.3 s) and the store's listing for
+the run table (0.25 s at 2000 recordings). A background thread does them as soon as Streamlit's runtime exists:
+
+1. that check, then :data:`FIRST`: what every page's first run imports;
+2. the listing of the store given on the command line (``cache.list_recordings``, shared by every session);
+3. :data:`STEPS` and every page module, one import at a time, each started only while no session's script runs
+   (Python runs one thread at a time: an import beside a script run halves the script's speed);
+4. ``gc.freeze()`` after 2 and after 3: the modules' objects are left out of the full collection Streamlit runs after
+   every script run (0.11-0.14 s each with every page's libraries loaded, and again every later run).
+
+The navigation (dashboard/app.py) imports a page's module when the page runs, so a first page waits for its own
+libraries only. (Importing everything before Streamlit starts was measured too: the server answered 2.5 s later and
+every later session took 0.5 s more.) A module that fails to import here fails again, with its message, on its page.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import gc
 import importlib
+import os
 import pkgutil
 import sys
 import threading
+import time
 
-# what a first script run still imports after the page modules (seen with sys.modules): the tables'
-# serialisation, the charts, and Streamlit's navigation icons and magic
-LAZY = ("pyarrow", "plotly.graph_objects", "streamlit.material_icon_names",
-        "streamlit.runtime.scriptrunner.magic_funcs")  # fmt: skip
+# what every page's first run imports beyond the server's own (seen with sys.modules): the app and its sidebar, the
+# tables, the tables' serialisation and the charts, Streamlit's navigation icons and magic
+FIRST = ("dashboard.app", "pandas", "pyarrow", "plotly.graph_objects", "streamlit.material_icon_names",
+         "streamlit.runtime.scriptrunner.magic_funcs")  # fmt: skip
+LAZY = FIRST  # the name of earlier versions
+# the large libraries of some pages, in steps of 0.1-0.3 s of CPU (scipy.signal for Spectra and Model, matplotlib and
+# reportlab for Report) so that a session arriving meanwhile waits for one step at most; then every page module
+STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.optimize", "scipy.interpolate",
+         "scipy.stats", "scipy.signal", "matplotlib", "matplotlib.figure", "matplotlib.backends.backend_pdf",
+         "reportlab.platypus")  # fmt: skip
+SCRIPT_THREAD = "ScriptRunner.scriptThread"  # Streamlit's name of the thread a session's script runs in
+MAX_WAIT_S = 30.0  # a script running longer than this (an optimisation) no longer holds the warm-up back
+
+
+@dataclasses.dataclass
+class Warmed:
+    """What :func:`warm_up` did: page modules that failed to import, the store it listed (None: none given or not
+    readable) and its runs, the seconds it waited for script runs, and the objects ``gc.freeze`` froze."""
+
+    failed: list[str]
+    listed: str | None = None
+    runs: int = 0
+    waited_s: float = 0.0
+    frozen: int = 0
+
+
+def script_running() -> bool:
+    """Whether a session's script is running in this process (Streamlit runs each in a thread of its own)."""
+    return any(t.name.startswith(SCRIPT_THREAD) for t in threading.enumerate())
+
+
+def when_idle(max_wait_s: float = MAX_WAIT_S) -> float:
+    """Wait until no session's script runs (at most ``max_wait_s``); the seconds waited."""
+    t0 = time.monotonic()
+    while script_running() and time.monotonic() - t0 < max_wait_s:
+        time.sleep(0.02)
+    return time.monotonic() - t0
+
+
+def _import(name: str) -> bool:
+    try:
+        importlib.import_module(name)
+    except Exception:  # noqa: BLE001 -- a page reports its own import error when it is opened
+        return False
+    return True
+
+
+def page_modules() -> list[str]:
+    """Every module under ``dashboard/views``, the navigation's pages first in their order."""
+    import dashboard.views
+    from dashboard.app import PAGES
+
+    names = [m for m, *_ in PAGES]
+    return [f"dashboard.views.{n}" for n in names + sorted(
+        i.name for i in pkgutil.iter_modules(dashboard.views.__path__) if i.name not in names)]  # fmt: skip
 
 
 def warm_imports() -> list[str]:
-    """Import the dashboard's page modules and :data:`LAZY`; the names of the page modules that failed (their
-    pages will say why; a library of ``LAZY`` that is missing is imported, and reported, where it is used)."""
-    import dashboard.views
-
-    failed = []
-    for info in pkgutil.iter_modules(dashboard.views.__path__):
-        try:
-            importlib.import_module(f"dashboard.views.{info.name}")
-        except Exception:  # noqa: BLE001 -- the page reports its own import error when it is opened
-            failed.append(info.name)
-    for name in LAZY:
-        try:
-            importlib.import_module(name)
-        except ImportError:
-            pass
-    return failed
+    """Import :data:`FIRST`, :data:`STEPS` and every page module now (no waiting); the page modules that failed."""
+    for name in (*FIRST, *STEPS):
+        _import(name)
+    return [m.rsplit(".", 1)[1] for m in page_modules() if not _import(m)]
 
 
-def _warm_once_serving(timeout_s: float = 60.0) -> None:
-    """Wait for Streamlit's runtime (the pages' caches register with it), then :func:`warm_imports`."""
-    import time
+def _streamlit_once() -> None:
+    """Streamlit's one-off check on the first element of the process (whether it runs in a REPL: ``inspect.stack()``,
+    0.3 s from a script thread's deep stack, a few ms here)."""
+    from streamlit import delta_generator
 
+    check = getattr(delta_generator, "_maybe_print_use_warning", None)
+    if check is not None:
+        check()
+
+
+def list_store(store: str | None) -> tuple[str | None, int]:
+    """``cache.list_recordings`` of the store given on the command line, as a session opens it (the path resolved
+    under the root folder): (its path, its runs), or (None, 0) when none is given or it cannot be listed (the page
+    says why)."""
+    from dashboard import cache, safety
+    from harvib.base.errors import HarvibError
+
+    if not store:
+        return None, 0
+    try:
+        path = safety.resolve_store(store)
+        if not os.path.exists(path):
+            return None, 0
+        return path, len(cache.list_recordings(path))
+    except (HarvibError, OSError):
+        return None, 0
+
+
+def warm_up(store: str | None, max_wait_s: float = MAX_WAIT_S) -> Warmed:
+    """Steps 1-4 of the module's docstring, in this thread; ``store`` as ``state.initial_store_path()`` gives it."""
+    _streamlit_once()
+    for name in FIRST:
+        _import(name)
+    listed, runs = list_store(store)
+    out = Warmed(failed=[], listed=listed, runs=runs, waited_s=when_idle(max_wait_s))
+    gc.freeze()  # before a first session's script run
+    for name in (*STEPS, *page_modules()):
+        out.waited_s += when_idle(max_wait_s)
+        if not _import(name) and name.startswith("dashboard."):
+            out.failed.append(name.rsplit(".", 1)[1])
+    out.waited_s += when_idle(max_wait_s)
+    gc.freeze()
+    out.frozen = gc.get_freeze_count()
+    return out
+
+
+def _warm_once_serving(timeout_s: float = 60.0) -> Warmed | None:
+    """Wait for Streamlit's runtime (the pages' caches register with it; ``sys.argv`` is the script's), then
+    :func:`warm_up` with the store of the command line."""
     from streamlit import runtime
 
     deadline = time.monotonic() + timeout_s
     while not runtime.exists():
         if time.monotonic() > deadline:
-            return
+            return None
         time.sleep(0.02)
-    warm_imports()
+    from dashboard import state
+
+    return warm_up(state.initial_store_path())
 
 
 def main() -> int:
-    threading.Thread(target=_warm_once_serving, name="harvib-warm-imports", daemon=True).start()
+    threading.Thread(target=_warm_once_serving, name="harvib-warm-up", daemon=True).start()
     from streamlit.web import cli
 
     sys.argv = ["streamlit", *sys.argv[1:]]

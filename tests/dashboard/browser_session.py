@@ -65,10 +65,17 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
 
 @contextlib.contextmanager
 def serve_dashboard(
-    store: str | None, log: Path, root: str | None = None, *, cwd: Path = ROOT, env: dict | None = None
+    store: str | None,
+    log: Path,
+    root: str | None = None,
+    *,
+    cwd: Path = ROOT,
+    env: dict | None = None,
+    app: Path = APP,
 ):
-    """A Streamlit server of the dashboard on ``store`` (None: no store open) at a free localhost port, run in
-    ``cwd`` with ``env`` added to the environment; yields its URL, stops it after."""
+    """A Streamlit server of the dashboard ``app`` on ``store`` (None: no store open) at a free localhost port, run
+    in ``cwd`` with ``env`` added to the environment; yields its URL, stops it after. (Another tree's app, with its
+    ``PYTHONPATH`` in ``env``: a benchmark's old code.)"""
     port = _free_port()
     env = dict(
         os.environ, PYTHONPATH=str(ROOT), **({"HARVIB_ROOT": str(root)} if root else {}), **(env or {})
@@ -78,7 +85,7 @@ def serve_dashboard(
         "-m",
         "dashboard.serve",  # as harvib dashboard runs it (streamlit run, the pages' imports warmed)
         "run",
-        str(APP),
+        str(app),
         "--server.headless",
         "true",
         "--server.address",
