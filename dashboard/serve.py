@@ -8,8 +8,11 @@ the run table (0.25 s at 2000 recordings). A background thread does them as soon
 
 1. that check, then :data:`FIRST`: what every page's first run imports;
 2. the listing of the store given on the command line (``cache.list_recordings``, shared by every session);
-3. :data:`STEPS` and every page module, one import at a time, each started only while no session's script runs
-   (Python runs one thread at a time: an import beside a script run halves the script's speed);
+3. once a first session's script run is over and its page drawn (:data:`DRAW_S` more: the browser fetches the
+   elements' code from the server meanwhile), or :data:`FIRST_SESSION_WAIT_S` passed without one, :data:`STEPS`
+   and every page module, one import at a time, each started only while no session's script runs (Python runs one
+   thread at a time: an import beside a script run, or beside the server sending a new browser its files, halves
+   their speed);
 4. ``gc.freeze()`` after 2 and after 3: the modules' objects are left out of the full collection Streamlit runs after
    every script run (0.11-0.14 s each with every page's libraries loaded, and again every later run).
 
@@ -41,6 +44,10 @@ STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.op
          "reportlab.platypus")  # fmt: skip
 SCRIPT_THREAD = "ScriptRunner.scriptThread"  # Streamlit's name of the thread a session's script runs in
 MAX_WAIT_S = 30.0  # a script running longer than this (an optimisation) no longer holds the warm-up back
+# how long the pages' libraries wait for a first session (harvib dashboard opens one), and then for its page to be
+# drawn after its script run (the browser asks the server for the code of each kind of element it draws)
+FIRST_SESSION_WAIT_S = 10.0
+DRAW_S = 2.0
 
 
 @dataclasses.dataclass
@@ -64,6 +71,21 @@ def when_idle(max_wait_s: float = MAX_WAIT_S) -> float:
     """Wait until no session's script runs (at most ``max_wait_s``); the seconds waited."""
     t0 = time.monotonic()
     while script_running() and time.monotonic() - t0 < max_wait_s:
+        time.sleep(0.02)
+    return time.monotonic() - t0
+
+
+def after_first_run(max_wait_s: float = FIRST_SESSION_WAIT_S, draw_s: float = DRAW_S) -> float:
+    """Wait until a session's script has run and stopped, then ``draw_s`` more (at most ``max_wait_s`` for the
+    run); the seconds waited."""
+    t0 = time.monotonic()
+    seen = False
+    while time.monotonic() - t0 < max_wait_s:
+        running = script_running()
+        if seen and not running:
+            time.sleep(draw_s)
+            break
+        seen = seen or running
         time.sleep(0.02)
     return time.monotonic() - t0
 
@@ -121,7 +143,12 @@ def list_store(store: str | None) -> tuple[str | None, int]:
         return None, 0
 
 
-def warm_up(store: str | None, max_wait_s: float = MAX_WAIT_S) -> Warmed:
+def warm_up(
+    store: str | None,
+    max_wait_s: float = MAX_WAIT_S,
+    first_session_wait_s: float = FIRST_SESSION_WAIT_S,
+    draw_s: float = DRAW_S,
+) -> Warmed:
     """Steps 1-4 of the module's docstring, in this thread; ``store`` as ``state.initial_store_path()`` gives it."""
     _streamlit_once()
     for name in FIRST:
@@ -129,6 +156,7 @@ def warm_up(store: str | None, max_wait_s: float = MAX_WAIT_S) -> Warmed:
     listed, runs = list_store(store)
     out = Warmed(failed=[], listed=listed, runs=runs, waited_s=when_idle(max_wait_s))
     gc.freeze()  # before a first session's script run
+    out.waited_s += after_first_run(first_session_wait_s, draw_s)
     for name in (*STEPS, *page_modules()):
         out.waited_s += when_idle(max_wait_s)
         if not _import(name) and name.startswith("dashboard."):
@@ -141,17 +169,22 @@ def warm_up(store: str | None, max_wait_s: float = MAX_WAIT_S) -> Warmed:
 
 def _warm_once_serving(timeout_s: float = 60.0) -> Warmed | None:
     """Wait for Streamlit's runtime (the pages' caches register with it; ``sys.argv`` is the script's), then
-    :func:`warm_up` with the store of the command line."""
+    :func:`warm_up` with the store of the command line; one line on stderr says what it did."""
     from streamlit import runtime
 
-    deadline = time.monotonic() + timeout_s
+    t0 = time.monotonic()
     while not runtime.exists():
-        if time.monotonic() > deadline:
+        if time.monotonic() - t0 > timeout_s:
             return None
         time.sleep(0.02)
     from dashboard import state
 
-    return warm_up(state.initial_store_path())
+    out = warm_up(state.initial_store_path())
+    print(f"harvib: pages warmed in {time.monotonic() - t0:.1f} s ({out.waited_s:.1f} s of it waiting for sessions)"
+          + (f", {out.listed} listed ({out.runs} runs)" if out.listed else "")
+          + (f"; page modules that failed to import (their pages say why): {', '.join(out.failed)}"
+             if out.failed else ""), file=sys.stderr, flush=True)  # fmt: skip
+    return out
 
 
 def main() -> int:

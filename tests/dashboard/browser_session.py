@@ -77,9 +77,12 @@ def serve_dashboard(
     in ``cwd`` with ``env`` added to the environment; yields its URL, stops it after. (Another tree's app, with its
     ``PYTHONPATH`` in ``env``: a benchmark's old code.)"""
     port = _free_port()
-    env = dict(
-        os.environ, PYTHONPATH=str(ROOT), **({"HARVIB_ROOT": str(root)} if root else {}), **(env or {})
-    )
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(ROOT),
+        **({"HARVIB_ROOT": str(root)} if root else {}),
+        **(env or {}),
+    }
     cmd = [
         sys.executable,
         "-m",
