@@ -10,9 +10,9 @@ the run table (0.25 s at 2000 recordings). A background thread does them as soon
 2. the listing of the store given on the command line (``cache.list_recordings``, shared by every session);
 3. once a first session's script run is over and its page drawn (:data:`DRAW_S` more: the browser fetches the
    elements' code from the server meanwhile), or :data:`FIRST_SESSION_WAIT_S` passed without one, :data:`STEPS`
-   and every page module, one import at a time, each started only while no session's script runs (Python runs one
-   thread at a time: an import beside a script run, or beside the server sending a new browser its files, halves
-   their speed);
+   and every page module, one import at a time, each started only while the server is idle: no session's script
+   runs and its other threads use next to no CPU (Python runs one thread at a time: an import beside a script run,
+   or beside the server sending a new browser its files, halves their speed);
 4. ``gc.freeze()`` after 2 and after 3: the modules' objects are left out of the full collection Streamlit runs after
    every script run (0.11-0.14 s each with every page's libraries loaded, and again every later run).
 
@@ -44,10 +44,12 @@ STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.op
          "reportlab.platypus")  # fmt: skip
 SCRIPT_THREAD = "ScriptRunner.scriptThread"  # Streamlit's name of the thread a session's script runs in
 MAX_WAIT_S = 30.0  # a script running longer than this (an optimisation) no longer holds the warm-up back
-# how long the pages' libraries wait for a first session (harvib dashboard opens one), and then for its page to be
+# how long the pages' libraries wait for a first session (harvib dashboard --browser opens one), and then for its page to be
 # drawn after its script run (the browser asks the server for the code of each kind of element it draws)
 FIRST_SESSION_WAIT_S = 10.0
-DRAW_S = 2.0
+DRAW_S = 1.0
+IDLE_WINDOW_S = 0.1  # an import starts after this long with the rest of the server under IDLE_SHARE of a core
+IDLE_SHARE = 0.05
 
 
 @dataclasses.dataclass
@@ -67,11 +69,32 @@ def script_running() -> bool:
     return any(t.name.startswith(SCRIPT_THREAD) for t in threading.enumerate())
 
 
-def when_idle(max_wait_s: float = MAX_WAIT_S) -> float:
-    """Wait until no session's script runs (at most ``max_wait_s``); the seconds waited."""
+def others_cpu_s() -> float:
+    """CPU seconds used so far by this process's other threads alive now (each thread's CPU clock; 0 where the
+    platform has none)."""
+    me = threading.get_ident()
+    total = 0.0
+    for t in threading.enumerate():
+        if t.ident is not None and t.ident != me:
+            try:
+                total += time.clock_gettime(time.pthread_getcpuclockid(t.ident))
+            except (AttributeError, OSError):  # no per-thread clock here, or the thread has just ended
+                pass
+    return total
+
+
+def when_idle(max_wait_s: float = MAX_WAIT_S, window_s: float = IDLE_WINDOW_S) -> float:
+    """Wait until the server is idle: no session's script runs and the other threads (the server sending a browser
+    its files and messages, a script) used under :data:`IDLE_SHARE` of a core over ``window_s``; at most
+    ``max_wait_s``. The seconds waited."""
     t0 = time.monotonic()
-    while script_running() and time.monotonic() - t0 < max_wait_s:
-        time.sleep(0.02)
+    before = others_cpu_s()
+    while time.monotonic() - t0 < max_wait_s:
+        time.sleep(window_s)
+        now = others_cpu_s()
+        if not script_running() and now - before < IDLE_SHARE * window_s:
+            break
+        before = now
     return time.monotonic() - t0
 
 

@@ -67,13 +67,21 @@ def _script_thread(after_s: float, run_s: float) -> threading.Thread:
     return t
 
 
-def test_the_warm_up_waits_while_a_script_runs():
+def test_the_warm_up_waits_while_a_script_runs_or_the_server_works():
     t = _script_thread(0.0, 0.4)
     time.sleep(0.05)
     assert serve.script_running()
     assert 0.3 <= serve.when_idle(max_wait_s=5.0) < 2.0
     t.join()
-    assert not serve.script_running() and serve.when_idle() < 0.05
+    assert not serve.script_running() and serve.when_idle() < 0.5
+
+    # another thread at work (the server sending a browser its files), not a script: waited for too
+    def spin(until):
+        while time.monotonic() < until:
+            pass
+
+    threading.Thread(target=spin, args=(time.monotonic() + 0.5,), daemon=True).start()
+    assert 0.4 <= serve.when_idle(max_wait_s=5.0) < 2.5
     # a first session arriving 0.2 s after the start: its run (0.3 s), then the drawing time (0.3 s)
     _script_thread(0.2, 0.3)
     assert 0.75 <= serve.after_first_run(max_wait_s=5.0, draw_s=0.3) < 3.0
