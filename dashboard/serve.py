@@ -8,11 +8,11 @@ the run table (0.25 s at 2000 recordings). A background thread does them as soon
 
 1. that check, then :data:`FIRST`: what every page's first run imports;
 2. the listing of the store given on the command line (``cache.list_recordings``, shared by every session);
-3. once a first session's script run is over and its page drawn (:data:`DRAW_S` more: the browser fetches the
-   elements' code from the server meanwhile), or :data:`FIRST_SESSION_WAIT_S` passed without one, :data:`STEPS`
-   and every page module, one import at a time, each started only while the server is idle: no session's script
-   runs and its other threads use next to no CPU (Python runs one thread at a time: an import beside a script run,
-   or beside the server sending a new browser its files, halves their speed);
+3. once a first session's script run is over (or :data:`FIRST_SESSION_WAIT_S` passed without one), :data:`STEPS`
+   and every page module, one import at a time, each started only after the server was idle for :data:`QUIET_S`:
+   no session's script ran and its other threads used under :data:`IDLE_SHARE` of a core (Python runs one thread
+   at a time: an import beside a script run, or beside the server sending a browser the code of the elements it
+   draws, slows them as much; a browser drawing a page asks for more code after pauses of up to a second);
 4. ``gc.freeze()`` after 2 and after 3: the modules' objects are left out of the full collection Streamlit runs after
    every script run (0.11-0.14 s each with every page's libraries loaded, and again every later run).
 
@@ -44,12 +44,12 @@ STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.op
          "reportlab.platypus")  # fmt: skip
 SCRIPT_THREAD = "ScriptRunner.scriptThread"  # Streamlit's name of the thread a session's script runs in
 MAX_WAIT_S = 30.0  # a script running longer than this (an optimisation) no longer holds the warm-up back
-# how long the pages' libraries wait for a first session (harvib dashboard --browser opens one), and then for its page to be
-# drawn after its script run (the browser asks the server for the code of each kind of element it draws)
-FIRST_SESSION_WAIT_S = 10.0
-DRAW_S = 1.0
-IDLE_WINDOW_S = 0.1  # an import starts after this long with the rest of the server under IDLE_SHARE of a core
+FIRST_SESSION_WAIT_S = (
+    10.0  # how long the pages' libraries wait for a first session (harvib dashboard --browser)
+)
+QUIET_S = 1.0  # an import starts after the rest of the server used under IDLE_SHARE of a core for this long
 IDLE_SHARE = 0.05
+SAMPLE_S = 0.05  # how often the warm-up looks
 
 
 @dataclasses.dataclass
@@ -83,33 +83,45 @@ def others_cpu_s() -> float:
     return total
 
 
-def when_idle(max_wait_s: float = MAX_WAIT_S, window_s: float = IDLE_WINDOW_S) -> float:
-    """Wait until the server is idle: no session's script runs and the other threads (the server sending a browser
-    its files and messages, a script) used under :data:`IDLE_SHARE` of a core over ``window_s``; at most
-    ``max_wait_s``. The seconds waited."""
-    t0 = time.monotonic()
-    before = others_cpu_s()
-    while time.monotonic() - t0 < max_wait_s:
-        time.sleep(window_s)
-        now = others_cpu_s()
-        if not script_running() and now - before < IDLE_SHARE * window_s:
-            break
-        before = now
-    return time.monotonic() - t0
+class Quiet:
+    """Whether the server has been idle for a while: :meth:`wait` returns once no session's script ran and the
+    other threads of the process (the server answering a browser, a script) used under :data:`IDLE_SHARE` of a core
+    for ``quiet_s`` (the warm-up's own CPU is not counted)."""
+
+    def __init__(self) -> None:
+        self.t = time.monotonic()
+        self.cpu = others_cpu_s()
+        self.busy_at = self.t
+
+    def sample(self) -> bool:
+        """Look now; whether the server was busy since the last look."""
+        t, cpu = time.monotonic(), others_cpu_s()
+        busy = script_running() or cpu - self.cpu > IDLE_SHARE * (t - self.t)
+        self.t, self.cpu = t, cpu
+        if busy:
+            self.busy_at = t
+        return busy
+
+    def wait(self, quiet_s: float = QUIET_S, max_wait_s: float = MAX_WAIT_S) -> float:
+        """Until the server has been idle for ``quiet_s`` (at most ``max_wait_s``); the seconds waited."""
+        t0 = time.monotonic()
+        self.sample()
+        while time.monotonic() - self.busy_at < quiet_s and time.monotonic() - t0 < max_wait_s:
+            time.sleep(SAMPLE_S)
+            self.sample()
+        return time.monotonic() - t0
 
 
-def after_first_run(max_wait_s: float = FIRST_SESSION_WAIT_S, draw_s: float = DRAW_S) -> float:
-    """Wait until a session's script has run and stopped, then ``draw_s`` more (at most ``max_wait_s`` for the
-    run); the seconds waited."""
+def after_first_run(max_wait_s: float = FIRST_SESSION_WAIT_S) -> float:
+    """Wait until a session's script has run and stopped (at most ``max_wait_s``); the seconds waited."""
     t0 = time.monotonic()
     seen = False
     while time.monotonic() - t0 < max_wait_s:
         running = script_running()
         if seen and not running:
-            time.sleep(draw_s)
             break
         seen = seen or running
-        time.sleep(0.02)
+        time.sleep(SAMPLE_S / 2)
     return time.monotonic() - t0
 
 
@@ -168,23 +180,23 @@ def list_store(store: str | None) -> tuple[str | None, int]:
 
 def warm_up(
     store: str | None,
-    max_wait_s: float = MAX_WAIT_S,
     first_session_wait_s: float = FIRST_SESSION_WAIT_S,
-    draw_s: float = DRAW_S,
+    quiet_s: float = QUIET_S,
+    max_wait_s: float = MAX_WAIT_S,
 ) -> Warmed:
     """Steps 1-4 of the module's docstring, in this thread; ``store`` as ``state.initial_store_path()`` gives it."""
     _streamlit_once()
     for name in FIRST:
         _import(name)
     listed, runs = list_store(store)
-    out = Warmed(failed=[], listed=listed, runs=runs, waited_s=when_idle(max_wait_s))
     gc.freeze()  # before a first session's script run
-    out.waited_s += after_first_run(first_session_wait_s, draw_s)
+    out = Warmed(failed=[], listed=listed, runs=runs, waited_s=after_first_run(first_session_wait_s))
+    quiet = Quiet()
     for name in (*STEPS, *page_modules()):
-        out.waited_s += when_idle(max_wait_s)
+        out.waited_s += quiet.wait(quiet_s, max_wait_s)
         if not _import(name) and name.startswith("dashboard."):
             out.failed.append(name.rsplit(".", 1)[1])
-    out.waited_s += when_idle(max_wait_s)
+    out.waited_s += quiet.wait(quiet_s, max_wait_s)
     gc.freeze()
     out.frozen = gc.get_freeze_count()
     return out

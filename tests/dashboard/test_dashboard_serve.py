@@ -68,29 +68,32 @@ def _script_thread(after_s: float, run_s: float) -> threading.Thread:
 
 
 def test_the_warm_up_waits_while_a_script_runs_or_the_server_works():
+    # an idle server: quiet_s and no more
+    assert 0.2 <= serve.Quiet().wait(quiet_s=0.2, max_wait_s=5.0) < 1.0
+    # a script running 0.4 s (it sleeps: its thread is what counts), then quiet_s
     t = _script_thread(0.0, 0.4)
     time.sleep(0.05)
     assert serve.script_running()
-    assert 0.3 <= serve.when_idle(max_wait_s=5.0) < 2.0
+    assert 0.45 <= serve.Quiet().wait(quiet_s=0.2, max_wait_s=5.0) < 2.0
     t.join()
-    assert not serve.script_running() and serve.when_idle() < 0.5
+    assert not serve.script_running()
 
-    # another thread at work (the server sending a browser its files), not a script: waited for too
+    # another thread at work for 0.5 s (the server sending a browser its files), not a script: waited for too
     def spin(until):
         while time.monotonic() < until:
             pass
 
     threading.Thread(target=spin, args=(time.monotonic() + 0.5,), daemon=True).start()
-    assert 0.4 <= serve.when_idle(max_wait_s=5.0) < 2.5
-    # a first session arriving 0.2 s after the start: its run (0.3 s), then the drawing time (0.3 s)
+    assert 0.6 <= serve.Quiet().wait(quiet_s=0.2, max_wait_s=5.0) < 2.5
+    # a first session arriving 0.2 s after the start, its run 0.3 s
     _script_thread(0.2, 0.3)
-    assert 0.75 <= serve.after_first_run(max_wait_s=5.0, draw_s=0.3) < 3.0
+    assert 0.45 <= serve.after_first_run(max_wait_s=5.0) < 2.0
     # no session: the libraries wait no longer than max_wait_s
-    assert 0.2 <= serve.after_first_run(max_wait_s=0.2, draw_s=5.0) < 1.0
+    assert 0.2 <= serve.after_first_run(max_wait_s=0.2) < 1.0
     # a script that never stops holds the imports back for max_wait_s only
     _script_thread(0.0, 1.5)
     time.sleep(0.05)
-    assert 0.25 <= serve.when_idle(max_wait_s=0.3) < 1.0
+    assert 0.3 <= serve.Quiet().wait(quiet_s=0.2, max_wait_s=0.3) < 1.0
 
 
 def test_the_warm_up_lists_the_store_into_the_cache_and_imports_every_page(tmp_path):
@@ -105,13 +108,13 @@ import os, sys, warnings
 warnings.simplefilter("ignore")
 os.environ["HARVIB_ROOT"] = {str(tmp_path)!r}
 from dashboard import cache, serve
-w = serve.warm_up({store!r}, first_session_wait_s=0.0, draw_s=0.0)
+w = serve.warm_up({store!r}, first_session_wait_s=0.0, quiet_s=0.0)
 import ingest
 def broken(self):
     raise RuntimeError("listed again")
 ingest.Store.list_recordings = broken
 rows = cache.list_recordings({store!r})
-outside = serve.warm_up("/elsewhere/day.h5", first_session_wait_s=0.0, draw_s=0.0)
+outside = serve.warm_up("/elsewhere/day.h5", first_session_wait_s=0.0, quiet_s=0.0)
 views = sorted(m for m in sys.modules if m.startswith("dashboard.views."))
 print(w.listed, w.runs, w.failed, w.frozen > 10000, len(rows), outside.listed, len(views))
 """
