@@ -36,7 +36,6 @@ import time
 # tables, the tables' serialisation and the charts, Streamlit's navigation icons and magic
 FIRST = ("dashboard.app", "pandas", "pyarrow", "plotly.graph_objects", "streamlit.material_icon_names",
          "streamlit.runtime.scriptrunner.magic_funcs")  # fmt: skip
-LAZY = FIRST  # the name of earlier versions
 # the large libraries of some pages, in steps of 0.1-0.3 s of CPU (scipy.signal for Spectra and Model, matplotlib and
 # reportlab for Report) so that a session arriving meanwhile waits for one step at most; then every page module
 STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.optimize", "scipy.interpolate",
