@@ -43,9 +43,8 @@ STEPS = ("scipy.linalg", "scipy.special", "scipy.fft", "scipy.sparse", "scipy.op
          "reportlab.platypus")  # fmt: skip
 SCRIPT_THREAD = "ScriptRunner.scriptThread"  # Streamlit's name of the thread a session's script runs in
 MAX_WAIT_S = 30.0  # a script running longer than this (an optimisation) no longer holds the warm-up back
-FIRST_SESSION_WAIT_S = (
-    10.0  # how long the pages' libraries wait for a first session (harvib dashboard --browser)
-)
+# how long the pages' libraries wait for a first session (harvib dashboard --browser opens one)
+FIRST_SESSION_WAIT_S = 10.0
 QUIET_S = 1.0  # an import starts after the rest of the server used under IDLE_SHARE of a core for this long
 IDLE_SHARE = 0.05
 SAMPLE_S = 0.05  # how often the warm-up looks
@@ -54,7 +53,8 @@ SAMPLE_S = 0.05  # how often the warm-up looks
 @dataclasses.dataclass
 class Warmed:
     """What :func:`warm_up` did: page modules that failed to import, the store it listed (None: none given or not
-    readable) and its runs, the seconds it waited for script runs, and the objects ``gc.freeze`` froze."""
+    readable) and its runs, the seconds it waited (for a first session, for the server to be idle), and the objects
+    ``gc.freeze`` froze."""
 
     failed: list[str]
     listed: str | None = None
