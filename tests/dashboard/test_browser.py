@@ -37,6 +37,11 @@ from needs import require
 
 SHOTS = Path(os.environ.get("HARVIB_SCREENSHOTS", Path(tempfile.gettempdir()) / "harvib-screenshots"))
 MAX_SHOT_HEIGHT = 5000
+# Seconds for plotly to finish drawing (and to reflow after the viewport grows) before a screenshot. The wait
+# only makes the picture complete; every assertion of ``_check`` runs before it. Refreshing screenshots for
+# people to look at (HARVIB_SCREENSHOTS set) waits the full 0.8 s; a plain test run 0.1 s (23 screenshots a
+# suite: 35 s of sleeping saved).
+SHOT_DRAW_S = 0.8 if "HARVIB_SCREENSHOTS" in os.environ else 0.1
 
 pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("chromium")]
 
@@ -62,13 +67,13 @@ def _check(page, name: str, *, plots: bool = True) -> None:
     assert "unexpected error" not in page.inner_text("body")
     if plots:
         page.wait_for_selector('[data-testid="stPlotlyChart"] .main-svg', timeout=STEP_TIMEOUT_MS)
-        time.sleep(0.8)  # let plotly finish drawing before the screenshot
+        time.sleep(SHOT_DRAW_S)  # let plotly finish drawing before the screenshot
     SHOTS.mkdir(parents=True, exist_ok=True)
     # The app scrolls inside its main block, not the document: grow the viewport to the content.
     height = page.evaluate("""() => Math.max(...['[data-testid="stMain"]', '[data-testid="stMainBlockContainer"]']
         .map(sel => document.querySelector(sel)).filter(Boolean).map(el => el.scrollHeight), 1000)""")
     page.set_viewport_size({"width": VIEWPORT["width"], "height": int(min(height + 40, MAX_SHOT_HEIGHT))})
-    time.sleep(0.8)
+    time.sleep(SHOT_DRAW_S)
     page.screenshot(path=str(SHOTS / f"{name}.png"))
     page.set_viewport_size(VIEWPORT)
 
