@@ -20,6 +20,7 @@ from toolkit.compare_workflow import (
 )
 from toolkit.excitation import RoadExcitation
 from toolkit.model import PAPER_MODEL_PATH, load_model, parse_point
+from toolkit.power import setting_for, sidak_bound, verdict_power
 from toolkit.simulate import simulate
 from toolkit.sines import fit_sines
 from toolkit.timeseries import Signal
@@ -136,14 +137,35 @@ def test_a_wrong_model_fails_jointly(paper):
 def test_joint_false_fail_rate_on_the_true_model_lies_between_max_p_and_the_sidak_bound(paper):
     """A strict spec (RMS 8 %, bands x1.3) so that false fails are frequent enough to count over 10 seed pairs:
     the joint fail rate is at least each channel's and at most the Šidák bound, up to binomial spread (3 sigma).
-    More seeds and the default spec: benchmarks/bench_joint_verdict.py (docs/validation.md)."""
+    More seeds and the default spec: benchmarks/bench_joint_verdict.py (docs/validation.md).
+
+    Each channel's p_i is the false-fail probability ``compare_with_model`` attaches (``verdict_with_power``:
+    ``toolkit.power.verdict_power`` at the setting ``setting_for`` gives for the comparison), computed here
+    without the detectable factors, which this test does not use (``parameters=[]``: 4 s instead of 50 s; p_i
+    depends on the model, setting and spec only). That ``compare_with_model``'s joint bound is Šidák's of these
+    p_i is checked by test_three_channels_each_judged_and_the_joint_bound_is_sidaks."""
     model, exc = paper
     spec = ValidationSpec(rms_error_max_percent=8.0, band_ratio_max=1.3)
     sim = simulate(model, exc, duration_s=T, fs=FS, seed=101)
     first = compare_with_model(
-        _signals(simulate(model, exc, duration_s=T, fs=FS, seed=102)), TARGETS, simulation=sim, spec=spec
+        _signals(simulate(model, exc, duration_s=T, fs=FS, seed=102)),
+        TARGETS,
+        simulation=sim,
+        spec=spec,
+        power=False,
     )
-    bound, p_max = first.joint.false_fail_bound, max(c.false_fail_probability for c in first.channels)
+    p = []
+    for c in first.channels:  # as verdict_with_power computes it for this comparison
+        setting, why = setting_for(
+            sim.excitation,
+            c.target.point,
+            fs=c.comparison.fs,
+            duration_s=c.comparison.duration_s,
+            internal_sources=sim.internal_sources,
+        )
+        assert setting is not None, why
+        p.append(verdict_power(sim.model, setting, c.verdict.spec, parameters=[]).false_fail_probability)
+    bound, p_max = sidak_bound(p), max(p)
     assert 0.3 < bound < 0.9  # the strict spec fails a right model often: the count below is informative
     n, fails = 10, 0
     for s in range(n):
