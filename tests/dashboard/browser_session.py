@@ -63,6 +63,9 @@ def _wait_healthy(url: str, proc: subprocess.Popen, timeout_s: float = 60.0) -> 
     raise TimeoutError(f"{url}/_stcore/health did not answer within {timeout_s:g} s")
 
 
+_PROCESSES: dict[str, subprocess.Popen] = {}  # URL -> server process of every running serve_dashboard
+
+
 @contextlib.contextmanager
 def serve_dashboard(
     store: str | None, log: Path, root: str | None = None, *, cwd: Path = ROOT, env: dict | None = None
@@ -96,10 +99,12 @@ def serve_dashboard(
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=fh, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
+    _PROCESSES[url] = proc
     try:
         _wait_healthy(url, proc)
         yield url
     finally:
+        _PROCESSES.pop(url, None)
         proc.terminate()
         try:
             proc.wait(timeout=10)
@@ -128,6 +133,13 @@ class _Shared:
             )
         return self.servers[key]
 
+    def terminate_servers(self) -> None:
+        """SIGTERM to every server at once (each takes about a second to exit); the stack then waits for each."""
+        for url in self.servers.values():
+            proc = _PROCESSES.get(url)
+            if proc is not None and proc.poll() is None:
+                proc.terminate()
+
     def chromium(self):
         if self.browser is None:
             from playwright.sync_api import sync_playwright
@@ -151,7 +163,10 @@ def sharing(folder: Path):
     _SHARED.append(shared)
     try:
         with shared.stack:
-            yield shared
+            try:
+                yield shared
+            finally:
+                shared.terminate_servers()
     finally:
         _SHARED.remove(shared)
 
