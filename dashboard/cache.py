@@ -262,10 +262,11 @@ def window_plot(
 
 
 def samples(store: str, name: str, channel: str, start: int, stop: int) -> np.ndarray:
-    """Samples ``start:stop`` of a channel: of a short record a view of its cached whole recording, of a long
-    one (``ingest.store.overview.OVERVIEW_MIN_SAMPLES`` a channel) only these samples, read from the store
-    (a window of an hour does not read the hour)."""
-    if recording_header(store, name).n_samples < LONG_RECORD_SAMPLES:
+    """Samples ``start:stop`` of a channel: of a long record (``ingest.store.overview.OVERVIEW_MIN_SAMPLES`` a
+    channel) less than half of it only these samples, read from the store (a window of an hour does not read
+    the hour); else a view of its cached whole recording (read once for every channel and window)."""
+    n = recording_header(store, name).n_samples
+    if n < LONG_RECORD_SAMPLES or 2 * (stop - start) >= n:
         return read_recording(store, name).channel(channel).data[start:stop]
     import ingest
 
@@ -274,11 +275,11 @@ def samples(store: str, name: str, channel: str, start: int, stop: int) -> np.nd
 
 @st.cache_resource(show_spinner=False, max_entries=32)
 def segment(store: str, mtime_ns: int, name: str, channel: str, start_s: float, end_s: float) -> np.ndarray:
-    """The window ``start_s``..``end_s`` of a channel's samples (``toolkit.signals.window_slice``), read-only and
-    shared: of a long record (``ingest.store.overview.OVERVIEW_MIN_SAMPLES``) only the window is read, of a
-    short one it is a view of the cached recording when at least half of it, else a copy (a short window must
-    not keep a whole record alive). Not ``st.cache_data``: that pickles the result and copies it back on
-    every hit, 0.4 s for the whole of a 10 kHz hour (36 M samples) on each rerun of the Spectra page."""
+    """The window ``start_s``..``end_s`` of a channel's samples (``toolkit.signals.window_slice``, read by
+    :func:`samples`), read-only and shared: a view of the cached recording when at least half of it, else a
+    copy or the window read alone (a short window must not keep a whole record alive). Not ``st.cache_data``:
+    that pickles the result and copies it back on every hit, 0.4 s for the whole of a 10 kHz hour (36 M
+    samples) on each rerun of the Spectra page."""
     from toolkit.signals import window_slice
 
     hdr = recording_header(store, name)

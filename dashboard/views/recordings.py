@@ -224,6 +224,8 @@ def render() -> None:
             step=0.1,
         )
     window = (round(window[0], decimals), round(window[1], decimals))
+    if window[1] >= grid_end and duration > grid_end:  # the slider's end is the record's end (off the grid)
+        window = (window[0], duration)
     session.set_window(store, name, window)
     if not shown:
         st.info("Pick at least one channel to plot.")
@@ -265,7 +267,8 @@ def render() -> None:
             )
             for c in shown
         }
-        st.subheader(f"Statistics of {window[0]:.{decimals}f}–{window[1]:.{decimals}f} s")
+        end = f"{window[1]:g}" if window[1] == duration else f"{window[1]:.{decimals}f}"
+        st.subheader(f"Statistics of {window[0]:.{decimals}f}–{end} s")
         first = shown[0]
         cols = st.columns(min(len(shown), 4))
         for col, c in zip(cols, shown, strict=False):

@@ -141,7 +141,8 @@ def test_spectra_of_a_window_of_an_hour_are_those_of_its_raw_samples(hour_store)
 
 def test_a_window_of_an_hour_is_read_alone_and_shared_on_each_rerun(hour_store, monkeypatch):
     """cache.segment is a resource: every rerun gets the same read-only array (a st.cache_data result is
-    unpickled, i.e. copied, on every hit: 29 MB here, 288 MB at 10 kHz); of an hour only the window is read."""
+    unpickled, i.e. copied, on every hit: 29 MB here, 288 MB at 10 kHz); a short window of an hour is read
+    alone, a long one is a view of the hour read once."""
     import streamlit as st
 
     import ingest
@@ -149,14 +150,56 @@ def test_a_window_of_an_hour_is_read_alone_and_shared_on_each_rerun(hour_store, 
 
     store, z = hour_store
     st.cache_resource.clear()
-    monkeypatch.setattr(ingest.Store, "read_recording", _refused)
+    with monkeypatch.context() as m:
+        m.setattr(ingest.Store, "read_recording", _refused)
+        short = cache.segment(store, cache.mtime(store), "hour", "Z", 100.0, 136.0)  # 1 %: read alone
+    assert not short.flags.writeable
+    np.testing.assert_array_equal(short, z[100_000:136_000])
     key = (store, cache.mtime(store), "hour", "Z", 100.0, 3600.0)
     first, again = cache.segment(*key), cache.segment(*key)
     assert again is first and not first.flags.writeable
+    assert np.shares_memory(first, cache.read_recording(store, "hour").channel("Z").data)
     np.testing.assert_array_equal(first, z[100_000:])
-    short = cache.segment(store, cache.mtime(store), "hour", "Z", 100.0, 136.0)
-    assert not short.flags.writeable and cache.segment(*key) is first
-    np.testing.assert_array_equal(short, z[100_000:136_000])
+
+
+def test_a_long_record_stored_without_an_overview_is_read_once(tmp_path, monkeypatch):
+    """A store written before overviews existed: the first render reads the recording once (for the plot and
+    the statistics), never channel by channel; the statistics are the samples' (docs/store.md)."""
+    import streamlit as st
+
+    import ingest
+    from ingest.recording import Channel, Recording
+    from ingest.store import overview
+    from toolkit.signals import time_stats
+
+    n = overview.OVERVIEW_MIN_SAMPLES
+    z = np.random.default_rng(8).standard_normal(n)
+    channel = Channel(name="Z", unit="m/s²", axis="Z", description="", data=z)
+    rec = Recording(fs=FS, start_time=None, raw_header="", source_path="old.csv", sha256="1" * 64,
+                    source_format="csv", channels=(channel,))  # fmt: skip
+    store = str(tmp_path / "old.h5")
+    monkeypatch.setattr(overview, "OVERVIEW_MIN_SAMPLES", 1 << 62)  # as before overviews existed
+    ingest.Store(store).write_recording(rec, name="old")
+    monkeypatch.undo()
+    assert ingest.Store(store, create=False).overview("old") == {}
+    st.cache_data.clear()
+    st.cache_resource.clear()
+    reads: list[str] = []
+    real, real_samples = ingest.Store.read_recording, ingest.Store.read_samples
+    monkeypatch.setattr(
+        ingest.Store, "read_recording", lambda self, name: reads.append(name) or real(self, name)
+    )
+    monkeypatch.setattr(
+        ingest.Store, "read_samples", lambda self, *a: reads.append(a) or real_samples(self, *a)
+    )
+    at = page_app("recordings", store)
+    at.run()
+    no_exception(at)
+    assert reads == ["old"]
+    assert at.slider(key="recordings_window::old").value == (0.0, 1048.0)  # the slider's 1 s grid ends there
+    # the slider's end is the record's end
+    assert float(_stats_frame(at).loc["Z", "RMS (m/s²)"]) == time_stats(z, FS).rms
+    assert any(h.value == "Statistics of 0–1048.58 s" for h in at.subheader)
 
 
 def _refused(*args, **kwargs):
