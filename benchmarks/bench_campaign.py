@@ -193,6 +193,10 @@ def main() -> int:
     folder.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else folder / "campaign.h5"
     gen_s = generate(store, args.recordings) if not store.exists() else float("nan")
+    if args.store:  # the store's own count, not the option's default
+        from ingest import Store
+
+        args.recordings = len(Store(store, create=False).recording_names())
     # the index file plus the recordings' sample files beside it (docs/store.md)
     size_mb = sum(p.stat().st_size for p in {store, *Path(f"{store}.d").rglob("*")} if p.is_file()) / 1e6
 
