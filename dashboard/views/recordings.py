@@ -267,7 +267,8 @@ def render() -> None:
             )
             for c in shown
         }
-        end = f"{window[1]:g}" if window[1] == duration else f"{window[1]:.{decimals}f}"
+        off_grid = round(window[1], decimals) != window[1]  # the record's end, off the slider's grid
+        end = f"{window[1]:g}" if off_grid else f"{window[1]:.{decimals}f}"
         st.subheader(f"Statistics of {window[0]:.{decimals}f}–{end} s")
         first = shown[0]
         cols = st.columns(min(len(shown), 4))
